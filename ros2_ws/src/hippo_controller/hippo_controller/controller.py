@@ -1,0 +1,92 @@
+"""One interface for every control law: ``Controller.compute(t, x, x_ref)``.
+
+It returns the four motor torque commands T = L⁻¹ U (before saturation; the actuator model of the
+plant clips them, spec §4) together with the law's diagnostics. This is what the controller node and
+the tests call; the headless loops call the same kernels directly.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hippo_sim.actuators import SAT_CLIP, motors_from_wrench, saturate
+from hippo_sim.params import VehicleParams, load_vehicle
+
+from .gains import check_law, default_gain_table, gain_table
+from .laws import D_K, D_SIZE, D_V, D_Y, LAW_IDS, MEM_SIZE, evaluate_law
+
+
+@dataclass
+class ControlOutput:
+    """Result of one evaluation of a control law."""
+
+    torque: np.ndarray        # (4,) motor torque commands L⁻¹U, before saturation
+    wrench: np.ndarray        # (4,) requested [f, τ_roll, τ_pitch, τ_yaw]
+    saturated: bool           # any |torque_i| > motor limit
+    storage: np.ndarray       # (4,) V1..V4 (NaN for PD laws)
+    gains: np.ndarray         # (8,) gains in use (see hippo_controller.laws)
+    outputs: np.ndarray       # (8,) ŷ1, ŷ2, ŷ3(3), ŷ4(3) or the PD errors
+
+
+class Controller:
+    """A control law with its derivative memory.
+
+    ``compute(t, x, x_ref)`` evaluates the law at time t and, with ``store=True`` (the default), stores
+    the Derivative-block inputs, so the next call differences against this one: called once per
+    sample period Ts it gives backward differences over Ts (the sampled mode of the headless
+    runner and of the controller node).
+    """
+
+    def __init__(self, law: str = "passive", gains=None, vehicle: VehicleParams | None = None):
+        self._vehicle = vehicle or load_vehicle()
+        self._P = self._vehicle.packed()
+        self.set_law(law, gains)
+
+    @property
+    def law(self) -> str:
+        return self._law
+
+    @property
+    def gain_table(self) -> np.ndarray:
+        return self._G.copy()
+
+    def set_law(self, law: str, gains=None, reset: bool = True) -> None:
+        """Switch the law (and its gains: a table, a YAML-style mapping, or None for the defaults)."""
+        check_law(law)
+        if gains is None:
+            G = default_gain_table(law)
+        elif isinstance(gains, np.ndarray):
+            G = np.array(gains, dtype=float)
+        else:
+            G = gain_table(law, gains)
+        self._law, self._law_id, self._G = law, LAW_IDS[law], np.ascontiguousarray(G)
+        if reset or not hasattr(self, "_mem"):
+            self.reset()
+
+    def reset(self) -> None:
+        """Forget the stored Derivative-block inputs (the next derivatives are 0, as at t = 0)."""
+        self._mem = np.zeros(MEM_SIZE)
+        self._t_mem = 0.0
+        self._has_mem = False
+
+    def compute(self, t: float, x, x_ref, store: bool = True) -> ControlOutput:
+        x = np.ascontiguousarray(x, dtype=float)
+        x_ref = np.ascontiguousarray(x_ref, dtype=float)
+        if x.shape != (12,) or x_ref.shape != (3,):
+            raise ValueError(f"state must have 12 entries and reference 3, got {x.shape} and {x_ref.shape}")
+        U = np.empty(4)
+        dnew = np.zeros(MEM_SIZE)
+        diag = np.empty(D_SIZE)
+        evaluate_law(self._law_id, float(t), x, x_ref, self._G, self._P, self._mem, self._t_mem,
+                     self._has_mem, U, dnew, diag)
+        if store:
+            self._mem[:] = dnew
+            self._t_mem = float(t)
+            self._has_mem = True
+        T = np.empty(4)
+        motors_from_wrench(U[0], U[1], U[2], U[3], self._P, T)
+        Tsat = np.empty(4)
+        sat = bool(saturate(T, self._P, SAT_CLIP, Tsat))
+        return ControlOutput(torque=T, wrench=U, saturated=sat, storage=diag[D_V:D_V + 4].copy(),
+                             gains=diag[D_K:D_K + 8].copy(), outputs=diag[D_Y:D_Y + 8].copy())

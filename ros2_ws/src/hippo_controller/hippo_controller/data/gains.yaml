@@ -1,0 +1,42 @@
+# Gains of the four control laws, as in the authors' simulation (model-spec §8–§11; paper §V).
+# A number is a constant gain; a mapping {k_min, k_max, beta, eta} is the slider concave factor
+# f_c(ρ) = (β k_min ρ + η k_max)/(β ρ + η) of the storage function named in `storage` (spec §7, §9).
+# Vectors are diagonals, in body-axis order (roll/x, pitch/y, yaw/z).
+pd:
+  source: "model-spec §10 (hard-coded in the authors' PDController; not given in the paper)"
+  k_pos: {value: 8, unit: 1/s, meaning: "v_des = k_pos ||e||"}
+  k_vel: {value: 8, unit: kg/s, meaning: "f = k_vel (v_des - u)"}
+  K_p: {value: [10, 10, 10], unit: N m, meaning: "attitude error e_R gain"}
+  K_d: {value: [1, 1, 1], unit: N m s, meaning: "rate error gain"}
+  K_omega: {value: [1, 2, 2], unit: 1/s, meaning: "omega_des = K_omega (Theta_des - Theta)"}
+passive:
+  source: "paper §V and simulation_para.m (model-spec §8)"
+  Q1: {value: 8, unit: 1/s, meaning: "nu* = -Q1 y1"}
+  Q2: {value: 10, unit: "kg^2/s", meaning: "dV2/dt = -Q2 y2^2"}
+  Q3: {value: [0.01, 5, 8], unit: 1/s}
+  Q4: {value: [0.001, 0.1, 0.1], unit: "kg^2 m^4/s", meaning: "rate loop dy4/dt = -M2^-2 Q4 y4: 56.4, 244.6, 244.6 1/s"}
+concave_passive:
+  source: "paper §IV-D/§V and simulation_para.m (model-spec §9; the paper's Q3 second entry lacks k_min = 5)"
+  Q1: {storage: V1, k_min: 8, k_max: 50, beta: 1, eta: 0.01}
+  Q2: {storage: V2, k_min: 10, k_max: 80, beta: 1, eta: 0.02}
+  Q3:
+    - {storage: V3, k_min: 0.01, k_max: 1, beta: 1, eta: 1}
+    - {storage: V3, k_min: 5, k_max: 20, beta: 1, eta: 0.01}
+    - {storage: V3, k_min: 8, k_max: 30, beta: 1, eta: 0.02}
+  Q4:
+    - {storage: V4, k_min: 0.001, k_max: 0.01, beta: 1, eta: 1}
+    - {storage: V4, k_min: 0.1, k_max: 10, beta: 0.01, eta: 0.02}
+    - {storage: V4, k_min: 0.1, k_max: 10, beta: 0.01, eta: 0.02}
+concave_pd:
+  source: "model-spec §11 (in the authors' model, not in the paper)"
+  k_pos: {storage: "||e||^2", k_min: 8, k_max: 20, beta: 1, eta: 0.01}
+  k_vel: {storage: "2 v_des", k_min: 8, k_max: 20, beta: 1, eta: 0.01}
+  K_p:
+    - {storage: "2 e_R1", k_min: 10, k_max: 10, beta: 1, eta: 0.01}
+    - {storage: "2 e_R2", k_min: 10, k_max: 10, beta: 1, eta: 0.01}
+    - {storage: "2 e_R3", k_min: 10, k_max: 20, beta: 1, eta: 0.01}
+  K_d:
+    - {storage: "2 e_w1", k_min: 1, k_max: 1, beta: 1, eta: 0.01}
+    - {storage: "2 e_w2", k_min: 1, k_max: 1, beta: 1, eta: 0.01}
+    - {storage: "2 e_w3", k_min: 1, k_max: 1, beta: 1, eta: 0.01}
+  K_omega: {value: [0, 0, 0], unit: 1/s, meaning: "omega_des = 0 in the authors' concave PD"}

@@ -1,0 +1,112 @@
+"""Gain sets of the control laws: YAML (``data/gains.yaml``) → validated gain tables.
+
+A gain table has one row per gain channel and the columns [k_min, k_max, β, η] of the slider
+concave factor (spec §7). A constant gain k is stored as [k, k, 1, 1]; the kernels then read k_max.
+Row order: Passive/C-Passive [Q1, Q2, Q3(3), Q4(3)]; PD/C-PD [k_pos, k_vel, K_p(3), K_d(3), K_ω(3)].
+"""
+from __future__ import annotations
+
+import math
+import os
+from typing import Any, Mapping
+
+import numpy as np
+
+from .laws import G_PASSIVE_ROWS, G_PD_ROWS, LAW_IDS
+
+DEFAULT_GAINS_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "gains.yaml")
+
+PASSIVE_CHANNELS = (("Q1", 1), ("Q2", 1), ("Q3", 3), ("Q4", 3))
+PD_CHANNELS = (("k_pos", 1), ("k_vel", 1), ("K_p", 3), ("K_d", 3), ("K_omega", 3))
+CHANNELS = {"pd": PD_CHANNELS, "concave_pd": PD_CHANNELS,
+            "passive": PASSIVE_CHANNELS, "concave_passive": PASSIVE_CHANNELS}
+CONCAVE_LAWS = ("concave_passive", "concave_pd")
+
+
+class GainError(ValueError):
+    """A gain is missing or out of range; the message names it and the valid range."""
+
+
+def check_law(law: str) -> str:
+    if law not in LAW_IDS:
+        raise GainError(f"unknown control law '{law}'; valid laws: {', '.join(LAW_IDS)}")
+    return law
+
+
+def _row(entry: Any, name: str, law: str, allow_zero: bool) -> list:
+    """One table row from a number or a {k_min, k_max, beta, eta} mapping, validated."""
+    if isinstance(entry, Mapping):
+        missing = [k for k in ("k_min", "k_max", "beta", "eta") if k not in entry]
+        if missing:
+            raise GainError(f"{law}: gain '{name}' needs k_min, k_max, beta, eta; missing {', '.join(missing)}")
+        row = [entry["k_min"], entry["k_max"], entry["beta"], entry["eta"]]
+    else:
+        row = [entry, entry, 1.0, 1.0]
+    for v in row:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise GainError(f"{law}: gain '{name}' must be finite numbers, got {entry!r}")
+    k_min, k_max, beta, eta = (float(v) for v in row)
+    low_ok = (k_min >= 0.0) if allow_zero else (k_min > 0.0)
+    if not low_ok:
+        rng = "k >= 0" if allow_zero else "k > 0"
+        raise GainError(f"{law}: gain '{name}' = {k_min!r} is out of range (valid: {rng})")
+    if k_max < k_min:
+        raise GainError(f"{law}: gain '{name}' has k_max = {k_max} < k_min = {k_min}; a concave factor "
+                        "must fall from k_max at zero storage to k_min (valid: k_max >= k_min)")
+    if beta <= 0.0 or eta <= 0.0:
+        raise GainError(f"{law}: gain '{name}' needs beta > 0 and eta > 0, got beta = {beta}, eta = {eta}")
+    return [k_min, k_max, beta, eta]
+
+
+def gain_table(law: str, spec: Mapping[str, Any]) -> np.ndarray:
+    """Build the gain table of ``law`` from its YAML mapping (values may be given as {value: ...})."""
+    check_law(law)
+    rows = []
+    for name, n in CHANNELS[law]:
+        if name not in spec:
+            raise GainError(f"{law}: missing gain '{name}'")
+        entry = spec[name]
+        if isinstance(entry, Mapping) and "value" in entry:
+            entry = entry["value"]
+        entries = entry if isinstance(entry, (list, tuple)) else [entry]
+        if len(entries) != n:
+            raise GainError(f"{law}: gain '{name}' needs {n} value(s), got {len(entries)}")
+        if law not in CONCAVE_LAWS and any(isinstance(e, Mapping) for e in entries):
+            raise GainError(f"{law}: gain '{name}' must be constant (a concave factor belongs to "
+                            f"{' or '.join(CONCAVE_LAWS)})")
+        allow_zero = name == "K_omega"
+        for i, e in enumerate(entries):
+            rows.append(_row(e, name if n == 1 else f"{name}[{i}]", law, allow_zero))
+    table = np.array(rows, dtype=float)
+    assert table.shape[0] == (G_PD_ROWS if CHANNELS[law] is PD_CHANNELS else G_PASSIVE_ROWS)
+    return table
+
+
+def load_gains(path: str | None = None) -> dict:
+    """All laws' gain tables from the YAML file (default: the authors' gains)."""
+    import yaml
+
+    path = path or DEFAULT_GAINS_FILE
+    try:
+        with open(path, "r", encoding="utf-8") as fh:
+            doc = yaml.safe_load(fh)
+    except OSError as exc:
+        raise GainError(f"cannot read gain file '{path}': {exc.strerror}") from None
+    if not isinstance(doc, Mapping):
+        raise GainError(f"gain file '{path}' must map law names to gain sets")
+    out = {}
+    for law, spec in doc.items():
+        check_law(law)
+        try:
+            out[law] = gain_table(law, spec)
+        except GainError as exc:
+            raise GainError(f"gain file '{path}': {exc}") from None
+    return out
+
+
+def default_gain_table(law: str) -> np.ndarray:
+    tables = load_gains()
+    check_law(law)
+    if law not in tables:
+        raise GainError(f"the default gain file has no gains for '{law}'")
+    return tables[law]

@@ -1,0 +1,236 @@
+"""Control-law kernels: PD (spec §10), Passive (spec §8, paper §IV-B eqs. (6)–(10)),
+C-Passive (spec §9, paper §IV-D) and C-PD (spec §11).
+
+Every law maps (t, state x, reference position X_ref) to the wrench U = [f, τ_roll, τ_pitch, τ_yaw]
+(the controller output of the authors' model; the motor commands are L⁻¹U, see ``controller``)
+and fills a diagnostics vector (layout ``D_*``):
+
+    D_V  (4)  storage functions V1..V4 (NaN for the PD laws)
+    D_K  (8)  gains in use: Passive/C-Passive [Q1, Q2, Q3(3), Q4(3)];
+              PD/C-PD [k_pos, k_vel, K_p(3), K_d(3)]
+    D_Y  (8)  outputs: Passive [ŷ1, ŷ2, ŷ3(3), ŷ4(3)]; PD [‖e‖, v_des − u, e_R(3), ω − ω_des(3)]
+
+Gains come as a table G (rows, 4) with columns [k_min, k_max, β, η] of the slider concave factor
+(spec §7). A constant-gain law uses column k_max (k_min = k_max); a concave law evaluates the
+slider of the row's storage function.
+
+Time derivatives (the passive laws' ν̇_f2, Θ̇_d, ω̇_f) follow the Simulink Derivative block
+(spec §2): y(t) = (u(t) − u(t_last))/(t − t_last) with u(t_last) the input stored at the last
+*major* step, and y = 0 while nothing is stored. The caller owns that memory (``mem``, ``t_mem``,
+``has_mem``) and decides when to store ``dnew`` (every major step in paper mode, every sample in
+sampled mode), so the same kernel serves the continuous-time and the sampled loop.
+"""
+import math
+
+import numpy as np
+
+from hippo_sim._jit import njit
+from hippo_sim.model import rotation_matrix
+from hippo_sim.params import P_D, P_M, P_W
+
+from .geometry import EPS, TWO_PI, direction, matlab_mod, slider, wrap_to_2pi, wrap_to_pi
+
+LAW_PD = 0
+LAW_PASSIVE = 1
+LAW_CONCAVE_PASSIVE = 2
+LAW_CONCAVE_PD = 3
+LAW_IDS = {"pd": LAW_PD, "passive": LAW_PASSIVE, "concave_passive": LAW_CONCAVE_PASSIVE, "concave_pd": LAW_CONCAVE_PD}
+LAW_NAMES = {v: k for k, v in LAW_IDS.items()}
+LAW_LABELS = {"pd": "PD", "passive": "Passive", "concave_passive": "C-Passive", "concave_pd": "C-PD"}
+
+# diagnostics layout
+D_V, D_K, D_Y, D_SIZE = 0, 4, 12, 20
+MEM_SIZE = 9            # derivative memory: ν_f2 (3), Θ_d (3), ω_f (3)
+
+# gain table rows
+G_Q1, G_Q2, G_Q3, G_Q4, G_PASSIVE_ROWS = 0, 1, 2, 5, 8
+G_KPOS, G_KVEL, G_KP, G_KD, G_KOMEGA, G_PD_ROWS = 0, 1, 2, 5, 8, 11
+
+
+@njit
+def gain(G, row, rho, concave):
+    """Gain of table row ``row``: the slider concave factor of ρ, or the constant k_max."""
+    if concave:
+        return slider(rho, G[row, 0], G[row, 1], G[row, 2], G[row, 3])
+    return G[row, 1]
+
+
+@njit
+def block_derivative(value, stored, t, t_mem, has_mem):
+    """Simulink Derivative block (spec §2): (u(t) − u(t_last))/(t − t_last), 0 before any storage."""
+    if not has_mem:
+        return 0.0
+    return (value - stored) / (t - t_mem)
+
+
+@njit
+def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag):
+    """Passive (concave=False, spec §8) or concave-passive (concave=True, spec §9) law.
+
+    Σ1 ŷ1 = Γ1ᵀ Rᵀ X_e, ν* = −Q1 ŷ1, Θ_d = [0, θ_d, ψ_d] (paper §IV-B.1, eq. (6));
+    Σ2 f = −(Q2 ŷ2 + Hᵀ M1 Γ)/(e1ᵀ M1 Γ + eps) (eq. (8));
+    Σ3 ω_f = T(Θ̄)⁻¹(−Q3 ŷ3 + Θ̇_d) (§IV-B.3);
+    Σ4 τ2 = M2⁻¹(−Q4 ŷ4 − M2 O + M2 M2 ω̇_f) (eq. (9)).
+    """
+    phi, theta, psi = x[3], x[4], x[5]
+    u, v, w = x[6], x[7], x[8]
+    p, q, r = x[9], x[10], x[11]
+    m1, m2, m3 = P[P_M], P[P_M + 1], P[P_M + 2]
+    j1, j2, j3 = P[P_M + 3], P[P_M + 4], P[P_M + 5]
+
+    # ---- Σ1: position, "velocity command" ------------------------------------------------
+    xe0, xe1, xe2 = x[0] - xref[0], x[1] - xref[1], x[2] - xref[2]
+    R = rotation_matrix(phi, theta, psi)
+    rb0 = R[0, 0] * xe0 + R[1, 0] * xe1 + R[2, 0] * xe2      # Rᵀ X_e
+    rb1 = R[0, 1] * xe0 + R[1, 1] * xe1 + R[2, 1] * xe2
+    rb2 = R[0, 2] * xe0 + R[1, 2] * xe1 + R[2, 2] * xe2
+    ub = 0.5 if u < 0.5 else u                                 # clamp used for the direction only
+    g10, g11, g12 = direction(ub, v, w)
+    y1 = g10 * rb0 + g11 * rb1 + g12 * rb2
+    V1 = 0.5 * (xe0 * xe0 + xe1 * xe1 + xe2 * xe2)
+    Q1 = gain(G, G_Q1, V1, concave)
+    nu_star = -Q1 * y1
+    nf0, nf1, nf2 = g10 * nu_star, g11 * nu_star, g12 * nu_star   # ν_f2 = Γ1 ν*
+    theta_d = math.atan2(xe2, math.sqrt(xe0 * xe0 + xe1 * xe1) + EPS)
+    psi_d = wrap_to_2pi(math.atan2(-xe1, -xe0))
+
+    # Derivative blocks: ν̇_f2 and Θ̇_d
+    dnew[0], dnew[1], dnew[2] = nf0, nf1, nf2
+    dnew[3], dnew[4], dnew[5] = 0.0, theta_d, psi_d
+    nfd0 = block_derivative(nf0, mem[0], t, t_mem, has_mem)
+    nfd1 = block_derivative(nf1, mem[1], t, t_mem, has_mem)
+    nfd2 = block_derivative(nf2, mem[2], t, t_mem, has_mem)
+    thd0 = block_derivative(0.0, mem[3], t, t_mem, has_mem)
+    thd1 = block_derivative(theta_d, mem[4], t, t_mem, has_mem)
+    thd2 = block_derivative(psi_d, mem[5], t, t_mem, has_mem)
+
+    # ---- Σ2: surge / thrust --------------------------------------------------------------
+    g0, g1, g2 = direction(u, v, w)
+    gam1 = g0 if g0 > 0.5 else 0.5
+    y2 = u / gam1
+    yh2 = y2 - nu_star
+    a0, a1, a2 = m1 * u, m2 * v, m3 * w                      # M1 ν
+    h0 = (a1 * r - a2 * q) - P[P_D] * abs(u) * u - m1 * nfd0  # H = (M1ν)×ω − D1ν − M1 ν̇_f2
+    h1 = (a2 * p - a0 * r) - P[P_D + 1] * abs(v) * v - m2 * nfd1
+    h2 = (a0 * q - a1 * p) - P[P_D + 2] * abs(w) * w - m3 * nfd2
+    mg0, mg1, mg2 = m1 * g0, m2 * g1, m3 * g2                 # M1 Γ
+    V2 = 0.5 * yh2 * yh2 * (mg0 * mg0 + mg1 * mg1 + mg2 * mg2)
+    Q2 = gain(G, G_Q2, V2, concave)
+    f = -(Q2 * yh2 + (h0 * mg0 + h1 * mg1 + h2 * mg2)) / (mg0 + EPS)
+
+    # ---- Σ3: attitude kinematics ---------------------------------------------------------
+    thb = theta if theta < 1.0 else 1.0
+    thb = thb if thb > -1.0 else -1.0
+    e0, e1, e2 = phi, thb - theta_d, psi - psi_d
+    V3_unwrapped = 0.5 * (e0 * e0 + e1 * e1 + e2 * e2)
+    e2 = wrap_to_pi(e2)
+    V3 = V3_unwrapped if concave else 0.5 * (e0 * e0 + e1 * e1 + e2 * e2)
+    Q30 = gain(G, G_Q3, V3, concave)
+    Q31 = gain(G, G_Q3 + 1, V3, concave)
+    Q32 = gain(G, G_Q3 + 2, V3, concave)
+    c0, c1, c2 = -Q30 * e0 + thd0, -Q31 * e1 + thd1, -Q32 * e2 + thd2
+    cf, sf = math.cos(phi), math.sin(phi)
+    cb, sb = math.cos(thb), math.sin(thb)
+    wf0 = c0 - sb * c2                                         # T(Θ̄)⁻¹ c
+    wf1 = cf * c1 + sf * cb * c2
+    wf2 = -sf * c1 + cf * cb * c2
+    dnew[6], dnew[7], dnew[8] = wf0, wf1, wf2
+    wfd0 = block_derivative(wf0, mem[6], t, t_mem, has_mem)
+    wfd1 = block_derivative(wf1, mem[7], t, t_mem, has_mem)
+    wfd2 = block_derivative(wf2, mem[8], t, t_mem, has_mem)
+
+    # ---- Σ4: angular rates ---------------------------------------------------------------
+    y40, y41, y42 = p - wf0, q - wf1, r - wf2
+    V4 = 0.5 * ((j1 * y40) ** 2 + (j2 * y41) ** 2 + (j3 * y42) ** 2)
+    Q40 = gain(G, G_Q4, V4, concave)
+    Q41 = gain(G, G_Q4 + 1, V4, concave)
+    Q42 = gain(G, G_Q4 + 2, V4, concave)
+    b0, b1, b2 = j1 * p, j2 * q, j3 * r                        # M2 ω
+    W = P[P_W]
+    o0 = (a1 * w - a2 * v) + (b1 * r - b2 * q) - P[P_D + 3] * abs(p) * p - W * math.cos(theta) * math.sin(phi)
+    o1 = (a2 * u - a0 * w) + (b2 * p - b0 * r) - P[P_D + 4] * abs(q) * q - W * math.sin(theta)
+    o2 = (a0 * v - a1 * u) + (b0 * q - b1 * p) - P[P_D + 5] * abs(r) * r
+    U[0] = f
+    U[1] = -Q40 * y40 / j1 - o0 + j1 * wfd0
+    U[2] = -Q41 * y41 / j2 - o1 + j2 * wfd1
+    U[3] = -Q42 * y42 / j3 - o2 + j3 * wfd2
+
+    diag[D_V], diag[D_V + 1], diag[D_V + 2], diag[D_V + 3] = V1, V2, V3, V4
+    diag[D_K], diag[D_K + 1] = Q1, Q2
+    diag[D_K + 2], diag[D_K + 3], diag[D_K + 4] = Q30, Q31, Q32
+    diag[D_K + 5], diag[D_K + 6], diag[D_K + 7] = Q40, Q41, Q42
+    diag[D_Y], diag[D_Y + 1] = y1, yh2
+    diag[D_Y + 2], diag[D_Y + 3], diag[D_Y + 4] = e0, e1, e2
+    diag[D_Y + 5], diag[D_Y + 6], diag[D_Y + 7] = y40, y41, y42
+
+
+@njit
+def pd_law(x, xref, G, concave, U, diag):
+    """PD (concave=False, spec §10) or concave PD (concave=True, spec §11).
+
+    Position: v_des = k_pos‖e‖, f = k_vel (v_des − u), Θ_des = [0, −atan2(e3, ‖e_xy‖), atan2(e2, e1)]
+    (yaw command unwrapped to within π of the wrapped yaw). Attitude (geometric, SO(3)):
+    e_R = vee(½(R_dᵀR − RᵀR_d)), ω_des = K_ω(Θ_des − Θ_w), τ = −K_p e_R − K_d (ω − ω_des).
+    C-PD: the gains are sliders of ‖e‖², 2 v_des, 2 e_R,i and 2 (ω − ω_des)_i, and K_ω = 0.
+    """
+    phi, theta = x[3], x[4]
+    psi_w = matlab_mod(x[5] + math.pi, TWO_PI) - math.pi
+    u = x[6]
+    e0, e1, e2 = xref[0] - x[0], xref[1] - x[1], xref[2] - x[2]
+    ne = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+    k_pos = gain(G, G_KPOS, ne * ne, concave)
+    v_des = k_pos * ne
+    k_vel = gain(G, G_KVEL, 2.0 * v_des, concave)
+    f = k_vel * (v_des - u)
+    pitch_des = -math.atan2(e2, math.sqrt(e0 * e0 + e1 * e1))
+    yaw_des = math.atan2(e1, e0)
+    if yaw_des - psi_w > math.pi:
+        yaw_des -= TWO_PI
+    elif psi_w - yaw_des > math.pi:
+        yaw_des += TWO_PI
+    R = rotation_matrix(phi, theta, psi_w)
+    Rd = rotation_matrix(0.0, pitch_des, yaw_des)
+    A = np.zeros((3, 3))                                       # R_dᵀ R
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                A[i, j] += Rd[k, i] * R[k, j]
+    # E = ½(A − Aᵀ), e_R = [E32, E13, E21]
+    eR0 = 0.5 * (A[2, 1] - A[1, 2])
+    eR1 = 0.5 * (A[0, 2] - A[2, 0])
+    eR2 = 0.5 * (A[1, 0] - A[0, 1])
+    wd0 = G[G_KOMEGA, 1] * (0.0 - phi)
+    wd1 = G[G_KOMEGA + 1, 1] * (pitch_des - theta)
+    wd2 = G[G_KOMEGA + 2, 1] * (yaw_des - psi_w)
+    ew0, ew1, ew2 = x[9] - wd0, x[10] - wd1, x[11] - wd2
+    kp0 = gain(G, G_KP, 2.0 * eR0, concave)
+    kp1 = gain(G, G_KP + 1, 2.0 * eR1, concave)
+    kp2 = gain(G, G_KP + 2, 2.0 * eR2, concave)
+    kd0 = gain(G, G_KD, 2.0 * ew0, concave)
+    kd1 = gain(G, G_KD + 1, 2.0 * ew1, concave)
+    kd2 = gain(G, G_KD + 2, 2.0 * ew2, concave)
+    U[0] = f
+    U[1] = -kp0 * eR0 - kd0 * ew0
+    U[2] = -kp1 * eR1 - kd1 * ew1
+    U[3] = -kp2 * eR2 - kd2 * ew2
+    for i in range(4):
+        diag[D_V + i] = np.nan
+    diag[D_K], diag[D_K + 1] = k_pos, k_vel
+    diag[D_K + 2], diag[D_K + 3], diag[D_K + 4] = kp0, kp1, kp2
+    diag[D_K + 5], diag[D_K + 6], diag[D_K + 7] = kd0, kd1, kd2
+    diag[D_Y], diag[D_Y + 1] = ne, v_des - u
+    diag[D_Y + 2], diag[D_Y + 3], diag[D_Y + 4] = eR0, eR1, eR2
+    diag[D_Y + 5], diag[D_Y + 6], diag[D_Y + 7] = ew0, ew1, ew2
+
+
+@njit
+def evaluate_law(law_id, t, x, xref, G, P, mem, t_mem, has_mem, U, dnew, diag):
+    """Dispatch to the law ``law_id`` (``LAW_*``); see the module docstring for the arguments."""
+    if law_id == LAW_PASSIVE:
+        passive_law(t, x, xref, G, False, P, mem, t_mem, has_mem, U, dnew, diag)
+    elif law_id == LAW_CONCAVE_PASSIVE:
+        passive_law(t, x, xref, G, True, P, mem, t_mem, has_mem, U, dnew, diag)
+    elif law_id == LAW_CONCAVE_PD:
+        pd_law(x, xref, G, True, U, diag)
+    else:
+        pd_law(x, xref, G, False, U, diag)

@@ -1,0 +1,15 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>hippo_controller</name>
+  <version>0.1.0</version>
+  <description>HippoCampus control laws (PD, Passive, C-Passive, C-PD of Fan &amp; Werner) and the infinity reference; controller and reference nodes follow.</description>
+  <maintainer email="hippo@example.org">hippo developers</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>hippo_sim</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,286 @@
+"""Headless closed-loop runs of the hippo core (no ROS): one scenario, or the paper's comparison.
+
+``run(Scenario(...))`` simulates one law on one scenario in
+
+* mode ``paper``: the authors' continuous-time loop (ode3 at h = 1e-4 s, the law in every stage,
+  Simulink Derivative-block semantics, x(0) = 0), model-spec §2; or
+* mode ``sampled``: the law at ``rate_hz`` with zero-order hold, the plant integrated with RK4
+  substeps of at most ``max_substep`` (default 1 ms), derivatives as backward differences over Ts.
+
+It returns a :class:`RunResult` with the metrics of :mod:`hippo_experiments.metrics` and the logs.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from typing import Callable, Iterable, Optional
+
+import numpy as np
+
+from hippo_controller.gains import check_law, default_gain_table, gain_table
+from hippo_controller.laws import D_K, D_SIZE, D_V, D_Y, LAW_IDS, LAW_LABELS, MEM_SIZE
+from hippo_controller.reference import InfinityReference
+from hippo_sim.actuators import SATURATION_MODES
+from hippo_sim.disturbance import INJECTIONS
+from hippo_sim.integrators import DEFAULT_MAX_SUBSTEP, substeps_for
+from hippo_sim.params import VehicleParams, load_vehicle
+
+from .loops import paper_chunk, sampled_chunk
+from .metrics import tracking_metrics
+
+MODES = ("paper", "sampled")
+PAPER_STEP = 1e-4
+PAPER_LAWS = ("pd", "passive", "concave_passive")
+
+
+class ScenarioError(ValueError):
+    """A scenario setting is invalid; the message names it and the valid values."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    """One closed-loop run. Defaults: the paper's scenario (a_x = 4, a_y = 8, 100 s, x(0) = 0)."""
+
+    law: str = "passive"
+    disturbance: bool = False
+    mode: str = "paper"
+    duration: float = 100.0
+    rate_hz: float = 100.0            # sampled mode: control rate
+    step: float = PAPER_STEP          # paper mode: ode3 step h
+    max_substep: float = DEFAULT_MAX_SUBSTEP   # sampled mode: RK4 plant substep bound
+    ax: float = 4.0
+    ay: float = 8.0
+    z_rate: float = 0.1
+    period: float = 60.0
+    disturbance_scale: float = 1.0
+    injection: str = "acceleration"   # or "force" (spec §5)
+    saturation: str = "clip"          # or "scale" (direction-preserving)
+    log_rate_hz: Optional[float] = None   # rate of the full logs; None: 1 kHz paper, every sample sampled
+    x0: Optional[tuple] = None
+
+    def validate(self) -> None:
+        check_law_s(self.law)
+        if self.mode not in MODES:
+            raise ScenarioError(f"unknown mode '{self.mode}'; valid modes: {', '.join(MODES)}")
+        positive = {"duration": self.duration, "rate_hz": self.rate_hz, "step": self.step,
+                    "max_substep": self.max_substep}
+        if self.log_rate_hz is not None:
+            positive["log_rate_hz"] = self.log_rate_hz
+        for name, v in positive.items():
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ScenarioError(f"'{name}' must be a positive number, got {v!r}")
+        for name in ("ax", "ay", "z_rate", "disturbance_scale"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise ScenarioError(f"'{name}' must be a finite number, got {v!r}")
+        if not (math.isfinite(self.period) and self.period > 0):
+            raise ScenarioError(f"'period' must be a positive number of seconds, got {self.period!r}")
+        if self.injection not in INJECTIONS:
+            raise ScenarioError(f"unknown disturbance injection '{self.injection}'; valid: {', '.join(INJECTIONS)}")
+        if self.saturation not in SATURATION_MODES:
+            raise ScenarioError(f"unknown saturation mode '{self.saturation}'; valid: {', '.join(SATURATION_MODES)}")
+        if self.x0 is not None and (len(self.x0) != 12 or not all(math.isfinite(float(v)) for v in self.x0)):
+            raise ScenarioError("'x0' must be 12 finite numbers (x y z φ θ ψ u v w p q r)")
+
+    @property
+    def sample_period(self) -> float:
+        return self.step if self.mode == "paper" else 1.0 / self.rate_hz
+
+    @property
+    def n_steps(self) -> int:
+        n = self.duration / self.sample_period
+        k = int(round(n))
+        if abs(n - k) > 1e-6 * max(1.0, n):
+            raise ScenarioError(f"duration {self.duration} s is not a whole number of "
+                                f"{'steps' if self.mode == 'paper' else 'control periods'} of {self.sample_period} s")
+        return k
+
+    @property
+    def log_every(self) -> int:
+        if self.log_rate_hz is None:
+            return max(1, int(round(1e-3 / self.step))) if self.mode == "paper" else 1
+        return max(1, int(round(1.0 / (self.log_rate_hz * self.sample_period))))
+
+    def label(self) -> str:
+        d = "dist" if self.disturbance else "nodist"
+        rate = "" if self.mode == "paper" else f"_{self.rate_hz:g}Hz"
+        return f"{self.law}_{d}_{self.mode}{rate}"
+
+
+def check_law_s(law: str) -> None:
+    try:
+        check_law(law)
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
+
+
+@dataclasses.dataclass
+class RunResult:
+    scenario: Scenario
+    t: np.ndarray              # (n+1,) time of every step/sample
+    error: np.ndarray          # (n+1,) ‖X_ref − X‖
+    saturated: np.ndarray      # (n+1,) bool
+    t_log: np.ndarray          # (m,) times of the full logs
+    state: np.ndarray          # (m, 12)
+    ref: np.ndarray            # (m, 3)
+    wrench: np.ndarray         # (m, 4) requested [f, τ_roll, τ_pitch, τ_yaw]
+    torque: np.ndarray         # (m, 4) motor commands before saturation
+    torque_sat: np.ndarray     # (m, 4) applied motor torques
+    diag: np.ndarray           # (m, 20) V(4), gains(8), outputs(8)
+    wall_time: float
+    diverged_at: Optional[float] = None   # time at which the state became non-finite
+
+    @property
+    def metrics(self) -> dict:
+        n = self.t.size if self.diverged_at is None else int(np.searchsorted(self.t, self.diverged_at))
+        m = tracking_metrics(self.t[:n], self.error[:n], self.saturated[:n])
+        return m
+
+    def summary(self) -> dict:
+        s = self.scenario
+        out = {"law": s.law, "disturbance": "on" if s.disturbance else "off", "mode": s.mode,
+               "rate_hz": (1.0 / s.step) if s.mode == "paper" else float(s.rate_hz),
+               "duration_s": float(s.duration)}
+        out.update(self.metrics)
+        out.update({"ax": s.ax, "ay": s.ay, "z_rate": s.z_rate, "period_s": s.period,
+                    "integrator": (f"ode3 h={s.step:g} s, law in every stage" if s.mode == "paper"
+                                   else f"ZOH + RK4 substeps h<={s.max_substep:g} s"),
+                    "steps": int(self.t.size - 1), "diverged_at_s": self.diverged_at,
+                    "wall_time_s": round(self.wall_time, 3)})
+        return out
+
+    def series(self) -> dict:
+        """The logs as named arrays (for NPZ/CSV output)."""
+        d = {"t": self.t_log, "x": self.state[:, 0], "y": self.state[:, 1], "z": self.state[:, 2]}
+        names = ["phi", "theta", "psi", "u", "v", "w", "p", "q", "r"]
+        for i, n in enumerate(names):
+            d[n] = self.state[:, 3 + i]
+        for i, n in enumerate(("x_ref", "y_ref", "z_ref")):
+            d[n] = self.ref[:, i]
+        d["error"] = np.linalg.norm(self.ref - self.state[:, 0:3], axis=1)
+        for i, n in enumerate(("f", "tau_roll", "tau_pitch", "tau_yaw")):
+            d[n + "_cmd"] = self.wrench[:, i]
+        for i in range(4):
+            d[f"T{i + 1}_cmd"] = self.torque[:, i]
+            d[f"T{i + 1}_applied"] = self.torque_sat[:, i]
+        for i in range(4):
+            d[f"V{i + 1}"] = self.diag[:, D_V + i]
+        for i in range(8):
+            d[f"gain{i + 1}"] = self.diag[:, D_K + i]
+            d[f"yhat{i + 1}"] = self.diag[:, D_Y + i]
+        return d
+
+
+def _gains_for(law: str, gains) -> np.ndarray:
+    if gains is None:
+        return default_gain_table(law)
+    if isinstance(gains, np.ndarray):
+        return np.ascontiguousarray(gains, dtype=float)
+    return gain_table(law, gains)
+
+
+def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,
+        progress: Optional[Callable[[float], None]] = None, chunks: int = 20) -> RunResult:
+    """Simulate one scenario; ``progress(fraction)`` is called after each of ``chunks`` parts."""
+    scenario.validate()
+    vehicle = vehicle or load_vehicle()
+    P = vehicle.packed()
+    G = _gains_for(scenario.law, gains)
+    ref = InfinityReference(scenario.ax, scenario.ay, scenario.z_rate, scenario.period).as_array()
+    n = scenario.n_steps
+    every = scenario.log_every
+    m = n // every + 1
+    err = np.full(n + 1, np.nan)
+    sat = np.zeros(n + 1, dtype=np.bool_)
+    logs = [np.full((m, 12), np.nan), np.full((m, 3), np.nan), np.full((m, 4), np.nan),
+            np.full((m, 4), np.nan), np.full((m, 4), np.nan), np.full((m, D_SIZE), np.nan)]
+    x = np.zeros(12) if scenario.x0 is None else np.array(scenario.x0, dtype=float)
+    mem = np.zeros(MEM_SIZE)
+    mstate = np.zeros(2)
+    law_id = LAW_IDS[scenario.law]
+    dist = float(scenario.disturbance_scale) if scenario.disturbance else 0.0
+    inj = INJECTIONS[scenario.injection]
+    satm = SATURATION_MODES[scenario.saturation]
+    Ts = scenario.sample_period
+    n_sub = substeps_for(Ts, scenario.max_substep) if scenario.mode == "sampled" else 0
+    bounds = np.linspace(0, n + 1, max(1, chunks) + 1).astype(int)
+    diverged = -1
+    t0 = time.perf_counter()
+    for c in range(len(bounds) - 1):
+        k0, k1 = int(bounds[c]), int(bounds[c + 1])
+        if k1 <= k0:
+            continue
+        if scenario.mode == "paper":
+            diverged = paper_chunk(k0, k1, n, Ts, law_id, G, P, ref, dist, inj, satm, x, mem, mstate,
+                                   every, err, sat, *logs)
+        else:
+            diverged = sampled_chunk(k0, k1, n, Ts, n_sub, law_id, G, P, ref, dist, inj, satm, x, mem,
+                                     mstate, every, err, sat, *logs)
+        if progress is not None:
+            progress(k1 / (n + 1))
+        if diverged >= 0:
+            break
+    wall = time.perf_counter() - t0
+    t = np.arange(n + 1) * Ts
+    t_log = np.arange(m) * every * Ts
+    return RunResult(scenario, t, err, sat, t_log, *logs, wall_time=wall,
+                     diverged_at=(float(diverged * Ts) if diverged >= 0 else None))
+
+
+def warm_up() -> None:
+    """Compile (or load from the numba cache) every kernel with one tiny run of each mode."""
+    for mode in MODES:
+        for law in ("pd", "passive"):
+            run(Scenario(law=law, mode=mode, duration=0.01 if mode == "sampled" else 0.0002,
+                         rate_hz=100.0 if mode == "sampled" else 100.0), chunks=1)
+
+
+def _run_summary(args):
+    scenario, keep = args
+    res = run(scenario)
+    return res if keep else res.summary()
+
+
+def run_many(scenarios: Iterable[Scenario], keep_results: bool = False, workers: Optional[int] = None,
+             progress: Optional[Callable[[int, int, object], None]] = None) -> list:
+    """Run independent scenarios on every core (fork workers after compiling once in the parent).
+
+    Returns summaries (dicts), or full :class:`RunResult` objects with ``keep_results``, in order.
+    """
+    scenarios = list(scenarios)
+    for s in scenarios:
+        s.validate()
+    workers = workers or min(len(scenarios), os.cpu_count() or 1)
+    warm_up()
+    out = [None] * len(scenarios)
+    if workers <= 1 or len(scenarios) == 1:
+        for i, s in enumerate(scenarios):
+            out[i] = _run_summary((s, keep_results))
+            if progress:
+                progress(i + 1, len(scenarios), out[i])
+        return out
+    import multiprocessing as mp
+
+    ctx = mp.get_context("fork")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        futs = {pool.submit(_run_summary, (s, keep_results)): i for i, s in enumerate(scenarios)}
+        from concurrent.futures import as_completed
+
+        done = 0
+        for fut in as_completed(futs):
+            i = futs[fut]
+            out[i] = fut.result()
+            done += 1
+            if progress:
+                progress(done, len(scenarios), out[i])
+    return out
+
+
+def paper_comparison(mode: str = "paper", duration: float = 100.0, rate_hz: float = 100.0, **kw) -> list:
+    """The paper's six runs: PD, Passive, C-Passive, each without and with disturbance."""
+    return [Scenario(law=law, disturbance=d, mode=mode, duration=duration, rate_hz=rate_hz, **kw)
+            for d in (False, True) for law in PAPER_LAWS]

@@ -1,0 +1,162 @@
+"""Closed-loop kernels of the headless runner (numba; no rclpy).
+
+* ``paper_chunk``: the authors' continuous-time loop (model-spec §2): ode3 (Bogacki–Shampine, no
+  FSAL) at a fixed step h, with reference, control law, saturation, plant and disturbance
+  re-evaluated in every stage and the Derivative-block memory stored after the outputs of each
+  major step.
+* ``sampled_chunk``: a sampled-data controller as a ROS node runs it: the law at the sample
+  instants k·Ts only, zero-order hold on the motor commands, the plant integrated over each period
+  with RK4 substeps (``hippo_sim.integrators``), derivatives as backward differences over Ts.
+
+Both work on a range of steps so the Python side can report progress and resume; they log the
+tracking error ‖X_ref − X‖ and the saturation flag at every step, and the full state, reference,
+commands and diagnostics every ``log_every`` steps. A non-finite state stops the loop and returns
+the step index at which it appeared (else −1).
+"""
+import math
+
+import numpy as np
+
+from hippo_controller.laws import D_SIZE, MEM_SIZE, evaluate_law
+from hippo_controller.reference import infinity_reference
+from hippo_sim._jit import njit
+from hippo_sim.actuators import motors_from_wrench, saturate, wrench_from_motors
+from hippo_sim.integrators import (ODE3_B1, ODE3_B2, ODE3_B3, ODE3_C2, ODE3_C3, plant_derivative,
+                                   rk4_plant_step)
+
+LOG_COLUMNS = {"state": 12, "ref": 3, "wrench": 4, "torque": 4, "torque_sat": 4, "diag": D_SIZE}
+
+
+@njit
+def closed_loop_derivative(t, x, law_id, G, P, ref, dist_scale, injection, sat_mode,
+                           mem, t_mem, has_mem, xdot, rbuf, U, T, Tsat, dnew, diag):
+    """ẋ of the closed loop at (t, x): reference → law → L⁻¹ → saturation → L → plant + d(t).
+
+    Returns whether any motor command exceeded its limit. ``rbuf`` receives the reference.
+    """
+    infinity_reference(t, ref[0], ref[1], ref[2], ref[3], rbuf)
+    evaluate_law(law_id, t, x, rbuf, G, P, mem, t_mem, has_mem, U, dnew, diag)
+    motors_from_wrench(U[0], U[1], U[2], U[3], P, T)
+    sat = saturate(T, P, sat_mode, Tsat)
+    f, tr, tp, ty = wrench_from_motors(Tsat, P)
+    plant_derivative(t, x, f, tr, tp, ty, P, dist_scale, injection, xdot)
+    return sat
+
+
+@njit
+def _error_norm(x, rbuf):
+    e0, e1, e2 = rbuf[0] - x[0], rbuf[1] - x[1], rbuf[2] - x[2]
+    return math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+
+
+@njit
+def _all_finite(x):
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return False
+    return True
+
+
+@njit
+def _log(j, x, rbuf, U, T, Tsat, diag, Xl, Rl, Ul, Tl, Tsl, Dl):
+    for i in range(12):
+        Xl[j, i] = x[i]
+    for i in range(3):
+        Rl[j, i] = rbuf[i]
+    for i in range(4):
+        Ul[j, i] = U[i]
+        Tl[j, i] = T[i]
+        Tsl[j, i] = Tsat[i]
+    for i in range(D_SIZE):
+        Dl[j, i] = diag[i]
+
+
+@njit
+def paper_chunk(k0, k1, n_steps, h, law_id, G, P, ref, dist_scale, injection, sat_mode,
+                x, mem, mstate, log_every, err, satf, Xl, Rl, Ul, Tl, Tsl, Dl):
+    """Major steps k0 ≤ k < k1 of the ode3 closed loop (spec §2); x, mem, mstate are updated in place.
+
+    mstate = [t_mem, has_mem]. At k = n_steps only the outputs are computed and logged.
+    """
+    n = x.shape[0]
+    k1v = x.copy()
+    k2v = x.copy()
+    k3v = x.copy()
+    xs = x.copy()
+    rbuf = np.empty(9)
+    U = np.empty(4)
+    T = np.empty(4)
+    Tsat = np.empty(4)
+    dnew = np.zeros(MEM_SIZE)
+    diag = np.empty(D_SIZE)
+    scratch = np.zeros(MEM_SIZE)
+    for k in range(k0, k1):
+        t = k * h
+        # outputs at the major step t_k (its derivative blocks difference against t_{k-1})
+        sat = closed_loop_derivative(t, x, law_id, G, P, ref, dist_scale, injection, sat_mode,
+                                     mem, mstate[0], mstate[1] > 0.5, k1v, rbuf, U, T, Tsat, dnew, diag)
+        err[k] = _error_norm(x, rbuf)
+        satf[k] = sat
+        if k % log_every == 0:
+            _log(k // log_every, x, rbuf, U, T, Tsat, diag, Xl, Rl, Ul, Tl, Tsl, Dl)
+        if k == n_steps:
+            break
+        # block update: the Derivative blocks store their inputs of the major step
+        for i in range(MEM_SIZE):
+            mem[i] = dnew[i]
+        mstate[0] = t
+        mstate[1] = 1.0
+        # minor stages (the law is re-evaluated; its derivatives difference against t_k)
+        for i in range(n):
+            xs[i] = x[i] + ODE3_C2 * h * k1v[i]
+        closed_loop_derivative(t + ODE3_C2 * h, xs, law_id, G, P, ref, dist_scale, injection, sat_mode,
+                               mem, t, True, k2v, rbuf, U, T, Tsat, scratch, diag)
+        for i in range(n):
+            xs[i] = x[i] + ODE3_C3 * h * k2v[i]
+        closed_loop_derivative(t + ODE3_C3 * h, xs, law_id, G, P, ref, dist_scale, injection, sat_mode,
+                               mem, t, True, k3v, rbuf, U, T, Tsat, scratch, diag)
+        for i in range(n):
+            x[i] += h * (ODE3_B1 * k1v[i] + ODE3_B2 * k2v[i] + ODE3_B3 * k3v[i])
+        if not _all_finite(x):
+            return k + 1
+    return -1
+
+
+@njit
+def sampled_chunk(k0, k1, n_samples, Ts, n_sub, law_id, G, P, ref, dist_scale, injection, sat_mode,
+                  x, mem, mstate, log_every, err, satf, Xl, Rl, Ul, Tl, Tsl, Dl):
+    """Samples k0 ≤ k < k1 of the sampled-data loop: law at t = k·Ts, ZOH, RK4 plant substeps."""
+    n = x.shape[0]
+    k1v = x.copy()
+    k2v = x.copy()
+    k3v = x.copy()
+    k4v = x.copy()
+    xs = x.copy()
+    rbuf = np.empty(9)
+    U = np.empty(4)
+    T = np.empty(4)
+    Tsat = np.empty(4)
+    dnew = np.zeros(MEM_SIZE)
+    diag = np.empty(D_SIZE)
+    hs = Ts / n_sub
+    for k in range(k0, k1):
+        t = k * Ts
+        infinity_reference(t, ref[0], ref[1], ref[2], ref[3], rbuf)
+        evaluate_law(law_id, t, x, rbuf, G, P, mem, mstate[0], mstate[1] > 0.5, U, dnew, diag)
+        for i in range(MEM_SIZE):
+            mem[i] = dnew[i]
+        mstate[0] = t
+        mstate[1] = 1.0
+        motors_from_wrench(U[0], U[1], U[2], U[3], P, T)
+        satf[k] = saturate(T, P, sat_mode, Tsat)
+        err[k] = _error_norm(x, rbuf)
+        if k % log_every == 0:
+            _log(k // log_every, x, rbuf, U, T, Tsat, diag, Xl, Rl, Ul, Tl, Tsl, Dl)
+        if k == n_samples:
+            break
+        f, tr, tp, ty = wrench_from_motors(Tsat, P)
+        for j in range(n_sub):
+            rk4_plant_step(t + j * hs, x, hs, f, tr, tp, ty, P, dist_scale, injection, k1v, k2v, k3v, k4v, xs)
+        if not _all_finite(x):
+            return k + 1
+    return -1

@@ -1,0 +1,14 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>hippo_sim</name>
+  <version>0.1.0</version>
+  <description>HippoCampus AUV simulation core (6-DOF model, actuators, disturbance, integrators); the simulator node follows.</description>
+  <maintainer email="hippo@example.org">hippo developers</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

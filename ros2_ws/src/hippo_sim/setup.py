@@ -1,0 +1,22 @@
+from setuptools import find_packages, setup
+
+package_name = "hippo_sim"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    package_data={package_name: ["data/*.yaml"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", ["hippo_sim/data/hippocampus.yaml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="hippo developers",
+    maintainer_email="hippo@example.org",
+    description="HippoCampus AUV simulation core and simulator node",
+    license="Apache-2.0",
+    entry_points={"console_scripts": []},
+)

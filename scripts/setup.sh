@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# One-command set-up of the hippo workspace.
+#
+#   scripts/setup.sh [--force]
+#
+# 1. installs the apt prerequisites that are missing (cmake, g++, make, Python headers/venv),
+# 2. creates the project venv (.venv, or $HIPPO_VENV) from the pinned lock requirements/pypi.lock
+#    (ROS 2 Jazzy wheels from PyPI + numpy, scipy, numba, matplotlib, mcap, pytest, hypothesis);
+#    where a ROS 2 Jazzy install is already sourced (Ubuntu 24.04, apt) the venv sees the system
+#    packages instead and only the non-ROS tools are installed into it (requirements/system-ros.txt),
+# 3. colcon-builds ros2_ws.
+# Idempotent: each step is skipped when the stamp of its inputs is unchanged, so a second run with
+# nothing changed takes a few seconds. --force redoes every step.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+VENV="${HIPPO_VENV:-$ROOT/.venv}"
+FORCE=0
+for a in "$@"; do
+  case "$a" in
+    --force) FORCE=1 ;;
+    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "setup.sh: unknown option '$a' (see --help)" >&2; exit 2 ;;
+  esac
+done
+say() { printf '[setup] %s\n' "$*" >&2; }
+sha() { sha256sum | cut -c1-16; }
+# pip on these machines warns about each absent local index location: keep real messages only
+quiet_pip() { "$VENV/bin/python" -m pip "$@" 2>&1 | { grep -v "^WARNING: Location 'file:" || true; }; return "${PIPESTATUS[0]}"; }
+
+# ---- which ROS world -------------------------------------------------------------------------
+if [ -n "${ROS_DISTRO:-}" ] && [ "${ROS_DISTRO}" = jazzy ] && [ -d "/opt/ros/jazzy" ] \
+   && [[ ":${AMENT_PREFIX_PATH:-}:" == *":/opt/ros/jazzy:"* ]]; then
+  WORLD=system
+else
+  WORLD=pypi
+fi
+PY="${HIPPO_PYTHON:-python3}"
+[ "$WORLD" = system ] && PY=/usr/bin/python3
+say "ROS world: $WORLD (python: $("$PY" -c 'import sys; print(sys.executable, sys.version.split()[0])'))"
+
+# ---- 1. apt prerequisites ----------------------------------------------------------------------
+missing=()
+for t in cmake g++ make; do command -v "$t" >/dev/null 2>&1 || missing+=("$t"); done
+if ! "$PY" -c 'import sysconfig, os, sys; sys.exit(0 if os.path.exists(os.path.join(sysconfig.get_paths()["include"], "Python.h")) else 1)'; then
+  missing+=(python3-dev)
+fi
+if ! "$PY" -c 'import venv, ensurepip' >/dev/null 2>&1; then missing+=(python3-venv); fi
+if [ ${#missing[@]} -gt 0 ]; then
+  say "installing apt packages: ${missing[*]}"
+  SUDO=""
+  if [ "$(id -u)" != 0 ]; then
+    command -v sudo >/dev/null 2>&1 && SUDO=sudo || { echo "setup.sh: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
+  fi
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+
+# ---- 2. venv from the lock ---------------------------------------------------------------------
+if [ "$WORLD" = pypi ]; then REQ="$ROOT/requirements/pypi.lock"; else REQ="$ROOT/requirements/system-ros.txt"; fi
+want="$( (cat "$REQ"; echo "$WORLD"; "$PY" -c 'import sys; print(sys.version)') | sha)"
+have="$(cat "$VENV/.hippo-stamp" 2>/dev/null || true)"
+if [ "$FORCE" = 1 ] || [ "$want" != "$have" ]; then
+  if [ ! -x "$VENV/bin/python" ]; then
+    say "creating venv $VENV"
+    if [ "$WORLD" = system ]; then "$PY" -m venv --system-site-packages "$VENV"; else "$PY" -m venv "$VENV"; fi
+  fi
+  say "installing $(grep -cvE '^\s*(#|$)' "$REQ") pinned packages from ${REQ#$ROOT/} (first time: about a minute)"
+  quiet_pip install -q --disable-pip-version-check --upgrade "pip>=23" >/dev/null
+  if [ "$WORLD" = pypi ]; then
+    quiet_pip install -q --disable-pip-version-check --no-deps -r "$REQ"
+  else
+    # keep the system's numpy (apt: 1.26); the tools must resolve against it
+    "$VENV/bin/python" -c 'import numpy; print("numpy==" + numpy.__version__)' > "$VENV/numpy-constraint.txt"
+    quiet_pip install -q --disable-pip-version-check -c "$VENV/numpy-constraint.txt" -r "$REQ"
+  fi
+  echo "$want" > "$VENV/.hippo-stamp"
+else
+  say "venv up to date ($VENV)"
+fi
+
+# ---- 3. colcon build ---------------------------------------------------------------------------
+WS="$ROOT/ros2_ws"
+src_sha="$( (cd "$WS" && find src -type f ! -path '*/__pycache__/*' ! -name '*.nbi' ! -name '*.nbc' -print0 | sort -z | xargs -0 sha256sum; cat "$VENV/.hippo-stamp") | sha)"
+if [ "$FORCE" = 1 ] || [ "$src_sha" != "$(cat "$WS/install/.hippo-stamp" 2>/dev/null || true)" ]; then
+  say "colcon build (ros2_ws)"
+  (
+    set +u
+    if [ "$WORLD" = system ]; then source /opt/ros/jazzy/setup.bash; fi
+    source "$VENV/bin/activate"
+    if [ "$WORLD" = pypi ]; then
+      export AMENT_PREFIX_PATH="$VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+      export CMAKE_PREFIX_PATH="$VENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
+    fi
+    cd "$WS"
+    python -m colcon build --symlink-install --event-handlers console_cohesion- summary- \
+      --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \
+      > "$WS/build.log" 2>&1 || { tail -n 60 "$WS/build.log" >&2; echo "setup.sh: colcon build failed (full log: $WS/build.log)" >&2; exit 1; }
+  )
+  echo "$src_sha" > "$WS/install/.hippo-stamp"
+else
+  say "workspace up to date"
+fi
+say "done. Environment: source scripts/env.sh"
