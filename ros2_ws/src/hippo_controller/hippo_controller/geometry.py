@@ -23,8 +23,11 @@ def direction(a1, a2, a3):
 
 @njit
 def matlab_mod(a, m):
-    """MATLAB mod(a, m) = a − floor(a/m)·m (sign of m)."""
-    return a - math.floor(a / m) * m
+    """MATLAB mod(a, m) = a − floor(a/m)·m, in [0, m) for m > 0 (also when a/m underflows to −0)."""
+    r = a - math.floor(a / m) * m
+    if r < 0.0:
+        r += m
+    return r
 
 
 @njit

@@ -239,17 +239,21 @@ def warm_up() -> None:
                          rate_hz=100.0 if mode == "sampled" else 100.0), chunks=1)
 
 
-def _run_summary(args):
-    scenario, keep = args
-    res = run(scenario)
+def _run_one(args):
+    scenario, keep, vehicle, gains = args
+    res = run(scenario, vehicle=vehicle, gains=gains)
     return res if keep else res.summary()
 
 
 def run_many(scenarios: Iterable[Scenario], keep_results: bool = False, workers: Optional[int] = None,
-             progress: Optional[Callable[[int, int, object], None]] = None) -> list:
+             progress: Optional[Callable[[int, int, object], None]] = None,
+             vehicle: VehicleParams | None = None, gains: Optional[dict] = None) -> list:
     """Run independent scenarios on every core (fork workers after compiling once in the parent).
 
-    Returns summaries (dicts), or full :class:`RunResult` objects with ``keep_results``, in order.
+    ``gains`` maps law names to gain tables (missing laws use the defaults). Returns summaries
+    (dicts), or full :class:`RunResult` objects with ``keep_results``, in the order given. Each
+    scenario is an independent job, so another executor (a cluster, a thread pool over the
+    nogil kernels) can replace the process pool without touching the science.
     """
     scenarios = list(scenarios)
     for s in scenarios:
@@ -259,7 +263,7 @@ def run_many(scenarios: Iterable[Scenario], keep_results: bool = False, workers:
     out = [None] * len(scenarios)
     if workers <= 1 or len(scenarios) == 1:
         for i, s in enumerate(scenarios):
-            out[i] = _run_summary((s, keep_results))
+            out[i] = _run_one((s, keep_results, vehicle, (gains or {}).get(s.law)))
             if progress:
                 progress(i + 1, len(scenarios), out[i])
         return out
@@ -267,7 +271,8 @@ def run_many(scenarios: Iterable[Scenario], keep_results: bool = False, workers:
 
     ctx = mp.get_context("fork")
     with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futs = {pool.submit(_run_summary, (s, keep_results)): i for i, s in enumerate(scenarios)}
+        futs = {pool.submit(_run_one, (s, keep_results, vehicle, (gains or {}).get(s.law))): i
+                for i, s in enumerate(scenarios)}
         from concurrent.futures import as_completed
 
         done = 0

@@ -1,0 +1,230 @@
+"""Command line of the headless runner (scripts/headless.sh)."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+from hippo_controller.laws import LAW_IDS, LAW_LABELS
+
+from .headless import MODES, Scenario, ScenarioError, paper_comparison, run, run_many, warm_up
+from .metrics import METRIC_KEYS
+
+EPILOG = """\
+examples:
+  scripts/headless.sh --law concave_passive --disturbance on            # one paper-mode run, 100 s
+  scripts/headless.sh --law passive --mode sampled --rate 200 --json    # a ROS-like sampled loop
+  scripts/headless.sh --compare --figures --out runs/paper              # the paper's Figs. 4-7
+  scripts/headless.sh --compare --mode sampled --rate 100 --json        # one JSON line per run
+
+modes:
+  paper    the authors' continuous-time loop: ode3 (Bogacki-Shampine) at h = 1e-4 s, the law in
+           every solver stage, Simulink Derivative-block semantics, x(0) = 0 (model-spec §2)
+  sampled  the law at --rate Hz with zero-order hold, plant integrated with RK4 substeps of at most
+           1 ms, derivatives as backward differences over the sample period
+
+metrics (m): rms over the run; mean/max over t >= 20 s; mean over the last 20 s; saturation_fraction
+is the share of samples at which at least one motor command exceeds its limit before clipping.
+"""
+
+
+def positive_float(name):
+    def conv(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got '{text}'") from None
+        if not (math.isfinite(v) and v > 0):
+            raise argparse.ArgumentTypeError(f"{name} must be positive, got {text}")
+        return v
+    return conv
+
+
+def finite_float(name):
+    def conv(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name} must be a number, got '{text}'") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{name} must be finite, got {text}")
+        return v
+    return conv
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="headless.sh",
+        description="Headless (ROS-free) closed-loop simulation of the HippoCampus AUV with the "
+                    "control laws of Fan & Werner: one run, or the paper's comparison (--compare).",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--law", choices=list(LAW_IDS), default="passive", help="control law (default: passive)")
+    p.add_argument("--disturbance", choices=["on", "off"], default="off", help="the paper's disturbance (default: off)")
+    p.add_argument("--mode", choices=list(MODES), default="paper", help="simulation mode (default: paper)")
+    p.add_argument("--rate", type=positive_float("--rate"), default=100.0, metavar="HZ",
+                   help="control rate of the sampled mode in Hz (default: 100)")
+    p.add_argument("--duration", type=positive_float("--duration"), default=100.0, metavar="S",
+                   help="simulated time in s (default: 100)")
+    p.add_argument("--ax", type=finite_float("--ax"), default=4.0, metavar="M", help="reference amplitude in x, m (default: 4)")
+    p.add_argument("--ay", type=finite_float("--ay"), default=8.0, metavar="M", help="reference amplitude in y, m (default: 8)")
+    p.add_argument("--z-rate", type=finite_float("--z-rate"), default=0.1, metavar="M_S", help="reference descent rate, m/s (default: 0.1)")
+    p.add_argument("--period", type=positive_float("--period"), default=60.0, metavar="S", help="figure-eight period, s (default: 60)")
+    p.add_argument("--step", type=positive_float("--step"), default=1e-4, metavar="S", help="paper mode: ode3 step h, s (default: 1e-4)")
+    p.add_argument("--substep", type=positive_float("--substep"), default=1e-3, metavar="S",
+                   help="sampled mode: largest RK4 plant substep, s (default: 1e-3)")
+    p.add_argument("--injection", choices=["acceleration", "force"], default="acceleration",
+                   help="disturbance as an acceleration on v (the authors' model) or as a generalised force (default: acceleration)")
+    p.add_argument("--saturation", choices=["clip", "scale"], default="clip",
+                   help="per-motor clipping (paper) or direction-preserving scaling (default: clip)")
+    p.add_argument("--vehicle", metavar="FILE", help="vehicle parameter YAML (default: the paper's HippoCampus)")
+    p.add_argument("--gains", metavar="FILE", help="gain YAML (default: the authors' gains)")
+    p.add_argument("--compare", action="store_true",
+                   help="run the paper's comparison: PD, Passive, C-Passive, each without and with disturbance")
+    p.add_argument("--out", metavar="DIR", help="write the time series (and summary.json) into DIR")
+    p.add_argument("--format", choices=["npz", "csv"], default="npz", help="time-series format for --out (default: npz)")
+    p.add_argument("--log-rate", type=positive_float("--log-rate"), metavar="HZ",
+                   help="rate of the written time series (default: 1 kHz in paper mode, every sample in sampled mode)")
+    p.add_argument("--figures", action="store_true", help="write the paper's Figs. 4-7 as PNG (into --out, default runs/headless)")
+    p.add_argument("--json", action="store_true", help="machine-readable output: JSON object(s) on stdout, the table on stderr")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    return p
+
+
+def _fmt(v, width=9):
+    if v is None:
+        return "-".rjust(width)
+    return f"{v:{width}.4f}"
+
+
+def table(summaries) -> str:
+    head = f"{'law':<11} {'dist':<4} {'mode':<7} {'rate_hz':>8} " + " ".join(f"{k:>14}" for k in METRIC_KEYS)
+    lines = [head, "-" * len(head)]
+    for s in summaries:
+        lines.append(f"{LAW_LABELS.get(s['law'], s['law']):<11} {s['disturbance']:<4} {s['mode']:<7} {s['rate_hz']:>8g} "
+                     + " ".join(_fmt(s[k], 14) for k in METRIC_KEYS)
+                     + ("" if s.get("diverged_at_s") is None else f"  DIVERGED at t = {s['diverged_at_s']:.3f} s"))
+    return "\n".join(lines)
+
+
+def write_series(res, out_dir: str, fmt: str) -> str:
+    import numpy as np
+
+    os.makedirs(out_dir, exist_ok=True)
+    series = res.series()
+    base = os.path.join(out_dir, res.scenario.label())
+    if fmt == "npz":
+        path = base + ".npz"
+        np.savez_compressed(path, t_full=res.t, error_full=res.error, saturated_full=res.saturated, **series)
+    else:
+        path = base + ".csv"
+        names = list(series)
+        data = np.column_stack([series[n] for n in names])
+        np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
+    return path
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    err = sys.stderr
+
+    def note(msg):
+        if not args.quiet:
+            print(f"[headless] {msg}", file=err, flush=True)
+
+    try:
+        vehicle = None
+        if args.vehicle:
+            from hippo_sim.params import load_vehicle
+
+            vehicle = load_vehicle(args.vehicle)
+        gains = None
+        if args.gains:
+            from hippo_controller.gains import load_gains
+
+            gains = load_gains(args.gains)
+        common = dict(duration=args.duration, rate_hz=args.rate, step=args.step, max_substep=args.substep,
+                      ax=args.ax, ay=args.ay, z_rate=args.z_rate, period=args.period, injection=args.injection,
+                      saturation=args.saturation, log_rate_hz=args.log_rate)
+        if args.compare:
+            scenarios = paper_comparison(mode=args.mode, **common)
+        else:
+            scenarios = [Scenario(law=args.law, disturbance=args.disturbance == "on", mode=args.mode, **common)]
+        keep = bool(args.out or args.figures)
+        if not keep and args.log_rate is None:
+            # metrics only: keep the full logs small
+            scenarios = [s.__class__(**{**s.__dict__, "log_rate_hz": 1.0}) for s in scenarios]
+        for s in scenarios:
+            s.validate()
+            _ = s.n_steps
+        if gains is not None:
+            missing = [s.law for s in scenarios if s.law not in gains]
+            if missing:
+                raise ScenarioError(f"gain file '{args.gains}' has no gains for {', '.join(sorted(set(missing)))}")
+    except (ValueError, OSError) as exc:
+        print(f"headless.sh: error: {exc}", file=err)
+        return 2
+
+    t0 = time.perf_counter()
+    note("compiling / loading the kernels ...")
+    warm_up()
+    if len(scenarios) == 1:
+        s = scenarios[0]
+        last = [-1]
+
+        def progress(frac):
+            pct = int(frac * 100)
+            if pct // 10 != last[0] // 10 or pct == 100:
+                last[0] = pct
+                note(f"{s.label()}: {pct:3d}% (t = {frac * s.duration:6.1f} s of {s.duration:g} s, "
+                     f"{time.perf_counter() - t0:5.1f} s wall)")
+
+        results = [run(s, vehicle=vehicle, gains=(gains or {}).get(s.law), progress=progress)]
+    else:
+        def progress(done, total, res):
+            note(f"[{done}/{total}] {res.scenario.label()} done in {res.wall_time:.1f} s")
+
+        results = run_many(scenarios, keep_results=True, progress=progress, vehicle=vehicle, gains=gains)
+    summaries = [r.summary() for r in results]
+    note(f"finished {len(results)} run(s) in {time.perf_counter() - t0:.1f} s wall")
+    for r in results:
+        if r.diverged_at is not None:
+            note(f"WARNING: {r.scenario.label()}: the state became non-finite at t = {r.diverged_at:.4f} s; "
+                 "metrics cover the run up to that time")
+
+    if args.out or args.figures:
+        out_dir = args.out or os.path.join("runs", "headless")
+        os.makedirs(out_dir, exist_ok=True)
+        if args.out:
+            for r in results:
+                note(f"wrote {write_series(r, out_dir, args.format)}")
+            with open(os.path.join(out_dir, "summary.json"), "w") as fh:
+                json.dump(summaries, fh, indent=1)
+        if args.figures:
+            from .figures import error_figure, paper_figures, trajectory_figure
+
+            if args.compare:
+                paths = paper_figures(results, out_dir)
+            else:
+                r = results[0]
+                paths = [trajectory_figure(results, os.path.join(out_dir, f"trajectory_{r.scenario.label()}.png"),
+                                           f"{LAW_LABELS[r.scenario.law]}, disturbance {'on' if r.scenario.disturbance else 'off'}"),
+                         error_figure(results, os.path.join(out_dir, f"error_{r.scenario.label()}.png"),
+                                      f"Tracking error, {LAW_LABELS[r.scenario.law]}")]
+            for pth in paths:
+                note(f"wrote {pth}")
+
+    tab = table(summaries)
+    if args.json:
+        print(tab, file=err)
+        for s in summaries:
+            print(json.dumps(s), flush=True)
+    else:
+        print(tab)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,37 @@
+"""Shared fixtures. The suite needs the hippo environment: run it through scripts/test.sh."""
+import os
+import sys
+
+import pytest
+from hypothesis import settings
+
+try:
+    import hippo_sim  # noqa: F401
+    import hippo_controller  # noqa: F401
+    import hippo_experiments  # noqa: F401
+except ImportError as exc:  # pragma: no cover
+    raise pytest.UsageError(f"the hippo workspace is not importable ({exc}); run scripts/test.sh, "
+                            "or source scripts/env.sh after scripts/setup.sh") from None
+
+# numba compiles (or loads from its cache) a kernel at its first call: no per-example deadline
+settings.register_profile("hippo", deadline=None)
+settings.load_profile("hippo")
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.fixture(scope="session")
+def root():
+    return ROOT
+
+
+@pytest.fixture(scope="session")
+def vehicle():
+    from hippo_sim.params import load_vehicle
+
+    return load_vehicle()
+
+
+@pytest.fixture(scope="session")
+def P(vehicle):
+    return vehicle.packed()

@@ -1,0 +1,112 @@
+"""Control laws: the passivity equations they solve, the Controller interface, compiled = interpreted."""
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from hippo_controller.controller import Controller
+from hippo_controller.gains import GainError, default_gain_table
+from hippo_controller.laws import D_K, D_SIZE, D_Y, LAW_IDS, MEM_SIZE, evaluate_law
+from hippo_experiments.headless import Scenario, run
+from hippo_sim.model import euler_rate_matrix, vehicle_derivative
+
+state = st.tuples(*([st.floats(-2, 2)] * 3 + [st.floats(-0.5, 0.5)] * 2 + [st.floats(-4, 4)]
+                    + [st.floats(0.1, 1.2)] + [st.floats(-0.3, 0.3)] * 2 + [st.floats(-0.5, 0.5)] * 3))
+refpos = st.tuples(st.floats(-3, 3), st.floats(-3, 3), st.floats(-1, 1))
+
+
+def _eval(law, x, xref, P):
+    U, dnew, diag = np.empty(4), np.zeros(MEM_SIZE), np.empty(D_SIZE)
+    evaluate_law(LAW_IDS[law], 1.0, np.array(x), np.array(xref), default_gain_table(law), P,
+                 np.zeros(MEM_SIZE), 0.0, False, U, dnew, diag)
+    return U, diag
+
+
+@settings(max_examples=150)
+@given(state, refpos, st.sampled_from(["passive", "concave_passive"]))
+def test_passive_laws_solve_eqs_7_and_9(P, x, xref, law):
+    """With the derivative feed-forward at 0 (first sample) and the input applied unsaturated:
+    eq. (7)  (M1 ν̇)ᵀ M1 Γ = −Q2 ŷ2    and    eq. (9)  M2 ω̇ = −M2⁻¹ Q4 ŷ4,
+    so V̇2|Γ frozen = −Q2 ŷ2² and V̇4|ω_f frozen = −ŷ4ᵀ Q4 ŷ4 (the dissipation equalities of §IV-B)."""
+    from hippo_controller.geometry import direction
+
+    x = np.array(x)
+    U, diag = _eval(law, x, xref, P)
+    xdot = np.empty(12)
+    vehicle_derivative(x, U[0], U[1], U[2], U[3], P, xdot)
+    M1, M2 = P[0:3], P[3:6]
+    G = np.array(direction(x[6], x[7], x[8]))
+    Q2, Q4, y2, y4 = diag[D_K + 1], diag[D_K + 5:D_K + 8], diag[D_Y + 1], diag[D_Y + 5:D_Y + 8]
+    lhs7 = (M1 * xdot[6:9]) @ (M1 * G)
+    assert math.isclose(lhs7, -Q2 * y2, rel_tol=1e-9, abs_tol=1e-9 * (1 + abs(Q2 * y2)))
+    assert np.allclose(M2 * xdot[9:12], -Q4 * y4 / M2, rtol=1e-8, atol=1e-9 * (1 + np.max(np.abs(Q4 * y4 / M2))))
+
+
+@pytest.mark.parametrize("law", ["passive", "concave_passive"])
+@pytest.mark.parametrize("disturbance", [False, True])
+def test_sigma3_dissipation_along_trajectory(law, disturbance, P):
+    """Σ3 (paper §IV-B.3): V̇3 = ŷ3ᵀ T(Θ) û3 − ŷ3ᵀ Q3 ŷ3 with û3 = ω − ω_f = ŷ4, checked step by step
+    on the ode3 trajectory wherever no motor saturates (Θ̇_d is the numerical derivative, so the
+    equality holds to the derivative's O(h) error)."""
+    r = run(Scenario(law=law, disturbance=disturbance, duration=6.0, log_rate_hz=1e4))
+    D, h = r.diag, 1e-4
+    V3, Q3, y3, y4 = D[:, 2], D[:, D_K + 2:D_K + 5], D[:, D_Y + 2:D_Y + 5], D[:, D_Y + 5:D_Y + 8]
+    s3 = np.einsum("ki,kij,kj->k", y3, np.array([euler_rate_matrix(s[3], np.clip(s[4], -1, 1)) for s in r.state]), y4)
+    s3 -= np.sum(Q3 * y3 * y3, axis=1)
+    ok = ~r.saturated
+    use = ok[:-1] & ok[1:] & (r.t_log[:-1] >= 1.0)
+    assert use.sum() > 10000
+    dV = np.diff(V3)[use]
+    supply = (0.5 * h * (s3[:-1] + s3[1:]))[use]
+    assert np.max(dV - supply) < 1e-10                  # never more storage than supplied (step-wise)
+    assert abs(dV.sum() - supply.sum()) <= 0.02 * np.abs(supply).sum()
+
+
+def test_controller_interface_and_first_instant(vehicle):
+    """At t = 0 from rest the passive law demands a huge yaw rate: every motor saturates (spec §4, §13)."""
+    c = Controller("passive", vehicle=vehicle)
+    out = c.compute(0.0, np.zeros(12), np.zeros(3))
+    assert out.torque.shape == (4,) and out.wrench.shape == (4,)
+    assert out.storage.shape == (4,) and out.gains.shape == (8,) and out.outputs.shape == (8,)
+    assert np.allclose(out.gains, [8, 10, 0.01, 5, 8, 0.001, 0.1, 0.1])
+    out2 = c.compute(1e-2, np.zeros(12), np.array([0.008, 0.008, 0.001]))
+    assert out2.saturated and np.max(np.abs(out2.torque)) > 1e3
+
+
+def test_controller_matches_sampled_loop(vehicle):
+    """Controller.compute called once per period reproduces the sampled loop's commands exactly."""
+    r = run(Scenario(law="concave_passive", mode="sampled", rate_hz=200.0, duration=0.5))
+    c = Controller("concave_passive", vehicle=vehicle)
+    for k in range(r.t_log.size):
+        out = c.compute(r.t_log[k], r.state[k], r.ref[k])
+        assert np.array_equal(out.wrench, r.wrench[k]), k
+        assert np.array_equal(out.torque, r.torque[k]), k
+
+
+def test_set_law_rejects_unknown_and_keeps_old(vehicle):
+    c = Controller("pd", vehicle=vehicle)
+    with pytest.raises(GainError, match="valid laws: pd, passive, concave_passive, concave_pd"):
+        c.set_law("sliding_mode")
+    assert c.law == "pd"
+    with pytest.raises(ValueError, match="12 entries"):
+        c.compute(0.0, np.zeros(11), np.zeros(3))
+
+
+def test_compiled_kernels_agree_with_interpreted_python(root):
+    """The numba-compiled loop and the same code run as plain Python give the same trajectory."""
+    code = ("import json,numpy as np;from hippo_experiments.headless import run,Scenario;"
+            "print(json.dumps({l:run(Scenario(law=l,duration=0.01,log_rate_hz=1e4)).state[-1].tolist() "
+            "for l in ['pd','passive','concave_passive','concave_pd']}))")
+    env = dict(os.environ, HIPPO_JIT="0")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    interpreted = json.loads(out.stdout.strip().splitlines()[-1])
+    for law, xs in interpreted.items():
+        compiled = run(Scenario(law=law, duration=0.01, log_rate_hz=1e4)).state[-1]
+        assert np.allclose(compiled, xs, rtol=1e-12, atol=1e-14), law

@@ -1,0 +1,88 @@
+"""Parameter files: the defaults load, bad files fail with a reason that names the entry."""
+import copy
+
+import numpy as np
+import pytest
+import yaml
+
+from hippo_controller.gains import GainError, gain_table, load_gains
+from hippo_sim.params import DEFAULT_VEHICLE_FILE, ParameterError, load_vehicle, vehicle_from_dict
+
+
+@pytest.fixture
+def doc():
+    with open(DEFAULT_VEHICLE_FILE) as fh:
+        return yaml.safe_load(fh)
+
+
+def test_default_vehicle_is_the_papers(vehicle):
+    assert vehicle.mass == 1.43 and vehicle.inertia == (0.00241, 0.01072, 0.01072)
+    assert vehicle.motor_limit == 3.0
+
+
+def test_every_vehicle_entry_has_unit_and_source(doc):
+    for section in ("vehicle", "actuators"):
+        for key, entry in doc[section].items():
+            if key == "name":
+                continue
+            assert {"value", "unit", "source"} <= set(entry), f"{section}.{key} lacks unit or source"
+
+
+def test_missing_mass_is_named(doc):
+    del doc["vehicle"]["mass"]
+    with pytest.raises(ParameterError, match="missing entry 'mass'"):
+        vehicle_from_dict(doc)
+
+
+@pytest.mark.parametrize("key,value,match", [
+    ("mass", -1.0, "'mass' must be a positive"),
+    ("mass", 0.0, "'mass' must be a positive"),
+    ("inertia", [0.00241, -0.01, 0.01072], r"inertia\[y\]"),
+    ("inertia", [0.00241, 0.01072], "list of 3 numbers"),
+    ("mass", "heavy", "must be a number"),
+])
+def test_bad_mass_or_inertia_rejected(doc, key, value, match):
+    doc["vehicle"][key]["value"] = value
+    with pytest.raises(ParameterError, match=match):
+        vehicle_from_dict(doc)
+
+
+def test_bad_file_reports_path(tmp_path):
+    p = tmp_path / "v.yaml"
+    p.write_text("vehicle: [unclosed\n")
+    with pytest.raises(ParameterError, match="not valid YAML"):
+        load_vehicle(str(p))
+    with pytest.raises(ParameterError, match="cannot read"):
+        load_vehicle(str(tmp_path / "absent.yaml"))
+
+
+def test_default_gains_load_as_tables():
+    g = load_gains()
+    assert set(g) == {"pd", "passive", "concave_passive", "concave_pd"}
+    assert g["passive"].shape == (8, 4) and g["pd"].shape == (11, 4)
+    assert np.allclose(g["passive"][:, 1], [8, 10, 0.01, 5, 8, 0.001, 0.1, 0.1])
+    # the C-Passive Q4 pitch row (0.001V4 + 0.2)/(0.01V4 + 0.02) of spec §9
+    assert np.allclose(g["concave_passive"][6], [0.1, 10, 0.01, 0.02])
+
+
+@pytest.mark.parametrize("spec,match", [
+    ({"Q1": -8, "Q2": 10, "Q3": [0.01, 5, 8], "Q4": [0.001, 0.1, 0.1]}, r"'Q1' = -8.0 is out of range \(valid: k > 0\)"),
+    ({"Q2": 10, "Q3": [0.01, 5, 8], "Q4": [0.001, 0.1, 0.1]}, "missing gain 'Q1'"),
+    ({"Q1": 8, "Q2": 10, "Q3": [0.01, 5], "Q4": [0.001, 0.1, 0.1]}, "'Q3' needs 3 value"),
+    ({"Q1": 8, "Q2": float("nan"), "Q3": [0.01, 5, 8], "Q4": [0.001, 0.1, 0.1]}, "finite"),
+])
+def test_bad_passive_gains_rejected(spec, match):
+    with pytest.raises(GainError, match=match):
+        gain_table("passive", spec)
+
+
+def test_concave_gain_with_kmax_below_kmin_rejected():
+    spec = {"Q1": {"k_min": 50, "k_max": 8, "beta": 1, "eta": 0.01}, "Q2": 10, "Q3": [0.01, 5, 8],
+            "Q4": [0.001, 0.1, 0.1]}
+    with pytest.raises(GainError, match="k_max = 8.0 < k_min = 50.0"):
+        gain_table("concave_passive", spec)
+
+
+def test_unknown_law_names_valid_ones():
+    with pytest.raises(GainError, match="unknown control law 'lqr'; valid laws: pd, passive, concave_passive, concave_pd"):
+        gain_table("lqr", {})
