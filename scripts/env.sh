@@ -17,8 +17,9 @@ source "$_hippo_venv/bin/activate"
 source "$_hippo_root/ros2_ws/install/setup.bash"
 eval "$_hippo_u"
 export HIPPO_ROOT="$_hippo_root"
-# isolation: a domain id of our own (override by exporting ROS_DOMAIN_ID first), no network traffic
-export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( ($$ % 90) + 10 ))}"
+# isolation: a domain id of this checkout's own (the same in every shell, so scripts/param.sh finds
+# what scripts/launch.sh started; export ROS_DOMAIN_ID first to choose), no network traffic
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $(printf '%s' "$_hippo_root" | cksum | cut -d' ' -f1) % 90 + 10 ))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export ROS_LOG_DIR="${ROS_LOG_DIR:-$_hippo_root/.cache/ros_log}"
 export NUMBA_CACHE_DIR="${NUMBA_CACHE_DIR:-$_hippo_root/.cache/numba}"

@@ -14,8 +14,10 @@ except ImportError as exc:  # pragma: no cover
                             "or source scripts/env.sh after scripts/setup.sh") from None
 
 # numba compiles (or loads from its cache) a kernel at its first call: no per-example deadline
+# CI draws the same examples every run (reproducible); locally hypothesis explores new ones
 settings.register_profile("hippo", deadline=None)
-settings.load_profile("hippo")
+settings.register_profile("ci", deadline=None, derandomize=True)
+settings.load_profile("ci" if os.environ.get("CI") else "hippo")
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

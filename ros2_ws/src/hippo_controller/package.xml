@@ -7,6 +7,11 @@
   <maintainer email="hippo@example.org">hippo developers</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>hippo_sim</exec_depend>
+  <exec_depend>hippo_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <export>

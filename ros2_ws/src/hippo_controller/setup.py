@@ -18,5 +18,9 @@ setup(
     maintainer_email="hippo@example.org",
     description="HippoCampus control laws, reference trajectories; controller and reference nodes",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": [
+        "controller = hippo_controller.controller_node:main",
+        "reference = hippo_controller.reference_node:main",
+        "param = hippo_controller.param_tool:main",
+    ]},
 )

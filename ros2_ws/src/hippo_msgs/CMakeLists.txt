@@ -4,10 +4,13 @@ project(hippo_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
+find_package(geometry_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/MotorCommands.msg"
-  DEPENDENCIES std_msgs
+  "msg/TrajectorySetpoint.msg"
+  "msg/ControllerState.msg"
+  DEPENDENCIES std_msgs geometry_msgs
 )
 
 # Portable fix for the ROS 2 Jazzy PyPI wheels (shared/docs/ros2-jazzy-from-pypi.md): their exported

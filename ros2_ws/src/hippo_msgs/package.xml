@@ -3,12 +3,13 @@
 <package format="3">
   <name>hippo_msgs</name>
   <version>0.1.0</version>
-  <description>Interfaces of the hippo HippoCampus AUV suite (motor commands; more follow with the node suite).</description>
+  <description>Interfaces of the hippo HippoCampus AUV suite (motor commands, trajectory setpoints, controller state).</description>
   <maintainer email="hippo@example.org">hippo developers</maintainer>
   <license>Apache-2.0</license>
   <buildtool_depend>ament_cmake</buildtool_depend>
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
   <depend>std_msgs</depend>
+  <depend>geometry_msgs</depend>
   <exec_depend>rosidl_default_runtime</exec_depend>
   <member_of_group>rosidl_interface_packages</member_of_group>
   <export>

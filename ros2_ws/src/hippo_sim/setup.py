@@ -18,5 +18,5 @@ setup(
     maintainer_email="hippo@example.org",
     description="HippoCampus AUV simulation core and simulator node",
     license="Apache-2.0",
-    entry_points={"console_scripts": []},
+    entry_points={"console_scripts": ["simulator = hippo_sim.simulator_node:main"]},
 )

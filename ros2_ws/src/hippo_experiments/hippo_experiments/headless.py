@@ -26,7 +26,7 @@ from hippo_controller.laws import D_K, D_SIZE, D_V, D_Y, LAW_IDS, LAW_LABELS, ME
 from hippo_controller.reference import InfinityReference
 from hippo_sim.actuators import SATURATION_MODES
 from hippo_sim.disturbance import INJECTIONS
-from hippo_sim.integrators import DEFAULT_MAX_SUBSTEP, substeps_for
+from hippo_sim.integrators import DEFAULT_MAX_SUBSTEP, period_ns_for, substeps_for
 from hippo_sim.params import VehicleParams, load_vehicle
 
 from .loops import paper_chunk, sampled_chunk
@@ -87,8 +87,13 @@ class Scenario:
             raise ScenarioError("'x0' must be 12 finite numbers (x y z φ θ ψ u v w p q r)")
 
     @property
+    def period_ns(self) -> int:
+        """Sampled mode: the control period in integer ns (as ROS stamps carry it)."""
+        return period_ns_for(self.rate_hz)
+
+    @property
     def sample_period(self) -> float:
-        return self.step if self.mode == "paper" else 1.0 / self.rate_hz
+        return self.step if self.mode == "paper" else self.period_ns / 1e9
 
     @property
     def n_steps(self) -> int:
@@ -218,15 +223,18 @@ def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,
             diverged = paper_chunk(k0, k1, n, Ts, law_id, G, P, ref, dist, inj, satm, x, mem, mstate,
                                    every, err, sat, *logs)
         else:
-            diverged = sampled_chunk(k0, k1, n, Ts, n_sub, law_id, G, P, ref, dist, inj, satm, x, mem,
+            diverged = sampled_chunk(k0, k1, n, scenario.period_ns, n_sub, law_id, G, P, ref, dist, inj, satm, x, mem,
                                      mstate, every, err, sat, *logs)
         if progress is not None:
             progress(k1 / (n + 1))
         if diverged >= 0:
             break
     wall = time.perf_counter() - t0
-    t = np.arange(n + 1) * Ts
-    t_log = np.arange(m) * every * Ts
+    if scenario.mode == "sampled":
+        t = np.arange(n + 1, dtype=np.int64) * scenario.period_ns / 1e9
+    else:
+        t = np.arange(n + 1) * Ts
+    t_log = t[::every]
     return RunResult(scenario, t, err, sat, t_log, *logs, wall_time=wall,
                      diverged_at=(float(diverged * Ts) if diverged >= 0 else None))
 

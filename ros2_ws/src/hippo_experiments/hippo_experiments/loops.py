@@ -123,9 +123,15 @@ def paper_chunk(k0, k1, n_steps, h, law_id, G, P, ref, dist_scale, injection, sa
 
 
 @njit
-def sampled_chunk(k0, k1, n_samples, Ts, n_sub, law_id, G, P, ref, dist_scale, injection, sat_mode,
+def sampled_chunk(k0, k1, n_samples, period_ns, n_sub, law_id, G, P, ref, dist_scale, injection, sat_mode,
                   x, mem, mstate, log_every, err, satf, Xl, Rl, Ul, Tl, Tsl, Dl):
-    """Samples k0 ≤ k < k1 of the sampled-data loop: law at t = k·Ts, ZOH, RK4 plant substeps."""
+    """Samples k0 ≤ k < k1 of the sampled-data loop: law at t_k, ZOH, RK4 plant substeps.
+
+    Time is kept as ROS keeps it, in integer nanoseconds: t_k = (k·period_ns)/1e9 and Ts =
+    period_ns/1e9 (``hippo_sim.integrators.sample_time``), so the ROS nodes, whose stamps carry
+    k·period_ns, see bit-identical times.
+    """
+    Ts = period_ns / 1e9
     n = x.shape[0]
     k1v = x.copy()
     k2v = x.copy()
@@ -140,7 +146,7 @@ def sampled_chunk(k0, k1, n_samples, Ts, n_sub, law_id, G, P, ref, dist_scale, i
     diag = np.empty(D_SIZE)
     hs = Ts / n_sub
     for k in range(k0, k1):
-        t = k * Ts
+        t = (k * period_ns) / 1e9
         infinity_reference(t, ref[0], ref[1], ref[2], ref[3], rbuf)
         evaluate_law(law_id, t, x, rbuf, G, P, mem, mstate[0], mstate[1] > 0.5, U, dnew, diag)
         for i in range(MEM_SIZE):

@@ -46,6 +46,17 @@ def rk4_plant_step(t, x, h, f, tr, tp, ty, P, dist_scale, injection, k1, k2, k3,
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
+def period_ns_for(rate_hz: float) -> int:
+    """Control period in integer nanoseconds (as ROS time stores it) for a rate in Hz."""
+    return int(round(1e9 / rate_hz))
+
+
+@njit
+def sample_time(k, period_ns):
+    """t_k = (k·period_ns)/1e9 s: the float seconds of a ROS stamp of k·period_ns nanoseconds."""
+    return (k * period_ns) / 1e9
+
+
 @njit
 def substeps_for(period, max_substep):
     """Number of equal RK4 substeps so that each is at most ``max_substep`` (≥ 1)."""

@@ -1,0 +1,111 @@
+"""Reference node: the infinity trajectory of ``hippo_controller.reference`` on sim time.
+
+On every /clock message it publishes ``setpoint`` (hippo_msgs/TrajectorySetpoint, stamped with that
+clock time: position, analytic velocity and acceleration, world frame NED). With ``lookahead``
+(default) it also publishes the setpoint of the next tick right away (the period is inferred from
+the last two clock messages; each stamp is published once), so in lockstep the controller finds
+it waiting and the tick's critical path is odometry → controller → simulator only. The whole curve is
+published once as ``reference_path`` (nav_msgs/Path, transient local, so RViz and Foxglove get it
+whenever they connect) and again after a parameter change. Parameters: ax, ay, z_rate, period
+(paper: 4 m, 8 m, 0.1 m/s, 60 s), path_duration and path_step for the published curve.
+"""
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from hippo_msgs.msg import TrajectorySetpoint
+from hippo_sim.conventions import WORLD_FRAME
+from hippo_sim.ros_common import (LATCHED, RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp, run_node,
+                                  seconds_from_ns, stamp_from_ns)
+
+from .reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE, InfinityReference, infinity_reference
+
+PARAMS = [
+    ParameterSpec("ax", PAPER_AX, "amplitude of x_ref = ax sin(4 pi t / period)", low=-100.0, high=100.0, unit="m"),
+    ParameterSpec("ay", PAPER_AY, "amplitude of y_ref = ay sin(2 pi t / period)", low=-100.0, high=100.0, unit="m"),
+    ParameterSpec("z_rate", PAPER_Z_RATE, "descent rate, z_ref = z_rate t", low=-10.0, high=10.0, unit="m/s"),
+    ParameterSpec("period", PAPER_PERIOD, "period of the figure eight", low=0.0, low_exclusive=True, high=1e5, unit="s"),
+    ParameterSpec("path_duration", 100.0, "time span of the published reference_path", low=0.0, low_exclusive=True,
+                  high=1e5, unit="s"),
+    ParameterSpec("path_step", 0.1, "time step between poses of reference_path", low=1e-3, high=100.0, unit="s"),
+    ParameterSpec("lookahead", True, "also publish the setpoint of the next tick (clock period inferred from "
+                  "the last two clock messages), so the controller never waits for it"),
+]
+
+
+class ReferenceNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("reference", **kwargs)
+        p = declare_parameters(self, PARAMS, on_change=self._on_change)
+        self._p = dict(p)
+        self._ref = InfinityReference(p["ax"], p["ay"], p["z_rate"], p["period"])
+        self._buf = np.empty(9)
+        self.published = 0
+        self._last_clock_ns = None
+        self._ahead_ns = None          # stamp of the setpoint already published ahead
+        self._pub_sp = self.create_publisher(TrajectorySetpoint, "setpoint", RELIABLE)
+        self._pub_path = self.create_publisher(Path, "reference_path", LATCHED)
+        self.create_subscription(ClockMsg, "/clock", self._on_clock, RELIABLE)
+        self._publish_path()
+
+    def _on_change(self, changes):
+        merged = dict(self._p)
+        merged.update(changes)
+        try:
+            ref = InfinityReference(merged["ax"], merged["ay"], merged["z_rate"], merged["period"])
+        except ValueError as exc:
+            return str(exc)
+        self._p, self._ref = merged, ref
+        self._publish_path()
+        return None
+
+    def _publish_path(self):
+        path = Path()
+        path.header.frame_id = WORLD_FRAME
+        step, span = self._p["path_step"], self._p["path_duration"]
+        for t in np.arange(0.0, span + 0.5 * step, step):
+            pos, _, _ = self._ref.sample(t)
+            ps = PoseStamped()
+            ps.header.frame_id = WORLD_FRAME
+            ps.header.stamp.sec = int(t)
+            ps.header.stamp.nanosec = int(round((t - int(t)) * 1e9)) % 1_000_000_000
+            ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = (float(v) for v in pos)
+            ps.pose.orientation.w = 1.0
+            path.poses.append(ps)
+        self._pub_path.publish(path)
+
+    def _on_clock(self, msg):
+        ns = ns_from_stamp(msg.clock)
+        if ns != self._ahead_ns:
+            self._publish_setpoint(ns)
+        if self._p["lookahead"] and self._last_clock_ns is not None and ns > self._last_clock_ns:
+            nxt = 2 * ns - self._last_clock_ns
+            self._publish_setpoint(nxt)
+            self._ahead_ns = nxt
+        self._last_clock_ns = ns
+
+    def _publish_setpoint(self, ns):
+        """The setpoint for stamp ``ns``: a pure function of the stamp, so publishing it ahead is exact."""
+        r = self._ref
+        infinity_reference(seconds_from_ns(ns), r.ax, r.ay, r.z_rate, r.period, self._buf)
+        b = self._buf
+        sp = TrajectorySetpoint()
+        sp.header.stamp = stamp_from_ns(ns)
+        sp.header.frame_id = WORLD_FRAME
+        sp.position.x, sp.position.y, sp.position.z = float(b[0]), float(b[1]), float(b[2])
+        sp.velocity.x, sp.velocity.y, sp.velocity.z = float(b[3]), float(b[4]), float(b[5])
+        sp.acceleration.x, sp.acceleration.y, sp.acceleration.z = float(b[6]), float(b[7]), float(b[8])
+        self._pub_sp.publish(sp)
+        self.published += 1
+
+
+def main(args=None):
+    raise SystemExit(run_node(ReferenceNode, args))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,62 @@
+"""Frame and angle conventions of the suite's messages (plain numpy, no rclpy).
+
+* World frame ``world_ned``: x north, y east, z down. Body frame ``base_link_frd``: x forward,
+  y right, z down.
+* nav_msgs/Odometry carries the pose as the quaternion of the ZYX Euler angles (φ, θ, ψ),
+  q = q_z(ψ) ⊗ q_y(θ) ⊗ q_x(φ) (body → world), and the twist in the body frame
+  (u, v, w, p, q, r), as REP-103/REP-105 prescribe for the child frame.
+* The model integrates ψ unwrapped; a quaternion only knows ψ mod 2π. ``YawUnwrapper`` restores the
+  continuous angle on the receiving side from consecutive samples (valid while |Δψ| < π per sample).
+"""
+import math
+
+import numpy as np
+
+WORLD_FRAME = "world_ned"
+BODY_FRAME = "base_link_frd"
+
+
+def quaternion_from_euler(phi: float, theta: float, psi: float):
+    """(x, y, z, w) of q = q_z(ψ) q_y(θ) q_x(φ)."""
+    cf, sf = math.cos(0.5 * phi), math.sin(0.5 * phi)
+    ct, st = math.cos(0.5 * theta), math.sin(0.5 * theta)
+    cp, sp = math.cos(0.5 * psi), math.sin(0.5 * psi)
+    w = cf * ct * cp + sf * st * sp
+    x = sf * ct * cp - cf * st * sp
+    y = cf * st * cp + sf * ct * sp
+    z = cf * ct * sp - sf * st * cp
+    return x, y, z, w
+
+
+def euler_from_quaternion(x: float, y: float, z: float, w: float):
+    """ZYX Euler angles (φ, θ, ψ) of a unit quaternion, ψ ∈ (−π, π], θ ∈ [−π/2, π/2]."""
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
+    phi = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    s = 2.0 * (w * y - z * x)
+    theta = math.asin(max(-1.0, min(1.0, s)))
+    psi = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return phi, theta, psi
+
+
+class YawUnwrapper:
+    """Continuous yaw from wrapped samples: picks the branch nearest the previous output."""
+
+    def __init__(self):
+        self._last = None
+
+    def reset(self) -> None:
+        self._last = None
+
+    def __call__(self, psi_wrapped: float) -> float:
+        if self._last is None:
+            self._last = psi_wrapped
+            return psi_wrapped
+        k = round((self._last - psi_wrapped) / (2.0 * math.pi))
+        out = psi_wrapped + 2.0 * math.pi * k
+        self._last = out
+        return out
+
+
+def state_is_finite(x) -> bool:
+    return bool(np.all(np.isfinite(np.asarray(x, dtype=float))))

@@ -1,0 +1,176 @@
+"""Helpers shared by the suite's nodes (this module imports rclpy; the core modules do not).
+
+* ``ParameterSpec`` + ``declare_parameters``: every parameter with a descriptor (description, range,
+  read-only) and a validator whose reason reaches the caller. The set-parameters callback is
+  registered *before* declaring, so a bad ``-p name:=value`` at start-up is rejected too
+  (shared/docs/ros2-jazzy-from-pypi.md).
+* stamp conversions that keep time in integer nanoseconds, as the headless sampled loop does.
+* ``run_node``: a main() that exits cleanly on Ctrl-C / SIGTERM, also during construction.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import sys
+from typing import Any, Callable, Optional, Sequence
+
+import rclpy
+from builtin_interfaces.msg import Time
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+# Reliable and deep enough that a lockstep tick is never dropped once the peers have matched.
+RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+@dataclasses.dataclass
+class ParameterSpec:
+    name: str
+    default: Any
+    description: str
+    low: Optional[float] = None        # inclusive range for numbers (also each entry of an array)
+    high: Optional[float] = None
+    low_exclusive: bool = False
+    choices: Optional[Sequence[str]] = None
+    read_only: bool = False
+    length: Optional[int] = None       # required array length
+    validate: Optional[Callable[[Any], Optional[str]]] = None   # returns a reason, or None if fine
+    unit: str = ""
+
+    def descriptor(self) -> ParameterDescriptor:
+        text = self.description + (f" [{self.unit}]" if self.unit else "")
+        if self.choices:
+            text += f" (one of: {', '.join(self.choices)})"
+        d = ParameterDescriptor(name=self.name, description=text, read_only=self.read_only)
+        if isinstance(self.default, bool):
+            d.type = ParameterType.PARAMETER_BOOL
+        elif isinstance(self.default, int) and self.low is not None and self.high is not None:
+            d.type = ParameterType.PARAMETER_INTEGER
+            d.integer_range = [IntegerRange(from_value=int(self.low), to_value=int(self.high), step=1)]
+        elif isinstance(self.default, float):
+            d.type = ParameterType.PARAMETER_DOUBLE
+            if self.low is not None and self.high is not None and not self.low_exclusive:
+                d.floating_point_range = [FloatingPointRange(from_value=float(self.low), to_value=float(self.high), step=0.0)]
+        if self.low is not None or self.high is not None:
+            lo = "(" if self.low_exclusive else "["
+            d.additional_constraints = f"range {lo}{self.low}, {self.high}]"
+        return d
+
+    def check(self, value) -> Optional[str]:
+        """The reason ``value`` is not acceptable, or None."""
+        values = value if isinstance(value, (list, tuple)) or hasattr(value, "tolist") else [value]
+        values = list(values)
+        if self.length is not None and len(values) != self.length:
+            return f"'{self.name}' needs {self.length} values, got {len(values)}"
+        if self.choices is not None and value not in self.choices:
+            return f"'{self.name}' = '{value}' is not valid; valid values: {', '.join(self.choices)}"
+        for v in values:
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                if not math.isfinite(v):
+                    return f"'{self.name}' must be finite, got {v}"
+                if self.low is not None and (v < self.low or (self.low_exclusive and v == self.low)):
+                    return f"'{self.name}' = {v} is out of range {'(' if self.low_exclusive else '['}{self.low}, {self.high}]"
+                if self.high is not None and v > self.high:
+                    return f"'{self.name}' = {v} is out of range {'(' if self.low_exclusive else '['}{self.low}, {self.high}]"
+        if self.validate is not None:
+            return self.validate(value)
+        return None
+
+
+def declare_parameters(node, specs: Sequence[ParameterSpec], on_change: Optional[Callable[[dict], Optional[str]]] = None):
+    """Register validation, then declare ``specs``; returns {name: value}.
+
+    ``on_change({name: value})`` is called for accepted runtime changes and may veto them with a reason.
+    """
+    by_name = {s.name: s for s in specs}
+    state = {"declared": False}
+
+    def callback(params):
+        changes = {}
+        for p in params:
+            spec = by_name.get(p.name)
+            if spec is None:
+                continue
+            reason = spec.check(p.value)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+            changes[p.name] = p.value
+        if state["declared"] and changes and on_change is not None:
+            reason = on_change(changes)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(callback)
+    values = {}
+    for s in specs:
+        values[s.name] = node.declare_parameter(s.name, s.default, s.descriptor()).value
+    state["declared"] = True
+    return values
+
+
+def stamp_from_ns(ns: int) -> Time:
+    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
+
+
+def ns_from_stamp(stamp) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def seconds_from_ns(ns: int) -> float:
+    """Float seconds exactly as the headless sampled loop forms them: (k·period_ns)/1e9."""
+    return ns / 1e9
+
+
+def make_executor(context=None):
+    """The executor the nodes spin in: ``rclpy.experimental.EventsExecutor`` (2.5–3× less overhead
+    per callback than the SingleThreadedExecutor in this rclpy; only ``spin_once`` loops are used,
+    its ``spin()`` is broken in the Jazzy wheels), or the SingleThreadedExecutor with
+    HIPPO_EXECUTOR=single."""
+    kind = os.environ.get("HIPPO_EXECUTOR", "events")
+    if kind == "events":
+        try:
+            from rclpy.experimental import EventsExecutor
+
+            return EventsExecutor(context=context)
+        except ImportError:  # pragma: no cover - older rclpy
+            pass
+    return SingleThreadedExecutor(context=context)
+
+
+def run_node(factory: Callable[..., Any], args=None) -> int:
+    """Create the node with ``factory()``, spin until it says ``done`` or the process is stopped.
+
+    Ctrl-C and SIGTERM end it cleanly with exit code 0 (also while the node is still being built);
+    a node may set ``exit_code`` (e.g. the simulator after a divergence).
+    """
+    rclpy.init(args=args if args is not None else sys.argv)
+    node = None
+    code = 0
+    try:
+        node = factory()
+        executor = make_executor()
+        executor.add_node(node)
+        while rclpy.ok() and not getattr(node, "done", False):
+            executor.spin_once(timeout_sec=0.1)
+        code = int(getattr(node, "exit_code", 0))
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    except Exception as exc:  # noqa: BLE001 - report and exit non-zero
+        if not rclpy.ok():
+            code = 0           # a signal during construction invalidated the context
+        else:
+            print(f"[{getattr(factory, '__name__', 'node')}] error: {exc}", file=sys.stderr, flush=True)
+            code = 1
+    finally:
+        if node is not None:
+            try:
+                node.destroy_node()
+            except Exception:  # noqa: BLE001
+                pass
+        rclpy.try_shutdown()
+    return code

@@ -1,0 +1,329 @@
+"""Simulator node: integrates the core model and publishes odometry, applied torques and /clock.
+
+Topics (relative names, so a namespace works): subscribes ``motor_commands``
+(hippo_msgs/MotorCommands, requested motor torques); publishes ``odometry`` (nav_msgs/Odometry:
+pose in ``world_ned``, twist in ``base_link_frd``, see ``hippo_sim.conventions``), ``motor_torques``
+(the applied torques after per-motor saturation, stamped with the tick they act from) and ``/clock``.
+
+Modes (parameter ``mode``):
+
+* ``lockstep`` (default): deterministic, as fast as the computer allows. At tick k the simulator
+  publishes /clock = t_k and the odometry of x(t_k), then waits for the command stamped t_k, applies
+  it (saturated) over [t_k, t_{k+1}) with the RK4 plant of ``hippo_sim.integrators`` and moves on.
+  If that command does not come within ``retransmit_timeout`` (wall), tick k is published again
+  (peers answer duplicates idempotently). A rejected command (NaN, ±inf, not 4 values) is counted,
+  warned about and never applied: the tick runs with zero torque.
+* ``realtime``: paced by the wall clock at ``real_time_factor``; the latest valid command is held;
+  a command older than ``command_timeout`` (wall) is replaced by zero torque with a warning.
+
+The node exits cleanly after ``duration`` s of sim time (0: run until stopped). A non-finite state
+stops it with an error (exit code 1) instead of publishing garbage.
+"""
+from __future__ import annotations
+
+import json
+import math
+import time
+
+import numpy as np
+import rclpy
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from hippo_msgs.msg import MotorCommands
+
+from .actuators import SATURATION_MODES, saturate, wrench_from_motors
+from .conventions import BODY_FRAME, WORLD_FRAME, quaternion_from_euler, state_is_finite
+from .disturbance import INJECTIONS
+from .integrators import advance_plant, sample_time, substeps_for
+from .params import load_vehicle
+from .ros_common import RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp, run_node, stamp_from_ns
+
+
+def _check_state(v):
+    if len(v) != 12:
+        return f"'initial_state' needs 12 values (x y z phi theta psi u v w p q r), got {len(v)}"
+    if abs(v[4]) >= math.pi / 2:
+        return "'initial_state' pitch must satisfy |theta| < pi/2 (Euler singularity)"
+    return None
+
+
+def _check_vehicle(path):
+    if not path:
+        return None
+    try:
+        load_vehicle(path)
+    except ValueError as exc:
+        return str(exc)
+    return None
+
+
+PARAMS = [
+    ParameterSpec("mode", "lockstep", "lockstep: advance only when the tick's command arrived; realtime: wall-clock paced",
+                  choices=("lockstep", "realtime"), read_only=True),
+    ParameterSpec("control_period", 0.01, "control period Ts: one tick of odometry and command", low=1e-4, high=1.0,
+                  read_only=True, unit="s"),
+    ParameterSpec("physics_step", 1e-3, "largest RK4 plant substep within a control period", low=1e-6, high=0.1,
+                  read_only=True, unit="s"),
+    ParameterSpec("duration", 100.0, "sim time after which the node exits cleanly (0: run until stopped)",
+                  low=0.0, high=1e6, read_only=True, unit="s"),
+    ParameterSpec("initial_state", [0.0] * 12, "x(0) = [x y z phi theta psi u v w p q r] (NED m, rad, body m/s, rad/s)",
+                  length=12, validate=_check_state, read_only=True),
+    ParameterSpec("disturbance", False, "apply the paper's disturbance d(t) (model-spec §5)"),
+    ParameterSpec("disturbance_scale", 1.0, "factor on d(t)", low=0.0, high=100.0),
+    ParameterSpec("disturbance_injection", "acceleration", "d as an acceleration on v (authors' model) or as a force",
+                  choices=tuple(INJECTIONS), read_only=True),
+    ParameterSpec("saturation", "clip", "actuator saturation: per-motor clip (paper) or direction-preserving scale",
+                  choices=tuple(SATURATION_MODES), read_only=True),
+    ParameterSpec("vehicle_file", "", "vehicle parameter YAML ('' = the paper's HippoCampus)", validate=_check_vehicle,
+                  read_only=True),
+    ParameterSpec("real_time_factor", 1.0, "realtime mode: sim seconds per wall second", low=0.01, high=1000.0,
+                  read_only=True),
+    ParameterSpec("command_timeout", 0.1, "realtime mode: older commands are replaced by zero torque", low=1e-3,
+                  high=10.0, unit="s (wall)"),
+    ParameterSpec("retransmit_timeout", 0.5, "lockstep: re-publish the tick when its command is this late",
+                  low=0.01, high=60.0, unit="s (wall)"),
+    ParameterSpec("start_timeout", 60.0, "lockstep: give up when no controller appears within this time",
+                  low=0.1, high=3600.0, unit="s (wall)"),
+    ParameterSpec("summary_file", "", "write the run summary (JSON) here at the end ('' = log only)", read_only=True),
+]
+
+
+class SimulatorNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("simulator", **kwargs)
+        p = declare_parameters(self, PARAMS, on_change=self._on_change)
+        self._mode = p["mode"]
+        self._period_ns = int(round(p["control_period"] * 1e9))
+        self._Ts = self._period_ns / 1e9
+        self._n_sub = substeps_for(self._Ts, p["physics_step"])
+        self._n_ticks = int(round(p["duration"] / self._Ts)) if p["duration"] > 0 else None
+        self._dist_on = bool(p["disturbance"])
+        self._dist_scale = float(p["disturbance_scale"])
+        self._injection = INJECTIONS[p["disturbance_injection"]]
+        self._sat_mode = SATURATION_MODES[p["saturation"]]
+        self._vehicle = load_vehicle(p["vehicle_file"] or None)
+        self._P = self._vehicle.packed()
+        self._rtf = float(p["real_time_factor"])
+        self._cmd_timeout = float(p["command_timeout"])
+        self._retransmit = float(p["retransmit_timeout"])
+        self._start_timeout = float(p["start_timeout"])
+        self._summary_file = p["summary_file"]
+
+        self.x = np.array(p["initial_state"], dtype=float)
+        self.k = 0
+        self.done = False
+        self.exit_code = 0
+        self.rejected_commands = 0
+        self.zero_torque_ticks = 0
+        self.retransmissions = 0
+        self._latest_cmd = None          # (torque (4,), wall time received) for realtime
+        self._stale_warned = False
+        self._started = False
+        self._t_wall0 = None
+        self._t_created = time.monotonic()
+        self._wait_since = None
+        self._pending_applied = None
+
+        self._pub_odom = self.create_publisher(Odometry, "odometry", RELIABLE)
+        self._pub_torque = self.create_publisher(MotorCommands, "motor_torques", RELIABLE)
+        self._pub_clock = self.create_publisher(ClockMsg, "/clock", RELIABLE)
+        self._sub_cmd = self.create_subscription(MotorCommands, "motor_commands", self._on_command, RELIABLE)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        if self._mode == "lockstep":
+            self._timer = self.create_timer(0.01, self._lockstep_watchdog, clock=steady)
+        else:
+            self._timer = self.create_timer(self._Ts / self._rtf, self._realtime_tick, clock=steady)
+        self.get_logger().info(
+            f"{self._mode} simulation: Ts = {self._Ts:g} s, {self._n_sub} RK4 substeps, "
+            f"duration = {p['duration']:g} s, disturbance {'on' if self._dist_on else 'off'}")
+
+    # ---- parameters ------------------------------------------------------------------------
+    def _on_change(self, changes):
+        if "disturbance" in changes:
+            self._dist_on = bool(changes["disturbance"])
+        if "disturbance_scale" in changes:
+            self._dist_scale = float(changes["disturbance_scale"])
+        if "command_timeout" in changes:
+            self._cmd_timeout = float(changes["command_timeout"])
+        if "retransmit_timeout" in changes:
+            self._retransmit = float(changes["retransmit_timeout"])
+        return None
+
+    # ---- publishing ------------------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        return sample_time(self.k, self._period_ns)
+
+    def _publish_clock(self):
+        self._pub_clock.publish(ClockMsg(clock=stamp_from_ns(self.k * self._period_ns)))
+
+    def _publish_tick(self, clock=True):
+        ns = self.k * self._period_ns
+        stamp = stamp_from_ns(ns)
+        if clock:
+            self._pub_clock.publish(ClockMsg(clock=stamp))
+        x = self.x
+        msg = Odometry()
+        msg.header.stamp = stamp
+        msg.header.frame_id = WORLD_FRAME
+        msg.child_frame_id = BODY_FRAME
+        pose = msg.pose.pose
+        pose.position.x, pose.position.y, pose.position.z = float(x[0]), float(x[1]), float(x[2])
+        qx, qy, qz, qw = quaternion_from_euler(x[3], x[4], x[5])
+        pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = qx, qy, qz, qw
+        tw = msg.twist.twist
+        tw.linear.x, tw.linear.y, tw.linear.z = float(x[6]), float(x[7]), float(x[8])
+        tw.angular.x, tw.angular.y, tw.angular.z = float(x[9]), float(x[10]), float(x[11])
+        self._pub_odom.publish(msg)
+        self._wait_since = time.monotonic()
+        self._publish_applied()
+
+    def _publish_applied(self):
+        """The applied (saturated) torques of the tick just integrated, stamped with that tick."""
+        if self._pending_applied is None:
+            return
+        k, torque_sat = self._pending_applied
+        self._pending_applied = None
+        msg = MotorCommands()
+        msg.header.stamp = stamp_from_ns(k * self._period_ns)
+        msg.torque = [float(v) for v in torque_sat]
+        self._pub_torque.publish(msg)
+
+    # ---- commands --------------------------------------------------------------------------
+    def _valid_torque(self, msg):
+        vals = list(msg.torque)
+        if len(vals) != 4:
+            return None, f"expected 4 motor torques, got {len(vals)}"
+        if not all(math.isfinite(v) for v in vals):
+            return None, f"non-finite motor torque in {vals}"
+        return np.array(vals, dtype=float), None
+
+    def _reject(self, reason, stamp_ns):
+        self.rejected_commands += 1
+        self.get_logger().warning(f"rejected motor command stamped {stamp_ns / 1e9:.4f} s: {reason} "
+                                  f"({self.rejected_commands} rejected so far); it is not applied",
+                                  throttle_duration_sec=1.0)
+
+    def _on_command(self, msg):
+        ns = ns_from_stamp(msg.header.stamp)
+        torque, reason = self._valid_torque(msg)
+        if self._mode == "realtime":
+            if reason:
+                self._reject(reason, ns)
+            else:
+                self._latest_cmd = (torque, time.monotonic())
+            return
+        if self.done or not self._started or ns != self.k * self._period_ns:
+            return                    # a duplicate answer to a retransmitted tick, or a late one
+        if reason:
+            self._reject(reason, ns)
+            torque = np.zeros(4)
+            self.zero_torque_ticks += 1
+        self._step(torque, clock_first=True)
+        if not self.done:
+            self._publish_tick(clock=False)
+
+    # ---- integration -----------------------------------------------------------------------
+    def _step(self, torque, clock_first=False):
+        """Apply ``torque`` (saturated) over [t_k, t_{k+1}) and advance k.
+
+        With ``clock_first`` /clock = t_{k+1} goes out before the integration, so the reference
+        computes its setpoint while the plant is integrated (the odometry follows).
+        """
+        Tsat = np.empty(4)
+        saturate(torque, self._P, self._sat_mode, Tsat)
+        self._pending_applied = (self.k, Tsat)
+        f, tr, tp, ty = wrench_from_motors(Tsat, self._P)
+        t0 = self.t
+        self.k += 1
+        last = self._n_ticks is not None and self.k >= self._n_ticks
+        if clock_first and not last:
+            self._publish_clock()
+        advance_plant(t0, self.x, self._Ts, self._n_sub, f, tr, tp, ty, self._P,
+                      self._dist_scale if self._dist_on else 0.0, self._injection)
+        if not state_is_finite(self.x):
+            self.get_logger().error(f"simulation diverged: non-finite state at t = {self.t:.4f} s "
+                                    f"(x = {self.x.tolist()}); stopping without publishing it")
+            self.exit_code = 1
+            self._publish_applied()
+            self._finish()
+            return
+        if last:
+            self._publish_tick()      # the final state, so every recorder sees x(T)
+            self._finish()
+
+    def _lockstep_watchdog(self):
+        if self.done:
+            return
+        now = time.monotonic()
+        if not self._started:
+            if self._pub_odom.get_subscription_count() >= 1 and self._sub_cmd.get_publisher_count() >= 1:
+                self._started = True
+                self._t_wall0 = now
+                self._publish_tick()
+            elif now - self._t_created > self._start_timeout:
+                self.get_logger().error(f"no controller matched within {self._start_timeout:g} s "
+                                        "(need a subscriber of 'odometry' and a publisher of 'motor_commands')")
+                self.exit_code = 1
+                self._finish()
+            return
+        if self._wait_since is not None and now - self._wait_since > self._retransmit:
+            self.retransmissions += 1
+            self.get_logger().warning(f"no command for t = {self.t:.4f} s after {self._retransmit:g} s: "
+                                      "publishing the tick again", throttle_duration_sec=5.0)
+            self._publish_tick()
+
+    def _realtime_tick(self):
+        if self.done:
+            return
+        if not self._started:
+            self._started = True
+            self._t_wall0 = time.monotonic()
+            self._publish_tick()
+            return
+        now = time.monotonic()
+        torque = np.zeros(4)
+        if self._latest_cmd is not None and now - self._latest_cmd[1] <= self._cmd_timeout:
+            torque = self._latest_cmd[0]
+            self._stale_warned = False
+        else:
+            self.zero_torque_ticks += 1
+            if not self._stale_warned:
+                self._stale_warned = True
+                self.get_logger().warning(f"no motor command within {self._cmd_timeout:g} s at t = {self.t:.3f} s: "
+                                          "applying zero torque")
+        self._step(torque)
+        if not self.done:
+            self._publish_tick()
+
+    # ---- end -------------------------------------------------------------------------------
+    def summary(self) -> dict:
+        wall = (time.monotonic() - self._t_wall0) if self._t_wall0 is not None else 0.0
+        sim = self.t
+        return {"sim_time_s": round(sim, 9), "wall_time_s": round(wall, 3),
+                "real_time_factor": round(sim / wall, 2) if wall > 0 else None, "ticks": self.k,
+                "rejected_commands": self.rejected_commands, "zero_torque_ticks": self.zero_torque_ticks,
+                "retransmissions": self.retransmissions, "mode": self._mode,
+                "diverged": self.exit_code != 0}
+
+    def _finish(self):
+        if self.done:
+            return
+        self.done = True
+        self._timer.cancel()
+        s = self.summary()
+        self.get_logger().info("run finished: " + json.dumps(s))
+        if self._summary_file:
+            with open(self._summary_file, "w") as fh:
+                json.dump(s, fh)
+
+
+def main(args=None):
+    raise SystemExit(run_node(SimulatorNode, args))
+
+
+if __name__ == "__main__":
+    main()
