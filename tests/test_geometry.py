@@ -19,13 +19,14 @@ def test_direction_is_unit_vector_with_nonnegative_first_entry(a1, a2, a3):
 
 @given(finite, finite, finite)
 def test_direction_points_along_abs_a1_a2_a3(a1, a2, a3):
-    """Γ(a) = [|a1|, a2, a3]/‖a‖ up to the eps the authors add under the root: near the vertical,
-    asin(−a3/√(‖a‖² + eps)) deviates by up to √eps/‖a‖ (1.5e-8/‖a‖)."""
+    """Γ(a) = [|a1|, a2, a3]/‖a‖ up to the authors' formula's conditioning near the vertical:
+    asin(−a3/√(‖a‖² + eps)) deviates by up to √eps/‖a‖ from the eps, and asin near ±1 loses a
+    horizontal component below √(2 ulp) ≈ 2.1e-8 to rounding."""
     a = np.array([abs(a1), a2, a3])
     n = np.linalg.norm(a)
     if n < 1e-6:
         return
-    assert np.allclose(direction(a1, a2, a3), a / n, rtol=0.0, atol=2.0 * np.sqrt(2.2e-16) / n + 1e-12)
+    assert np.allclose(direction(a1, a2, a3), a / n, rtol=0.0, atol=3e-8 + 2.0 * np.sqrt(2.2e-16) / n)
 
 
 def test_direction_of_zero_is_surge_axis():
