@@ -1,0 +1,191 @@
+"""The node suite in one process (in-process executor): lockstep tracking, agreement with the
+headless sampled loop, determinism, law switching through the parameter service, bad input."""
+import math
+
+import numpy as np
+import pytest
+import rclpy
+from nav_msgs.msg import Odometry
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+
+from hippo_experiments.headless import Scenario, run
+from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
+from hippo_sim.ros_common import RELIABLE, ns_from_stamp, stamp_from_ns
+from ros_harness import Suite
+
+
+@pytest.fixture
+def suite_factory():
+    made = []
+
+    def make(**kw):
+        s = Suite(**kw)
+        made.append(s)
+        return s
+
+    yield make
+    for s in made:
+        s.close()
+
+
+def test_lockstep_suite_tracks(suite_factory):
+    s = suite_factory(sim={"duration": 15.0}, ctl={"control_law": "passive"})
+    s.run_to_end()
+    t, X = s.probe.odometry_array()
+    assert s.sim.exit_code == 0 and s.sim.k == 1500
+    assert t.size == 1501 and np.allclose(np.diff(t), 0.01)
+    ref = np.array([s.ref._ref.sample(tt)[0] for tt in t])
+    err = np.linalg.norm(X[:, :3] - ref, axis=1)
+    assert np.max(err[t >= 5.0]) < 0.25
+    assert s.ctl.ticks == 1501 and s.sim.rejected_commands == 0      # one per odometry, the final state too
+
+
+@pytest.mark.parametrize("law,dist,rate", [("pd", True, 100.0), ("passive", True, 200.0), ("concave_pd", False, 100.0)])
+def test_lockstep_equals_headless_sampled(suite_factory, law, dist, rate):
+    """Same law, rate, integrator and disturbance: the ROS pipeline and the headless sampled loop give
+    the same trajectory to numerical precision (the only difference: Euler angles travel as a quaternion)."""
+    s = suite_factory(sim={"duration": 10.0, "control_period": 1.0 / rate, "disturbance": dist}, ctl={"control_law": law})
+    s.run_to_end()
+    t, X = s.probe.odometry_array()
+    r = run(Scenario(law=law, mode="sampled", rate_hz=rate, duration=10.0, disturbance=dist))
+    assert np.array_equal(t, r.t)
+    assert np.max(np.abs(X[:, :3] - r.state[:, :3])) < 1e-9
+    assert np.max(np.abs(X - r.state)) < 1e-8
+    applied = np.array([a for _, a in sorted(s.probe.applied)])
+    assert applied.shape == (r.t.size - 1, 4)
+    assert np.max(np.abs(applied - r.torque_sat[:-1])) < 1e-6
+
+
+def test_two_lockstep_runs_are_identical(suite_factory):
+    runs = []
+    for _ in range(2):
+        s = suite_factory(sim={"duration": 5.0, "disturbance": True}, ctl={"control_law": "concave_passive"})
+        s.run_to_end()
+        runs.append((sorted(s.probe.odom), sorted(s.probe.cmd), sorted(s.probe.applied)))
+        s.close()
+    assert runs[0] == runs[1]
+    assert len(runs[0][0]) == 501
+
+
+def _set(suite, node_name, name, value):
+    client = AsyncParameterClient(suite.probe.node, node_name)
+    suite.spin_until(lambda: client.services_are_ready(), timeout=10.0)
+    fut = client.set_parameters([Parameter(name, value=value)])
+    suite.spin_until(fut.done, timeout=10.0)
+    return fut.result().results[0]
+
+
+def test_law_switch_through_parameter_service(suite_factory):
+    s = suite_factory(sim={"duration": 6.0}, ctl={"control_law": "passive"})
+    s.spin_until(lambda: s.sim.k >= 200)
+    bad = _set(s, "/controller", "control_law", "sliding_mode")
+    assert not bad.successful
+    assert "valid values: pd, passive, concave_passive, concave_pd" in bad.reason
+    res = _set(s, "/controller", "control_law", "concave_passive")
+    assert res.successful
+    switched_after = s.ctl._last_ns                # the last tick computed before the switch took
+    bad_gain = _set(s, "/controller", "concave_passive.Q1", [8.0, 50.0, 1.0])
+    assert not bad_gain.successful and "needs 4 values" in bad_gain.reason
+    neg_gain = _set(s, "/controller", "passive.Q2", -1.0)
+    assert not neg_gain.successful
+    s.run_to_end()
+    laws = {ns: law for ns, law, _, _ in s.probe.state}
+    before = [law for ns, law in laws.items() if ns <= switched_after]
+    after = [law for ns, law in laws.items() if ns > switched_after]
+    assert set(before) == {"passive"}              # the invalid value never changed the law
+    assert set(after) == {"concave_passive"}       # effective from the very next tick
+    assert laws[switched_after + 10_000_000] == "concave_passive"
+    t, X = s.probe.odometry_array()
+    assert np.all(np.isfinite(X))
+
+
+def test_out_of_range_override_rejected_at_start():
+    from hippo_controller.controller_node import ControllerNode
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=199)
+    try:
+        with pytest.raises(Exception, match="valid values: pd, passive"):
+            ControllerNode(context=ctx, parameter_overrides=[Parameter("control_law", value="lqr")])
+        with pytest.raises(Exception, match="out of range"):
+            ControllerNode(context=ctx, parameter_overrides=[Parameter("setpoint_timeout", value=-1.0)])
+    finally:
+        ctx.try_shutdown()
+
+
+class FakeController:
+    """Answers the simulator's ticks with scripted motor commands."""
+
+    def __init__(self, suite, script):
+        self.node = suite.add(rclpy.create_node("fake_controller", context=suite.ctx))
+        self.pub = self.node.create_publisher(MotorCommands, "motor_commands", RELIABLE)
+        self.node.create_subscription(Odometry, "odometry", self.on_odom, RELIABLE)
+        self.script, self.seen = script, set()
+
+    def on_odom(self, msg):
+        ns = ns_from_stamp(msg.header.stamp)
+        if ns in self.seen:
+            return
+        self.seen.add(ns)
+        k = len(self.seen) - 1
+        m = MotorCommands()
+        m.header.stamp = msg.header.stamp
+        m.torque = self.script(k)
+        self.pub.publish(m)
+
+
+def test_simulator_rejects_bad_commands(suite_factory):
+    bad = {0: [math.nan, 0.0, 0.0, 0.0], 1: [1.0, 1.0, 1.0], 2: [math.inf, 0.0, 0.0, 0.0], 3: [1.0] * 5}
+    s = suite_factory(sim={"duration": 0.1}, nodes=("simulator",))
+    FakeController(s, lambda k: bad.get(k, [1.0, 1.0, 1.0, 1.0]))
+    s.run_to_end()
+    assert s.sim.rejected_commands == 4 and s.sim.zero_torque_ticks == 4
+    applied = dict(s.probe.applied)
+    for k in range(4):
+        assert applied[k * 10_000_000] == [0.0, 0.0, 0.0, 0.0]      # never applied: zero torque
+    assert applied[4 * 10_000_000] == [1.0, 1.0, 1.0, 1.0]
+    _, X = s.probe.odometry_array()
+    assert np.all(np.isfinite(X)) and X[-1, 6] > 0.0                  # thrust 4 N acted after tick 4
+
+
+def test_diverging_simulation_stops_with_error(suite_factory):
+    x0 = [0.0] * 12
+    x0[9] = 1e200                              # p: the quadratic damping overflows at once
+    s = suite_factory(sim={"duration": 1.0, "initial_state": x0}, ctl={"control_law": "pd"})
+    s.run_to_end(timeout=30.0)
+    assert s.sim.exit_code == 1 and s.sim.summary()["diverged"]
+    _, X = s.probe.odometry_array()
+    assert len(X) == 1                         # the initial state only: nothing non-finite went out
+
+
+def test_nan_odometry_never_reaches_the_law(suite_factory):
+    s = suite_factory(nodes=("controller",))
+    pub = s.probe.node.create_publisher(Odometry, "odometry", RELIABLE)
+    sp = s.probe.node.create_publisher(TrajectorySetpoint, "setpoint", RELIABLE)
+    s.spin_until(lambda: pub.get_subscription_count() > 0 and sp.get_subscription_count() > 0
+                 and s.ctl._pub_cmd.get_subscription_count() > 0, timeout=10.0)
+    for k, bad in enumerate([True, False]):
+        o = Odometry()
+        o.header.stamp = stamp_from_ns(k * 10_000_000)
+        o.pose.pose.orientation.w = 1.0
+        if bad:
+            o.pose.pose.position.x = math.nan
+        m = TrajectorySetpoint()
+        m.header.stamp = o.header.stamp
+        sp.publish(m)
+        pub.publish(o)
+    s.spin_until(lambda: len(s.probe.state) >= 2, timeout=10.0)
+    first, second = sorted(s.probe.state)
+    assert first[2] is False and first[3] == [0.0, 0.0, 0.0, 0.0]      # zero torque, flagged invalid
+    assert second[2] is True
+    assert s.ctl.invalid_inputs == 1 and len(s.ctl.compute_times) == 1  # the law ran for the valid one only
+
+
+def test_missing_setpoint_gives_zero_torque(suite_factory):
+    """Without a reference node the controller answers each tick with zero torque after its timeout."""
+    s = suite_factory(sim={"duration": 0.05, "retransmit_timeout": 5.0}, ctl={"setpoint_timeout": 0.05},
+                      nodes=("simulator", "controller"))
+    s.run_to_end(timeout=30.0)
+    assert s.sim.k == 5 and all(not valid for _, _, valid, _ in s.probe.state)
+    assert s.ctl.invalid_inputs >= 5            # 5 ticks (+ the final state, if answered before the end)
