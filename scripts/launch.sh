@@ -40,7 +40,7 @@ case "$DIST" in on|off) ;; *) die "--disturbance must be on or off, got '$DIST'"
 case "$MODE" in lockstep|realtime) ;; *) die "--mode must be lockstep or realtime, got '$MODE'" ;; esac
 num() {  # a positive decimal number, printed as a ROS double literal
   python3 -c 'import math,sys; v=float(sys.argv[1]); assert math.isfinite(v) and (v>0 or sys.argv[2]=="any"); print(repr(v))' "$1" "$2" 2>/dev/null \
-    || die "$3 must be a ${2/any/finite} number, got '$1'"
+    || { [ "$2" = any ] && die "$3 must be a finite number, got '$1'" || die "$3 must be a positive number, got '$1'"; }
 }
 DURATION=$(num "$DURATION" pos --duration); RATE=$(num "$RATE" pos --rate); RTF=$(num "$RTF" pos --rtf)
 AX=$(num "$AX" any --ax); AY=$(num "$AY" any --ay)
@@ -98,15 +98,17 @@ collect() { local n; for n in "${!PID[@]}"; do if [ -z "${CODE[$n]:-}" ]; then w
 INTERRUPTED=0
 on_signal() { INTERRUPTED=1; say "stopping (signal)"; stop_all; collect; report; exit 130; }
 report() {
-  python3 - "$RUN_DIR/summary.json" "$LAW" "$DIST" "$MODE" "$RATE" "$INTERRUPTED" \
+  python3 - "$RUN_DIR/summary.json" "$LAW" "$DIST" "$MODE" "$RATE" "$INTERRUPTED" "$RUN_DIR" \
+      "${PID[simulator]:-} ${PID[controller]:-} ${PID[reference]:-}" \
       "simulator=${CODE[simulator]:-}" "controller=${CODE[controller]:-}" "reference=${CODE[reference]:-}" <<'PY'
 import json, sys
-path, law, dist, mode, rate, interrupted, *codes = sys.argv[1:]
+path, law, dist, mode, rate, interrupted, run_dir, pids, *codes = sys.argv[1:]
 try:
     s = json.load(open(path))
 except (OSError, ValueError):
     s = {"sim_time_s": None, "wall_time_s": None, "real_time_factor": None, "ticks": None, "rejected_commands": None}
 s.update({"law": law, "disturbance": dist, "mode": mode, "rate_hz": float(rate), "interrupted": interrupted == "1",
+          "run_dir": run_dir, "pids": [int(p) for p in pids.split()],
           "exit_codes": {c.split("=")[0]: (int(c.split("=")[1]) if c.split("=")[1] else None) for c in codes}})
 print(json.dumps(s), flush=True)
 PY
