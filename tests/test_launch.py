@@ -32,7 +32,8 @@ def summary(out):
 
 
 def test_short_run_exits_cleanly(root):
-    p = launch(root, "--law", "concave_pd", "--duration", "3", "--disturbance", "on", domain=171)
+    p = launch(root, "--law", "concave_pd", "--duration", "3", "--disturbance", "on", "--namespace", "/hippo1",
+               domain=171)
     out, err = p.communicate(timeout=120)
     assert p.returncode == 0, err
     s = summary(out)

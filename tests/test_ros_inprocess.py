@@ -189,3 +189,55 @@ def test_missing_setpoint_gives_zero_torque(suite_factory):
     s.run_to_end(timeout=30.0)
     assert s.sim.k == 5 and all(not valid for _, _, valid, _ in s.probe.state)
     assert s.ctl.invalid_inputs >= 5            # 5 ticks (+ the final state, if answered before the end)
+
+
+def test_realtime_mode_holds_and_times_out_commands(suite_factory):
+    """Realtime: paced by the wall clock; with no controller every tick gets zero torque (warned once)."""
+    import time as _time
+
+    s = suite_factory(sim={"mode": "realtime", "real_time_factor": 5.0, "duration": 1.0, "command_timeout": 0.05},
+                      nodes=("simulator",))
+    t0 = _time.monotonic()
+    s.run_to_end(timeout=30.0)
+    wall = _time.monotonic() - t0
+    assert s.sim.k == 100 and s.sim.zero_torque_ticks == 100
+    assert 0.15 < wall < 2.0                           # 1 s of sim time at 5x: about 0.2 s of wall time
+    summ = s.sim.summary()
+    assert 3.0 < summ["real_time_factor"] < 6.0
+
+
+def test_reference_path_is_latched_for_late_subscribers(suite_factory):
+    from nav_msgs.msg import Path
+
+    from hippo_sim.ros_common import LATCHED
+
+    s = suite_factory(nodes=("reference",), ref={"path_duration": 60.0, "path_step": 0.5})
+    got = []
+    s.spin_until(lambda: s.ref.count_subscribers("reference_path") == 0, timeout=1.0)
+    late = s.probe.node.create_subscription(Path, "reference_path", got.append, LATCHED)
+    s.spin_until(lambda: len(got) == 1, timeout=10.0)
+    poses = got[0].poses
+    assert len(poses) == 121 and got[0].header.frame_id == "world_ned"
+    p = poses[15].pose.position                       # t = 7.5 s: x at its peak a_x = 4
+    assert abs(p.x - 4.0) < 1e-9 and abs(p.z - 0.75) < 1e-9
+    assert late is not None
+
+
+def test_gains_file_parameter_and_bad_file(suite_factory, tmp_path):
+    import yaml
+
+    from hippo_controller.controller_node import ControllerNode
+    from hippo_controller.gains import DEFAULT_GAINS_FILE
+
+    doc = yaml.safe_load(open(DEFAULT_GAINS_FILE))
+    doc["passive"]["Q1"]["value"] = 4.0
+    good = tmp_path / "g.yaml"
+    good.write_text(yaml.safe_dump(doc))
+    s = suite_factory(nodes=("controller",), ctl={"gains_file": str(good)})
+    assert s.ctl.get_parameter("passive.Q1").value == [4.0]
+    assert s.ctl._ctrl.gain_table[0, 1] == 4.0
+    doc["passive"]["Q1"]["value"] = -4.0
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(doc))
+    with pytest.raises(Exception, match="'Q1' = -4.0 is out of range"):
+        ControllerNode(context=s.ctx, parameter_overrides=[Parameter("gains_file", value=str(bad))])

@@ -8,8 +8,9 @@ depend on the order in which the two arrive. A repeated odometry stamp (a lockst
 is answered with the command already computed for it.
 
 Parameters: ``control_law`` ∈ {pd, passive, concave_passive, concave_pd}, switchable at run time;
-the gains of every law as ``<law>.<gain>`` double arrays (defaults from ``gains.yaml``: the paper's;
-a constant gain is one value per channel, a concave factor four: k_min, k_max, beta, eta).
+the gains of every law as ``<law>.<gain>`` double arrays, settable at run time and validated
+(defaults from ``gains_file``, else ``gains.yaml``: the paper's; a constant gain is one value per
+channel, a concave factor four: k_min, k_max, beta, eta).
 
 Law hand-over: a switch takes effect on the next tick, and the derivative memory (the stored
 samples of ν_f2, Θ_d, ω_f) is *reset*, so the new law's first derivatives are 0, exactly as at
@@ -34,19 +35,20 @@ from rclpy.node import Node
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
 from hippo_sim.actuators import SAT_CLIP, saturate
 from hippo_sim.conventions import YawUnwrapper, euler_from_quaternion
-from hippo_sim.ros_common import (RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp, run_node,
-                                  seconds_from_ns, stamp_from_ns)
+from hippo_sim.ros_common import (RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp,
+                                  run_node, seconds_from_ns, stamp_from_ns)
 
 from .controller import Controller
-from .gains import CHANNELS, CONCAVE_LAWS, GainError, default_gain_table, gain_table
+from .gains import CHANNELS, CONCAVE_LAWS, GainError, default_gain_table, gain_table, load_gains
 from .laws import LAW_IDS
 
 
-def gain_parameters():
-    """One ParameterSpec per law and gain channel, defaults from the default gain file."""
+def gain_parameters(gains_file: str = ""):
+    """One ParameterSpec per law and gain channel, defaults from ``gains_file`` (default: gains.yaml)."""
+    tables = load_gains(gains_file or None)
     specs = []
     for law, channels in CHANNELS.items():
-        table = default_gain_table(law)
+        table = tables[law] if law in tables else default_gain_table(law)
         row = 0
         for name, n in channels:
             concave = law in CONCAVE_LAWS and name != "K_omega"
@@ -58,6 +60,16 @@ def gain_parameters():
                                        length=4 * n if concave else n, low=0.0))
             row += n
     return specs
+
+
+def _check_gains_file(path):
+    if not path:
+        return None
+    try:
+        load_gains(path)
+    except GainError as exc:
+        return str(exc)
+    return None
 
 
 def _table_from_params(law, values):
@@ -74,7 +86,10 @@ def _table_from_params(law, values):
 class ControllerNode(Node):
     def __init__(self, **kwargs):
         super().__init__("controller", **kwargs)
-        self._gain_specs = gain_parameters()
+        gf = declare_parameters(self, [ParameterSpec(
+            "gains_file", "", "gain YAML giving the defaults of the <law>.<gain> parameters ('' = the paper's gains.yaml)",
+            read_only=True, validate=_check_gains_file)])["gains_file"]
+        self._gain_specs = gain_parameters(gf)
         specs = [
             ParameterSpec("control_law", "passive", "control law, switchable at run time", choices=tuple(LAW_IDS)),
             ParameterSpec("setpoint_timeout", 0.5, "a tick whose setpoint is this late gets zero torque",
@@ -204,7 +219,7 @@ class ControllerNode(Node):
             dt = time.perf_counter() - t0
             torque = out.torque
             self.compute_times.append(dt)
-        cmd.torque = torque.tolist()
+        cmd.torque = f64_sequence(torque)
         self._pub_cmd.publish(cmd)
         self._last_ns, self._last_cmd = ns, cmd
         self.ticks += 1
@@ -212,20 +227,21 @@ class ControllerNode(Node):
         state = ControllerState()
         state.header.stamp = stamp
         state.law = self._ctrl.law
+        # float64 numpy arrays of the right size take the generated setters' fast path
         if out is None:
-            state.storage = [math.nan] * 4
-            state.gains = [math.nan] * 8
-            state.outputs = [math.nan] * 8
-            state.wrench = [0.0] * 4
+            state.storage = np.full(4, math.nan)
+            state.gains = np.full(8, math.nan)
+            state.outputs = np.full(8, math.nan)
+            state.wrench = np.zeros(4)
             state.valid_input = False
         else:
-            state.storage, state.gains, state.outputs = out.storage.tolist(), out.gains.tolist(), out.outputs.tolist()
-            state.wrench = out.wrench.tolist()
+            state.storage, state.gains, state.outputs = out.storage, out.gains, out.outputs
+            state.wrench = out.wrench
             state.valid_input = True
         sat = np.empty(4)
         state.saturating = bool(saturate(torque, self._P, SAT_CLIP, sat))
-        state.requested = torque.tolist()
-        state.saturated = sat.tolist()
+        state.requested = torque
+        state.saturated = sat
         state.compute_time = dt
         self._pub_state.publish(state)
 
@@ -246,7 +262,7 @@ class ControllerNode(Node):
             self.get_logger().warning(f"no odometry for {self._odom_timeout:g} s: commanding zero torque")
             cmd = MotorCommands()
             cmd.header.stamp = self.get_clock().now().to_msg()
-            cmd.torque = [0.0] * 4
+            cmd.torque = f64_sequence(np.zeros(4))
             self._pub_cmd.publish(cmd)
 
 

@@ -9,12 +9,14 @@
 """
 from __future__ import annotations
 
+import array
 import dataclasses
 import math
 import os
 import sys
 from typing import Any, Callable, Optional, Sequence
 
+import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
@@ -111,6 +113,15 @@ def declare_parameters(node, specs: Sequence[ParameterSpec], on_change: Optional
         values[s.name] = node.declare_parameter(s.name, s.default, s.descriptor()).value
     state["declared"] = True
     return values
+
+
+def f64_sequence(values) -> array.array:
+    """An ``array.array('d')``: the fast path of the generated setters of unbounded float64[] fields
+    (a list is checked element by element in Python). Fixed-size float64[N] fields take a float64
+    numpy array of size N the same way."""
+    a = array.array("d")
+    a.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
+    return a
 
 
 def stamp_from_ns(ns: int) -> Time:

@@ -39,7 +39,7 @@ from .conventions import BODY_FRAME, WORLD_FRAME, quaternion_from_euler, state_i
 from .disturbance import INJECTIONS
 from .integrators import advance_plant, sample_time, substeps_for
 from .params import load_vehicle
-from .ros_common import RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp, run_node, stamp_from_ns
+from .ros_common import RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp, run_node, stamp_from_ns
 
 
 def _check_state(v):
@@ -123,6 +123,7 @@ class SimulatorNode(Node):
         self._stale_warned = False
         self._started = False
         self._t_wall0 = None
+        self._t_wall_end = None
         self._t_created = time.monotonic()
         self._wait_since = None
         self._pending_applied = None
@@ -189,7 +190,7 @@ class SimulatorNode(Node):
         self._pending_applied = None
         msg = MotorCommands()
         msg.header.stamp = stamp_from_ns(k * self._period_ns)
-        msg.torque = [float(v) for v in torque_sat]
+        msg.torque = f64_sequence(torque_sat)
         self._pub_torque.publish(msg)
 
     # ---- commands --------------------------------------------------------------------------
@@ -301,7 +302,8 @@ class SimulatorNode(Node):
 
     # ---- end -------------------------------------------------------------------------------
     def summary(self) -> dict:
-        wall = (time.monotonic() - self._t_wall0) if self._t_wall0 is not None else 0.0
+        end = self._t_wall_end if self._t_wall_end is not None else time.monotonic()
+        wall = (end - self._t_wall0) if self._t_wall0 is not None else 0.0
         sim = self.t
         return {"sim_time_s": round(sim, 9), "wall_time_s": round(wall, 3),
                 "real_time_factor": round(sim / wall, 2) if wall > 0 else None, "ticks": self.k,
@@ -313,6 +315,7 @@ class SimulatorNode(Node):
         if self.done:
             return
         self.done = True
+        self._t_wall_end = time.monotonic()
         self._timer.cancel()
         s = self.summary()
         self.get_logger().info("run finished: " + json.dumps(s))
