@@ -3,8 +3,10 @@
 #
 #   scripts/launch.sh [--law L] [--disturbance on|off] [--duration S] [--rate HZ]
 #                     [--mode lockstep|realtime] [--rtf X] [--ax M --ay M] [--domain N]
-#                     [--namespace NS] [--quiet]
+#                     [--namespace NS] [--record PATH] [--quiet]
 #
+# --record PATH records every topic of the run to one MCAP file (PATH, or a file named after the run
+# inside PATH when PATH is a directory or ends with /) with the hippo_bag recorder node.
 # Nodes are started with `ros2 run PKG EXE --ros-args -p name:=value ...` where ros2cli exists and
 # with the same look-up by hand where it does not (first AMENT_PREFIX_PATH prefix that has the
 # package, then PREFIX/lib/PKG/EXE). Each run gets an isolated ROS_DOMAIN_ID (--domain, else the
@@ -14,8 +16,8 @@
 # non-zero if a node failed.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
-LAW=passive DIST=off DURATION=100 RATE=100 MODE=lockstep RTF=1 AX=4 AY=8 DOMAIN="" NS="" QUIET=0
+usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; }
+LAW=passive DIST=off DURATION=100 RATE=100 MODE=lockstep RTF=1 AX=4 AY=8 DOMAIN="" NS="" QUIET=0 RECORD=""
 die() { echo "launch.sh: $*" >&2; exit 2; }
 need() { [ $# -ge 2 ] || die "option $1 needs a value"; }
 while [ $# -gt 0 ]; do
@@ -30,6 +32,7 @@ while [ $# -gt 0 ]; do
     --ay) need "$@"; AY="$2"; shift 2 ;;
     --domain) need "$@"; DOMAIN="$2"; shift 2 ;;
     --namespace) need "$@"; NS="$2"; shift 2 ;;
+    --record) need "$@"; RECORD="$2"; shift 2 ;;
     --quiet) QUIET=1; shift ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
@@ -67,6 +70,15 @@ resolve() {  # what `ros2 run PKG EXE` would execute
   echo "launch.sh: package '$pkg' not found in AMENT_PREFIX_PATH" >&2; return 1
 }
 NSARGS=(); [ -n "$NS" ] && NSARGS=(-r "__ns:=$NS")
+BAG=""
+if [ -n "$RECORD" ]; then
+  if [ -d "$RECORD" ] || [[ "$RECORD" == */ ]]; then
+    mkdir -p "$RECORD"; BAG="$(cd "$RECORD" && pwd)/${LAW}_dist-${DIST}_${RATE%.0}Hz_$(date +%Y%m%d-%H%M%S).mcap"
+  else
+    mkdir -p "$(dirname "$RECORD")"; BAG="$(cd "$(dirname "$RECORD")" && pwd)/$(basename "$RECORD")"
+  fi
+fi
+PEERS=(controller reference); [ -n "$BAG" ] && PEERS+=(recorder)
 declare -A PID=()
 start() {  # start NAME PKG EXE ROS-ARGS...; a subshell with exec so SIGINT reaches the node
   local name=$1 pkg=$2 exe=$3; shift 3
@@ -94,37 +106,53 @@ stop_all() {  # SIGINT every node still running, SIGKILL after 5 s
   done
 }
 declare -A CODE=()
-collect() { local n; for n in "${!PID[@]}"; do if [ -z "${CODE[$n]:-}" ]; then wait "${PID[$n]}" 2>/dev/null; CODE[$n]=$?; fi; done; }
+collect() {  # exit codes of every node (a failing `wait` must not end the script under set -e)
+  local n
+  for n in "${!PID[@]}"; do
+    if [ -z "${CODE[$n]:-}" ]; then wait "${PID[$n]}" 2>/dev/null && CODE[$n]=0 || CODE[$n]=$?; fi
+  done
+}
 INTERRUPTED=0
 on_signal() { INTERRUPTED=1; say "stopping (signal)"; stop_all; collect; report; exit 130; }
 report() {
   python3 - "$RUN_DIR/summary.json" "$LAW" "$DIST" "$MODE" "$RATE" "$INTERRUPTED" "$RUN_DIR" \
-      "${PID[simulator]:-} ${PID[controller]:-} ${PID[reference]:-}" \
-      "simulator=${CODE[simulator]:-}" "controller=${CODE[controller]:-}" "reference=${CODE[reference]:-}" <<'PY'
+      "${PID[simulator]:-} ${PID[controller]:-} ${PID[reference]:-} ${PID[recorder]:-}" \
+      "$BAG" "simulator=${CODE[simulator]:-}" "controller=${CODE[controller]:-}" "reference=${CODE[reference]:-}" \
+      ${BAG:+"recorder=${CODE[recorder]:-}"} <<'PY'
 import json, sys
-path, law, dist, mode, rate, interrupted, run_dir, pids, *codes = sys.argv[1:]
+path, law, dist, mode, rate, interrupted, run_dir, pids, bag, *codes = sys.argv[1:]
 try:
     s = json.load(open(path))
 except (OSError, ValueError):
     s = {"sim_time_s": None, "wall_time_s": None, "real_time_factor": None, "ticks": None, "rejected_commands": None}
 s.update({"law": law, "disturbance": dist, "mode": mode, "rate_hz": float(rate), "interrupted": interrupted == "1",
-          "run_dir": run_dir, "pids": [int(p) for p in pids.split()],
+          "run_dir": run_dir, "pids": [int(p) for p in pids.split()], "bag": bag or None,
           "exit_codes": {c.split("=")[0]: (int(c.split("=")[1]) if c.split("=")[1] else None) for c in codes}})
 print(json.dumps(s), flush=True)
 PY
 }
 trap on_signal INT TERM
 
+WAIT_REC=false
+if [ -n "$BAG" ]; then
+  WAIT_REC=true
+  INFO=$(python3 -c 'import json,sys; k=sys.argv[1::2]; v=sys.argv[2::2]; print(json.dumps(dict(zip(k,v))).replace("'"'"'", ""))' \
+    law "$LAW" disturbance "$DIST" mode "$MODE" rate_hz "$RATE" duration_s "$DURATION" ax "$AX" ay "$AY" \
+    real_time_factor "$RTF" domain "$ROS_DOMAIN_ID" namespace "${NS:-/}")
+  # run_info is parsed as YAML by rcl: single-quote it so the JSON stays one string
+  start recorder hippo_bag recorder -p path:="$BAG" -p "run_info:='$INFO'" -p use_sim_time:=true
+fi
 start simulator hippo_sim simulator -p mode:=$MODE -p control_period:=$PERIOD -p duration:=$DURATION \
-  -p disturbance:=$DISTB -p real_time_factor:=$RTF -p summary_file:="$RUN_DIR/summary.json"
+  -p disturbance:=$DISTB -p real_time_factor:=$RTF -p summary_file:="$RUN_DIR/summary.json" \
+  -p wait_for_recorder:=$WAIT_REC
 start controller hippo_controller controller -p control_law:=$LAW -p use_sim_time:=${SIMTIME:-true}
 start reference hippo_controller reference -p ax:=$AX -p ay:=$AY -p use_sim_time:=${SIMTIME:-true}
-say "started simulator (${PID[simulator]}), controller (${PID[controller]}), reference (${PID[reference]}): $LAW, disturbance $DIST, $MODE, ${RATE} Hz, ${DURATION} s"
+say "started simulator (${PID[simulator]}), controller (${PID[controller]}), reference (${PID[reference]})${BAG:+, recorder (${PID[recorder]}) -> $BAG}: $LAW, disturbance $DIST, $MODE, ${RATE} Hz, ${DURATION} s"
 
 # wait for the simulator to finish; a peer that dies first is a failure
 while :; do
   if ! kill -0 "${PID[simulator]}" 2>/dev/null; then break; fi
-  for n in controller reference; do
+  for n in "${PEERS[@]}"; do
     if [ -z "${CODE[$n]:-}" ] && ! kill -0 "${PID[$n]}" 2>/dev/null; then
       wait "${PID[$n]}" 2>/dev/null && CODE[$n]=0 || CODE[$n]=$?
       echo "launch.sh: $n exited early (code ${CODE[$n]}); stopping the run" >&2
@@ -134,11 +162,13 @@ while :; do
   done
   sleep 0.05 & wait $! 2>/dev/null || true
 done
+# let the last tick's answers (controller state, recorder) get through before stopping the peers
+[ -z "${CODE[controller]:-}${CODE[reference]:-}" ] && sleep 0.3
 stop_all
 collect
 report
 rc=0
-for n in simulator controller reference; do
+for n in simulator "${PEERS[@]}"; do
   if [ "${CODE[$n]:-1}" != 0 ]; then
     rc=1; echo "launch.sh: $n failed (exit ${CODE[$n]:-?}); its output: $RUN_DIR/$n.log" >&2
   fi

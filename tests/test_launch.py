@@ -27,8 +27,10 @@ def launch(root, *args, domain, **kw):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 
-def summary(out):
-    return json.loads(out.strip().splitlines()[-1])
+def summary(out, err=""):
+    lines = out.strip().splitlines()
+    assert lines, f"launch.sh printed no summary; its stderr:\n{err}"
+    return json.loads(lines[-1])
 
 
 def test_short_run_exits_cleanly(root):
@@ -36,7 +38,7 @@ def test_short_run_exits_cleanly(root):
                domain=171)
     out, err = p.communicate(timeout=120)
     assert p.returncode == 0, err
-    s = summary(out)
+    s = summary(out, err)
     for key in ("sim_time_s", "wall_time_s", "real_time_factor", "ticks", "rejected_commands"):
         assert key in s
     assert s["sim_time_s"] == 3.0 and s["ticks"] == 300 and s["rejected_commands"] == 0
@@ -51,7 +53,7 @@ def test_sigterm_stops_every_node(root):
     p.send_signal(signal.SIGTERM)
     out, err = p.communicate(timeout=60)
     assert p.returncode == 130, err
-    s = summary(out)
+    s = summary(out, err)
     assert s["interrupted"] is True
     assert s["exit_codes"]["controller"] == 0 and s["exit_codes"]["reference"] == 0
     assert not any(_alive(pid) for pid in s["pids"])
@@ -61,7 +63,7 @@ def test_failing_node_fails_the_run(root):
     p = launch(root, "--ax", "1000", "--duration", "5", domain=173)    # out of the reference's range
     out, err = p.communicate(timeout=120)
     assert p.returncode != 0
-    s = summary(out)
+    s = summary(out, err)
     assert s["exit_codes"]["reference"] not in (0, None)
     assert "reference" in err and "failed" in err
     log = open(os.path.join(s["run_dir"], "reference.log")).read()
@@ -80,7 +82,7 @@ def test_bad_arguments(root):
 
 def test_switch_law_from_a_shell(root):
     domain = 175
-    p = launch(root, "--mode", "realtime", "--rtf", "1", "--duration", "30", domain=domain)
+    p = launch(root, "--mode", "realtime", "--rtf", "1", "--duration", "600", domain=domain)
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     param = os.path.join(root, "scripts", "param.sh")
     try:
@@ -97,6 +99,6 @@ def test_switch_law_from_a_shell(root):
     finally:
         p.send_signal(signal.SIGINT)
         out, err = p.communicate(timeout=60)
-    s = summary(out)
+    s = summary(out, err)
     assert s["exit_codes"]["controller"] == 0
     assert not any(_alive(pid) for pid in s["pids"])

@@ -87,6 +87,8 @@ PARAMS = [
                   low=0.01, high=60.0, unit="s (wall)"),
     ParameterSpec("start_timeout", 60.0, "lockstep: give up when no controller appears within this time",
                   low=0.1, high=3600.0, unit="s (wall)"),
+    ParameterSpec("wait_for_recorder", False, "lockstep: start only when 'motor_torques' has a subscriber "
+                  "(the recorder subscribes to it last, after its other topics matched)", read_only=True),
     ParameterSpec("summary_file", "", "write the run summary (JSON) here at the end ('' = log only)", read_only=True),
 ]
 
@@ -111,6 +113,7 @@ class SimulatorNode(Node):
         self._retransmit = float(p["retransmit_timeout"])
         self._start_timeout = float(p["start_timeout"])
         self._summary_file = p["summary_file"]
+        self._wait_for_recorder = bool(p["wait_for_recorder"])
 
         self.x = np.array(p["initial_state"], dtype=float)
         self.k = 0
@@ -261,13 +264,15 @@ class SimulatorNode(Node):
             return
         now = time.monotonic()
         if not self._started:
-            if self._pub_odom.get_subscription_count() >= 1 and self._sub_cmd.get_publisher_count() >= 1:
+            recorder_ok = not self._wait_for_recorder or self._pub_torque.get_subscription_count() >= 1
+            if self._pub_odom.get_subscription_count() >= 1 and self._sub_cmd.get_publisher_count() >= 1 and recorder_ok:
                 self._started = True
                 self._t_wall0 = now
                 self._publish_tick()
             elif now - self._t_created > self._start_timeout:
                 self.get_logger().error(f"no controller matched within {self._start_timeout:g} s "
-                                        "(need a subscriber of 'odometry' and a publisher of 'motor_commands')")
+                                        "(need a subscriber of 'odometry' and a publisher of 'motor_commands'"
+                                        + (", and the recorder on 'motor_torques')" if self._wait_for_recorder else ")"))
                 self.exit_code = 1
                 self._finish()
             return

@@ -1,0 +1,158 @@
+"""Recorder node: every topic of a run into one MCAP file (rosbag2 layout), see ``writer``.
+
+Subscriptions are raw (the CDR bytes rosbag2 stores). Log and publish times are sim time: the
+stamp that leads every message of the suite (header.stamp, or Clock.clock), else the node's clock
+(use_sim_time). The run's parameters go into MCAP metadata: ``hippo_run`` (what launch.sh passes
+in ``run_info``, plus the software version) and ``parameters:/<node>`` (every parameter of the
+simulator, controller and reference, fetched through their services at start); ``/parameter_events``
+is recorded too, so a law switched mid-run is in the bag.
+
+Start-up handshake: the recorder subscribes to ``motor_torques`` only after its other
+subscriptions have matched their publishers; a simulator with ``wait_for_recorder`` starts its
+first tick only when ``motor_torques`` has a subscriber, so nothing of tick 0 is missed.
+
+SIGINT and SIGTERM finalize the file (summary, index, footer); the file is flushed every
+``flush_period`` s, so after a SIGKILL at most about that much is lost.
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+
+import rclpy
+from nav_msgs.msg import Odometry, Path
+from rcl_interfaces.msg import ParameterEvent
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
+
+from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
+from hippo_sim.ros_common import LATCHED, ParameterSpec, declare_parameters, run_node
+
+from hippo_controller.param_tool import _value_of
+
+from . import __version__
+from .writer import BagWriter, stamp_ns_from_cdr
+
+# topic (relative unless absolute) → (type, type name, latched)
+TOPICS = {
+    "odometry": (Odometry, "nav_msgs/msg/Odometry", False),
+    "setpoint": (TrajectorySetpoint, "hippo_msgs/msg/TrajectorySetpoint", False),
+    "motor_commands": (MotorCommands, "hippo_msgs/msg/MotorCommands", False),
+    "motor_torques": (MotorCommands, "hippo_msgs/msg/MotorCommands", False),
+    "controller_state": (ControllerState, "hippo_msgs/msg/ControllerState", False),
+    "reference_path": (Path, "nav_msgs/msg/Path", True),
+    "/clock": (ClockMsg, "rosgraph_msgs/msg/Clock", False),
+    "/parameter_events": (ParameterEvent, "rcl_interfaces/msg/ParameterEvent", False),
+}
+HANDSHAKE_TOPIC = "motor_torques"
+DEEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+PEERS = ("simulator", "controller", "reference")
+
+
+class RecorderNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("recorder", **kwargs)
+        p = declare_parameters(self, [
+            ParameterSpec("path", "", "output MCAP file (required)", read_only=True,
+                          validate=lambda v: None if v else "'path' must name the output .mcap file"),
+            ParameterSpec("flush_period", 0.5, "flush the file this often (bounds the loss after a crash)",
+                          low=0.01, high=60.0, unit="s (wall)", read_only=True),
+            ParameterSpec("run_info", "{}", "JSON object with the run's settings, stored as MCAP metadata 'hippo_run'",
+                          read_only=True, validate=_check_json),
+            ParameterSpec("handshake_timeout", 10.0, "subscribe to motor_torques after this long even if a "
+                          "publisher is still missing", low=0.0, high=600.0, unit="s (wall)", read_only=True),
+        ])
+        path = p["path"]
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        self.writer = BagWriter(path, flush_period=p["flush_period"])
+        info = json.loads(p["run_info"])
+        info.update({"software": f"hippo {__version__}", "recorder_started_unix": time.time(),
+                     "namespace": self.get_namespace()})
+        self.writer.metadata("hippo_run", info)
+        self._subs = {}
+        for topic, (typ, name, latched) in TOPICS.items():
+            if topic != HANDSHAKE_TOPIC:
+                self._subscribe(topic, typ, name, latched)
+        self._handshake_deadline = time.monotonic() + p["handshake_timeout"]
+        self._param_clients = {n: AsyncParameterClient(self, n) for n in PEERS}
+        self._param_pending = {}
+        self._param_names = {}
+        self._params_done = set()
+        self.create_timer(0.02, self._housekeeping, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(f"recording to {path}")
+
+    def _subscribe(self, topic, typ, type_name, latched):
+        def cb(data, topic=topic, type_name=type_name):
+            self._on_message(topic, type_name, data)
+        qos = LATCHED if latched else DEEP
+        self._subs[topic] = self.create_subscription(typ, topic, cb, qos, raw=True)
+
+    def _resolved(self, topic):
+        if topic.startswith("/"):
+            return topic
+        ns = self.get_namespace().rstrip("/")
+        return f"{ns}/{topic}"
+
+    def _on_message(self, topic, type_name, data):
+        if self.writer.closed:
+            return
+        stamp = None if topic == "/parameter_events" else stamp_ns_from_cdr(data)
+        if stamp is None:
+            stamp = self.get_clock().now().nanoseconds
+        self.writer.write(self._resolved(topic), type_name, data, stamp)
+
+    def _housekeeping(self):
+        if HANDSHAKE_TOPIC not in self._subs:
+            missing = [t for t, s in self._subs.items() if t in ("odometry", "setpoint", "motor_commands",
+                                                                 "controller_state", "/clock")
+                       and s.get_publisher_count() == 0]
+            if not missing or time.monotonic() > self._handshake_deadline:
+                if missing:
+                    self.get_logger().warning(f"no publisher yet on {', '.join(missing)}; recording anyway")
+                typ, name, latched = TOPICS[HANDSHAKE_TOPIC]
+                self._subscribe(HANDSHAKE_TOPIC, typ, name, latched)
+        for node, client in self._param_clients.items():
+            if node in self._params_done or node in self._param_pending:
+                continue
+            if client.services_are_ready():
+                self._param_pending[node] = client.list_parameters()
+        for node, fut in list(self._param_pending.items()):
+            if not fut.done():
+                continue
+            res = fut.result()
+            if node not in self._param_names and res is not None:      # list answered: now get them
+                self._param_names[node] = list(res.result.names)
+                self._param_pending[node] = self._param_clients[node].get_parameters(self._param_names[node])
+                continue
+            del self._param_pending[node]
+            self._params_done.add(node)
+            if res is None:
+                continue
+            values = {n: _value_of(v) for n, v in zip(self._param_names[node], res.values)}
+            self.writer.metadata(f"parameters:{self._resolved(node)}", values)
+
+    def destroy_node(self):
+        if not self.writer.closed:
+            self.writer.close()
+            self.get_logger().info(f"closed {self.writer.path} ({self.writer.count} messages)")
+        super().destroy_node()
+
+
+def _check_json(text):
+    try:
+        v = json.loads(text)
+    except ValueError as exc:
+        return f"'run_info' must be a JSON object: {exc}"
+    return None if isinstance(v, dict) else "'run_info' must be a JSON object"
+
+
+def main(args=None):
+    raise SystemExit(run_node(RecorderNode, args))
+
+
+if __name__ == "__main__":
+    main()
