@@ -80,16 +80,18 @@ if [ -n "$RECORD" ]; then
 fi
 PEERS=(controller reference); [ -n "$BAG" ] && PEERS+=(recorder)
 declare -A PID=()
+NICE=()
 start() {  # start NAME PKG EXE ROS-ARGS...; a subshell with exec so SIGINT reaches the node
   local name=$1 pkg=$2 exe=$3; shift 3
+  local -a pre=("${NICE[@]}")
   local out="$RUN_DIR/$name.log"
   if command -v ros2 >/dev/null 2>&1; then
-    if [ "$QUIET" = 1 ]; then ( exec ros2 run "$pkg" "$exe" --ros-args "${NSARGS[@]}" "$@" ) >"$out" 2>&1 &
-    else ( exec ros2 run "$pkg" "$exe" --ros-args "${NSARGS[@]}" "$@" ) 2>&1 | tee "$out" >&2 & fi
+    if [ "$QUIET" = 1 ]; then ( exec "${pre[@]}" ros2 run "$pkg" "$exe" --ros-args "${NSARGS[@]}" "$@" ) >"$out" 2>&1 &
+    else ( exec "${pre[@]}" ros2 run "$pkg" "$exe" --ros-args "${NSARGS[@]}" "$@" ) > >(tee "$out" >&2) 2>&1 & fi
   else
     local path; path=$(resolve "$pkg" "$exe") || exit 1
-    if [ "$QUIET" = 1 ]; then ( exec "$path" --ros-args "${NSARGS[@]}" "$@" ) >"$out" 2>&1 &
-    else ( exec "$path" --ros-args "${NSARGS[@]}" "$@" ) > >(tee "$out" >&2) 2>&1 & fi
+    if [ "$QUIET" = 1 ]; then ( exec "${pre[@]}" "$path" --ros-args "${NSARGS[@]}" "$@" ) >"$out" 2>&1 &
+    else ( exec "${pre[@]}" "$path" --ros-args "${NSARGS[@]}" "$@" ) > >(tee "$out" >&2) 2>&1 & fi
   fi
   PID[$name]=$!
 }
@@ -140,11 +142,14 @@ if [ -n "$BAG" ]; then
     law "$LAW" disturbance "$DIST" mode "$MODE" rate_hz "$RATE" duration_s "$DURATION" ax "$AX" ay "$AY" \
     real_time_factor "$RTF" domain "$ROS_DOMAIN_ID" namespace "${NS:-/}")
   # run_info is parsed as YAML by rcl: single-quote it so the JSON stays one string
-  start recorder hippo_bag recorder -p path:="$BAG" -p "run_info:='$INFO'" -p use_sim_time:=true
+  # the recorder is off the lockstep's critical path: let the OS prefer the simulator and controller
+  NICE=(nice -n 10)
+  start recorder hippo_bag recorder -p path:="$BAG" -p "run_info:='$INFO'"
 fi
 start simulator hippo_sim simulator -p mode:=$MODE -p control_period:=$PERIOD -p duration:=$DURATION \
   -p disturbance:=$DISTB -p real_time_factor:=$RTF -p summary_file:="$RUN_DIR/summary.json" \
   -p wait_for_recorder:=$WAIT_REC
+NICE=()
 start controller hippo_controller controller -p control_law:=$LAW -p use_sim_time:=${SIMTIME:-true}
 start reference hippo_controller reference -p ax:=$AX -p ay:=$AY -p use_sim_time:=${SIMTIME:-true}
 say "started simulator (${PID[simulator]}), controller (${PID[controller]}), reference (${PID[reference]})${BAG:+, recorder (${PID[recorder]}) -> $BAG}: $LAW, disturbance $DIST, $MODE, ${RATE} Hz, ${DURATION} s"

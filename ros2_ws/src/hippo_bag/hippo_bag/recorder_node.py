@@ -1,8 +1,8 @@
 """Recorder node: every topic of a run into one MCAP file (rosbag2 layout), see ``writer``.
 
 Subscriptions are raw (the CDR bytes rosbag2 stores). Log and publish times are sim time: the
-stamp that leads every message of the suite (header.stamp, or Clock.clock), else the node's clock
-(use_sim_time). The run's parameters go into MCAP metadata: ``hippo_run`` (what launch.sh passes
+stamp that leads every message of the suite (header.stamp, or Clock.clock); parameter events get
+the last recorded /clock time. (So the recorder needs no use_sim_time and its extra /clock callback.) The run's parameters go into MCAP metadata: ``hippo_run`` (what launch.sh passes
 in ``run_info``, plus the software version) and ``parameters:/<node>`` (every parameter of the
 simulator, controller and reference, fetched through their services at start); ``/parameter_events``
 is recorded too, so a law switched mid-run is in the bag.
@@ -49,7 +49,8 @@ TOPICS = {
     "/parameter_events": (ParameterEvent, "rcl_interfaces/msg/ParameterEvent", False),
 }
 HANDSHAKE_TOPIC = "motor_torques"
-DEEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+# deep reader queues: the recorder runs at a lower priority and may lag behind the lockstep for a while
+DEEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20000, reliability=ReliabilityPolicy.RELIABLE)
 PEERS = ("simulator", "controller", "reference")
 
 
@@ -74,6 +75,8 @@ class RecorderNode(Node):
                      "namespace": self.get_namespace()})
         self.writer.metadata("hippo_run", info)
         self._subs = {}
+        self._last_clock_ns = 0
+        self._resolved_topics = {t: self._resolved(t) for t in TOPICS}
         for topic, (typ, name, latched) in TOPICS.items():
             if topic != HANDSHAKE_TOPIC:
                 self._subscribe(topic, typ, name, latched)
@@ -102,8 +105,10 @@ class RecorderNode(Node):
             return
         stamp = None if topic == "/parameter_events" else stamp_ns_from_cdr(data)
         if stamp is None:
-            stamp = self.get_clock().now().nanoseconds
-        self.writer.write(self._resolved(topic), type_name, data, stamp)
+            stamp = self._last_clock_ns      # parameter events carry their node's clock: use the sim time
+        elif topic == "/clock":
+            self._last_clock_ns = stamp
+        self.writer.write(self._resolved_topics[topic], type_name, data, stamp)
 
     def _housekeeping(self):
         if HANDSHAKE_TOPIC not in self._subs:

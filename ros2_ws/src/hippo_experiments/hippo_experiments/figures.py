@@ -21,9 +21,24 @@ def _plt():
 
 
 def _label(res) -> str:
+    """Headless RunResult (has .scenario) or a recorded run (has .label)."""
+    if not hasattr(res, "scenario"):
+        return res.label
     s = res.scenario
     lab = LAW_LABELS.get(s.law, s.law)
     return lab if s.mode == "paper" else f"{lab} ({s.rate_hz:g} Hz)"
+
+
+def _law(res) -> str:
+    return res.scenario.law if hasattr(res, "scenario") else res.law
+
+
+def _xyz(res):
+    return res.state[:, 0:3]
+
+
+def _ref(res):
+    return res.ref
 
 
 def trajectory_figure(results: Sequence, path: str, title: str) -> str:
@@ -31,11 +46,11 @@ def trajectory_figure(results: Sequence, path: str, title: str) -> str:
     plt = _plt()
     fig = plt.figure(figsize=(7.5, 6.0))
     ax = fig.add_subplot(projection="3d")
-    r0 = results[0]
-    ax.plot(r0.ref[:, 0], r0.ref[:, 1], r0.ref[:, 2], "k--", lw=1.2, label="reference")
+    r0 = _ref(results[0])
+    ax.plot(r0[:, 0], r0[:, 1], r0[:, 2], "k--", lw=1.2, label="reference")
     for res in results:
-        ax.plot(res.state[:, 0], res.state[:, 1], res.state[:, 2], lw=1.0,
-                color=COLORS.get(res.scenario.law), label=_label(res))
+        xyz = _xyz(res)
+        ax.plot(xyz[:, 0], xyz[:, 1], xyz[:, 2], lw=1.0, color=COLORS.get(_law(res)), label=_label(res))
     ax.set_xlabel("x (north) [m]")
     ax.set_ylabel("y (east) [m]")
     ax.set_zlabel("z (down) [m]")
@@ -54,12 +69,12 @@ def error_figure(results: Sequence, path: str, title: str, max_points: int = 200
     fig, ax = plt.subplots(figsize=(8.0, 4.2))
     for res in results:
         stride = max(1, res.t.size // max_points)
-        ax.plot(res.t[::stride], res.error[::stride], lw=1.0, color=COLORS.get(res.scenario.law), label=_label(res))
+        ax.plot(res.t[::stride], res.error[::stride], lw=1.0, color=COLORS.get(_law(res)), label=_label(res))
     ax.set_xlabel("t [s]")
     ax.set_ylabel("tracking error ‖X_ref − X‖ [m]")
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    top = max(float(np.nanmax(r.error)) for r in results)
+    top = max((float(np.nanmax(r.error)) for r in results if r.error.size), default=0.0)
     if top > 2.0:
         ax.set_yscale("log")
     ax.legend(fontsize=8)
@@ -84,3 +99,55 @@ def paper_figures(results: Sequence, out_dir: str, suffix: str = "") -> list:
         paths.append(error_figure(rs, os.path.join(out_dir, f"fig{num + 1}_error_{'dist' if dist else 'nodist'}{suffix}.png"),
                                   f"Tracking error {words} ({mode} mode)"))
     return paths
+
+
+def torque_figure(runs: Sequence, path: str, limit: float = 3.0, max_points: int = 20000) -> str:
+    """Applied motor torques of each recorded run against the motor limit (one panel per run)."""
+    plt = _plt()
+    n = len(runs)
+    fig, axes = plt.subplots(n, 1, figsize=(8.0, 2.0 + 1.6 * n), sharex=True, squeeze=False)
+    for ax, r in zip(axes[:, 0], runs):
+        stride = max(1, r.t_applied.size // max_points)
+        for i in range(4):
+            if r.applied.size:
+                ax.plot(r.t_applied[::stride], r.applied[::stride, i], lw=0.7, label=f"T{i + 1}")
+        ax.axhline(limit, color="k", ls="--", lw=0.8)
+        ax.axhline(-limit, color="k", ls="--", lw=0.8)
+        ax.set_ylabel("torque")
+        ax.set_title(_label(r), fontsize=9)
+        ax.set_ylim(-1.15 * limit, 1.15 * limit)
+    axes[0, 0].legend(ncol=4, fontsize=7, loc="upper right")
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.suptitle(f"Applied motor torques and the limit ±{limit:g}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def storage_gain_figure(runs: Sequence, path: str, max_points: int = 20000) -> str:
+    """Storage functions V1..V4 (log scale) and the gains in use over time, for the passive laws."""
+    plt = _plt()
+    runs = [r for r in runs if r.storage.size and np.isfinite(r.storage).any()]
+    n = max(1, len(runs))
+    fig, axes = plt.subplots(n, 2, figsize=(11.0, 2.2 + 2.0 * n), squeeze=False)
+    names = ["Q1", "Q2", "Q3,roll", "Q3,pitch", "Q3,yaw", "Q4,p", "Q4,q", "Q4,r"]
+    for row, r in zip(axes, runs):
+        stride = max(1, r.t_state.size // max_points)
+        for i in range(4):
+            v = np.abs(r.storage[::stride, i])
+            row[0].semilogy(r.t_state[::stride], np.where(v > 0, v, np.nan), lw=0.8, label=f"V{i + 1}")
+        for i in range(8):
+            row[1].semilogy(r.t_state[::stride], r.gains[::stride, i], lw=0.8, label=names[i])
+        row[0].set_title(f"{_label(r)}: storage functions", fontsize=9)
+        row[1].set_title(f"{_label(r)}: gains in use", fontsize=9)
+        row[0].legend(fontsize=7, ncol=4)
+        row[1].legend(fontsize=6, ncol=4)
+    if not runs:
+        axes[0, 0].text(0.5, 0.5, "no passive-law runs", ha="center")
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

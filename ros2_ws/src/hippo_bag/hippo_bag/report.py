@@ -1,0 +1,84 @@
+"""Metrics table and a Markdown report (with PNG figures) for any set of recorded runs."""
+from __future__ import annotations
+
+import csv
+import json
+import os
+from typing import List, Sequence
+
+from hippo_experiments.figures import error_figure, storage_gain_figure, torque_figure, trajectory_figure
+
+from .analysis import ANALYSIS_KEYS, RunData
+
+COLUMNS = ("label",) + ANALYSIS_KEYS
+
+
+def _fmt(v, w=12):
+    return "-".rjust(w) if v is None else f"{v:{w}.4f}"
+
+
+def table(runs: Sequence[RunData]) -> str:
+    head = f"{'run':<34}" + "".join(f"{k:>21}" for k in ANALYSIS_KEYS)
+    lines = [head, "-" * len(head)]
+    for r in runs:
+        m = r.metrics()
+        lines.append(f"{r.label:<34}" + "".join(_fmt(m[k], 21) for k in ANALYSIS_KEYS))
+    return "\n".join(lines)
+
+
+def write_csv(runs: Sequence[RunData], path: str) -> str:
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["bag", "law", "disturbance", "rate_hz", "ticks"] + list(ANALYSIS_KEYS))
+        for r in runs:
+            s = r.summary()
+            w.writerow([s["bag"], s["law"], s["disturbance"], s["rate_hz"], s["ticks"]]
+                       + ["" if s[k] is None else repr(s[k]) for k in ANALYSIS_KEYS])
+    return path
+
+
+def write_report(runs: Sequence[RunData], out_dir: str, title: str = "hippo runs") -> str:
+    """report.md with the table, the figures and each run's settings, in ``out_dir``."""
+    os.makedirs(out_dir, exist_ok=True)
+    figs: List[str] = []
+    groups = {}
+    for r in runs:
+        groups.setdefault(r.disturbance, []).append(r)
+    for dist, rs in sorted(groups.items()):
+        figs.append(trajectory_figure(rs, os.path.join(out_dir, f"trajectories_dist-{dist}.png"),
+                                      f"Trajectories, disturbance {dist}"))
+        figs.append(error_figure(rs, os.path.join(out_dir, f"error_dist-{dist}.png"),
+                                 f"Tracking error, disturbance {dist}"))
+    figs.append(torque_figure(runs, os.path.join(out_dir, "motor_torques.png")))
+    figs.append(storage_gain_figure(runs, os.path.join(out_dir, "storage_and_gains.png")))
+    lines = [f"# {title}", "", "| run | " + " | ".join(ANALYSIS_KEYS) + " |",
+             "|---|" + "---|" * len(ANALYSIS_KEYS)]
+    for r in runs:
+        m = r.metrics()
+        lines.append(f"| {r.label} | " + " | ".join("-" if m[k] is None else f"{m[k]:.4f}" for k in ANALYSIS_KEYS) + " |")
+    lines += ["", "Errors are ‖X − X_ref‖ in m at every control tick (mean/max after 20 s, mean over the last 20 s);",
+              "saturation_fraction is the share of ticks whose requested motor command exceeds the limit;",
+              "control_effort is the mean over ticks of Σ T_i² of the applied motor torques.", ""]
+    for f in figs:
+        lines += [f"![{os.path.basename(f)}]({os.path.basename(f)})", ""]
+    lines += ["## Runs", ""]
+    for r in runs:
+        lines.append(f"### {r.label}")
+        lines.append(f"- bag: `{r.path}`")
+        for k, v in sorted(r.run_info.items()):
+            lines.append(f"- {k}: {v}")
+        ctl = r.metadata.get("parameters:/controller") or next(
+            (v for k, v in r.metadata.items() if k.endswith("/controller")), None)
+        if ctl:
+            law = json.loads(ctl.get("control_law", '"?"')) if ctl.get("control_law", "").startswith('"') else ctl.get("control_law")
+            gains = {k: v for k, v in ctl.items() if law and k.startswith(f"{law}.")}
+            lines.append(f"- controller gains ({law}): " + ", ".join(f"{k.split('.', 1)[1]} = {v}" for k, v in sorted(gains.items())))
+        if r.law_switches:
+            lines.append("- law switches: " + "; ".join(f"t = {t:.2f} s {a} → {b}" for t, a, b in r.law_switches))
+        for w in r.warnings:
+            lines.append(f"- warning: {w}")
+        lines.append("")
+    path = os.path.join(out_dir, "report.md")
+    with open(path, "w") as fh:
+        fh.write("\n".join(lines))
+    return path
