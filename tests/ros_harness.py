@@ -24,11 +24,15 @@ def params(d: dict):
 class Probe:
     """A node that records what the suite publishes."""
 
-    def __init__(self, ctx, topics=("odometry", "motor_commands", "motor_torques", "controller_state")):
+    def __init__(self, ctx, topics=("odometry", "motor_commands", "motor_torques", "controller_state", "setpoint")):
         self.node = rclpy.create_node("probe", context=ctx)
         self.odom, self.cmd, self.applied, self.state = [], [], [], []
         self._yaw = YawUnwrapper()
+        from hippo_msgs.msg import TrajectorySetpoint
+
+        self.setpoints = []
         types = {"odometry": (Odometry, self._on_odom), "motor_commands": (MotorCommands, self._on_cmd),
+                 "setpoint": (TrajectorySetpoint, self._on_sp),
                  "motor_torques": (MotorCommands, self._on_applied), "controller_state": (ControllerState, self._on_state)}
         for t in topics:
             typ, cb = types[t]
@@ -39,6 +43,9 @@ class Probe:
         phi, th, psi = euler_from_quaternion(q.x, q.y, q.z, q.w)
         self.odom.append((ns_from_stamp(m.header.stamp), [p.x, p.y, p.z, phi, th, self._yaw(psi), tw.linear.x,
                                                           tw.linear.y, tw.linear.z, tw.angular.x, tw.angular.y, tw.angular.z]))
+
+    def _on_sp(self, m):
+        self.setpoints.append((ns_from_stamp(m.header.stamp), [m.position.x, m.position.y, m.position.z]))
 
     def _on_cmd(self, m):
         self.cmd.append((ns_from_stamp(m.header.stamp), list(m.torque)))
@@ -61,7 +68,8 @@ class Probe:
 class Suite:
     """simulator + controller + reference (+ probe) in one context and executor."""
 
-    def __init__(self, sim=None, ctl=None, ref=None, nodes=("simulator", "controller", "reference"), probe=True):
+    def __init__(self, sim=None, ctl=None, ref=None, nodes=("simulator", "controller", "reference"), probe=True,
+                 rec=None):
         from hippo_controller.controller_node import ControllerNode
         from hippo_controller.reference_node import ReferenceNode
         from hippo_sim.simulator_node import SimulatorNode
@@ -80,6 +88,12 @@ class Suite:
         if "reference" in nodes:
             self.ref = ReferenceNode(context=self.ctx, parameter_overrides=params({"use_sim_time": True, **(ref or {})}))
             self.nodes.append(self.ref)
+        self.rec = None
+        if rec is not None:                      # rec: the recorder's parameters (at least 'path')
+            from hippo_bag.recorder_node import RecorderNode
+
+            self.rec = RecorderNode(context=self.ctx, parameter_overrides=params(rec))
+            self.nodes.append(self.rec)
         self.probe = Probe(self.ctx) if probe else None
         for n in self.nodes + ([self.probe.node] if probe else []):
             self.executor.add_node(n)

@@ -124,7 +124,7 @@ def load_run(path: str) -> RunData:
     warnings = list(bag.warnings)
     missing = [t for t in REQUIRED if not bag.topic(t)]
     if missing:
-        present = ", ".join(sorted(bag.messages)) or "none"
+        present = ", ".join(bag.topics_present) or "none"
         msg = f"{path}: the bag has no messages on {', '.join(missing)} (topics present: {present})"
         if len(missing) == len(REQUIRED):
             raise BagError(msg)

@@ -50,7 +50,11 @@ TOPICS = {
 }
 HANDSHAKE_TOPIC = "motor_torques"
 # deep reader queues: the recorder runs at a lower priority and may lag behind the lockstep for a while
-DEEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20000, reliability=ReliabilityPolicy.RELIABLE)
+# and transient local: the suite's publishers keep their last 100 messages for a reader that matches late
+DEEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20000, reliability=ReliabilityPolicy.RELIABLE,
+                  durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# /parameter_events is published volatile by rclpy: ask for volatile there
+DEEP_VOLATILE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20000, reliability=ReliabilityPolicy.RELIABLE)
 PEERS = ("simulator", "controller", "reference")
 
 
@@ -91,7 +95,7 @@ class RecorderNode(Node):
     def _subscribe(self, topic, typ, type_name, latched):
         def cb(data, topic=topic, type_name=type_name):
             self._on_message(topic, type_name, data)
-        qos = LATCHED if latched else DEEP
+        qos = LATCHED if latched else (DEEP_VOLATILE if topic == "/parameter_events" else DEEP)
         self._subs[topic] = self.create_subscription(typ, topic, cb, qos, raw=True)
 
     def _resolved(self, topic):
@@ -156,7 +160,48 @@ def _check_json(text):
 
 
 def main(args=None):
-    raise SystemExit(run_node(RecorderNode, args))
+    """Like ``run_node``, but SIGINT/SIGTERM first drain what is still queued for the recorder (until
+    0.3 s pass without a message, at most ``drain_timeout``), then finalize the file: a recorder that
+    runs behind the lockstep at its lower priority still writes the run's last ticks."""
+    import signal
+    import sys
+
+    from rclpy.signals import SignalHandlerOptions
+
+    from hippo_sim.ros_common import make_executor
+
+    stop = {"at": None}
+
+    def on_signal(signum, frame):
+        if stop["at"] is None:
+            stop["at"] = time.monotonic()
+
+    rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    node, code = None, 0
+    try:
+        node = RecorderNode()
+        ex = make_executor()
+        ex.add_node(node)
+        last_count, last_change = -1, time.monotonic()
+        drain_timeout = 3.0
+        while rclpy.ok():
+            ex.spin_once(timeout_sec=0.05)
+            if stop["at"] is not None:
+                now = time.monotonic()
+                if node.writer.count != last_count:
+                    last_count, last_change = node.writer.count, now
+                if now - last_change > 0.3 or now - stop["at"] > drain_timeout:
+                    break
+    except Exception as exc:  # noqa: BLE001
+        print(f"[recorder] error: {exc}", file=sys.stderr, flush=True)
+        code = 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    raise SystemExit(code)
 
 
 if __name__ == "__main__":

@@ -70,7 +70,7 @@ def write_report(runs: Sequence[RunData], out_dir: str, title: str = "hippo runs
         ctl = r.metadata.get("parameters:/controller") or next(
             (v for k, v in r.metadata.items() if k.endswith("/controller")), None)
         if ctl:
-            law = json.loads(ctl.get("control_law", '"?"')) if ctl.get("control_law", "").startswith('"') else ctl.get("control_law")
+            law = ctl.get("control_law")
             gains = {k: v for k, v in ctl.items() if law and k.startswith(f"{law}.")}
             lines.append(f"- controller gains ({law}): " + ", ".join(f"{k.split('.', 1)[1]} = {v}" for k, v in sorted(gains.items())))
         if r.law_switches:

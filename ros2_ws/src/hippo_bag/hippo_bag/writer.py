@@ -16,8 +16,8 @@ from mcap.writer import CompressionType, Writer
 
 from .schemas import schema_text
 
-# rosbag2 stores the offered QoS of each publisher as YAML in the channel metadata; a reliable,
-# volatile, keep-last profile is what the suite offers (transient local for reference_path).
+# rosbag2 stores the offered QoS of each publisher as YAML in the channel metadata; the suite offers
+# reliable, transient-local, keep-last (rclpy's /parameter_events: volatile).
 _QOS = ("- history: 3\n  depth: 0\n  reliability: 1\n  durability: {durability}\n"
         "  deadline:\n    sec: 2147483647\n    nsec: 4294967295\n"
         "  lifespan:\n    sec: 2147483647\n    nsec: 4294967295\n  liveliness: 1\n"
@@ -60,7 +60,7 @@ class BagWriter:
                     name=type_name, encoding="ros2msg", data=schema_text(type_name).encode())
             self._channels[topic] = self._w.register_channel(
                 topic=topic, message_encoding="cdr", schema_id=self._schemas[type_name],
-                metadata={"offered_qos_profiles": _QOS.format(durability=1 if latched else 2)})
+                metadata={"offered_qos_profiles": _QOS.format(durability=2 if topic.endswith("parameter_events") else 1)})
             self._seq[topic] = 0
         return self._channels[topic]
 

@@ -35,7 +35,7 @@ from rclpy.node import Node
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
 from hippo_sim.actuators import SAT_CLIP, saturate
 from hippo_sim.conventions import YawUnwrapper, euler_from_quaternion
-from hippo_sim.ros_common import (RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp,
+from hippo_sim.ros_common import (PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp,
                                   run_node, seconds_from_ns, stamp_from_ns)
 
 from .controller import Controller
@@ -119,8 +119,8 @@ class ControllerNode(Node):
         self.ticks = 0
         self.invalid_inputs = 0
         self.compute_times = []
-        self._pub_cmd = self.create_publisher(MotorCommands, "motor_commands", RELIABLE)
-        self._pub_state = self.create_publisher(ControllerState, "controller_state", RELIABLE)
+        self._pub_cmd = self.create_publisher(MotorCommands, "motor_commands", PUBLISHED)
+        self._pub_state = self.create_publisher(ControllerState, "controller_state", PUBLISHED)
         self.create_subscription(Odometry, "odometry", self._on_odometry, RELIABLE)
         self.create_subscription(TrajectorySetpoint, "setpoint", self._on_setpoint, RELIABLE)
         self.create_timer(0.05, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))

@@ -19,7 +19,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 
 from hippo_msgs.msg import TrajectorySetpoint
 from hippo_sim.conventions import WORLD_FRAME
-from hippo_sim.ros_common import (LATCHED, RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp, run_node,
+from hippo_sim.ros_common import (LATCHED, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp, run_node,
                                   seconds_from_ns, stamp_from_ns)
 
 from .reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE, InfinityReference, infinity_reference
@@ -47,7 +47,7 @@ class ReferenceNode(Node):
         self.published = 0
         self._last_clock_ns = None
         self._ahead_ns = None          # stamp of the setpoint already published ahead
-        self._pub_sp = self.create_publisher(TrajectorySetpoint, "setpoint", RELIABLE)
+        self._pub_sp = self.create_publisher(TrajectorySetpoint, "setpoint", PUBLISHED)
         self._pub_path = self.create_publisher(Path, "reference_path", LATCHED)
         self.create_subscription(ClockMsg, "/clock", self._on_clock, RELIABLE)
         self._publish_path()

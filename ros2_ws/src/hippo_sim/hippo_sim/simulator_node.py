@@ -39,7 +39,7 @@ from .conventions import BODY_FRAME, WORLD_FRAME, quaternion_from_euler, state_i
 from .disturbance import INJECTIONS
 from .integrators import advance_plant, sample_time, substeps_for
 from .params import load_vehicle
-from .ros_common import RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp, run_node, stamp_from_ns
+from .ros_common import PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp, run_node, stamp_from_ns
 
 
 def _check_state(v):
@@ -87,8 +87,8 @@ PARAMS = [
                   low=0.01, high=60.0, unit="s (wall)"),
     ParameterSpec("start_timeout", 60.0, "lockstep: give up when no controller appears within this time",
                   low=0.1, high=3600.0, unit="s (wall)"),
-    ParameterSpec("wait_for_recorder", False, "lockstep: start only when 'motor_torques' has a subscriber "
-                  "(the recorder subscribes to it last, after its other topics matched)", read_only=True),
+    ParameterSpec("wait_for_recorder", False, "lockstep: start only when the node 'recorder' subscribes to "
+                  "'motor_torques' (it does so last, after its other topics matched)", read_only=True),
     ParameterSpec("summary_file", "", "write the run summary (JSON) here at the end ('' = log only)", read_only=True),
 ]
 
@@ -122,6 +122,7 @@ class SimulatorNode(Node):
         self.rejected_commands = 0
         self.zero_torque_ticks = 0
         self.retransmissions = 0
+        self.interrupted = False
         self._latest_cmd = None          # (torque (4,), wall time received) for realtime
         self._stale_warned = False
         self._started = False
@@ -131,9 +132,9 @@ class SimulatorNode(Node):
         self._wait_since = None
         self._pending_applied = None
 
-        self._pub_odom = self.create_publisher(Odometry, "odometry", RELIABLE)
-        self._pub_torque = self.create_publisher(MotorCommands, "motor_torques", RELIABLE)
-        self._pub_clock = self.create_publisher(ClockMsg, "/clock", RELIABLE)
+        self._pub_odom = self.create_publisher(Odometry, "odometry", PUBLISHED)
+        self._pub_torque = self.create_publisher(MotorCommands, "motor_torques", PUBLISHED)
+        self._pub_clock = self.create_publisher(ClockMsg, "/clock", PUBLISHED)
         self._sub_cmd = self.create_subscription(MotorCommands, "motor_commands", self._on_command, RELIABLE)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self._mode == "lockstep":
@@ -259,12 +260,20 @@ class SimulatorNode(Node):
             self._publish_tick()      # the final state, so every recorder sees x(T)
             self._finish()
 
+    def _recorder_subscribed(self) -> bool:
+        """The recorder (node 'recorder') subscribes to motor_torques last, after its other topics matched."""
+        try:
+            infos = self.get_subscriptions_info_by_topic(self._pub_torque.topic_name)
+        except Exception:  # noqa: BLE001 - graph not ready yet
+            return False
+        return any(i.node_name == "recorder" for i in infos)
+
     def _lockstep_watchdog(self):
         if self.done:
             return
         now = time.monotonic()
         if not self._started:
-            recorder_ok = not self._wait_for_recorder or self._pub_torque.get_subscription_count() >= 1
+            recorder_ok = not self._wait_for_recorder or self._recorder_subscribed()
             if self._pub_odom.get_subscription_count() >= 1 and self._sub_cmd.get_publisher_count() >= 1 and recorder_ok:
                 self._started = True
                 self._t_wall0 = now
@@ -314,7 +323,13 @@ class SimulatorNode(Node):
                 "real_time_factor": round(sim / wall, 2) if wall > 0 else None, "ticks": self.k,
                 "rejected_commands": self.rejected_commands, "zero_torque_ticks": self.zero_torque_ticks,
                 "retransmissions": self.retransmissions, "mode": self._mode,
-                "diverged": self.exit_code != 0}
+                "diverged": self.exit_code != 0, "stopped_early": self.interrupted}
+
+    def destroy_node(self):
+        if not self.done:              # stopped from outside (Ctrl-C, SIGTERM): still leave a summary
+            self.interrupted = True
+            self._finish()
+        super().destroy_node()
 
     def _finish(self):
         if self.done:
