@@ -2,7 +2,8 @@
 
 * separate processes: scripts/launch.sh (simulator, controller, reference), at 100 Hz and 200 Hz;
 * one process: the three nodes in one executor (tests/ros_harness.Suite), at 100 Hz and 200 Hz;
-* the controller's compute time per tick (Controller.compute inside the node), median and p99.
+* the controller's compute time per tick (Controller.compute inside the node), median and p99;
+* the slowdown of the separate-process run at 100 Hz when it is recorded (launch.sh --record).
 
 Targets (issue 3): ≥ 10× real time in separate processes at 100 Hz, ≥ 25× in one process, a control
 tick well under 1 ms.   Run: scripts/bench.sh ros
@@ -20,10 +21,11 @@ sys.path.insert(0, os.path.join(ROOT, "tests"))
 DURATION = float(os.environ.get("HIPPO_BENCH_DURATION", "100"))
 
 
-def separate(rate, law="concave_passive"):
+def separate(rate, law="concave_passive", record=None):
     env = dict(os.environ, HIPPO_SKIP_SETUP="1", ROS_DOMAIN_ID="201")
+    extra = ["--record", record] if record else []
     out = subprocess.run([os.path.join(ROOT, "scripts", "launch.sh"), "--quiet", "--law", law, "--rate", str(rate),
-                          "--duration", str(DURATION)], env=env, capture_output=True, text=True, timeout=3600)
+                          "--duration", str(DURATION)] + extra, env=env, capture_output=True, text=True, timeout=3600)
     if out.returncode != 0:
         sys.exit(f"launch.sh failed: {out.stderr}")
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -43,8 +45,15 @@ def one_process(rate, law="concave_passive"):
 
 def main():
     res = {"duration_s": DURATION, "law": "concave_passive"}
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as d:
+        plain = [separate(100)["real_time_factor"] for _ in range(2)]
+        rec = [separate(100, record=os.path.join(d, f"b{i}.mcap"))["real_time_factor"] for i in range(2)]
+    res["separate_100Hz_recorded_rtf"] = round(float(np.mean(rec)), 2)
+    res["recording_slowdown_percent"] = round(100.0 * (1.0 - np.mean(rec) / np.mean(plain)), 1)
     for rate in (100, 200):
-        res[f"separate_{rate}Hz_rtf"] = separate(rate)["real_time_factor"]
+        res[f"separate_{rate}Hz_rtf"] = round(float(np.mean(plain)), 2) if rate == 100 else separate(rate)["real_time_factor"]
         summ, ct = one_process(rate)
         res[f"one_process_{rate}Hz_rtf"] = summ["real_time_factor"]
         res[f"compute_time_{rate}Hz"] = ct

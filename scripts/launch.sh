@@ -143,7 +143,7 @@ if [ -n "$BAG" ]; then
     real_time_factor "$RTF" domain "$ROS_DOMAIN_ID" namespace "${NS:-/}")
   # run_info is parsed as YAML by rcl: single-quote it so the JSON stays one string
   # the recorder is off the lockstep's critical path: let the OS prefer the simulator and controller
-  NICE=(nice -n 10)
+  NICE=(nice -n ${HIPPO_RECORDER_NICE:-10})
   start recorder hippo_bag recorder -p path:="$BAG" -p "run_info:='$INFO'"
 fi
 start simulator hippo_sim simulator -p mode:=$MODE -p control_period:=$PERIOD -p duration:=$DURATION \

@@ -49,6 +49,7 @@ TOPICS = {
     "/parameter_events": (ParameterEvent, "rcl_interfaces/msg/ParameterEvent", False),
 }
 HANDSHAKE_TOPIC = "motor_torques"
+_NOOP = os.environ.get("HIPPO_RECORDER_NOOP") == "1"    # benchmarking only: receive, write nothing
 # deep reader queues: the recorder runs at a lower priority and may lag behind the lockstep for a while
 # and transient local: the suite's publishers keep their last 100 messages for a reader that matches late
 DEEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20000, reliability=ReliabilityPolicy.RELIABLE,
@@ -105,7 +106,7 @@ class RecorderNode(Node):
         return f"{ns}/{topic}"
 
     def _on_message(self, topic, type_name, data):
-        if self.writer.closed:
+        if self.writer.closed or _NOOP:
             return
         stamp = None if topic == "/parameter_events" else stamp_ns_from_cdr(data)
         if stamp is None:
