@@ -3,9 +3,10 @@
 #
 #   scripts/launch.sh [--law L] [--disturbance on|off] [--duration S] [--rate HZ]
 #                     [--mode lockstep|realtime] [--rtf X] [--ax M --ay M] [--domain N]
-#                     [--namespace NS] [--record PATH] [--quiet]
+#                     [--namespace NS] [--record PATH] [--published] [--delay N] [--quiet]
 #
-# --record PATH records every topic of the run to one MCAP file (PATH, or a file named after the run
+# --published runs Passive/C-Passive as published (continuous-time design) instead of the
+# sampled-data design. --record PATH records every topic of the run to one MCAP file (PATH, or a file named after the run
 # inside PATH when PATH is a directory or ends with /) with the hippo_bag recorder node.
 # Nodes are started with `ros2 run PKG EXE --ros-args -p name:=value ...` where ros2cli exists and
 # with the same look-up by hand where it does not (first AMENT_PREFIX_PATH prefix that has the
@@ -17,7 +18,7 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; }
-LAW=passive DIST=off DURATION=100 RATE=100 MODE=lockstep RTF=1 AX=4 AY=8 DOMAIN="" NS="" QUIET=0 RECORD=""
+LAW=passive DIST=off DURATION=100 RATE=100 MODE=lockstep RTF=1 AX=4 AY=8 DOMAIN="" NS="" QUIET=0 RECORD="" DESIGN=true
 die() { echo "launch.sh: $*" >&2; exit 2; }
 need() { [ $# -ge 2 ] || die "option $1 needs a value"; }
 while [ $# -gt 0 ]; do
@@ -33,6 +34,7 @@ while [ $# -gt 0 ]; do
     --domain) need "$@"; DOMAIN="$2"; shift 2 ;;
     --namespace) need "$@"; NS="$2"; shift 2 ;;
     --record) need "$@"; RECORD="$2"; shift 2 ;;
+    --published) DESIGN=false; shift ;;
     --quiet) QUIET=1; shift ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
@@ -140,6 +142,7 @@ if [ -n "$BAG" ]; then
   WAIT_REC=true
   INFO=$(python3 -c 'import json,sys; k=sys.argv[1::2]; v=sys.argv[2::2]; print(json.dumps(dict(zip(k,v))).replace("'"'"'", ""))' \
     law "$LAW" disturbance "$DIST" mode "$MODE" rate_hz "$RATE" duration_s "$DURATION" ax "$AX" ay "$AY" \
+    design "$([ $DESIGN = true ] && echo sampled-data || echo published)" \
     real_time_factor "$RTF" domain "$ROS_DOMAIN_ID" namespace "${NS:-/}")
   # run_info is parsed as YAML by rcl: single-quote it so the JSON stays one string
   # the recorder is off the lockstep's critical path: let the OS prefer the simulator and controller
@@ -150,17 +153,20 @@ start simulator hippo_sim simulator -p mode:=$MODE -p control_period:=$PERIOD -p
   -p disturbance:=$DISTB -p real_time_factor:=$RTF -p summary_file:="$RUN_DIR/summary.json" \
   -p wait_for_recorder:=$WAIT_REC
 NICE=()
-start controller hippo_controller controller -p control_law:=$LAW -p use_sim_time:=${SIMTIME:-true}
+start controller hippo_controller controller -p control_law:=$LAW -p use_sim_time:=${SIMTIME:-true} \
+  -p control_period:=$PERIOD -p sampled_design:=$DESIGN
 start reference hippo_controller reference -p ax:=$AX -p ay:=$AY -p use_sim_time:=${SIMTIME:-true}
 say "started simulator (${PID[simulator]}), controller (${PID[controller]}), reference (${PID[reference]})${BAG:+, recorder (${PID[recorder]}) -> $BAG}: $LAW, disturbance $DIST, $MODE, ${RATE} Hz, ${DURATION} s"
 
 # wait for the simulator to finish; a peer that dies first is a failure
+PEER_DIED=0
 while :; do
   if ! kill -0 "${PID[simulator]}" 2>/dev/null; then break; fi
   for n in "${PEERS[@]}"; do
     if [ -z "${CODE[$n]:-}" ] && ! kill -0 "${PID[$n]}" 2>/dev/null; then
       wait "${PID[$n]}" 2>/dev/null && CODE[$n]=0 || CODE[$n]=$?
       echo "launch.sh: $n exited early (code ${CODE[$n]}); stopping the run" >&2
+      PEER_DIED=1
       [ "${CODE[$n]}" = 0 ] && CODE[$n]=1
       break 2
     fi
@@ -168,7 +174,7 @@ while :; do
   sleep 0.05 & wait $! 2>/dev/null || true
 done
 # let the last tick's answers (controller state, recorder) get through before stopping the peers
-[ -z "${CODE[controller]:-}${CODE[reference]:-}" ] && sleep 0.3
+[ "$PEER_DIED" = 0 ] && sleep 0.3
 stop_all
 collect
 report

@@ -2,16 +2,17 @@
 # The main job: the paper's comparison through the ROS 2 suite, recorded and analysed.
 #
 #   scripts/run_experiment.sh [--law L ...] [--disturbance off|on|both] [--duration S] [--rate HZ]
-#                             [--ax M --ay M] [--out DIR]
+#                             [--ax M --ay M] [--out DIR] [--published]
 #
 # With no arguments: PD, Passive and C-Passive, each without and with disturbance, 100 s of sim time
 # at 100 Hz in lockstep, six bags in runs/<timestamp>/, the metrics table on stdout, and
 # runs/<timestamp>/report.md (+ figures), metrics.csv and metrics.json. --law may be repeated or
-# comma-separated (pd, passive, concave_passive, concave_pd). Exit status non-zero if a run failed.
+# comma-separated (pd, passive, concave_passive, concave_pd). Passive and C-Passive run the
+# sampled-data design (--published: as published). Exit status non-zero if a run failed.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 usage() { sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; }
-LAWS=() DIST=both DURATION=100 RATE=100 AX=4 AY=8 OUT=""
+LAWS=() DIST=both DURATION=100 RATE=100 AX=4 AY=8 OUT="" EXTRA=()
 die() { echo "run_experiment.sh: $*" >&2; exit 2; }
 need() { [ $# -ge 2 ] || die "option $1 needs a value"; }
 while [ $# -gt 0 ]; do
@@ -23,6 +24,7 @@ while [ $# -gt 0 ]; do
     --ax) need "$@"; AX="$2"; shift 2 ;;
     --ay) need "$@"; AY="$2"; shift 2 ;;
     --out) need "$@"; OUT="$2"; shift 2 ;;
+    --published) EXTRA+=(--published); shift ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
@@ -47,7 +49,7 @@ for d in "${DISTS[@]}"; do
     printf '[experiment] %d/%d %s, disturbance %s ... ' "$i" "$total" "$l" "$d" >&2
     t0=$SECONDS
     if res=$("$ROOT/scripts/launch.sh" --quiet --law "$l" --disturbance "$d" --duration "$DURATION" --rate "$RATE" \
-               --ax "$AX" --ay "$AY" --record "$bag"); then
+               --ax "$AX" --ay "$AY" --record "$bag" "${EXTRA[@]}"); then
       python3 -c 'import json,sys; d=json.loads(sys.argv[1].splitlines()[-1]); print("%g s sim in %.1f s (%sx real time), %d ticks, %d rejected" % (d["sim_time_s"], d["wall_time_s"], d["real_time_factor"], d["ticks"], d["rejected_commands"]))' "$res" >&2
       echo "$res" | tail -n 1 >> "$OUT/runs.jsonl"
       bags+=("$bag")

@@ -131,7 +131,8 @@ def test_run_experiment_end_to_end(root, tmp_path):
     rows = (out_dir / "metrics.csv").read_text().strip().splitlines()
     assert len(rows) == 3 and rows[0].startswith("bag,law,disturbance")
     recs = [json.loads(l) for l in (out_dir / "metrics.json").read_text().splitlines()]
-    assert [r["disturbance"] for r in recs] == ["off", "on"] and all(r["ticks"] == 301 for r in recs)
+    assert [r["disturbance"] for r in recs] == ["off", "on"]
+    assert [r["ticks"] for r in recs] == [301, 301], recs
     report = (out_dir / "report.md").read_text()
     for png in ("trajectories_dist-off.png", "error_dist-on.png", "motor_torques.png", "storage_and_gains.png"):
         assert f"]({png})" in report and (out_dir / png).stat().st_size > 5000

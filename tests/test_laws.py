@@ -24,7 +24,7 @@ refpos = st.tuples(st.floats(-3, 3), st.floats(-3, 3), st.floats(-1, 1))
 def _eval(law, x, xref, P):
     U, dnew, diag = np.empty(4), np.zeros(MEM_SIZE), np.empty(D_SIZE)
     evaluate_law(LAW_IDS[law], 1.0, np.array(x), np.array(xref), default_gain_table(law), P,
-                 np.zeros(MEM_SIZE), 0.0, False, U, dnew, diag)
+                 np.zeros(MEM_SIZE), 0.0, False, U, dnew, diag, np.zeros(3))
     return U, diag
 
 
@@ -82,7 +82,7 @@ def test_controller_interface_and_first_instant(vehicle):
 def test_controller_matches_sampled_loop(vehicle):
     """Controller.compute called once per period reproduces the sampled loop's commands exactly."""
     r = run(Scenario(law="concave_passive", mode="sampled", rate_hz=200.0, duration=0.5))
-    c = Controller("concave_passive", vehicle=vehicle)
+    c = Controller("concave_passive", vehicle=vehicle, sample_period=0.005)
     for k in range(r.t_log.size):
         out = c.compute(r.t_log[k], r.state[k], r.ref[k])
         assert np.array_equal(out.wrench, r.wrench[k]), k

@@ -65,7 +65,7 @@ class RecorderNode(Node):
         p = declare_parameters(self, [
             ParameterSpec("path", "", "output MCAP file (required)", read_only=True,
                           validate=lambda v: None if v else "'path' must name the output .mcap file"),
-            ParameterSpec("flush_period", 0.5, "flush the file this often (bounds the loss after a crash)",
+            ParameterSpec("flush_period", 0.25, "flush the file this often (bounds the loss after a crash)",
                           low=0.01, high=60.0, unit="s (wall)", read_only=True),
             ParameterSpec("run_info", "{}", "JSON object with the run's settings, stored as MCAP metadata 'hippo_run'",
                           read_only=True, validate=_check_json),

@@ -14,7 +14,7 @@ from hippo_sim.actuators import SAT_CLIP, motors_from_wrench, saturate
 from hippo_sim.params import VehicleParams, load_vehicle
 
 from .gains import check_law, default_gain_table, gain_table
-from .laws import D_K, D_SIZE, D_V, D_Y, LAW_IDS, MEM_SIZE, evaluate_law
+from .laws import D_K, D_SIZE, D_V, D_Y, DEFAULT_MAP, LAW_IDS, MEM_SIZE, O_MAP, O_SIZE, O_TS, O_WRAP, evaluate_law
 
 
 @dataclass
@@ -38,10 +38,24 @@ class Controller:
     runner and of the controller node).
     """
 
-    def __init__(self, law: str = "passive", gains=None, vehicle: VehicleParams | None = None):
+    def __init__(self, law: str = "passive", gains=None, vehicle: VehicleParams | None = None,
+                 sample_period: float = 0.0, sampled_design: bool = True, design_loops: int = DEFAULT_MAP):
+        """``sample_period`` > 0 with ``sampled_design`` selects the sampled-data design of the passive
+        laws for that period (docs/sampled-data-design.md); 0 or False: the law as published."""
         self._vehicle = vehicle or load_vehicle()
         self._P = self._vehicle.packed()
+        self.configure_design(sample_period, sampled_design, design_loops)
         self.set_law(law, gains)
+
+    def configure_design(self, sample_period: float, sampled_design: bool = True, design_loops: int = DEFAULT_MAP):
+        opt = np.zeros(O_SIZE)
+        if sampled_design and sample_period > 0:
+            opt[O_TS], opt[O_MAP], opt[O_WRAP] = float(sample_period), float(design_loops), 1.0
+        self._opt = opt
+
+    @property
+    def sampled_design(self) -> bool:
+        return bool(self._opt[O_TS] > 0)
 
     @property
     def law(self) -> str:
@@ -79,7 +93,7 @@ class Controller:
         dnew = np.zeros(MEM_SIZE)
         diag = np.empty(D_SIZE)
         evaluate_law(self._law_id, float(t), x, x_ref, self._G, self._P, self._mem, self._t_mem,
-                     self._has_mem, U, dnew, diag)
+                     self._has_mem, U, dnew, diag, self._opt)
         if store:
             self._mem[:] = dnew
             self._t_mem = float(t)

@@ -97,15 +97,21 @@ class ControllerNode(Node):
             ParameterSpec("odometry_timeout", 1.0, "without odometry for this long, command zero torque",
                           low=1e-3, high=60.0, unit="s (wall)"),
             ParameterSpec("vehicle_file", "", "vehicle parameter YAML the law's model uses ('' = paper's)", read_only=True),
+            ParameterSpec("sampled_design", True, "Passive/C-Passive: the sampled-data design for control_period "
+                          "(docs/sampled-data-design.md); false: the law as published (continuous time)"),
+            ParameterSpec("control_period", 0.01, "sample period the sampled-data design is made for (the "
+                          "simulator's control_period)", low=1e-4, high=1.0, unit="s"),
         ] + self._gain_specs
         p = declare_parameters(self, specs, on_change=self._on_change)
         self._values = dict(p)
         from hippo_sim.params import load_vehicle
 
         self._ctrl = Controller(p["control_law"], gains=_table_from_params(p["control_law"], p),
-                                vehicle=load_vehicle(p["vehicle_file"] or None))
+                                vehicle=load_vehicle(p["vehicle_file"] or None),
+                                sample_period=p["control_period"], sampled_design=p["sampled_design"])
         self._P = self._ctrl._P
         self._pending_switch = None
+        self._pending_design = None
         self._setpoint_timeout = float(p["setpoint_timeout"])
         self._odom_timeout = float(p["odometry_timeout"])
         self._yaw = YawUnwrapper()
@@ -124,7 +130,8 @@ class ControllerNode(Node):
         self.create_subscription(Odometry, "odometry", self._on_odometry, RELIABLE)
         self.create_subscription(TrajectorySetpoint, "setpoint", self._on_setpoint, RELIABLE)
         self.create_timer(0.05, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.get_logger().info(f"control law: {self._ctrl.law}")
+        self.get_logger().info(f"control law: {self._ctrl.law}"
+                               + (f" (sampled-data design, Ts = {p['control_period']:g} s)" if p["sampled_design"] else " (as published)"))
 
     @property
     def law(self) -> str:
@@ -144,6 +151,8 @@ class ControllerNode(Node):
             self._setpoint_timeout = float(changes["setpoint_timeout"])
         if "odometry_timeout" in changes:
             self._odom_timeout = float(changes["odometry_timeout"])
+        if "sampled_design" in changes or "control_period" in changes:
+            self._pending_design = (float(merged["control_period"]), bool(merged["sampled_design"]))
         if "control_law" in changes or any(k.startswith(law + ".") for k in changes):
             self._pending_switch = (law, table, "control_law" in changes and law != self._ctrl.law)
         return None
@@ -206,6 +215,11 @@ class ControllerNode(Node):
         command first (it is on the lockstep's critical path), then the diagnostics."""
         if self._pending_switch is not None:
             self._apply_switch()
+        if self._pending_design is not None:
+            ts, on = self._pending_design
+            self._pending_design = None
+            self._ctrl.configure_design(ts, on)
+            self.get_logger().info(f"sampled-data design {'on' if on else 'off (published law)'}, Ts = {ts:g} s")
         stamp = stamp_from_ns(ns)
         cmd = MotorCommands()
         cmd.header.stamp = stamp

@@ -38,6 +38,11 @@ LAW_IDS = {"pd": LAW_PD, "passive": LAW_PASSIVE, "concave_passive": LAW_CONCAVE_
 LAW_NAMES = {v: k for k, v in LAW_IDS.items()}
 LAW_LABELS = {"pd": "PD", "passive": "Passive", "concave_passive": "C-Passive", "concave_pd": "C-PD"}
 
+# options of the passive laws (``opt`` array): the sampled-data design (docs/sampled-data-design.md)
+O_TS, O_MAP, O_WRAP, O_SIZE = 0, 1, 2, 3    # design sample period (0: published law), loop mask, wrap Δψ_d
+MAP_S1, MAP_S2, MAP_S3, MAP_S4 = 1, 2, 4, 8   # bits of the loop mask
+DEFAULT_MAP = MAP_S4                          # only the angular-rate loop needs it (docs)
+
 # diagnostics layout
 D_V, D_K, D_Y, D_SIZE = 0, 4, 12, 20
 MEM_SIZE = 9            # derivative memory: ν_f2 (3), Θ_d (3), ω_f (3)
@@ -56,6 +61,18 @@ def gain(G, row, rho, concave):
 
 
 @njit
+def discrete_rate(a, ts):
+    """The rate a_d whose forward-Euler pole 1 − a_d·Ts is the exact pole e^(−a·Ts) of ŷ' = −a ŷ.
+
+    a_d = (1 − e^(−a Ts))/Ts: 0 < a_d Ts < 1 for every a > 0 (the discrete loop is stable for any
+    gain), a_d → a as Ts → 0, and a_d increases monotonically with a (docs/sampled-data-design.md).
+    """
+    if ts <= 0.0:
+        return a
+    return -math.expm1(-a * ts) / ts
+
+
+@njit
 def block_derivative(value, stored, t, t_mem, has_mem):
     """Simulink Derivative block (spec §2): (u(t) − u(t_last))/(t − t_last), 0 before any storage."""
     if not has_mem:
@@ -64,14 +81,21 @@ def block_derivative(value, stored, t, t_mem, has_mem):
 
 
 @njit
-def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag):
+def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, opt):
     """Passive (concave=False, spec §8) or concave-passive (concave=True, spec §9) law.
 
     Σ1 ŷ1 = Γ1ᵀ Rᵀ X_e, ν* = −Q1 ŷ1, Θ_d = [0, θ_d, ψ_d] (paper §IV-B.1, eq. (6));
     Σ2 f = −(Q2 ŷ2 + Hᵀ M1 Γ)/(e1ᵀ M1 Γ + eps) (eq. (8));
     Σ3 ω_f = T(Θ̄)⁻¹(−Q3 ŷ3 + Θ̇_d) (§IV-B.3);
     Σ4 τ2 = M2⁻¹(−Q4 ŷ4 − M2 O + M2 M2 ω̇_f) (eq. (9)).
+
+    ``opt`` = [Ts, loop mask, wrap]: with Ts > 0 the loops in the mask use the discretely exact gain
+    (``discrete_rate`` applied to the loop rate after the concave factor), and with wrap the
+    backward difference of ψ_d is wrapped to (−π, π]. opt = [0, 0, 0] is the published law.
     """
+    ts = opt[O_TS]
+    mask = int(opt[O_MAP])
+    wrap = opt[O_WRAP] > 0.5
     phi, theta, psi = x[3], x[4], x[5]
     u, v, w = x[6], x[7], x[8]
     p, q, r = x[9], x[10], x[11]
@@ -89,6 +113,8 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag):
     y1 = g10 * rb0 + g11 * rb1 + g12 * rb2
     V1 = 0.5 * (xe0 * xe0 + xe1 * xe1 + xe2 * xe2)
     Q1 = gain(G, G_Q1, V1, concave)
+    if ts > 0.0 and mask & MAP_S1:
+        Q1 = discrete_rate(Q1, ts)                                # loop rate a1 = Q1
     nu_star = -Q1 * y1
     nf0, nf1, nf2 = g10 * nu_star, g11 * nu_star, g12 * nu_star   # ν_f2 = Γ1 ν*
     theta_d = math.atan2(xe2, math.sqrt(xe0 * xe0 + xe1 * xe1) + EPS)
@@ -102,7 +128,10 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag):
     nfd2 = block_derivative(nf2, mem[2], t, t_mem, has_mem)
     thd0 = block_derivative(0.0, mem[3], t, t_mem, has_mem)
     thd1 = block_derivative(theta_d, mem[4], t, t_mem, has_mem)
-    thd2 = block_derivative(psi_d, mem[5], t, t_mem, has_mem)
+    if wrap and has_mem:
+        thd2 = wrap_to_pi(psi_d - mem[5]) / (t - t_mem)           # ψ_d crosses 0/2π on other references
+    else:
+        thd2 = block_derivative(psi_d, mem[5], t, t_mem, has_mem)
 
     # ---- Σ2: surge / thrust --------------------------------------------------------------
     g0, g1, g2 = direction(u, v, w)
@@ -116,6 +145,9 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag):
     mg0, mg1, mg2 = m1 * g0, m2 * g1, m3 * g2                 # M1 Γ
     V2 = 0.5 * yh2 * yh2 * (mg0 * mg0 + mg1 * mg1 + mg2 * mg2)
     Q2 = gain(G, G_Q2, V2, concave)
+    if ts > 0.0 and mask & MAP_S2:
+        n2 = mg0 * mg0 + mg1 * mg1 + mg2 * mg2                   # loop rate a2 = Q2/‖M1Γ‖²
+        Q2 = n2 * discrete_rate(Q2 / n2, ts)
     f = -(Q2 * yh2 + (h0 * mg0 + h1 * mg1 + h2 * mg2)) / (mg0 + EPS)
 
     # ---- Σ3: attitude kinematics ---------------------------------------------------------
@@ -128,6 +160,8 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag):
     Q30 = gain(G, G_Q3, V3, concave)
     Q31 = gain(G, G_Q3 + 1, V3, concave)
     Q32 = gain(G, G_Q3 + 2, V3, concave)
+    if ts > 0.0 and mask & MAP_S3:                                # loop rates a3 = Q3
+        Q30, Q31, Q32 = discrete_rate(Q30, ts), discrete_rate(Q31, ts), discrete_rate(Q32, ts)
     c0, c1, c2 = -Q30 * e0 + thd0, -Q31 * e1 + thd1, -Q32 * e2 + thd2
     cf, sf = math.cos(phi), math.sin(phi)
     cb, sb = math.cos(thb), math.sin(thb)
@@ -145,6 +179,10 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag):
     Q40 = gain(G, G_Q4, V4, concave)
     Q41 = gain(G, G_Q4 + 1, V4, concave)
     Q42 = gain(G, G_Q4 + 2, V4, concave)
+    if ts > 0.0 and mask & MAP_S4:                                # loop rates a4 = Q4/M2²
+        Q40 = j1 * j1 * discrete_rate(Q40 / (j1 * j1), ts)
+        Q41 = j2 * j2 * discrete_rate(Q41 / (j2 * j2), ts)
+        Q42 = j3 * j3 * discrete_rate(Q42 / (j3 * j3), ts)
     b0, b1, b2 = j1 * p, j2 * q, j3 * r                        # M2 ω
     W = P[P_W]
     o0 = (a1 * w - a2 * v) + (b1 * r - b2 * q) - P[P_D + 3] * abs(p) * p - W * math.cos(theta) * math.sin(phi)
@@ -224,12 +262,12 @@ def pd_law(x, xref, G, concave, U, diag):
 
 
 @njit
-def evaluate_law(law_id, t, x, xref, G, P, mem, t_mem, has_mem, U, dnew, diag):
+def evaluate_law(law_id, t, x, xref, G, P, mem, t_mem, has_mem, U, dnew, diag, opt):
     """Dispatch to the law ``law_id`` (``LAW_*``); see the module docstring for the arguments."""
     if law_id == LAW_PASSIVE:
-        passive_law(t, x, xref, G, False, P, mem, t_mem, has_mem, U, dnew, diag)
+        passive_law(t, x, xref, G, False, P, mem, t_mem, has_mem, U, dnew, diag, opt)
     elif law_id == LAW_CONCAVE_PASSIVE:
-        passive_law(t, x, xref, G, True, P, mem, t_mem, has_mem, U, dnew, diag)
+        passive_law(t, x, xref, G, True, P, mem, t_mem, has_mem, U, dnew, diag, opt)
     elif law_id == LAW_CONCAVE_PD:
         pd_law(x, xref, G, True, U, diag)
     else:

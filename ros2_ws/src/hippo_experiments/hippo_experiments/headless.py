@@ -22,7 +22,8 @@ from typing import Callable, Iterable, Optional
 import numpy as np
 
 from hippo_controller.gains import check_law, default_gain_table, gain_table
-from hippo_controller.laws import D_K, D_SIZE, D_V, D_Y, LAW_IDS, LAW_LABELS, MEM_SIZE
+from hippo_controller.laws import (D_K, D_SIZE, D_V, D_Y, DEFAULT_MAP, LAW_IDS, LAW_LABELS, MEM_SIZE, O_MAP, O_SIZE,
+                                   O_TS, O_WRAP)
 from hippo_controller.reference import InfinityReference
 from hippo_sim.actuators import SATURATION_MODES
 from hippo_sim.disturbance import INJECTIONS
@@ -61,6 +62,8 @@ class Scenario:
     saturation: str = "clip"          # or "scale" (direction-preserving)
     log_rate_hz: Optional[float] = None   # rate of the full logs; None: 1 kHz paper, every sample sampled
     x0: Optional[tuple] = None
+    sampled_design: bool = True       # sampled mode: the sampled-data design of Passive/C-Passive (else: as published)
+    design_loops: int = DEFAULT_MAP   # which Σ loops the design maps (bit mask MAP_S1..MAP_S4)
 
     def validate(self) -> None:
         check_law_s(self.law)
@@ -85,6 +88,13 @@ class Scenario:
             raise ScenarioError(f"unknown saturation mode '{self.saturation}'; valid: {', '.join(SATURATION_MODES)}")
         if self.x0 is not None and (len(self.x0) != 12 or not all(math.isfinite(float(v)) for v in self.x0)):
             raise ScenarioError("'x0' must be 12 finite numbers (x y z φ θ ψ u v w p q r)")
+
+    def law_options(self) -> np.ndarray:
+        """``opt`` of the passive laws: the published law in paper mode or with sampled_design=False."""
+        opt = np.zeros(O_SIZE)
+        if self.mode == "sampled" and self.sampled_design:
+            opt[O_TS], opt[O_MAP], opt[O_WRAP] = self.sample_period, float(self.design_loops), 1.0
+        return opt
 
     @property
     def period_ns(self) -> int:
@@ -113,7 +123,8 @@ class Scenario:
     def label(self) -> str:
         d = "dist" if self.disturbance else "nodist"
         rate = "" if self.mode == "paper" else f"_{self.rate_hz:g}Hz"
-        return f"{self.law}_{d}_{self.mode}{rate}"
+        pub = "_published" if self.mode == "sampled" and not self.sampled_design and self.law in ("passive", "concave_passive") else ""
+        return f"{self.law}_{d}_{self.mode}{rate}{pub}"
 
 
 def check_law_s(law: str) -> None:
@@ -154,6 +165,9 @@ class RunResult:
         out.update({"ax": s.ax, "ay": s.ay, "z_rate": s.z_rate, "period_s": s.period,
                     "integrator": (f"ode3 h={s.step:g} s, law in every stage" if s.mode == "paper"
                                    else f"ZOH + RK4 substeps h<={s.max_substep:g} s"),
+                    "design": ("published (continuous time)" if s.mode == "paper" else
+                               "sampled-data" if s.sampled_design and s.law in ("passive", "concave_passive")
+                               else "published"),
                     "steps": int(self.t.size - 1), "diverged_at_s": self.diverged_at,
                     "wall_time_s": round(self.wall_time, 3)})
         return out
@@ -224,7 +238,7 @@ def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,
                                    every, err, sat, *logs)
         else:
             diverged = sampled_chunk(k0, k1, n, scenario.period_ns, n_sub, law_id, G, P, ref, dist, inj, satm, x, mem,
-                                     mstate, every, err, sat, *logs)
+                                     mstate, every, err, sat, *logs, scenario.law_options())
         if progress is not None:
             progress(k1 / (n + 1))
         if diverged >= 0:

@@ -24,7 +24,8 @@ modes:
   paper    the authors' continuous-time loop: ode3 (Bogacki-Shampine) at h = 1e-4 s, the law in
            every solver stage, Simulink Derivative-block semantics, x(0) = 0 (model-spec §2)
   sampled  the law at --rate Hz with zero-order hold, plant integrated with RK4 substeps of at most
-           1 ms, derivatives as backward differences over the sample period
+           1 ms, derivatives as backward differences over the sample period; Passive and C-Passive
+           use the sampled-data design (docs/sampled-data-design.md) unless --published
 
 metrics (m): rms over the run; mean/max over t >= 20 s; mean over the last 20 s; saturation_fraction
 is the share of samples at which at least one motor command exceeds its limit before clipping.
@@ -79,6 +80,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="disturbance as an acceleration on v (the authors' model) or as a generalised force (default: acceleration)")
     p.add_argument("--saturation", choices=["clip", "scale"], default="clip",
                    help="per-motor clipping (paper) or direction-preserving scaling (default: clip)")
+    p.add_argument("--published", action="store_true",
+                   help="sampled mode: run Passive/C-Passive as published instead of the sampled-data design")
     p.add_argument("--vehicle", metavar="FILE", help="vehicle parameter YAML (default: the paper's HippoCampus)")
     p.add_argument("--gains", metavar="FILE", help="gain YAML (default: the authors' gains)")
     p.add_argument("--compare", action="store_true",
@@ -147,7 +150,7 @@ def main(argv=None) -> int:
             gains = load_gains(args.gains)
         common = dict(duration=args.duration, rate_hz=args.rate, step=args.step, max_substep=args.substep,
                       ax=args.ax, ay=args.ay, z_rate=args.z_rate, period=args.period, injection=args.injection,
-                      saturation=args.saturation, log_rate_hz=args.log_rate)
+                      saturation=args.saturation, log_rate_hz=args.log_rate, sampled_design=not args.published)
         if args.compare:
             scenarios = paper_comparison(mode=args.mode, **common)
         else:

@@ -6,7 +6,8 @@
   major step.
 * ``sampled_chunk``: a sampled-data controller as a ROS node runs it: the law at the sample
   instants k·Ts only, zero-order hold on the motor commands, the plant integrated over each period
-  with RK4 substeps (``hippo_sim.integrators``), derivatives as backward differences over Ts.
+  with RK4 substeps (``hippo_sim.integrators``), derivatives as backward differences over Ts, and
+  the law's options ``opt`` (the sampled-data design, ``hippo_controller.laws``).
 
 Both work on a range of steps so the Python side can report progress and resume; they log the
 tracking error ‖X_ref − X‖ and the saturation flag at every step, and the full state, reference,
@@ -17,7 +18,7 @@ import math
 
 import numpy as np
 
-from hippo_controller.laws import D_SIZE, MEM_SIZE, evaluate_law
+from hippo_controller.laws import D_SIZE, MEM_SIZE, O_SIZE, evaluate_law
 from hippo_controller.reference import infinity_reference
 from hippo_sim._jit import njit
 from hippo_sim.actuators import motors_from_wrench, saturate, wrench_from_motors
@@ -29,13 +30,13 @@ LOG_COLUMNS = {"state": 12, "ref": 3, "wrench": 4, "torque": 4, "torque_sat": 4,
 
 @njit
 def closed_loop_derivative(t, x, law_id, G, P, ref, dist_scale, injection, sat_mode,
-                           mem, t_mem, has_mem, xdot, rbuf, U, T, Tsat, dnew, diag):
+                           mem, t_mem, has_mem, xdot, rbuf, U, T, Tsat, dnew, diag, opt):
     """ẋ of the closed loop at (t, x): reference → law → L⁻¹ → saturation → L → plant + d(t).
 
     Returns whether any motor command exceeded its limit. ``rbuf`` receives the reference.
     """
     infinity_reference(t, ref[0], ref[1], ref[2], ref[3], rbuf)
-    evaluate_law(law_id, t, x, rbuf, G, P, mem, t_mem, has_mem, U, dnew, diag)
+    evaluate_law(law_id, t, x, rbuf, G, P, mem, t_mem, has_mem, U, dnew, diag, opt)
     motors_from_wrench(U[0], U[1], U[2], U[3], P, T)
     sat = saturate(T, P, sat_mode, Tsat)
     f, tr, tp, ty = wrench_from_motors(Tsat, P)
@@ -90,11 +91,12 @@ def paper_chunk(k0, k1, n_steps, h, law_id, G, P, ref, dist_scale, injection, sa
     dnew = np.zeros(MEM_SIZE)
     diag = np.empty(D_SIZE)
     scratch = np.zeros(MEM_SIZE)
+    opt = np.zeros(O_SIZE)                 # the published, continuous-time law
     for k in range(k0, k1):
         t = k * h
         # outputs at the major step t_k (its derivative blocks difference against t_{k-1})
         sat = closed_loop_derivative(t, x, law_id, G, P, ref, dist_scale, injection, sat_mode,
-                                     mem, mstate[0], mstate[1] > 0.5, k1v, rbuf, U, T, Tsat, dnew, diag)
+                                     mem, mstate[0], mstate[1] > 0.5, k1v, rbuf, U, T, Tsat, dnew, diag, opt)
         err[k] = _error_norm(x, rbuf)
         satf[k] = sat
         if k % log_every == 0:
@@ -110,11 +112,11 @@ def paper_chunk(k0, k1, n_steps, h, law_id, G, P, ref, dist_scale, injection, sa
         for i in range(n):
             xs[i] = x[i] + ODE3_C2 * h * k1v[i]
         closed_loop_derivative(t + ODE3_C2 * h, xs, law_id, G, P, ref, dist_scale, injection, sat_mode,
-                               mem, t, True, k2v, rbuf, U, T, Tsat, scratch, diag)
+                               mem, t, True, k2v, rbuf, U, T, Tsat, scratch, diag, opt)
         for i in range(n):
             xs[i] = x[i] + ODE3_C3 * h * k2v[i]
         closed_loop_derivative(t + ODE3_C3 * h, xs, law_id, G, P, ref, dist_scale, injection, sat_mode,
-                               mem, t, True, k3v, rbuf, U, T, Tsat, scratch, diag)
+                               mem, t, True, k3v, rbuf, U, T, Tsat, scratch, diag, opt)
         for i in range(n):
             x[i] += h * (ODE3_B1 * k1v[i] + ODE3_B2 * k2v[i] + ODE3_B3 * k3v[i])
         if not _all_finite(x):
@@ -124,7 +126,7 @@ def paper_chunk(k0, k1, n_steps, h, law_id, G, P, ref, dist_scale, injection, sa
 
 @njit
 def sampled_chunk(k0, k1, n_samples, period_ns, n_sub, law_id, G, P, ref, dist_scale, injection, sat_mode,
-                  x, mem, mstate, log_every, err, satf, Xl, Rl, Ul, Tl, Tsl, Dl):
+                  x, mem, mstate, log_every, err, satf, Xl, Rl, Ul, Tl, Tsl, Dl, opt):
     """Samples k0 ≤ k < k1 of the sampled-data loop: law at t_k, ZOH, RK4 plant substeps.
 
     Time is kept as ROS keeps it, in integer nanoseconds: t_k = (k·period_ns)/1e9 and Ts =
@@ -148,7 +150,7 @@ def sampled_chunk(k0, k1, n_samples, period_ns, n_sub, law_id, G, P, ref, dist_s
     for k in range(k0, k1):
         t = (k * period_ns) / 1e9
         infinity_reference(t, ref[0], ref[1], ref[2], ref[3], rbuf)
-        evaluate_law(law_id, t, x, rbuf, G, P, mem, mstate[0], mstate[1] > 0.5, U, dnew, diag)
+        evaluate_law(law_id, t, x, rbuf, G, P, mem, mstate[0], mstate[1] > 0.5, U, dnew, diag, opt)
         for i in range(MEM_SIZE):
             mem[i] = dnew[i]
         mstate[0] = t

@@ -337,6 +337,15 @@ class SimulatorNode(Node):
         self.done = True
         self._t_wall_end = time.monotonic()
         self._timer.cancel()
+        # the process may exit right after this: let every reader (a recorder behind, at its lower
+        # priority) acknowledge the last messages first
+        from rclpy.duration import Duration
+
+        for pub in (self._pub_odom, self._pub_clock, self._pub_torque):
+            try:
+                pub.wait_for_all_acked(Duration(seconds=2.0))
+            except Exception:  # noqa: BLE001 - context already shut down (signal)
+                pass
         s = self.summary()
         self.get_logger().info("run finished: " + json.dumps(s))
         if self._summary_file:
