@@ -83,7 +83,9 @@ class Suite:
             self.sim = SimulatorNode(context=self.ctx, parameter_overrides=params(sim or {}))
             self.nodes.append(self.sim)
         if "controller" in nodes:
-            self.ctl = ControllerNode(context=self.ctx, parameter_overrides=params({"use_sim_time": True, **(ctl or {})}))
+            period = {"control_period": (sim or {})["control_period"]} if "control_period" in (sim or {}) else {}
+            self.ctl = ControllerNode(context=self.ctx, parameter_overrides=params({"use_sim_time": True, **period,
+                                                                                   **(ctl or {})}))
             self.nodes.append(self.ctl)
         if "reference" in nodes:
             self.ref = ReferenceNode(context=self.ctx, parameter_overrides=params({"use_sim_time": True, **(ref or {})}))

@@ -112,6 +112,7 @@ class ControllerNode(Node):
         self._P = self._ctrl._P
         self._pending_switch = None
         self._pending_design = None
+        self._period_warned = False
         self._setpoint_timeout = float(p["setpoint_timeout"])
         self._odom_timeout = float(p["odometry_timeout"])
         self._yaw = YawUnwrapper()
@@ -228,6 +229,12 @@ class ControllerNode(Node):
             torque = np.zeros(4)
             dt = 0.0
         else:
+            if (self._ctrl.sampled_design and self._last_ns is not None and not self._period_warned
+                    and ns > self._last_ns and abs((ns - self._last_ns) / 1e9 - self._values["control_period"]) > 1e-6):
+                self._period_warned = True
+                self.get_logger().warning(
+                    f"ticks come every {(ns - self._last_ns) / 1e9:g} s but the sampled-data design is made for "
+                    f"control_period = {self._values['control_period']:g} s: set control_period to the simulator's")
             t0 = time.perf_counter()
             out = self._ctrl.compute(seconds_from_ns(ns), x, x_ref)
             dt = time.perf_counter() - t0

@@ -161,24 +161,38 @@ def make_executor(context=None):
 def run_node(factory: Callable[..., Any], args=None) -> int:
     """Create the node with ``factory()``, spin until it says ``done`` or the process is stopped.
 
-    Ctrl-C and SIGTERM end it cleanly with exit code 0 (also while the node is still being built);
-    a node may set ``exit_code`` (e.g. the simulator after a divergence).
+    SIGINT and SIGTERM end it cleanly with exit code 0, also while the node is still being built.
+    The signals are handled in Python (rclpy's own handlers are off): the spin loop returns at least
+    every 0.1 s, sees the request and leaves, then the node is destroyed and the context shut down.
+    (With rclpy's handlers the EventsExecutor's spin_once occasionally missed a SIGINT here.)
+    A node may set ``exit_code`` (e.g. the simulator after a divergence).
     """
-    rclpy.init(args=args if args is not None else sys.argv)
+    import signal
+
+    from rclpy.signals import SignalHandlerOptions
+
+    stop = {"signal": None}
+
+    def on_signal(signum, frame):
+        stop["signal"] = signum
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     code = 0
     try:
         node = factory()
         executor = make_executor()
         executor.add_node(node)
-        while rclpy.ok() and not getattr(node, "done", False):
+        while rclpy.ok() and not getattr(node, "done", False) and stop["signal"] is None:
             executor.spin_once(timeout_sec=0.1)
         code = int(getattr(node, "exit_code", 0))
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 0
     except Exception as exc:  # noqa: BLE001 - report and exit non-zero
-        if not rclpy.ok():
-            code = 0           # a signal during construction invalidated the context
+        if stop["signal"] is not None or not rclpy.ok():
+            code = 0           # stopped while being built
         else:
             print(f"[{getattr(factory, '__name__', 'node')}] error: {exc}", file=sys.stderr, flush=True)
             code = 1

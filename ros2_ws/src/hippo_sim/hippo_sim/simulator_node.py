@@ -338,13 +338,17 @@ class SimulatorNode(Node):
         self._t_wall_end = time.monotonic()
         self._timer.cancel()
         # the process may exit right after this: let every reader (a recorder behind, at its lower
-        # priority) acknowledge the last messages first
+        # priority) acknowledge the last messages first; 1 s in all, since a dead reader never acks
         from rclpy.duration import Duration
 
+        deadline = time.monotonic() + 1.0
         for pub in (self._pub_odom, self._pub_clock, self._pub_torque):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
             try:
-                pub.wait_for_all_acked(Duration(seconds=2.0))
-            except Exception:  # noqa: BLE001 - context already shut down (signal)
+                pub.wait_for_all_acked(Duration(seconds=left))
+            except Exception:  # noqa: BLE001 - context already shut down
                 pass
         s = self.summary()
         self.get_logger().info("run finished: " + json.dumps(s))
