@@ -110,3 +110,68 @@ def test_compiled_kernels_agree_with_interpreted_python(root):
     for law, xs in interpreted.items():
         compiled = run(Scenario(law=law, duration=0.01, log_rate_hz=1e4)).state[-1]
         assert np.allclose(compiled, xs, rtol=1e-12, atol=1e-14), law
+
+
+# ---- the sampled-data design (docs/sampled-data-design.md) ----------------------------------
+from hippo_controller.geometry import slider  # noqa: E402
+from hippo_controller.laws import discrete_rate  # noqa: E402
+
+
+@given(st.floats(1e-6, 1e7), st.floats(1e-5, 1.0))
+def test_mapped_loop_is_stable_for_any_gain_and_period(a, ts):
+    """The discrete pole 1 − a_d·Ts of the mapped loop is e^(−a·Ts): inside the unit circle, positive."""
+    ad = discrete_rate(a, ts)
+    pole = 1.0 - ad * ts
+    assert 0.0 <= pole < 1.0
+    assert math.isclose(pole, math.exp(-a * ts), rel_tol=1e-9, abs_tol=1e-15)
+    assert 0.0 < ad <= a * (1 + 1e-12)          # never a larger rate than the continuous one
+
+
+@given(st.floats(1e-3, 1e5))
+def test_mapped_rate_reduces_to_continuous_as_ts_vanishes(a):
+    for ts in (1e-6 / a, 1e-8 / a):
+        assert math.isclose(discrete_rate(a, ts), a, rel_tol=1e-5)
+    assert discrete_rate(a, 0.0) == a
+
+
+@given(st.floats(1e-4, 0.05), st.lists(st.floats(0.0, 1e4), min_size=2, max_size=30))
+def test_concave_property_survives_the_mapping(ts, rhos):
+    """Q4,2 of C-Passive after the mapping: still the largest at V4 = 0 and non-increasing in V4
+    (a concave factor, paper Definition 1), because a_d is increasing in a."""
+    m2 = 0.02022
+    k_min, k_max, beta, eta = 0.1, 10.0, 0.01, 0.02
+    q = lambda v: m2 * m2 * discrete_rate(slider(v, k_min, k_max, beta, eta) / (m2 * m2), ts)
+    vals = [q(v) for v in sorted(rhos)]
+    for x, y in zip(vals, vals[1:]):
+        assert y <= x * (1 + 1e-12)
+    assert q(0.0) >= max(vals) * (1 - 1e-12)
+    assert q(1e12) <= q(0.0)
+
+
+def test_design_rescues_concave_passive_at_100hz():
+    """Sampled at 100 Hz, C-Passive as published saturates all the time and loses the reference;
+    with the sampled-data design it tracks (spec §13; issue targets ≤ 0.018 m mean after 20 s)."""
+    published = run(Scenario(law="concave_passive", mode="sampled", rate_hz=100.0, duration=30.0, sampled_design=False))
+    design = run(Scenario(law="concave_passive", mode="sampled", rate_hz=100.0, duration=30.0))
+    assert published.metrics["saturation_fraction"] > 0.95 and published.metrics["mean_after_20s"] > 1.0
+    assert design.metrics["mean_after_20s"] < 0.02 and design.metrics["max_after_20s"] < 0.03
+    assert np.mean(design.saturated[design.t >= 5.0]) < 0.05      # past the start-up transient
+    # and it is the Σ4 mapping that matters: the rate loop's effective Q4 stays below M2²/Ts
+    q4 = design.diag[:, D_K + 5:D_K + 8]
+    m2 = np.array([0.00421, 0.02022, 0.02022])
+    assert np.all(q4[1:] < m2 ** 2 / 0.01)
+
+
+def test_wrapped_yaw_derivative(vehicle):
+    """ψ_d crossing north (2π → 0) between two samples: the design differences it wrapped."""
+    x = np.zeros(12)
+    x[6] = 1.0
+    for design, bound in ((True, 10.0), (False, None)):
+        c = Controller("passive", vehicle=vehicle, sample_period=0.01, sampled_design=design)
+        c.compute(0.0, x, np.array([1.0, -0.01, 0.0]))       # ψ_d = wrapTo2Pi(−0.01) ≈ 6.273
+        out = c.compute(0.01, x, np.array([1.0, 0.01, 0.0]))  # ψ_d ≈ 0.01
+        y4_yaw = abs(out.outputs[7])                          # ŷ4 = ω − ω_f, ω = 0: ω_f carries Θ̇_d
+        if bound:
+            assert y4_yaw < bound
+        else:
+            assert y4_yaw > 100.0                             # (0.01 − 6.273)/0.01 ≈ −626 rad/s
