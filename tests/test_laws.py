@@ -159,7 +159,7 @@ def test_design_rescues_concave_passive_at_100hz():
     # and it is the Σ4 mapping that matters: the rate loop's effective Q4 stays below M2²/Ts
     q4 = design.diag[:, D_K + 5:D_K + 8]
     m2 = np.array([0.00421, 0.02022, 0.02022])
-    assert np.all(q4[1:] < m2 ** 2 / 0.01)
+    assert np.all(q4[1:] <= m2 ** 2 / 0.01 * (1 + 1e-12))     # deadbeat at most: pole e^(−aTs) ≥ 0
 
 
 def test_wrapped_yaw_derivative(vehicle):
