@@ -3,8 +3,10 @@
 #
 #   scripts/launch.sh [--law L] [--disturbance on|off] [--duration S] [--rate HZ]
 #                     [--mode lockstep|realtime] [--rtf X] [--ax M --ay M] [--domain N]
-#                     [--namespace NS] [--record PATH] [--published] [--delay N] [--quiet]
+#                     [--namespace NS] [--record PATH] [--published] [--delay N [--predict]] [--quiet]
 #
+# --delay N makes every command act N control periods late (simulator command_delay_ticks);
+# --predict turns on the controller's latency compensation for it (predict_ticks = N).
 # --published runs Passive/C-Passive as published (continuous-time design) instead of the
 # sampled-data design. --record PATH records every topic of the run to one MCAP file (PATH, or a file named after the run
 # inside PATH when PATH is a directory or ends with /) with the hippo_bag recorder node.
@@ -18,7 +20,7 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; }
-LAW=passive DIST=off DURATION=100 RATE=100 MODE=lockstep RTF=1 AX=4 AY=8 DOMAIN="" NS="" QUIET=0 RECORD="" DESIGN=true
+LAW=passive DIST=off DURATION=100 RATE=100 MODE=lockstep RTF=1 AX=4 AY=8 DOMAIN="" NS="" QUIET=0 RECORD="" DESIGN=true DELAY=0 PREDICT=0
 die() { echo "launch.sh: $*" >&2; exit 2; }
 need() { [ $# -ge 2 ] || die "option $1 needs a value"; }
 while [ $# -gt 0 ]; do
@@ -35,6 +37,8 @@ while [ $# -gt 0 ]; do
     --namespace) need "$@"; NS="$2"; shift 2 ;;
     --record) need "$@"; RECORD="$2"; shift 2 ;;
     --published) DESIGN=false; shift ;;
+    --delay) need "$@"; DELAY="$2"; shift 2 ;;
+    --predict) PREDICT=1; shift ;;
     --quiet) QUIET=1; shift ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
@@ -51,6 +55,9 @@ DURATION=$(num "$DURATION" pos --duration); RATE=$(num "$RATE" pos --rate); RTF=
 AX=$(num "$AX" any --ax); AY=$(num "$AY" any --ay)
 PERIOD=$(python3 -c "print(repr(round(1e9/float('$RATE'))/1e9))")
 DISTB=false; [ "$DIST" = on ] && DISTB=true
+[[ "$DELAY" =~ ^[0-9]+$ ]] && [ "$DELAY" -le 100 ] || die "--delay must be a whole number of periods in 0..100, got '$DELAY'"
+PRED_TICKS=0; [ "$PREDICT" = 1 ] && PRED_TICKS=$DELAY
+LOOKAHEAD=$(( DELAY > 1 ? DELAY : 1 ))
 
 [ "${HIPPO_SKIP_SETUP:-0}" = 1 ] || "$ROOT/scripts/setup.sh" >&2
 source "$ROOT/scripts/env.sh"
@@ -142,7 +149,7 @@ if [ -n "$BAG" ]; then
   WAIT_REC=true
   INFO=$(python3 -c 'import json,sys; k=sys.argv[1::2]; v=sys.argv[2::2]; print(json.dumps(dict(zip(k,v))).replace("'"'"'", ""))' \
     law "$LAW" disturbance "$DIST" mode "$MODE" rate_hz "$RATE" duration_s "$DURATION" ax "$AX" ay "$AY" \
-    design "$([ $DESIGN = true ] && echo sampled-data || echo published)" \
+    design "$([ $DESIGN = true ] && echo sampled-data || echo published)" delay_ticks "$DELAY" predict_ticks "$PRED_TICKS" \
     real_time_factor "$RTF" domain "$ROS_DOMAIN_ID" namespace "${NS:-/}")
   # run_info is parsed as YAML by rcl: single-quote it so the JSON stays one string
   # the recorder is off the lockstep's critical path: let the OS prefer the simulator and controller
@@ -151,11 +158,12 @@ if [ -n "$BAG" ]; then
 fi
 start simulator hippo_sim simulator -p mode:=$MODE -p control_period:=$PERIOD -p duration:=$DURATION \
   -p disturbance:=$DISTB -p real_time_factor:=$RTF -p summary_file:="$RUN_DIR/summary.json" \
-  -p wait_for_recorder:=$WAIT_REC
+  -p wait_for_recorder:=$WAIT_REC -p command_delay_ticks:=$DELAY
 NICE=()
 start controller hippo_controller controller -p control_law:=$LAW -p use_sim_time:=${SIMTIME:-true} \
-  -p control_period:=$PERIOD -p sampled_design:=$DESIGN
-start reference hippo_controller reference -p ax:=$AX -p ay:=$AY -p use_sim_time:=${SIMTIME:-true}
+  -p control_period:=$PERIOD -p sampled_design:=$DESIGN -p predict_ticks:=$PRED_TICKS
+start reference hippo_controller reference -p ax:=$AX -p ay:=$AY -p use_sim_time:=${SIMTIME:-true} \
+  -p lookahead_ticks:=$LOOKAHEAD -p tick_period:=$PERIOD
 say "started simulator (${PID[simulator]}), controller (${PID[controller]}), reference (${PID[reference]})${BAG:+, recorder (${PID[recorder]}) -> $BAG}: $LAW, disturbance $DIST, $MODE, ${RATE} Hz, ${DURATION} s"
 
 # wait for the simulator to finish; a peer that dies first is a failure

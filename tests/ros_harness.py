@@ -88,7 +88,10 @@ class Suite:
                                                                                    **(ctl or {})}))
             self.nodes.append(self.ctl)
         if "reference" in nodes:
-            self.ref = ReferenceNode(context=self.ctx, parameter_overrides=params({"use_sim_time": True, **(ref or {})}))
+            tick = {"tick_period": (sim or {}).get("control_period", 0.01)}
+            ahead = {"lookahead_ticks": max(1, int((ctl or {}).get("predict_ticks", 0)))}
+            self.ref = ReferenceNode(context=self.ctx, parameter_overrides=params({"use_sim_time": True, **tick, **ahead,
+                                                                                   **(ref or {})}))
             self.nodes.append(self.ref)
         self.rec = None
         if rec is not None:                      # rec: the recorder's parameters (at least 'path')

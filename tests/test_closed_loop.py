@@ -126,3 +126,31 @@ def test_bad_scenarios_rejected(kw, match):
 def test_duration_must_be_whole_periods():
     with pytest.raises(ScenarioError, match="not a whole number of control periods"):
         run(Scenario(mode="sampled", rate_hz=100.0, duration=0.015))
+
+
+@pytest.fixture(scope="module")
+def latency_runs():
+    sc = [Scenario(law="concave_passive", disturbance=True, mode="sampled", rate_hz=100.0, delay_ticks=d, predict=p)
+          for d, p in ((0, False), (1, False), (1, True))]
+    return dict(zip(("none", "delayed", "predicted"), run_many(sc)))
+
+
+def test_one_period_latency_loses_concave_passive_under_disturbance(latency_runs):
+    assert latency_runs["none"]["mean_after_20s"] < 0.037
+    assert latency_runs["delayed"]["mean_after_20s"] > 0.5          # the command acting a period late
+
+
+def test_prediction_recovers_the_targets_within_a_millimetre(latency_runs):
+    """With the one-step prediction through the queued command: the no-latency result within 1 mm."""
+    for key in ("mean_after_20s", "max_after_20s"):
+        assert abs(latency_runs["predicted"][key] - latency_runs["none"][key]) < 1e-3, key
+    assert latency_runs["predicted"]["mean_after_20s"] <= 0.037 and latency_runs["predicted"]["max_after_20s"] <= 0.24
+
+
+def test_delay_applies_commands_late():
+    """delay_ticks = 2: the applied torque at sample k is the command computed at k − 2 (zero before)."""
+    r = run(Scenario(law="pd", mode="sampled", rate_hz=100.0, duration=0.5, delay_ticks=2))
+    ref = run(Scenario(law="pd", mode="sampled", rate_hz=100.0, duration=0.5))
+    assert np.all(r.torque_sat[:2] == 0.0)
+    assert np.array_equal(r.torque_sat[2:4], np.clip(r.torque[0:2], -3, 3))
+    assert not np.array_equal(r.state[-1], ref.state[-1])

@@ -241,3 +241,18 @@ def test_gains_file_parameter_and_bad_file(suite_factory, tmp_path):
     bad.write_text(yaml.safe_dump(doc))
     with pytest.raises(Exception, match="'Q1' = -4.0 is out of range"):
         ControllerNode(context=s.ctx, parameter_overrides=[Parameter("gains_file", value=str(bad))])
+
+
+def test_lockstep_latency_and_prediction_equal_headless(suite_factory):
+    """Simulator command_delay_ticks = 1, controller predict_ticks = 1: the ROS pipeline equals the
+    headless sampled run with the same latency and prediction."""
+    s = suite_factory(sim={"duration": 10.0, "disturbance": True, "command_delay_ticks": 1},
+                      ctl={"control_law": "concave_passive", "predict_ticks": 1})
+    s.run_to_end()
+    t, X = s.probe.odometry_array()
+    r = run(Scenario(law="concave_passive", mode="sampled", rate_hz=100.0, duration=10.0, disturbance=True,
+                     delay_ticks=1, predict=True))
+    assert np.array_equal(t, r.t)
+    assert np.max(np.abs(X[:, :3] - r.state[:, :3])) < 1e-9
+    applied = dict(s.probe.applied)
+    assert applied[0] == [0.0, 0.0, 0.0, 0.0]                    # nothing queued yet at the first tick

@@ -10,7 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hippo_sim.actuators import SAT_CLIP, motors_from_wrench, saturate
+from hippo_sim.actuators import SAT_CLIP, motors_from_wrench, saturate, wrench_from_motors
+from hippo_sim.integrators import DEFAULT_MAX_SUBSTEP, advance_plant, substeps_for
 from hippo_sim.params import VehicleParams, load_vehicle
 
 from .gains import check_law, default_gain_table, gain_table
@@ -45,7 +46,18 @@ class Controller:
         self._vehicle = vehicle or load_vehicle()
         self._P = self._vehicle.packed()
         self.configure_design(sample_period, sampled_design, design_loops)
+        self.configure_latency(0, sample_period)
         self.set_law(law, gains)
+
+    def configure_latency(self, predict_ticks: int, sample_period: float, max_substep: float = DEFAULT_MAX_SUBSTEP):
+        """Evaluate the law on the state predicted ``predict_ticks`` periods ahead through the commands
+        already queued (this controller's last ``predict_ticks`` outputs, saturated), with the model and
+        no disturbance: for a command that takes effect that many periods late. ``compute`` then wants
+        the reference at t + predict_ticks·Ts."""
+        self._predict = int(predict_ticks)
+        self._pred_ts = float(sample_period)
+        self._pred_sub = substeps_for(self._pred_ts, max_substep) if self._predict else 1
+        self._queue = [np.zeros(4) for _ in range(self._predict)]
 
     def configure_design(self, sample_period: float, sampled_design: bool = True, design_loops: int = DEFAULT_MAP):
         opt = np.zeros(O_SIZE)
@@ -92,6 +104,14 @@ class Controller:
         U = np.empty(4)
         dnew = np.zeros(MEM_SIZE)
         diag = np.empty(D_SIZE)
+        if self._predict:
+            xp = x.copy()
+            for j, q in enumerate(self._queue):
+                f, tr, tp, ty = wrench_from_motors(q, self._P)
+                advance_plant(float(t) + j * self._pred_ts, xp, self._pred_ts, self._pred_sub, f, tr, tp, ty,
+                              self._P, 0.0, 0)
+            x = xp
+            t = (round(float(t) * 1e9) + self._predict * round(self._pred_ts * 1e9)) / 1e9
         evaluate_law(self._law_id, float(t), x, x_ref, self._G, self._P, self._mem, self._t_mem,
                      self._has_mem, U, dnew, diag, self._opt)
         if store:
@@ -102,5 +122,8 @@ class Controller:
         motors_from_wrench(U[0], U[1], U[2], U[3], self._P, T)
         Tsat = np.empty(4)
         sat = bool(saturate(T, self._P, SAT_CLIP, Tsat))
+        if self._predict and store:
+            self._queue.pop(0)
+            self._queue.append(Tsat.copy())
         return ControlOutput(torque=T, wrench=U, saturated=sat, storage=diag[D_V:D_V + 4].copy(),
                              gains=diag[D_K:D_K + 8].copy(), outputs=diag[D_Y:D_Y + 8].copy())

@@ -99,6 +99,10 @@ class ControllerNode(Node):
             ParameterSpec("vehicle_file", "", "vehicle parameter YAML the law's model uses ('' = paper's)", read_only=True),
             ParameterSpec("sampled_design", True, "Passive/C-Passive: the sampled-data design for control_period "
                           "(docs/sampled-data-design.md); false: the law as published (continuous time)"),
+            ParameterSpec("predict_ticks", 0, "latency compensation: evaluate the law on the state predicted this "
+                          "many periods ahead through the commands already queued (set it to the simulator's "
+                          "command_delay_ticks; the reference's lookahead_ticks must be at least as large)",
+                          low=0, high=100, read_only=True),
             ParameterSpec("control_period", 0.01, "sample period the sampled-data design is made for (the "
                           "simulator's control_period)", low=1e-4, high=1.0, unit="s"),
         ] + self._gain_specs
@@ -109,6 +113,8 @@ class ControllerNode(Node):
         self._ctrl = Controller(p["control_law"], gains=_table_from_params(p["control_law"], p),
                                 vehicle=load_vehicle(p["vehicle_file"] or None),
                                 sample_period=p["control_period"], sampled_design=p["sampled_design"])
+        self._predict = int(p["predict_ticks"])
+        self._ctrl.configure_latency(self._predict, p["control_period"])
         self._P = self._ctrl._P
         self._pending_switch = None
         self._pending_design = None
@@ -197,11 +203,15 @@ class ControllerNode(Node):
         self._try(ns)
 
     def _try(self, ns):
-        if ns in self._odom and ns in self._setpoints:
-            x, _ = self._odom.pop(ns)
-            self._command(ns, x, self._setpoints[ns])
-            for old in [k for k in self._odom if k < ns]:
-                del self._odom[old]
+        """Evaluate tick ns once its odometry and the setpoint it needs (for t_ns, or for the predicted
+        time t_ns + predict_ticks·Ts) are both there; called on every arrival of either."""
+        ahead = self._predict * int(round(self._values["control_period"] * 1e9))
+        for k in list(self._odom):
+            if k in self._odom and k + ahead in self._setpoints:
+                x, _ = self._odom.pop(k)
+                self._command(k, x, self._setpoints[k + ahead])
+                for old in [j for j in self._odom if j < k]:
+                    del self._odom[old]
 
     # ---- the tick --------------------------------------------------------------------------
     def _apply_switch(self):

@@ -1,8 +1,8 @@
 """Reference node: the infinity trajectory of ``hippo_controller.reference`` on sim time.
 
 On every /clock message it publishes ``setpoint`` (hippo_msgs/TrajectorySetpoint, stamped with that
-clock time: position, analytic velocity and acceleration, world frame NED). With ``lookahead``
-(default) it also publishes the setpoint of the next tick right away (the period is inferred from
+clock time: position, analytic velocity and acceleration, world frame NED). With ``lookahead_ticks``
+(default 1) it also publishes the setpoints of the next ticks right away (the period is inferred from
 the last two clock messages; each stamp is published once), so in lockstep the controller finds
 it waiting and the tick's critical path is odometry → controller → simulator only. The whole curve is
 published once as ``reference_path`` (nav_msgs/Path, transient local, so RViz and Foxglove get it
@@ -32,8 +32,11 @@ PARAMS = [
     ParameterSpec("path_duration", 100.0, "time span of the published reference_path", low=0.0, low_exclusive=True,
                   high=1e5, unit="s"),
     ParameterSpec("path_step", 0.1, "time step between poses of reference_path", low=1e-3, high=100.0, unit="s"),
-    ParameterSpec("lookahead", True, "also publish the setpoint of the next tick (clock period inferred from "
-                  "the last two clock messages), so the controller never waits for it"),
+    ParameterSpec("tick_period", 0.0, "control period for the lookahead (0: inferred from the last two clock "
+                  "messages, so nothing is published ahead of the first tick)", low=0.0, high=1.0, unit="s"),
+    ParameterSpec("lookahead_ticks", 1, "also publish the setpoints of the next N ticks (clock period inferred "
+                  "from the last two clock messages), so the controller never waits for them; a predicting "
+                  "controller (predict_ticks) needs N >= its predict_ticks", low=0, high=100),
 ]
 
 
@@ -46,7 +49,7 @@ class ReferenceNode(Node):
         self._buf = np.empty(9)
         self.published = 0
         self._last_clock_ns = None
-        self._ahead_ns = None          # stamp of the setpoint already published ahead
+        self._ahead_ns = -1            # latest stamp already published
         self._pub_sp = self.create_publisher(TrajectorySetpoint, "setpoint", PUBLISHED)
         self._pub_path = self.create_publisher(Path, "reference_path", LATCHED)
         self.create_subscription(ClockMsg, "/clock", self._on_clock, RELIABLE)
@@ -80,12 +83,19 @@ class ReferenceNode(Node):
 
     def _on_clock(self, msg):
         ns = ns_from_stamp(msg.clock)
-        if ns != self._ahead_ns:
-            self._publish_setpoint(ns)
-        if self._p["lookahead"] and self._last_clock_ns is not None and ns > self._last_clock_ns:
-            nxt = 2 * ns - self._last_clock_ns
-            self._publish_setpoint(nxt)
-            self._ahead_ns = nxt
+        if ns > self._ahead_ns or ns < (self._last_clock_ns or 0):
+            self._publish_setpoint(ns)          # (a clock that goes back: a new run, start over)
+            self._ahead_ns = ns
+        n = int(self._p["lookahead_ticks"])
+        step = int(round(self._p["tick_period"] * 1e9))
+        if step <= 0 and self._last_clock_ns is not None and ns > self._last_clock_ns:
+            step = ns - self._last_clock_ns
+        if n > 0 and step > 0:
+            for j in range(1, n + 1):
+                nxt = ns + j * step
+                if nxt > self._ahead_ns:
+                    self._publish_setpoint(nxt)
+                    self._ahead_ns = nxt
         self._last_clock_ns = ns
 
     def _publish_setpoint(self, ns):

@@ -64,6 +64,8 @@ class Scenario:
     x0: Optional[tuple] = None
     sampled_design: bool = True       # sampled mode: the sampled-data design of Passive/C-Passive (else: as published)
     design_loops: int = DEFAULT_MAP   # which Σ loops the design maps (bit mask MAP_S1..MAP_S4)
+    delay_ticks: int = 0              # sampled mode: a command acts this many periods after it is computed
+    predict: bool = False             # sampled mode: evaluate the law on the state predicted through the queue
 
     def validate(self) -> None:
         check_law_s(self.law)
@@ -86,6 +88,10 @@ class Scenario:
             raise ScenarioError(f"unknown disturbance injection '{self.injection}'; valid: {', '.join(INJECTIONS)}")
         if self.saturation not in SATURATION_MODES:
             raise ScenarioError(f"unknown saturation mode '{self.saturation}'; valid: {', '.join(SATURATION_MODES)}")
+        if not (isinstance(self.delay_ticks, int) and 0 <= self.delay_ticks <= 100):
+            raise ScenarioError(f"'delay_ticks' must be an integer in [0, 100], got {self.delay_ticks!r}")
+        if (self.delay_ticks or self.predict) and self.mode != "sampled":
+            raise ScenarioError("'delay_ticks' and 'predict' belong to the sampled mode")
         if self.x0 is not None and (len(self.x0) != 12 or not all(math.isfinite(float(v)) for v in self.x0)):
             raise ScenarioError("'x0' must be 12 finite numbers (x y z φ θ ψ u v w p q r)")
 
@@ -123,8 +129,9 @@ class Scenario:
     def label(self) -> str:
         d = "dist" if self.disturbance else "nodist"
         rate = "" if self.mode == "paper" else f"_{self.rate_hz:g}Hz"
+        lat = (f"_delay{self.delay_ticks}" + ("_pred" if self.predict else "")) if self.delay_ticks else ""
         pub = "_published" if self.mode == "sampled" and not self.sampled_design and self.law in ("passive", "concave_passive") else ""
-        return f"{self.law}_{d}_{self.mode}{rate}{pub}"
+        return f"{self.law}_{d}_{self.mode}{rate}{pub}{lat}"
 
 
 def check_law_s(law: str) -> None:
@@ -168,6 +175,7 @@ class RunResult:
                     "design": ("published (continuous time)" if s.mode == "paper" else
                                "sampled-data" if s.sampled_design and s.law in ("passive", "concave_passive")
                                else "published"),
+                    "delay_ticks": s.delay_ticks, "predict": bool(s.predict),
                     "steps": int(self.t.size - 1), "diverged_at_s": self.diverged_at,
                     "wall_time_s": round(self.wall_time, 3)})
         return out
@@ -226,6 +234,7 @@ def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,
     satm = SATURATION_MODES[scenario.saturation]
     Ts = scenario.sample_period
     n_sub = substeps_for(Ts, scenario.max_substep) if scenario.mode == "sampled" else 0
+    queue = np.zeros((max(1, scenario.delay_ticks), 4))
     bounds = np.linspace(0, n + 1, max(1, chunks) + 1).astype(int)
     diverged = -1
     t0 = time.perf_counter()
@@ -238,7 +247,8 @@ def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,
                                    every, err, sat, *logs)
         else:
             diverged = sampled_chunk(k0, k1, n, scenario.period_ns, n_sub, law_id, G, P, ref, dist, inj, satm, x, mem,
-                                     mstate, every, err, sat, *logs, scenario.law_options())
+                                     mstate, every, err, sat, *logs, scenario.law_options(), scenario.delay_ticks,
+                                     bool(scenario.predict), queue)
         if progress is not None:
             progress(k1 / (n + 1))
         if diverged >= 0:

@@ -82,6 +82,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="per-motor clipping (paper) or direction-preserving scaling (default: clip)")
     p.add_argument("--published", action="store_true",
                    help="sampled mode: run Passive/C-Passive as published instead of the sampled-data design")
+    p.add_argument("--delay", type=int, default=0, metavar="N",
+                   help="sampled mode: every command acts N control periods late (default: 0)")
+    p.add_argument("--predict", action="store_true",
+                   help="sampled mode: latency compensation, the law on the state predicted through the queued commands")
     p.add_argument("--vehicle", metavar="FILE", help="vehicle parameter YAML (default: the paper's HippoCampus)")
     p.add_argument("--gains", metavar="FILE", help="gain YAML (default: the authors' gains)")
     p.add_argument("--compare", action="store_true",
@@ -150,7 +154,8 @@ def main(argv=None) -> int:
             gains = load_gains(args.gains)
         common = dict(duration=args.duration, rate_hz=args.rate, step=args.step, max_substep=args.substep,
                       ax=args.ax, ay=args.ay, z_rate=args.z_rate, period=args.period, injection=args.injection,
-                      saturation=args.saturation, log_rate_hz=args.log_rate, sampled_design=not args.published)
+                      saturation=args.saturation, log_rate_hz=args.log_rate, sampled_design=not args.published,
+                      delay_ticks=args.delay, predict=args.predict)
         if args.compare:
             scenarios = paper_comparison(mode=args.mode, **common)
         else:

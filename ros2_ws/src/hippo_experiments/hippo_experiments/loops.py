@@ -126,14 +126,26 @@ def paper_chunk(k0, k1, n_steps, h, law_id, G, P, ref, dist_scale, injection, sa
 
 @njit
 def sampled_chunk(k0, k1, n_samples, period_ns, n_sub, law_id, G, P, ref, dist_scale, injection, sat_mode,
-                  x, mem, mstate, log_every, err, satf, Xl, Rl, Ul, Tl, Tsl, Dl, opt):
+                  x, mem, mstate, log_every, err, satf, Xl, Rl, Ul, Tl, Tsl, Dl, opt, delay, predict, queue):
     """Samples k0 ≤ k < k1 of the sampled-data loop: law at t_k, ZOH, RK4 plant substeps.
 
     Time is kept as ROS keeps it, in integer nanoseconds: t_k = (k·period_ns)/1e9 and Ts =
     period_ns/1e9 (``hippo_sim.integrators.sample_time``), so the ROS nodes, whose stamps carry
     k·period_ns, see bit-identical times.
+
+    ``delay`` > 0: the command computed at sample k acts from sample k + delay on (zero torque
+    before), through the FIFO ``queue`` (delay × 4, applied torques, oldest first at index
+    k mod delay). With ``predict`` the law is evaluated on the state predicted ``delay`` periods ahead
+    through the queued commands with the model (no disturbance) and on the reference at t_{k+delay}:
+    the command it computes is then the right one for the time it takes effect.
     """
     Ts = period_ns / 1e9
+    xp = x.copy()
+    tk1 = x.copy()
+    tk2 = x.copy()
+    tk3 = x.copy()
+    tk4 = x.copy()
+    tks = x.copy()
     n = x.shape[0]
     k1v = x.copy()
     k2v = x.copy()
@@ -147,22 +159,47 @@ def sampled_chunk(k0, k1, n_samples, period_ns, n_sub, law_id, G, P, ref, dist_s
     dnew = np.zeros(MEM_SIZE)
     diag = np.empty(D_SIZE)
     hs = Ts / n_sub
+    applied = np.zeros(4)
     for k in range(k0, k1):
         t = (k * period_ns) / 1e9
-        infinity_reference(t, ref[0], ref[1], ref[2], ref[3], rbuf)
-        evaluate_law(law_id, t, x, rbuf, G, P, mem, mstate[0], mstate[1] > 0.5, U, dnew, diag, opt)
+        if predict and delay > 0:
+            for i in range(n):
+                xp[i] = x[i]
+            hs0 = Ts / n_sub
+            for j in range(delay):
+                q = queue[(k + j) % delay]
+                fq, trq, tpq, tyq = wrench_from_motors(q, P)
+                tj = ((k + j) * period_ns) / 1e9
+                for s_ in range(n_sub):
+                    rk4_plant_step(tj + s_ * hs0, xp, hs0, fq, trq, tpq, tyq, P, 0.0, injection, tk1, tk2, tk3, tk4, tks)
+            t_law = ((k + delay) * period_ns) / 1e9
+            infinity_reference(t_law, ref[0], ref[1], ref[2], ref[3], rbuf)
+            evaluate_law(law_id, t_law, xp, rbuf, G, P, mem, mstate[0], mstate[1] > 0.5, U, dnew, diag, opt)
+            mstate[0] = t_law
+        else:
+            infinity_reference(t, ref[0], ref[1], ref[2], ref[3], rbuf)
+            evaluate_law(law_id, t, x, rbuf, G, P, mem, mstate[0], mstate[1] > 0.5, U, dnew, diag, opt)
+            mstate[0] = t
         for i in range(MEM_SIZE):
             mem[i] = dnew[i]
-        mstate[0] = t
         mstate[1] = 1.0
         motors_from_wrench(U[0], U[1], U[2], U[3], P, T)
         satf[k] = saturate(T, P, sat_mode, Tsat)
+        infinity_reference(t, ref[0], ref[1], ref[2], ref[3], rbuf)
         err[k] = _error_norm(x, rbuf)
+        if delay > 0:
+            slot = k % delay                       # holds the command computed at k − delay
+            for i in range(4):
+                applied[i] = queue[slot, i] if k >= delay else 0.0
+                queue[slot, i] = Tsat[i]
+        else:
+            for i in range(4):
+                applied[i] = Tsat[i]
         if k % log_every == 0:
-            _log(k // log_every, x, rbuf, U, T, Tsat, diag, Xl, Rl, Ul, Tl, Tsl, Dl)
+            _log(k // log_every, x, rbuf, U, T, applied, diag, Xl, Rl, Ul, Tl, Tsl, Dl)
         if k == n_samples:
             break
-        f, tr, tp, ty = wrench_from_motors(Tsat, P)
+        f, tr, tp, ty = wrench_from_motors(applied, P)
         for j in range(n_sub):
             rk4_plant_step(t + j * hs, x, hs, f, tr, tp, ty, P, dist_scale, injection, k1v, k2v, k3v, k4v, xs)
         if not _all_finite(x):

@@ -87,6 +87,9 @@ PARAMS = [
                   low=0.01, high=60.0, unit="s (wall)"),
     ParameterSpec("start_timeout", 60.0, "lockstep: give up when no controller appears within this time",
                   low=0.1, high=3600.0, unit="s (wall)"),
+    ParameterSpec("command_delay_ticks", 0, "a command acts this many control periods after its tick "
+                  "(zero torque until then): command latency, deterministic in lockstep", low=0, high=100,
+                  read_only=True),
     ParameterSpec("wait_for_recorder", False, "lockstep: start only when the node 'recorder' subscribes to "
                   "'motor_torques' (it does so last, after its other topics matched)", read_only=True),
     ParameterSpec("summary_file", "", "write the run summary (JSON) here at the end ('' = log only)", read_only=True),
@@ -114,6 +117,8 @@ class SimulatorNode(Node):
         self._start_timeout = float(p["start_timeout"])
         self._summary_file = p["summary_file"]
         self._wait_for_recorder = bool(p["wait_for_recorder"])
+        self._delay = int(p["command_delay_ticks"])
+        self._delay_queue = []
 
         self.x = np.array(p["initial_state"], dtype=float)
         self.k = 0
@@ -238,6 +243,9 @@ class SimulatorNode(Node):
         With ``clock_first`` /clock = t_{k+1} goes out before the integration, so the reference
         computes its setpoint while the plant is integrated (the odometry follows).
         """
+        if self._delay:                 # command latency: this tick gets the command of tick k − delay
+            self._delay_queue.append(np.asarray(torque, dtype=float))
+            torque = self._delay_queue.pop(0) if len(self._delay_queue) > self._delay else np.zeros(4)
         Tsat = np.empty(4)
         saturate(torque, self._P, self._sat_mode, Tsat)
         self._pending_applied = (self.k, Tsat)
