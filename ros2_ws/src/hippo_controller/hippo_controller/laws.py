@@ -91,7 +91,8 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, o
 
     ``opt`` = [Ts, loop mask, wrap]: with Ts > 0 the loops in the mask use the discretely exact gain
     (``discrete_rate`` applied to the loop rate after the concave factor), and with wrap the
-    backward difference of ψ_d is wrapped to (−π, π]. opt = [0, 0, 0] is the published law.
+    backward difference of ψ_d is wrapped to (−π, π] and V3 uses the wrapped yaw error.
+    opt = [0, 0, 0] is the published law.
     """
     ts = opt[O_TS]
     mask = int(opt[O_MAP])
@@ -156,7 +157,9 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, o
     e0, e1, e2 = phi, thb - theta_d, psi - psi_d
     V3_unwrapped = 0.5 * (e0 * e0 + e1 * e1 + e2 * e2)
     e2 = wrap_to_pi(e2)
-    V3 = V3_unwrapped if concave else 0.5 * (e0 * e0 + e1 * e1 + e2 * e2)
+    # V3 of the concave law uses the unwrapped yaw difference in the authors' model (spec §9); with the
+    # design's wrap option it is the paper's ½ŷ3ᵀŷ3 of the wrapped error (no (2πn)² after a heading wrap)
+    V3 = V3_unwrapped if (concave and not wrap) else 0.5 * (e0 * e0 + e1 * e1 + e2 * e2)
     Q30 = gain(G, G_Q3, V3, concave)
     Q31 = gain(G, G_Q3 + 1, V3, concave)
     Q32 = gain(G, G_Q3 + 2, V3, concave)
