@@ -32,19 +32,8 @@ is the share of samples at which at least one motor command exceeds its limit be
 """
 
 
-def positive_float(name):
-    def conv(text):
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} must be a number, got '{text}'") from None
-        if not (math.isfinite(v) and v > 0):
-            raise argparse.ArgumentTypeError(f"{name} must be positive, got {text}")
-        return v
-    return conv
-
-
-def finite_float(name):
+def number(name, positive=False):
+    """argparse type: a finite number (and > 0 with ``positive``), with a message naming the option."""
     def conv(text):
         try:
             v = float(text)
@@ -52,8 +41,18 @@ def finite_float(name):
             raise argparse.ArgumentTypeError(f"{name} must be a number, got '{text}'") from None
         if not math.isfinite(v):
             raise argparse.ArgumentTypeError(f"{name} must be finite, got {text}")
+        if positive and not v > 0:
+            raise argparse.ArgumentTypeError(f"{name} must be positive, got {text}")
         return v
     return conv
+
+
+def positive_float(name):
+    return number(name, positive=True)
+
+
+def finite_float(name):
+    return number(name)
 
 
 def build_parser() -> argparse.ArgumentParser:
