@@ -24,8 +24,4 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST
 export ROS_LOG_DIR="${ROS_LOG_DIR:-$_hippo_root/.cache/ros_log}"
 export NUMBA_CACHE_DIR="${NUMBA_CACHE_DIR:-$_hippo_root/.cache/numba}"
 export MPLBACKEND="${MPLBACKEND:-Agg}"
-# No fused multiply-add in the numba kernels: with FMA, LLVM contracts a kernel differently where it
-# is inlined (the headless loops) than where it is called alone (the controller node), and the two
-# differ in the last bit; without it they are bit-identical, at the same speed here.
-if [ "$(uname -m)" = x86_64 ]; then export NUMBA_CPU_FEATURES="${NUMBA_CPU_FEATURES:--fma}"; fi
 unset _hippo_root _hippo_venv _hippo_u
