@@ -24,7 +24,7 @@ refpos = st.tuples(st.floats(-3, 3), st.floats(-3, 3), st.floats(-1, 1))
 def _eval(law, x, xref, P):
     U, dnew, diag = np.empty(4), np.zeros(MEM_SIZE), np.empty(D_SIZE)
     evaluate_law(LAW_IDS[law], 1.0, np.array(x), np.array(xref), default_gain_table(law), P,
-                 np.zeros(MEM_SIZE), 0.0, False, U, dnew, diag, np.zeros(3))
+                 np.zeros(MEM_SIZE), 0.0, False, U, dnew, diag, np.zeros(5))
     return U, diag
 
 

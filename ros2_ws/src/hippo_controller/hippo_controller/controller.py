@@ -15,7 +15,8 @@ from hippo_sim.integrators import DEFAULT_MAX_SUBSTEP, advance_plant, substeps_f
 from hippo_sim.params import VehicleParams, load_vehicle
 
 from .gains import check_law, default_gain_table, gain_table
-from .laws import D_K, D_SIZE, D_V, D_Y, DEFAULT_MAP, LAW_IDS, MEM_SIZE, O_MAP, O_SIZE, O_TS, O_WRAP, evaluate_law
+from .laws import (D_K, D_SIZE, D_V, D_Y, DEFAULT_CAP, DEFAULT_CAP_AXES, DEFAULT_MAP, LAW_IDS, MEM_SIZE, O_CAP,
+                   O_CAPAX, O_MAP, O_SIZE, O_TS, O_WRAP, evaluate_law)
 
 
 @dataclass
@@ -63,6 +64,7 @@ class Controller:
         opt = np.zeros(O_SIZE)
         if sampled_design and sample_period > 0:
             opt[O_TS], opt[O_MAP], opt[O_WRAP] = float(sample_period), float(design_loops), 1.0
+            opt[O_CAP], opt[O_CAPAX] = DEFAULT_CAP, float(DEFAULT_CAP_AXES)
         self._opt = opt
 
     @property

@@ -39,9 +39,11 @@ LAW_NAMES = {v: k for k, v in LAW_IDS.items()}
 LAW_LABELS = {"pd": "PD", "passive": "Passive", "concave_passive": "C-Passive", "concave_pd": "C-PD"}
 
 # options of the passive laws (``opt`` array): the sampled-data design (docs/sampled-data-design.md)
-O_TS, O_MAP, O_WRAP, O_SIZE = 0, 1, 2, 3    # design sample period (0: published law), loop mask, wrap Δψ_d
+O_TS, O_MAP, O_WRAP, O_CAP, O_CAPAX, O_SIZE = 0, 1, 2, 3, 4, 5
+# design sample period (0: published law), loop mask, wrap Δψ_d, cap of a·Ts in Σ4 (0: none), capped axes (bits 1 p, 2 q, 4 r)
 MAP_S1, MAP_S2, MAP_S3, MAP_S4 = 1, 2, 4, 8   # bits of the loop mask
 DEFAULT_MAP = MAP_S4                          # only the angular-rate loop needs it (docs)
+DEFAULT_CAP, DEFAULT_CAP_AXES = 1.0, 1        # feasibility: roll-rate loop a·Ts ≤ 1 (docs §8)
 
 # diagnostics layout
 D_V, D_K, D_Y, D_SIZE = 0, 4, 12, 20
@@ -183,9 +185,19 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, o
     Q41 = gain(G, G_Q4 + 1, V4, concave)
     Q42 = gain(G, G_Q4 + 2, V4, concave)
     if ts > 0.0 and mask & MAP_S4:                                # loop rates a4 = Q4/M2²
-        Q40 = j1 * j1 * discrete_rate(Q40 / (j1 * j1), ts)
-        Q41 = j2 * j2 * discrete_rate(Q41 / (j2 * j2), ts)
-        Q42 = j3 * j3 * discrete_rate(Q42 / (j3 * j3), ts)
+        a40, a41, a42 = Q40 / (j1 * j1), Q41 / (j2 * j2), Q42 / (j3 * j3)
+        cap = opt[O_CAP] / ts if opt[O_CAP] > 0.0 else 0.0
+        capax = int(opt[O_CAPAX])
+        if cap > 0.0:                                             # feasibility-aware cap of the rate
+            if capax & 1 and a40 > cap:
+                a40 = cap
+            if capax & 2 and a41 > cap:
+                a41 = cap
+            if capax & 4 and a42 > cap:
+                a42 = cap
+        Q40 = j1 * j1 * discrete_rate(a40, ts)
+        Q41 = j2 * j2 * discrete_rate(a41, ts)
+        Q42 = j3 * j3 * discrete_rate(a42, ts)
     b0, b1, b2 = j1 * p, j2 * q, j3 * r                        # M2 ω
     W = P[P_W]
     o0 = (a1 * w - a2 * v) + (b1 * r - b2 * q) - P[P_D + 3] * abs(p) * p - W * math.cos(theta) * math.sin(phi)
