@@ -43,7 +43,7 @@ O_TS, O_MAP, O_WRAP, O_CAP, O_CAPAX, O_SIZE = 0, 1, 2, 3, 4, 5
 # design sample period (0: published law), loop mask, wrap Δψ_d, cap of a·Ts in Σ4 (0: none), capped axes (bits 1 p, 2 q, 4 r)
 MAP_S1, MAP_S2, MAP_S3, MAP_S4 = 1, 2, 4, 8   # bits of the loop mask
 DEFAULT_MAP = MAP_S4                          # only the angular-rate loop needs it (docs)
-DEFAULT_CAP, DEFAULT_CAP_AXES = 1.0, 1        # feasibility: roll-rate loop a·Ts ≤ 1 (docs §8)
+DEFAULT_CAP, DEFAULT_CAP_AXES = 1.5, 1        # feasibility: roll-rate loop a·Ts ≤ 1.5 (docs §8)
 
 # diagnostics layout
 D_V, D_K, D_Y, D_SIZE = 0, 4, 12, 20
