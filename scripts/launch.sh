@@ -21,8 +21,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; }
 LAW=passive DIST=off DURATION=100 RATE=100 MODE=lockstep RTF=1 AX=4 AY=8 DOMAIN="" NS="" QUIET=0 RECORD="" DESIGN=true DELAY=0 PREDICT=0
-die() { echo "launch.sh: $*" >&2; exit 2; }
-need() { [ $# -ge 2 ] || die "option $1 needs a value"; }
+source "$ROOT/scripts/_common.sh"
 while [ $# -gt 0 ]; do
   case "$1" in
     --law) need "$@"; LAW="$2"; shift 2 ;;
@@ -44,7 +43,7 @@ while [ $# -gt 0 ]; do
     *) die "unknown option '$1' (see --help)" ;;
   esac
 done
-case "$LAW" in pd|passive|concave_passive|concave_pd) ;; *) die "unknown control law '$LAW'; valid: pd, passive, concave_passive, concave_pd" ;; esac
+check_law "$LAW"
 case "$DIST" in on|off) ;; *) die "--disturbance must be on or off, got '$DIST'" ;; esac
 case "$MODE" in lockstep|realtime) ;; *) die "--mode must be lockstep or realtime, got '$MODE'" ;; esac
 num() {  # a positive decimal number, printed as a ROS double literal

@@ -13,8 +13,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 usage() { sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; }
 LAWS=() DIST=both DURATION=100 RATE=100 AX=4 AY=8 OUT="" EXTRA=()
-die() { echo "run_experiment.sh: $*" >&2; exit 2; }
-need() { [ $# -ge 2 ] || die "option $1 needs a value"; }
+source "$ROOT/scripts/_common.sh"
 while [ $# -gt 0 ]; do
   case "$1" in
     --law) need "$@"; IFS=, read -r -a more <<< "$2"; LAWS+=("${more[@]}"); shift 2 ;;
@@ -30,9 +29,7 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ ${#LAWS[@]} -gt 0 ] || LAWS=(pd passive concave_passive)
-for l in "${LAWS[@]}"; do
-  case "$l" in pd|passive|concave_passive|concave_pd) ;; *) die "unknown control law '$l'; valid: pd, passive, concave_passive, concave_pd" ;; esac
-done
+for l in "${LAWS[@]}"; do check_law "$l"; done
 case "$DIST" in off) DISTS=(off) ;; on) DISTS=(on) ;; both) DISTS=(off on) ;; *) die "--disturbance must be off, on or both, got '$DIST'" ;; esac
 OUT="${OUT:-$ROOT/runs/$(date +%Y%m%d-%H%M%S)}"
 mkdir -p "$OUT"

@@ -1,6 +1,5 @@
 """Shared fixtures. The suite needs the hippo environment: run it through scripts/test.sh."""
 import os
-import sys
 
 import pytest
 from hypothesis import settings

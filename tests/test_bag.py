@@ -2,7 +2,6 @@
 and with the headless runner, crash safety, the main job end to end, and damaged input."""
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys

@@ -6,7 +6,6 @@ import signal
 import subprocess
 import time
 
-import pytest
 
 
 def _alive(pid):

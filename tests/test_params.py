@@ -1,5 +1,4 @@
 """Parameter files: the defaults load, bad files fail with a reason that names the entry."""
-import copy
 
 import numpy as np
 import pytest

@@ -10,7 +10,7 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
 from hippo_experiments.headless import Scenario, run
-from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
+from hippo_msgs.msg import MotorCommands, TrajectorySetpoint
 from hippo_sim.ros_common import RELIABLE, ns_from_stamp, stamp_from_ns
 from ros_harness import Suite
 

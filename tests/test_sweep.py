@@ -1,7 +1,6 @@
 """scripts/sweep.sh: a small grid end to end (jobs on every core, table, CSV/JSON, heat maps)."""
 import csv
 import json
-import os
 import subprocess
 import sys
 

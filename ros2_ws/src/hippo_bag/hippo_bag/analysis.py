@@ -10,13 +10,12 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
-from typing import Dict, List, Optional
+from typing import List, Optional
 
 import numpy as np
 
 from hippo_controller.laws import LAW_LABELS
-from hippo_experiments.metrics import METRIC_KEYS, tracking_metrics
+from hippo_experiments.metrics import METRIC_KEYS, error_metrics, saturation_fraction
 from hippo_sim.conventions import YawUnwrapper, euler_from_quaternion
 
 from .reader import BagData, BagError, read_bag
@@ -78,12 +77,9 @@ class RunData:
         return self.ref
 
     def metrics(self) -> dict:
-        if self.t.size == 0:
-            m = {k: None for k in METRIC_KEYS}
-        else:
-            sat = self.saturating if self.saturating.size else np.zeros(self.t.size, dtype=bool)
-            m = tracking_metrics(self.t, self.error, np.zeros(self.t.size, dtype=bool))
-            m["saturation_fraction"] = float(np.mean(sat)) if sat.size else None
+        # errors on the ticks with odometry and setpoint, saturation on the ticks with a controller state
+        m = error_metrics(self.t, self.error) if self.t.size else {k: None for k in METRIC_KEYS}
+        m["saturation_fraction"] = saturation_fraction(self.saturating)
         m["control_effort"] = control_effort(self.applied)
         return m
 

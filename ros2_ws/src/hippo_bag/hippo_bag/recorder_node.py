@@ -30,9 +30,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
-from hippo_sim.ros_common import LATCHED, ParameterSpec, declare_parameters, run_node
+from hippo_sim.ros_common import LATCHED, ParameterSpec, declare_parameters, parameter_value
 
-from hippo_controller.param_tool import _value_of
 
 from . import __version__
 from .writer import BagWriter, stamp_ns_from_cdr
@@ -142,7 +141,7 @@ class RecorderNode(Node):
             self._params_done.add(node)
             if res is None:
                 continue
-            values = {n: _value_of(v) for n, v in zip(self._param_names[node], res.values)}
+            values = {n: parameter_value(v) for n, v in zip(self._param_names[node], res.values)}
             self.writer.metadata(f"parameters:{self._resolved(node)}", values)
 
     def destroy_node(self):

@@ -26,6 +26,7 @@ class ControlOutput:
     torque: np.ndarray        # (4,) motor torque commands L⁻¹U, before saturation
     wrench: np.ndarray        # (4,) requested [f, τ_roll, τ_pitch, τ_yaw]
     saturated: bool           # any |torque_i| > motor limit
+    torque_sat: np.ndarray    # (4,) the commands after per-motor clipping (what the actuators apply)
     storage: np.ndarray       # (4,) V1..V4 (NaN for PD laws)
     gains: np.ndarray         # (8,) gains in use (see hippo_controller.laws)
     outputs: np.ndarray       # (8,) ŷ1, ŷ2, ŷ3(3), ŷ4(3) or the PD errors
@@ -127,5 +128,5 @@ class Controller:
         if self._predict and store:
             self._queue.pop(0)
             self._queue.append(Tsat.copy())
-        return ControlOutput(torque=T, wrench=U, saturated=sat, storage=diag[D_V:D_V + 4].copy(),
+        return ControlOutput(torque=T, wrench=U, saturated=sat, torque_sat=Tsat, storage=diag[D_V:D_V + 4].copy(),
                              gains=diag[D_K:D_K + 8].copy(), outputs=diag[D_Y:D_Y + 8].copy())

@@ -27,13 +27,11 @@ import math
 import time
 
 import numpy as np
-import rclpy
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
-from hippo_sim.actuators import SAT_CLIP, saturate
 from hippo_sim.conventions import YawUnwrapper, euler_from_quaternion
 from hippo_sim.ros_common import (PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp,
                                   run_node, seconds_from_ns, stamp_from_ns)
@@ -115,7 +113,6 @@ class ControllerNode(Node):
                                 sample_period=p["control_period"], sampled_design=p["sampled_design"])
         self._predict = int(p["predict_ticks"])
         self._ctrl.configure_latency(self._predict, p["control_period"])
-        self._P = self._ctrl._P
         self._pending_switch = None
         self._pending_design = None
         self._period_warned = False
@@ -269,10 +266,9 @@ class ControllerNode(Node):
             state.storage, state.gains, state.outputs = out.storage, out.gains, out.outputs
             state.wrench = out.wrench
             state.valid_input = True
-        sat = np.empty(4)
-        state.saturating = bool(saturate(torque, self._P, SAT_CLIP, sat))
+        state.saturating = False if out is None else out.saturated
         state.requested = torque
-        state.saturated = sat
+        state.saturated = np.zeros(4) if out is None else out.torque_sat
         state.compute_time = dt
         self._pub_state.publish(state)
 

@@ -20,17 +20,7 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
-
-def _value_of(pv):
-    t = pv.type
-    return {ParameterType.PARAMETER_BOOL: lambda: pv.bool_value,
-            ParameterType.PARAMETER_INTEGER: lambda: pv.integer_value,
-            ParameterType.PARAMETER_DOUBLE: lambda: pv.double_value,
-            ParameterType.PARAMETER_STRING: lambda: pv.string_value,
-            ParameterType.PARAMETER_DOUBLE_ARRAY: lambda: list(pv.double_array_value),
-            ParameterType.PARAMETER_INTEGER_ARRAY: lambda: list(pv.integer_array_value),
-            ParameterType.PARAMETER_BOOL_ARRAY: lambda: list(pv.bool_array_value),
-            ParameterType.PARAMETER_STRING_ARRAY: lambda: list(pv.string_array_value)}.get(t, lambda: None)()
+from hippo_sim.ros_common import parameter_value
 
 
 def _parse(text: str):
@@ -75,7 +65,7 @@ def main(argv=None) -> int:
             if not vals or vals[0].type == ParameterType.PARAMETER_NOT_SET:
                 print(f"param: '{args.node}' has no parameter '{args.name}'", file=sys.stderr)
                 return 1
-            print(_value_of(vals[0]))
+            print(parameter_value(vals[0]))
             return 0
         fut = client.set_parameters([Parameter(args.name, value=_parse(args.value))])
         rclpy.spin_until_future_complete(node, fut, timeout_sec=args.timeout)

@@ -14,7 +14,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from typing import Callable, Iterable, Optional
@@ -22,8 +21,7 @@ from typing import Callable, Iterable, Optional
 import numpy as np
 
 from hippo_controller.gains import check_law, default_gain_table, gain_table
-from hippo_controller.laws import (D_K, D_SIZE, D_V, D_Y, DEFAULT_CAP, DEFAULT_CAP_AXES, DEFAULT_MAP, LAW_IDS, LAW_LABELS,
-                                   MEM_SIZE, O_CAP, O_CAPAX, O_MAP, O_SIZE, O_TS, O_WRAP)
+from hippo_controller.laws import (D_K, D_SIZE, D_V, D_Y, DEFAULT_CAP, DEFAULT_CAP_AXES, DEFAULT_MAP, LAW_IDS, MEM_SIZE, O_CAP, O_CAPAX, O_MAP, O_SIZE, O_TS, O_WRAP)
 from hippo_controller.reference import InfinityReference
 from hippo_sim.actuators import SATURATION_MODES
 from hippo_sim.disturbance import INJECTIONS

@@ -25,22 +25,34 @@ def _finite_or_none(v: float):
     return v if math.isfinite(v) else None
 
 
-def tracking_metrics(t: np.ndarray, err: np.ndarray, saturated: np.ndarray) -> dict:
-    """The metrics above from time t (s), error norm err (m) and saturation flags (bool)."""
+def error_metrics(t: np.ndarray, err: np.ndarray) -> dict:
+    """rms, mean_after_20s, max_after_20s, mean_last_20s of the error norm err (m) at times t (s)."""
     t = np.asarray(t, dtype=float)
     err = np.asarray(err, dtype=float)
-    saturated = np.asarray(saturated, dtype=bool)
-    if not (t.shape == err.shape == saturated.shape) or t.ndim != 1:
-        raise ValueError(f"t, err and saturated must be 1-D of one length, got {t.shape}, {err.shape}, {saturated.shape}")
+    if t.shape != err.shape or t.ndim != 1:
+        raise ValueError(f"t and err must be 1-D of one length, got {t.shape} and {err.shape}")
     if t.size == 0:
         raise ValueError("no samples to compute metrics from")
     after = t >= 20.0 - _TOL
     last = t >= t[-1] - 20.0 - _TOL
-    out = {
+    return {
         "rms": _finite_or_none(np.sqrt(np.mean(err ** 2))),
         "mean_after_20s": _finite_or_none(np.mean(err[after])) if after.any() else None,
         "max_after_20s": _finite_or_none(np.max(err[after])) if after.any() else None,
         "mean_last_20s": _finite_or_none(np.mean(err[last])),
-        "saturation_fraction": float(np.mean(saturated)),
     }
+
+
+def saturation_fraction(saturated: np.ndarray):
+    """Share of samples at which a motor command exceeds its limit before clipping (None without samples)."""
+    saturated = np.asarray(saturated, dtype=bool)
+    return float(np.mean(saturated)) if saturated.size else None
+
+
+def tracking_metrics(t: np.ndarray, err: np.ndarray, saturated: np.ndarray) -> dict:
+    """The metrics above from time t (s), error norm err (m) and saturation flags (bool), one per sample."""
+    if np.shape(saturated) != np.shape(t):
+        raise ValueError(f"t and saturated must have one length, got {np.shape(t)} and {np.shape(saturated)}")
+    out = error_metrics(t, err)
+    out["saturation_fraction"] = saturation_fraction(saturated)
     return out

@@ -129,6 +129,19 @@ def f64_sequence(values) -> array.array:
     return a
 
 
+def parameter_value(pv):
+    """The Python value of an rcl_interfaces/ParameterValue (None when not set)."""
+    t = pv.type
+    return {ParameterType.PARAMETER_BOOL: lambda: pv.bool_value,
+            ParameterType.PARAMETER_INTEGER: lambda: pv.integer_value,
+            ParameterType.PARAMETER_DOUBLE: lambda: pv.double_value,
+            ParameterType.PARAMETER_STRING: lambda: pv.string_value,
+            ParameterType.PARAMETER_DOUBLE_ARRAY: lambda: list(pv.double_array_value),
+            ParameterType.PARAMETER_INTEGER_ARRAY: lambda: list(pv.integer_array_value),
+            ParameterType.PARAMETER_BOOL_ARRAY: lambda: list(pv.bool_array_value),
+            ParameterType.PARAMETER_STRING_ARRAY: lambda: list(pv.string_array_value)}.get(t, lambda: None)()
+
+
 def stamp_from_ns(ns: int) -> Time:
     return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
 
