@@ -3,7 +3,8 @@
 * separate processes: scripts/launch.sh (simulator, controller, reference), at 100 Hz and 200 Hz;
 * one process: the three nodes in one executor (tests/ros_harness.Suite), at 100 Hz and 200 Hz;
 * the controller's compute time per tick (Controller.compute inside the node), median and p99;
-* the slowdown of the separate-process run at 100 Hz when it is recorded (launch.sh --record).
+* the slowdown of the separate-process run at 100 Hz when it is recorded (launch.sh --record),
+  from interleaved plain/recorded pairs (HIPPO_BENCH_PAIRS, default 4); target (issue 4) ≤ 20 %.
 
 Targets (issue 3): ≥ 10× real time in separate processes at 100 Hz, ≥ 25× in one process, a control
 tick well under 1 ms.   Run: scripts/bench.sh ros
@@ -19,6 +20,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "tests"))
 
 DURATION = float(os.environ.get("HIPPO_BENCH_DURATION", "100"))
+PAIRS = int(os.environ.get("HIPPO_BENCH_PAIRS", "4"))     # plain/recorded pairs for the recording slowdown
 
 
 def separate(rate, law="concave_passive", record=None):
@@ -48,8 +50,12 @@ def main():
     import tempfile
 
     with tempfile.TemporaryDirectory() as d:
-        plain = [separate(100)["real_time_factor"] for _ in range(2)]
-        rec = [separate(100, record=os.path.join(d, f"b{i}.mcap"))["real_time_factor"] for i in range(2)]
+        plain, rec = [], []
+        for i in range(PAIRS):          # interleaved, so drifts of the machine's load hit both alike
+            plain.append(separate(100)["real_time_factor"])
+            rec.append(separate(100, record=os.path.join(d, f"b{i}.mcap"))["real_time_factor"])
+    res["separate_100Hz_rtf_runs"] = plain
+    res["separate_100Hz_recorded_rtf_runs"] = rec
     res["separate_100Hz_recorded_rtf"] = round(float(np.mean(rec)), 2)
     res["recording_slowdown_percent"] = round(100.0 * (1.0 - np.mean(rec) / np.mean(plain)), 1)
     for rate in (100, 200):

@@ -152,13 +152,13 @@ if [ -n "$BAG" ]; then
     real_time_factor "$RTF" domain "$ROS_DOMAIN_ID" namespace "${NS:-/}")
   # run_info is parsed as YAML by rcl: single-quote it so the JSON stays one string
   # the recorder is off the lockstep's critical path: let the OS prefer the simulator and controller
-  NICE=(nice -n ${HIPPO_RECORDER_NICE:-10})
+  NICE=(nice -n ${HIPPO_RECORDER_NICE:-19})
   start recorder hippo_bag recorder -p path:="$BAG" -p "run_info:='$INFO'"
+  NICE=()                               # only the recorder: the simulator is on the critical path
 fi
 start simulator hippo_sim simulator -p mode:=$MODE -p control_period:=$PERIOD -p duration:=$DURATION \
   -p disturbance:=$DISTB -p real_time_factor:=$RTF -p summary_file:="$RUN_DIR/summary.json" \
   -p wait_for_recorder:=$WAIT_REC -p command_delay_ticks:=$DELAY
-NICE=()
 start controller hippo_controller controller -p control_law:=$LAW -p use_sim_time:=${SIMTIME:-true} \
   -p control_period:=$PERIOD -p sampled_design:=$DESIGN -p predict_ticks:=$PRED_TICKS
 start reference hippo_controller reference -p ax:=$AX -p ay:=$AY -p use_sim_time:=${SIMTIME:-true} \

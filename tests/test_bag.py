@@ -104,7 +104,23 @@ def test_sigkilled_recorder_leaves_a_readable_bag(root, tmp_path):
         pid = int(out[0]) if out else None
         time.sleep(0.2)
     assert pid, "recorder did not start"
-    time.sleep(6.0)
+    time.sleep(3.0)
+    # only the recorder runs at a lower priority: the other nodes are on the lockstep's critical path
+    nice = {}
+    for child in subprocess.run(["pgrep", "-P", str(p.pid)], capture_output=True, text=True).stdout.split():
+        try:
+            with open(f"/proc/{child}/cmdline", "rb") as fh:
+                cmd = fh.read().replace(b"\0", b" ").decode()
+            prio = os.getpriority(os.PRIO_PROCESS, int(child))
+        except (OSError, ProcessLookupError):
+            continue
+        for node in ("recorder", "simulator", "controller", "reference"):
+            if f"/{node} --ros-args" in cmd:
+                nice[node] = prio
+    base = os.getpriority(os.PRIO_PROCESS, 0)
+    assert set(nice) == {"recorder", "simulator", "controller", "reference"}, nice
+    assert nice["recorder"] > base and all(nice[n] == base for n in ("simulator", "controller", "reference")), nice
+    time.sleep(3.0)
     os.kill(pid, signal.SIGKILL)
     out, err = p.communicate(timeout=60)
     assert p.returncode != 0                               # a dead recorder fails the run, loudly
