@@ -16,6 +16,7 @@ from hippo_bag.schemas import SEPARATOR, msg_text, schema_text
 from hippo_bag.writer import BagWriter
 from hippo_experiments.headless import Scenario, run
 from hippo_experiments.metrics import METRIC_KEYS, tracking_metrics
+from launching import launch, stop
 from ros_harness import Suite
 
 
@@ -88,41 +89,38 @@ def test_bag_metrics_equal_headless(tmp_path):
     assert m["control_effort"] == pytest.approx(control_effort(h.torque_sat[:-1]), rel=1e-9)
 
 
-def _launch(root, *args, domain):
-    env = dict(os.environ, HIPPO_SKIP_SETUP="1", ROS_DOMAIN_ID=str(domain))
-    return subprocess.Popen([os.path.join(root, "scripts", "launch.sh"), "--quiet", *args], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-
 def test_sigkilled_recorder_leaves_a_readable_bag(root, tmp_path):
     bag = str(tmp_path / "killed.mcap")
-    p = _launch(root, "--law", "passive", "--duration", "2000", "--record", bag, domain=181)
-    deadline = time.monotonic() + 60
-    pid = None
-    while time.monotonic() < deadline and pid is None:
-        out = subprocess.run(["pgrep", "-f", f"path:={bag}"], capture_output=True, text=True).stdout.split()
-        pid = int(out[0]) if out else None
-        time.sleep(0.2)
-    assert pid, "recorder did not start"
-    time.sleep(3.0)
-    # only the recorder runs at a lower priority: the other nodes are on the lockstep's critical path
-    nice = {}
-    for child in subprocess.run(["pgrep", "-P", str(p.pid)], capture_output=True, text=True).stdout.split():
-        try:
-            with open(f"/proc/{child}/cmdline", "rb") as fh:
-                cmd = fh.read().replace(b"\0", b" ").decode()
-            prio = os.getpriority(os.PRIO_PROCESS, int(child))
-        except (OSError, ProcessLookupError):
-            continue
-        for node in ("recorder", "simulator", "controller", "reference"):
-            if f"/{node} --ros-args" in cmd:
-                nice[node] = prio
-    base = os.getpriority(os.PRIO_PROCESS, 0)
-    assert set(nice) == {"recorder", "simulator", "controller", "reference"}, nice
-    assert nice["recorder"] > base and all(nice[n] == base for n in ("simulator", "controller", "reference")), nice
-    time.sleep(3.0)
-    os.kill(pid, signal.SIGKILL)
-    out, err = p.communicate(timeout=60)
+    p = launch(root, "--law", "passive", "--duration", "2000", "--record", bag, domain=181)
+    try:
+        deadline = time.monotonic() + 60
+        pid = None
+        while time.monotonic() < deadline and pid is None:
+            out = subprocess.run(["pgrep", "-f", f"path:={bag}"], capture_output=True, text=True).stdout.split()
+            pid = int(out[0]) if out else None
+            time.sleep(0.2)
+        assert pid, "recorder did not start"
+        time.sleep(3.0)
+        # only the recorder runs at a lower priority: the other nodes are on the lockstep's critical path
+        nice = {}
+        for child in subprocess.run(["pgrep", "-P", str(p.pid)], capture_output=True, text=True).stdout.split():
+            try:
+                with open(f"/proc/{child}/cmdline", "rb") as fh:
+                    cmd = fh.read().replace(b"\0", b" ").decode()
+                prio = os.getpriority(os.PRIO_PROCESS, int(child))
+            except (OSError, ProcessLookupError):
+                continue
+            for node in ("recorder", "simulator", "controller", "reference"):
+                if f"/{node} --ros-args" in cmd:
+                    nice[node] = prio
+        base = os.getpriority(os.PRIO_PROCESS, 0)
+        assert set(nice) == {"recorder", "simulator", "controller", "reference"}, nice
+        assert nice["recorder"] > base and all(nice[n] == base for n in ("simulator", "controller", "reference")), nice
+        time.sleep(3.0)
+        os.kill(pid, signal.SIGKILL)
+        out, err = p.communicate(timeout=60)
+    finally:
+        stop(p)
     assert p.returncode != 0                               # a dead recorder fails the run, loudly
     summ = json.loads(out.strip().splitlines()[-1])
     assert summ["exit_codes"]["recorder"] == -9 or summ["exit_codes"]["recorder"] == 137

@@ -6,6 +6,7 @@ import signal
 import subprocess
 import time
 
+from launching import launch
 
 
 def _alive(pid):
@@ -18,12 +19,6 @@ def _alive(pid):
             return fh.read().split()[2] != "Z"
     except OSError:
         return False
-
-
-def launch(root, *args, domain, **kw):
-    env = dict(os.environ, HIPPO_SKIP_SETUP="1", ROS_DOMAIN_ID=str(domain))
-    return subprocess.Popen([os.path.join(root, "scripts", "launch.sh"), "--quiet", *args], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
 
 def summary(out, err=""):
