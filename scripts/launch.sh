@@ -3,12 +3,13 @@
 #
 #   scripts/launch.sh [--law L] [--disturbance on|off] [--duration S] [--rate HZ]
 #                     [--mode lockstep|realtime] [--rtf X] [--ax M --ay M] [--domain N]
-#                     [--namespace NS] [--record PATH] [--published] [--delay N [--predict]] [--quiet]
+#                     [--namespace NS] [--record PATH] [--published] [--no-governor] [--delay N [--predict]] [--quiet]
 #
 # --delay N makes every command act N control periods late (simulator command_delay_ticks);
 # --predict turns on the controller's latency compensation for it (predict_ticks = N).
 # --published runs Passive/C-Passive as published (continuous-time design) instead of the
-# sampled-data design. --record PATH records every topic of the run to one MCAP file (PATH, or a file named after the run
+# sampled-data design; --no-governor runs the design without C-Passive's saturation governor
+# (docs/sampled-data-design.md §9). --record PATH records every topic of the run to one MCAP file (PATH, or a file named after the run
 # inside PATH when PATH is a directory or ends with /) with the hippo_bag recorder node.
 # Nodes are started with `ros2 run PKG EXE --ros-args -p name:=value ...` where ros2cli exists and
 # with the same look-up by hand where it does not (first AMENT_PREFIX_PATH prefix that has the
@@ -19,8 +20,8 @@
 # non-zero if a node failed.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; }
-LAW=passive DIST=off DURATION=100 RATE=100 MODE=lockstep RTF=1 AX=4 AY=8 DOMAIN="" NS="" QUIET=0 RECORD="" DESIGN=true DELAY=0 PREDICT=0
+usage() { sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; }
+LAW=passive DIST=off DURATION=100 RATE=100 MODE=lockstep RTF=1 AX=4 AY=8 DOMAIN="" NS="" QUIET=0 RECORD="" DESIGN=true GOVERNOR=true DELAY=0 PREDICT=0
 source "$ROOT/scripts/_common.sh"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -36,6 +37,7 @@ while [ $# -gt 0 ]; do
     --namespace) need "$@"; NS="$2"; shift 2 ;;
     --record) need "$@"; RECORD="$2"; shift 2 ;;
     --published) DESIGN=false; shift ;;
+    --no-governor) GOVERNOR=false; shift ;;
     --delay) need "$@"; DELAY="$2"; shift 2 ;;
     --predict) PREDICT=1; shift ;;
     --quiet) QUIET=1; shift ;;
@@ -148,7 +150,7 @@ if [ -n "$BAG" ]; then
   WAIT_REC=true
   INFO=$(python3 -c 'import json,sys; k=sys.argv[1::2]; v=sys.argv[2::2]; print(json.dumps(dict(zip(k,v))).replace("'"'"'", ""))' \
     law "$LAW" disturbance "$DIST" mode "$MODE" rate_hz "$RATE" duration_s "$DURATION" ax "$AX" ay "$AY" \
-    design "$([ $DESIGN = true ] && echo sampled-data || echo published)" delay_ticks "$DELAY" predict_ticks "$PRED_TICKS" \
+    design "$([ $DESIGN = true ] && echo sampled-data || echo published)" saturation_governor "$GOVERNOR" delay_ticks "$DELAY" predict_ticks "$PRED_TICKS" \
     real_time_factor "$RTF" domain "$ROS_DOMAIN_ID" namespace "${NS:-/}")
   # run_info is parsed as YAML by rcl: single-quote it so the JSON stays one string
   # the recorder is off the lockstep's critical path: let the OS prefer the simulator and controller
@@ -160,7 +162,7 @@ start simulator hippo_sim simulator -p mode:=$MODE -p control_period:=$PERIOD -p
   -p disturbance:=$DISTB -p real_time_factor:=$RTF -p summary_file:="$RUN_DIR/summary.json" \
   -p wait_for_recorder:=$WAIT_REC -p command_delay_ticks:=$DELAY
 start controller hippo_controller controller -p control_law:=$LAW -p use_sim_time:=${SIMTIME:-true} \
-  -p control_period:=$PERIOD -p sampled_design:=$DESIGN -p predict_ticks:=$PRED_TICKS
+  -p control_period:=$PERIOD -p sampled_design:=$DESIGN -p saturation_governor:=$GOVERNOR -p predict_ticks:=$PRED_TICKS
 start reference hippo_controller reference -p ax:=$AX -p ay:=$AY -p use_sim_time:=${SIMTIME:-true} \
   -p lookahead_ticks:=$LOOKAHEAD -p tick_period:=$PERIOD
 say "started simulator (${PID[simulator]}), controller (${PID[controller]}), reference (${PID[reference]})${BAG:+, recorder (${PID[recorder]}) -> $BAG}: $LAW, disturbance $DIST, $MODE, ${RATE} Hz, ${DURATION} s"

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from hippo_controller.controller import Controller
 from hippo_controller.gains import GainError, default_gain_table
-from hippo_controller.laws import D_K, D_SIZE, D_Y, LAW_IDS, MEM_SIZE, evaluate_law
+from hippo_controller.laws import D_K, D_SIZE, D_Y, LAW_IDS, MEM_SIZE, O_SIZE, evaluate_law
 from hippo_experiments.headless import Scenario, run
 from hippo_sim.model import euler_rate_matrix, vehicle_derivative
 
@@ -24,7 +24,7 @@ refpos = st.tuples(st.floats(-3, 3), st.floats(-3, 3), st.floats(-1, 1))
 def _eval(law, x, xref, P):
     U, dnew, diag = np.empty(4), np.zeros(MEM_SIZE), np.empty(D_SIZE)
     evaluate_law(LAW_IDS[law], 1.0, np.array(x), np.array(xref), default_gain_table(law), P,
-                 np.zeros(MEM_SIZE), 0.0, False, U, dnew, diag, np.zeros(5))
+                 np.zeros(MEM_SIZE), 0.0, False, U, dnew, diag, np.zeros(O_SIZE))
     return U, diag
 
 
@@ -175,3 +175,52 @@ def test_wrapped_yaw_derivative(vehicle):
             assert y4_yaw < bound
         else:
             assert y4_yaw > 100.0                             # (0.01 − 6.273)/0.01 ≈ −626 rad/s
+
+
+# ---- the saturation governor of the concave factors (docs/sampled-data-design.md §9) -------------
+from hippo_controller.laws import G_Q3, GOV_TAU_DOWN, GOV_TAU_UP, governed, governor_update  # noqa: E402
+from hippo_sim.params import P_TMAX  # noqa: E402
+
+
+@given(st.floats(0.0, 1.0), st.floats(1e-4, 0.05), st.floats(1.001, 10.0), st.floats(0.0, 0.999))
+def test_governor_falls_while_the_motors_saturate_and_recovers_after(P, lam, ts, over, under):
+    """λ falls by Ts/τ_down per sample whose command saturates a motor and rises by Ts/τ_up per sample
+    that does not, and never leaves [0, 1]."""
+    lim = P[P_TMAX]
+    saturating = np.array([4.0 * lim * over, 0.0, 0.0, 0.0])      # every motor at `over` × its limit
+    inside = np.array([4.0 * lim * under, 0.0, 0.0, 0.0])
+    assert math.isclose(governor_update(lam, saturating, P, ts), max(0.0, lam - ts / GOV_TAU_DOWN), abs_tol=1e-15)
+    assert math.isclose(governor_update(lam, inside, P, ts), min(1.0, lam + ts / GOV_TAU_UP), abs_tol=1e-15)
+
+
+@given(st.floats(0.0, 1.0), st.lists(st.floats(0.0, 1e4), min_size=2, max_size=30))
+def test_governed_gain_is_still_a_concave_factor(lam, rhos):
+    """The governed pitch-attitude gain k_min + λ(k_c(V3) − k_min) of C-Passive: between k_min and the
+    concave factor, largest at V3 = 0 and non-increasing in V3; λ = 1 is the concave factor, λ = 0 k_min."""
+    G = default_gain_table("concave_passive")
+    row, mask = G_Q3 + 1, 1 << (G_Q3 + 1)
+    k = lambda v, lam_: governed(slider(v, *G[row]), G, row, mask, lam_)
+    vals = [k(v, lam) for v in sorted(rhos)]
+    for a, b in zip(vals, vals[1:]):
+        assert b <= a * (1 + 1e-12)
+    for v in rhos:
+        assert G[row, 0] * (1 - 1e-12) <= k(v, lam) <= slider(v, *G[row]) * (1 + 1e-12)
+        assert k(v, 1.0) == slider(v, *G[row]) and k(v, 0.0) == G[row, 0]
+        assert governed(slider(v, *G[row]), G, row, 0, lam) == slider(v, *G[row])     # rows outside the mask
+
+
+@pytest.mark.parametrize("ax,ay", [(6.0, 6.0), (3.0, 12.0), (5.0, 10.0)])
+def test_governor_keeps_concave_passive_ahead_of_passive_near_the_speed_limit(ax, ay):
+    """With disturbance at 1.4–1.5 m/s of peak reference speed (100 Hz): without the governor the sampled
+    C-Passive loses the reference (metres of error) where Passive does not; with it C-Passive is better
+    than Passive. Without disturbance there the governor changes little."""
+    sc = dict(mode="sampled", rate_hz=100.0, ax=ax, ay=ay, disturbance=True)
+    passive = run(Scenario(law="passive", **sc)).metrics["mean_after_20s"]
+    plain = run(Scenario(law="concave_passive", design_governor=0, **sc)).metrics["mean_after_20s"]
+    governed_ = run(Scenario(law="concave_passive", **sc)).metrics["mean_after_20s"]
+    assert plain > 2.0 * passive and plain > 1.0
+    assert governed_ < passive
+    calm = dict(sc, disturbance=False)
+    a = run(Scenario(law="concave_passive", design_governor=0, **calm)).metrics["mean_after_20s"]
+    b = run(Scenario(law="concave_passive", **calm)).metrics["mean_after_20s"]
+    assert b < run(Scenario(law="passive", **calm)).metrics["mean_after_20s"] and abs(b - a) < 0.01

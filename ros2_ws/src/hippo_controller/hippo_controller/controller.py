@@ -15,8 +15,8 @@ from hippo_sim.integrators import DEFAULT_MAX_SUBSTEP, advance_plant, substeps_f
 from hippo_sim.params import VehicleParams, load_vehicle
 
 from .gains import check_law, default_gain_table, gain_table
-from .laws import (D_K, D_SIZE, D_V, D_Y, DEFAULT_CAP, DEFAULT_CAP_AXES, DEFAULT_MAP, LAW_IDS, MEM_SIZE, O_CAP,
-                   O_CAPAX, O_MAP, O_SIZE, O_TS, O_WRAP, evaluate_law)
+from .laws import (D_K, D_SIZE, D_V, D_Y, DEFAULT_CAP, DEFAULT_CAP_AXES, DEFAULT_GOV, DEFAULT_MAP, LAW_IDS, MEM_SIZE,
+                   O_CAP, O_CAPAX, O_GOV, O_MAP, O_SIZE, O_TS, O_WRAP, evaluate_law)
 
 
 @dataclass
@@ -42,12 +42,14 @@ class Controller:
     """
 
     def __init__(self, law: str = "passive", gains=None, vehicle: VehicleParams | None = None,
-                 sample_period: float = 0.0, sampled_design: bool = True, design_loops: int = DEFAULT_MAP):
+                 sample_period: float = 0.0, sampled_design: bool = True, design_loops: int = DEFAULT_MAP,
+                 governor: bool = True):
         """``sample_period`` > 0 with ``sampled_design`` selects the sampled-data design of the passive
-        laws for that period (docs/sampled-data-design.md); 0 or False: the law as published."""
+        laws for that period (docs/sampled-data-design.md); 0 or False: the law as published. ``governor``:
+        the design's saturation governor of the concave factors (docs §9)."""
         self._vehicle = vehicle or load_vehicle()
         self._P = self._vehicle.packed()
-        self.configure_design(sample_period, sampled_design, design_loops)
+        self.configure_design(sample_period, sampled_design, design_loops, governor)
         self.configure_latency(0, sample_period)
         self.set_law(law, gains)
 
@@ -61,16 +63,22 @@ class Controller:
         self._pred_sub = substeps_for(self._pred_ts, max_substep) if self._predict else 1
         self._queue = [np.zeros(4) for _ in range(self._predict)]
 
-    def configure_design(self, sample_period: float, sampled_design: bool = True, design_loops: int = DEFAULT_MAP):
+    def configure_design(self, sample_period: float, sampled_design: bool = True, design_loops: int = DEFAULT_MAP,
+                         governor: bool = True):
         opt = np.zeros(O_SIZE)
         if sampled_design and sample_period > 0:
             opt[O_TS], opt[O_MAP], opt[O_WRAP] = float(sample_period), float(design_loops), 1.0
             opt[O_CAP], opt[O_CAPAX] = DEFAULT_CAP, float(DEFAULT_CAP_AXES)
+            opt[O_GOV] = float(DEFAULT_GOV) if governor else 0.0
         self._opt = opt
 
     @property
     def sampled_design(self) -> bool:
         return bool(self._opt[O_TS] > 0)
+
+    @property
+    def governor(self) -> bool:
+        return bool(self._opt[O_GOV] > 0)
 
     @property
     def law(self) -> str:

@@ -97,6 +97,9 @@ class ControllerNode(Node):
             ParameterSpec("vehicle_file", "", "vehicle parameter YAML the law's model uses ('' = paper's)", read_only=True),
             ParameterSpec("sampled_design", True, "Passive/C-Passive: the sampled-data design for control_period "
                           "(docs/sampled-data-design.md); false: the law as published (continuous time)"),
+            ParameterSpec("saturation_governor", True, "C-Passive, sampled-data design: the concave factor of the "
+                          "pitch-attitude gain rises only while the motors have room (docs/sampled-data-design.md "
+                          "§9); false: the design without it"),
             ParameterSpec("predict_ticks", 0, "latency compensation: evaluate the law on the state predicted this "
                           "many periods ahead through the commands already queued (set it to the simulator's "
                           "command_delay_ticks; the reference's lookahead_ticks must be at least as large)",
@@ -110,7 +113,8 @@ class ControllerNode(Node):
 
         self._ctrl = Controller(p["control_law"], gains=_table_from_params(p["control_law"], p),
                                 vehicle=load_vehicle(p["vehicle_file"] or None),
-                                sample_period=p["control_period"], sampled_design=p["sampled_design"])
+                                sample_period=p["control_period"], sampled_design=p["sampled_design"],
+                                governor=p["saturation_governor"])
         self._predict = int(p["predict_ticks"])
         self._ctrl.configure_latency(self._predict, p["control_period"])
         self._pending_switch = None
@@ -155,8 +159,9 @@ class ControllerNode(Node):
             self._setpoint_timeout = float(changes["setpoint_timeout"])
         if "odometry_timeout" in changes:
             self._odom_timeout = float(changes["odometry_timeout"])
-        if "sampled_design" in changes or "control_period" in changes:
-            self._pending_design = (float(merged["control_period"]), bool(merged["sampled_design"]))
+        if any(k in changes for k in ("sampled_design", "control_period", "saturation_governor")):
+            self._pending_design = (float(merged["control_period"]), bool(merged["sampled_design"]),
+                                    bool(merged["saturation_governor"]))
         if "control_law" in changes or any(k.startswith(law + ".") for k in changes):
             self._pending_switch = (law, table, "control_law" in changes and law != self._ctrl.law)
         return None
@@ -224,10 +229,11 @@ class ControllerNode(Node):
         if self._pending_switch is not None:
             self._apply_switch()
         if self._pending_design is not None:
-            ts, on = self._pending_design
+            ts, on, gov = self._pending_design
             self._pending_design = None
-            self._ctrl.configure_design(ts, on)
-            self.get_logger().info(f"sampled-data design {'on' if on else 'off (published law)'}, Ts = {ts:g} s")
+            self._ctrl.configure_design(ts, on, governor=gov)
+            self.get_logger().info(f"sampled-data design {'on' if on else 'off (published law)'}, Ts = {ts:g} s"
+                                   + (f", saturation governor {'on' if gov else 'off'}" if on else ""))
         stamp = stamp_from_ns(ns)
         cmd = MotorCommands()
         cmd.header.stamp = stamp

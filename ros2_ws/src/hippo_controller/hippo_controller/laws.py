@@ -26,7 +26,7 @@ import numpy as np
 
 from hippo_sim._jit import njit
 from hippo_sim.model import rotation_matrix
-from hippo_sim.params import P_D, P_M, P_W
+from hippo_sim.params import P_CD, P_D, P_HA, P_M, P_TMAX, P_W
 
 from .geometry import EPS, TWO_PI, direction, matlab_mod, slider, wrap_to_2pi, wrap_to_pi
 
@@ -39,19 +39,25 @@ LAW_NAMES = {v: k for k, v in LAW_IDS.items()}
 LAW_LABELS = {"pd": "PD", "passive": "Passive", "concave_passive": "C-Passive", "concave_pd": "C-PD"}
 
 # options of the passive laws (``opt`` array): the sampled-data design (docs/sampled-data-design.md)
-O_TS, O_MAP, O_WRAP, O_CAP, O_CAPAX, O_SIZE = 0, 1, 2, 3, 4, 5
-# design sample period (0: published law), loop mask, wrap Δψ_d, cap of a·Ts in Σ4 (0: none), capped axes (bits 1 p, 2 q, 4 r)
+O_TS, O_MAP, O_WRAP, O_CAP, O_CAPAX, O_GOV, O_SIZE = 0, 1, 2, 3, 4, 5, 6
+# design sample period (0: published law), loop mask, wrap Δψ_d, cap of a·Ts in Σ4 (0: none), capped axes (bits 1 p, 2 q, 4 r),
+# gain rows under the saturation governor (bit i: gain-table row i; 0: none)
 MAP_S1, MAP_S2, MAP_S3, MAP_S4 = 1, 2, 4, 8   # bits of the loop mask
 DEFAULT_MAP = MAP_S4                          # only the angular-rate loop needs it (docs)
 DEFAULT_CAP, DEFAULT_CAP_AXES = 1.5, 1        # feasibility: roll-rate loop a·Ts ≤ 1.5 (docs §8)
+# saturation governor of the concave factors (docs §9): the rise k_c(V) − k_min of the governed rows is scaled
+# by λ ∈ [0, 1], which falls at 1/GOV_TAU_DOWN per s while the motors saturate and recovers at 1/GOV_TAU_UP
+GOV_TAU_DOWN, GOV_TAU_UP = 0.1, 1.0           # s
 
 # diagnostics layout
 D_V, D_K, D_Y, D_SIZE = 0, 4, 12, 20
-MEM_SIZE = 9            # derivative memory: ν_f2 (3), Θ_d (3), ω_f (3)
+MEM_SIZE = 10           # derivative memory: ν_f2 (3), Θ_d (3), ω_f (3); the governor's λ (1)
+M_GOV = 9
 
 # gain table rows
 G_Q1, G_Q2, G_Q3, G_Q4, G_PASSIVE_ROWS = 0, 1, 2, 5, 8
 G_KPOS, G_KVEL, G_KP, G_KD, G_KOMEGA, G_PD_ROWS = 0, 1, 2, 5, 8, 11
+DEFAULT_GOV = 1 << (G_Q3 + 1)                 # the governor acts on the pitch-attitude gain Q3,θ (docs §9)
 
 
 @njit
@@ -75,6 +81,26 @@ def discrete_rate(a, ts):
 
 
 @njit
+def governed(k, G, row, mask, lam):
+    """The saturation governor (docs §9): k_min + λ (k − k_min) for a row in ``mask``, else k."""
+    if mask & (1 << row):
+        return G[row, 0] + lam * (k - G[row, 0])
+    return k
+
+
+@njit
+def governor_update(lam, U, P, ts):
+    """λ of the next sample: down by Ts/GOV_TAU_DOWN if the command U saturates a motor (|L⁻¹U|_i > T̄,
+    spec §4), else up by Ts/GOV_TAU_UP, within [0, 1]."""
+    h, c, lim = P[P_HA], P[P_CD], P[P_TMAX]
+    a, b, d = 0.25 * U[0], 0.25 * U[1] / c, 0.25 / h
+    m = max(abs(a - b - d * U[2] + d * U[3]), abs(a + b - d * U[2] - d * U[3]),
+            abs(a - b + d * U[2] - d * U[3]), abs(a + b + d * U[2] + d * U[3]))
+    lam = lam - ts / GOV_TAU_DOWN if m > lim else lam + ts / GOV_TAU_UP
+    return 0.0 if lam < 0.0 else (1.0 if lam > 1.0 else lam)
+
+
+@njit
 def block_derivative(value, stored, t, t_mem, has_mem):
     """Simulink Derivative block (spec §2): (u(t) − u(t_last))/(t − t_last), 0 before any storage."""
     if not has_mem:
@@ -91,14 +117,18 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, o
     Σ3 ω_f = T(Θ̄)⁻¹(−Q3 ŷ3 + Θ̇_d) (§IV-B.3);
     Σ4 τ2 = M2⁻¹(−Q4 ŷ4 − M2 O + M2 M2 ω̇_f) (eq. (9)).
 
-    ``opt`` = [Ts, loop mask, wrap]: with Ts > 0 the loops in the mask use the discretely exact gain
-    (``discrete_rate`` applied to the loop rate after the concave factor), and with wrap the
-    backward difference of ψ_d is wrapped to (−π, π] and V3 uses the wrapped yaw error.
-    opt = [0, 0, 0] is the published law.
+    ``opt`` = [Ts, loop mask, wrap, cap, capped axes, governed rows]: with Ts > 0 the loops in the
+    mask use the discretely exact gain (``discrete_rate`` applied to the loop rate after the concave
+    factor), with wrap the backward difference of ψ_d is wrapped to (−π, π] and V3 uses the wrapped
+    yaw error, the capped Σ4 axes keep a·Ts ≤ cap, and the concave factors of the governed gain rows
+    rise above k_min only by the governor's λ (kept in ``mem[M_GOV]``, see ``governor_update``).
+    opt = 0 is the published law.
     """
     ts = opt[O_TS]
     mask = int(opt[O_MAP])
     wrap = opt[O_WRAP] > 0.5
+    gmask = int(opt[O_GOV]) if (concave and ts > 0.0) else 0
+    lam = mem[M_GOV] if has_mem else 1.0                           # governor: λ of this sample
     phi, theta, psi = x[3], x[4], x[5]
     u, v, w = x[6], x[7], x[8]
     p, q, r = x[9], x[10], x[11]
@@ -115,7 +145,7 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, o
     g10, g11, g12 = direction(ub, v, w)
     y1 = g10 * rb0 + g11 * rb1 + g12 * rb2
     V1 = 0.5 * (xe0 * xe0 + xe1 * xe1 + xe2 * xe2)
-    Q1 = gain(G, G_Q1, V1, concave)
+    Q1 = governed(gain(G, G_Q1, V1, concave), G, G_Q1, gmask, lam)
     if ts > 0.0 and mask & MAP_S1:
         Q1 = discrete_rate(Q1, ts)                                # loop rate a1 = Q1
     nu_star = -Q1 * y1
@@ -147,7 +177,7 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, o
     h2 = (a0 * q - a1 * p) - P[P_D + 2] * abs(w) * w - m3 * nfd2
     mg0, mg1, mg2 = m1 * g0, m2 * g1, m3 * g2                 # M1 Γ
     V2 = 0.5 * yh2 * yh2 * (mg0 * mg0 + mg1 * mg1 + mg2 * mg2)
-    Q2 = gain(G, G_Q2, V2, concave)
+    Q2 = governed(gain(G, G_Q2, V2, concave), G, G_Q2, gmask, lam)
     if ts > 0.0 and mask & MAP_S2:
         n2 = mg0 * mg0 + mg1 * mg1 + mg2 * mg2                   # loop rate a2 = Q2/‖M1Γ‖²
         Q2 = n2 * discrete_rate(Q2 / n2, ts)
@@ -162,9 +192,9 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, o
     # V3 of the concave law uses the unwrapped yaw difference in the authors' model (spec §9); with the
     # design's wrap option it is the paper's ½ŷ3ᵀŷ3 of the wrapped error (no (2πn)² after a heading wrap)
     V3 = V3_unwrapped if (concave and not wrap) else 0.5 * (e0 * e0 + e1 * e1 + e2 * e2)
-    Q30 = gain(G, G_Q3, V3, concave)
-    Q31 = gain(G, G_Q3 + 1, V3, concave)
-    Q32 = gain(G, G_Q3 + 2, V3, concave)
+    Q30 = governed(gain(G, G_Q3, V3, concave), G, G_Q3, gmask, lam)
+    Q31 = governed(gain(G, G_Q3 + 1, V3, concave), G, G_Q3 + 1, gmask, lam)
+    Q32 = governed(gain(G, G_Q3 + 2, V3, concave), G, G_Q3 + 2, gmask, lam)
     if ts > 0.0 and mask & MAP_S3:                                # loop rates a3 = Q3
         Q30, Q31, Q32 = discrete_rate(Q30, ts), discrete_rate(Q31, ts), discrete_rate(Q32, ts)
     c0, c1, c2 = -Q30 * e0 + thd0, -Q31 * e1 + thd1, -Q32 * e2 + thd2
@@ -181,9 +211,9 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, o
     # ---- Σ4: angular rates ---------------------------------------------------------------
     y40, y41, y42 = p - wf0, q - wf1, r - wf2
     V4 = 0.5 * ((j1 * y40) ** 2 + (j2 * y41) ** 2 + (j3 * y42) ** 2)
-    Q40 = gain(G, G_Q4, V4, concave)
-    Q41 = gain(G, G_Q4 + 1, V4, concave)
-    Q42 = gain(G, G_Q4 + 2, V4, concave)
+    Q40 = governed(gain(G, G_Q4, V4, concave), G, G_Q4, gmask, lam)
+    Q41 = governed(gain(G, G_Q4 + 1, V4, concave), G, G_Q4 + 1, gmask, lam)
+    Q42 = governed(gain(G, G_Q4 + 2, V4, concave), G, G_Q4 + 2, gmask, lam)
     if ts > 0.0 and mask & MAP_S4:                                # loop rates a4 = Q4/M2²
         a40, a41, a42 = Q40 / (j1 * j1), Q41 / (j2 * j2), Q42 / (j3 * j3)
         cap = opt[O_CAP] / ts if opt[O_CAP] > 0.0 else 0.0
@@ -207,6 +237,7 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, o
     U[1] = -Q40 * y40 / j1 - o0 + j1 * wfd0
     U[2] = -Q41 * y41 / j2 - o1 + j2 * wfd1
     U[3] = -Q42 * y42 / j3 - o2 + j3 * wfd2
+    dnew[M_GOV] = governor_update(lam, U, P, ts) if gmask else 1.0
 
     diag[D_V], diag[D_V + 1], diag[D_V + 2], diag[D_V + 3] = V1, V2, V3, V4
     diag[D_K], diag[D_K + 1] = Q1, Q2

@@ -21,7 +21,7 @@ from typing import Callable, Iterable, Optional
 import numpy as np
 
 from hippo_controller.gains import check_law, default_gain_table, gain_table
-from hippo_controller.laws import (D_K, D_SIZE, D_V, D_Y, DEFAULT_CAP, DEFAULT_CAP_AXES, DEFAULT_MAP, LAW_IDS, MEM_SIZE, O_CAP, O_CAPAX, O_MAP, O_SIZE, O_TS, O_WRAP)
+from hippo_controller.laws import (D_K, D_SIZE, D_V, D_Y, DEFAULT_CAP, DEFAULT_CAP_AXES, DEFAULT_GOV, DEFAULT_MAP, LAW_IDS, MEM_SIZE, O_CAP, O_CAPAX, O_GOV, O_MAP, O_SIZE, O_TS, O_WRAP)
 from hippo_controller.reference import InfinityReference
 from hippo_sim.actuators import SATURATION_MODES
 from hippo_sim.disturbance import INJECTIONS
@@ -64,6 +64,7 @@ class Scenario:
     design_loops: int = DEFAULT_MAP   # which Σ loops the design maps (bit mask MAP_S1..MAP_S4)
     design_cap: float = DEFAULT_CAP   # sampled-data design: cap of a·Ts of the capped Σ4 axes (0: none)
     design_cap_axes: int = DEFAULT_CAP_AXES
+    design_governor: int = DEFAULT_GOV  # sampled-data design: gain rows under the saturation governor (0: none)
     delay_ticks: int = 0              # sampled mode: a command acts this many periods after it is computed
     predict: bool = False             # sampled mode: evaluate the law on the state predicted through the queue
 
@@ -101,6 +102,7 @@ class Scenario:
         if self.mode == "sampled" and self.sampled_design:
             opt[O_TS], opt[O_MAP], opt[O_WRAP] = self.sample_period, float(self.design_loops), 1.0
             opt[O_CAP], opt[O_CAPAX] = float(self.design_cap), float(self.design_cap_axes)
+            opt[O_GOV] = float(self.design_governor)
         return opt
 
     @property

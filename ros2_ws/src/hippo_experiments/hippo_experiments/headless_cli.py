@@ -8,7 +8,7 @@ import os
 import sys
 import time
 
-from hippo_controller.laws import LAW_IDS, LAW_LABELS
+from hippo_controller.laws import DEFAULT_GOV, LAW_IDS, LAW_LABELS
 
 from .headless import MODES, Scenario, ScenarioError, paper_comparison, run, run_many, warm_up
 from .metrics import METRIC_KEYS
@@ -81,6 +81,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="per-motor clipping (paper) or direction-preserving scaling (default: clip)")
     p.add_argument("--published", action="store_true",
                    help="sampled mode: run Passive/C-Passive as published instead of the sampled-data design")
+    p.add_argument("--no-governor", action="store_true",
+                   help="sampled-data design without the saturation governor of C-Passive's pitch-attitude "
+                        "concave factor (docs/sampled-data-design.md §9)")
     p.add_argument("--delay", type=int, default=0, metavar="N",
                    help="sampled mode: every command acts N control periods late (default: 0)")
     p.add_argument("--predict", action="store_true",
@@ -154,7 +157,8 @@ def main(argv=None) -> int:
         common = dict(duration=args.duration, rate_hz=args.rate, step=args.step, max_substep=args.substep,
                       ax=args.ax, ay=args.ay, z_rate=args.z_rate, period=args.period, injection=args.injection,
                       saturation=args.saturation, log_rate_hz=args.log_rate, sampled_design=not args.published,
-                      delay_ticks=args.delay, predict=args.predict)
+                      delay_ticks=args.delay, predict=args.predict,
+                      design_governor=0 if args.no_governor else DEFAULT_GOV)
         if args.compare:
             scenarios = paper_comparison(mode=args.mode, **common)
         else:

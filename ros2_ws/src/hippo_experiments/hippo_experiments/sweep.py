@@ -19,7 +19,7 @@ from typing import Iterable, List
 
 import numpy as np
 
-from hippo_controller.laws import LAW_IDS, LAW_LABELS
+from hippo_controller.laws import DEFAULT_GOV, LAW_IDS, LAW_LABELS
 from hippo_controller.reference import InfinityReference
 
 from .headless import Scenario, run, warm_up
@@ -157,6 +157,8 @@ def main(argv=None) -> int:
     ap.add_argument("--law", default=",".join(DEFAULT_LAWS), help="comma-separated laws (default pd,passive,concave_passive)")
     ap.add_argument("--duration", type=float, default=100.0, help="s per run (default 100)")
     ap.add_argument("--published", action="store_true", help="Passive/C-Passive as published, not the sampled-data design")
+    ap.add_argument("--no-governor", action="store_true",
+                    help="the sampled-data design without C-Passive's saturation governor (docs §9)")
     ap.add_argument("--out", metavar="DIR", default=None, help="write sweep.csv, sweep.jsonl and heat maps here")
     ap.add_argument("--json", action="store_true", help="one JSON object per run on stdout (the table on stderr)")
     args = ap.parse_args(argv)
@@ -170,7 +172,7 @@ def main(argv=None) -> int:
         return 2
     dists = {"off": [False], "on": [True], "both": [False, True]}[args.disturbance]
     scen = grid(args.ax, args.ay, dists, args.rate, laws, duration=args.duration, sampled_design=not args.published,
-                log_rate_hz=1.0)
+                design_governor=0 if args.no_governor else DEFAULT_GOV, log_rate_hz=1.0)
     t0 = time.perf_counter()
     last = [0.0]
 
