@@ -90,10 +90,10 @@ if [ -n "$RECORD" ]; then
 fi
 PEERS=(controller reference); [ -n "$BAG" ] && PEERS+=(recorder)
 declare -A PID=()
-NICE=()
-start() {  # start NAME PKG EXE ROS-ARGS...; a subshell with exec so SIGINT reaches the node
+start() {  # [NICE_LEVEL=N] start NAME PKG EXE ROS-ARGS...; a subshell with exec so SIGINT reaches the node
   local name=$1 pkg=$2 exe=$3; shift 3
-  local -a pre=("${NICE[@]}")
+  local -a pre=()
+  [ -n "${NICE_LEVEL:-}" ] && pre=(nice -n "$NICE_LEVEL")
   local out="$RUN_DIR/$name.log"
   if command -v ros2 >/dev/null 2>&1; then
     if [ "$QUIET" = 1 ]; then ( exec "${pre[@]}" ros2 run "$pkg" "$exe" --ros-args "${NSARGS[@]}" "$@" ) >"$out" 2>&1 &
@@ -153,10 +153,8 @@ if [ -n "$BAG" ]; then
     design "$([ $DESIGN = true ] && echo sampled-data || echo published)" saturation_governor "$GOVERNOR" delay_ticks "$DELAY" predict_ticks "$PRED_TICKS" \
     real_time_factor "$RTF" domain "$ROS_DOMAIN_ID" namespace "${NS:-/}")
   # run_info is parsed as YAML by rcl: single-quote it so the JSON stays one string
-  # the recorder is off the lockstep's critical path: let the OS prefer the simulator and controller
-  NICE=(nice -n ${HIPPO_RECORDER_NICE:-19})
-  start recorder hippo_bag recorder -p path:="$BAG" -p "run_info:='$INFO'"
-  NICE=()                               # only the recorder: the simulator is on the critical path
+  # the recorder is off the lockstep's critical path: let the OS prefer the other nodes (only the recorder)
+  NICE_LEVEL=${HIPPO_RECORDER_NICE:-19} start recorder hippo_bag recorder -p path:="$BAG" -p "run_info:='$INFO'"
 fi
 start simulator hippo_sim simulator -p mode:=$MODE -p control_period:=$PERIOD -p duration:=$DURATION \
   -p disturbance:=$DISTB -p real_time_factor:=$RTF -p summary_file:="$RUN_DIR/summary.json" \

@@ -19,12 +19,12 @@ def launch(root, *args, domain, **kw):
 
 
 def stop(p, timeout=60):
-    """SIGTERM a launch.sh still running (a failed test must not leave a run behind); its output."""
+    """SIGTERM a launch.sh still running (a failed test must not leave a run behind)."""
     if p.poll() is not None:
-        return None
+        return
     p.send_signal(signal.SIGTERM)
     try:
-        return p.communicate(timeout=timeout)
+        p.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
         p.kill()
-        return p.communicate()
+        p.communicate()

@@ -77,10 +77,6 @@ class Controller:
         return bool(self._opt[O_TS] > 0)
 
     @property
-    def governor(self) -> bool:
-        return bool(self._opt[O_GOV] > 0)
-
-    @property
     def law(self) -> str:
         return self._law
 

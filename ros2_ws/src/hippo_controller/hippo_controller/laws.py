@@ -25,8 +25,9 @@ import math
 import numpy as np
 
 from hippo_sim._jit import njit
+from hippo_sim.actuators import motors_from_wrench
 from hippo_sim.model import rotation_matrix
-from hippo_sim.params import P_CD, P_D, P_HA, P_M, P_TMAX, P_W
+from hippo_sim.params import P_D, P_M, P_TMAX, P_W
 
 from .geometry import EPS, TWO_PI, direction, matlab_mod, slider, wrap_to_2pi, wrap_to_pi
 
@@ -92,11 +93,10 @@ def governed(k, G, row, mask, lam):
 def governor_update(lam, U, P, ts):
     """λ of the next sample: down by Ts/GOV_TAU_DOWN if the command U saturates a motor (|L⁻¹U|_i > T̄,
     spec §4), else up by Ts/GOV_TAU_UP, within [0, 1]."""
-    h, c, lim = P[P_HA], P[P_CD], P[P_TMAX]
-    a, b, d = 0.25 * U[0], 0.25 * U[1] / c, 0.25 / h
-    m = max(abs(a - b - d * U[2] + d * U[3]), abs(a + b - d * U[2] - d * U[3]),
-            abs(a - b + d * U[2] - d * U[3]), abs(a + b + d * U[2] + d * U[3]))
-    lam = lam - ts / GOV_TAU_DOWN if m > lim else lam + ts / GOV_TAU_UP
+    T = np.empty(4)
+    motors_from_wrench(U[0], U[1], U[2], U[3], P, T)
+    saturated = np.max(np.abs(T)) > P[P_TMAX]
+    lam = lam - ts / GOV_TAU_DOWN if saturated else lam + ts / GOV_TAU_UP
     return 0.0 if lam < 0.0 else (1.0 if lam > 1.0 else lam)
 
 
