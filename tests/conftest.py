@@ -5,8 +5,7 @@ import pytest
 from hypothesis import settings
 
 try:
-    import hippo_sim  # noqa: F401
-    import hippo_controller  # noqa: F401
+    import hippo_core  # noqa: F401
     import hippo_experiments  # noqa: F401
 except ImportError as exc:  # pragma: no cover
     raise pytest.UsageError(f"the hippo workspace is not importable ({exc}); run scripts/test.sh, "
@@ -28,7 +27,7 @@ def root():
 
 @pytest.fixture(scope="session")
 def vehicle():
-    from hippo_sim.params import load_vehicle
+    from hippo_core.params import load_vehicle
 
     return load_vehicle()
 

@@ -10,8 +10,8 @@ from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
 
 from hippo_msgs.msg import ControllerState, MotorCommands
-from hippo_sim.conventions import YawUnwrapper, euler_from_quaternion
-from hippo_sim.ros_common import RELIABLE, make_executor, ns_from_stamp
+from hippo_core.conventions import YawUnwrapper, euler_from_quaternion
+from hippo_ros.common import RELIABLE, make_executor, ns_from_stamp
 
 _domains = itertools.count(140)
 

@@ -3,7 +3,7 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from hippo_sim.actuators import (SAT_CLIP, SAT_SCALE, allocation_inverse, allocation_matrix, motors_from_wrench,
+from hippo_core.actuators import (SAT_CLIP, SAT_SCALE, allocation_inverse, allocation_matrix, motors_from_wrench,
                                  saturate, wrench_from_motors)
 
 big = st.floats(-1e6, 1e6, allow_nan=False)

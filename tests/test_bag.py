@@ -15,7 +15,7 @@ from hippo_bag.reader import BagError, read_bag
 from hippo_bag.schemas import SEPARATOR, msg_text, schema_text
 from hippo_bag.writer import BagWriter
 from hippo_experiments.headless import Scenario, run
-from hippo_experiments.metrics import METRIC_KEYS, tracking_metrics
+from hippo_core.metrics import METRIC_KEYS, tracking_metrics
 from launching import launch, stop
 from ros_harness import Suite
 

@@ -69,7 +69,7 @@ def test_bad_arguments(args, match):
 
 
 def test_bad_vehicle_file(tmp_path):
-    from hippo_sim.params import DEFAULT_VEHICLE_FILE
+    from hippo_core.params import DEFAULT_VEHICLE_FILE
 
     doc = yaml.safe_load(open(DEFAULT_VEHICLE_FILE))
     del doc["vehicle"]["mass"]
@@ -85,7 +85,7 @@ def test_bad_vehicle_file(tmp_path):
 
 
 def test_custom_vehicle_file_is_used(tmp_path):
-    from hippo_sim.params import DEFAULT_VEHICLE_FILE
+    from hippo_core.params import DEFAULT_VEHICLE_FILE
 
     doc = yaml.safe_load(open(DEFAULT_VEHICLE_FILE))
     doc["actuators"]["motor_limit"]["value"] = 1.0

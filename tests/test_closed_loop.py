@@ -96,7 +96,7 @@ def test_sampled_substep_is_converged(law, rate):
 def test_disturbance_injections(P):
     """Spec §5/§12.2: the authors add d(t) to v̇ (an acceleration, τ_d = M d); as a generalised force
     the same numbers give v̇ += M⁻¹ d."""
-    from hippo_sim.disturbance import INJECT_ACCELERATION, INJECT_FORCE, add_disturbance, disturbance_signal
+    from hippo_core.disturbance import INJECT_ACCELERATION, INJECT_FORCE, add_disturbance, disturbance_signal
 
     t = 3.7
     acc, force = np.zeros(12), np.zeros(12)

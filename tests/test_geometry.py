@@ -5,7 +5,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hippo_controller.geometry import direction, slider, wrap_to_2pi, wrap_to_pi
+from hippo_core.geometry import direction, slider, wrap_to_2pi, wrap_to_pi
 
 finite = st.floats(-50, 50, allow_nan=False, allow_infinity=False)
 

@@ -10,11 +10,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hippo_controller.controller import Controller
-from hippo_controller.gains import GainError, default_gain_table
-from hippo_controller.laws import D_K, D_SIZE, D_Y, LAW_IDS, MEM_SIZE, O_SIZE, evaluate_law
+from hippo_core.controller import Controller
+from hippo_core.gains import GainError, default_gain_table
+from hippo_core.design import PUBLISHED, SampledDesign, controller_options, controller_state
+from hippo_core.laws import D_K, D_SIZE, D_Y, LAW_IDS, MEM_SIZE, evaluate_law
 from hippo_experiments.headless import Scenario, run
-from hippo_sim.model import euler_rate_matrix, vehicle_derivative
+from hippo_core.model import euler_rate_matrix, vehicle_derivative
 
 state = st.tuples(*([st.floats(-2, 2)] * 3 + [st.floats(-0.5, 0.5)] * 2 + [st.floats(-4, 4)]
                     + [st.floats(0.1, 1.2)] + [st.floats(-0.3, 0.3)] * 2 + [st.floats(-0.5, 0.5)] * 3))
@@ -24,7 +25,7 @@ refpos = st.tuples(st.floats(-3, 3), st.floats(-3, 3), st.floats(-1, 1))
 def _eval(law, x, xref, P):
     U, dnew, diag = np.empty(4), np.zeros(MEM_SIZE), np.empty(D_SIZE)
     evaluate_law(LAW_IDS[law], 1.0, np.array(x), np.array(xref), default_gain_table(law), P,
-                 np.zeros(MEM_SIZE), 0.0, False, U, dnew, diag, np.zeros(O_SIZE))
+                 controller_options()[0], controller_state()[0], dnew, U, diag)
     return U, diag
 
 
@@ -34,7 +35,7 @@ def test_passive_laws_solve_eqs_7_and_9(P, x, xref, law):
     """With the derivative feed-forward at 0 (first sample) and the input applied unsaturated:
     eq. (7)  (M1 ν̇)ᵀ M1 Γ = −Q2 ŷ2    and    eq. (9)  M2 ω̇ = −M2⁻¹ Q4 ŷ4,
     so V̇2|Γ frozen = −Q2 ŷ2² and V̇4|ω_f frozen = −ŷ4ᵀ Q4 ŷ4 (the dissipation equalities of §IV-B)."""
-    from hippo_controller.geometry import direction
+    from hippo_core.geometry import direction
 
     x = np.array(x)
     U, diag = _eval(law, x, xref, P)
@@ -113,8 +114,8 @@ def test_compiled_kernels_agree_with_interpreted_python(root):
 
 
 # ---- the sampled-data design (docs/sampled-data-design.md) ----------------------------------
-from hippo_controller.geometry import slider  # noqa: E402
-from hippo_controller.laws import discrete_rate  # noqa: E402
+from hippo_core.geometry import slider  # noqa: E402
+from hippo_core.laws import discrete_rate  # noqa: E402
 
 
 @given(st.floats(1e-6, 1e7), st.floats(1e-5, 1.0))
@@ -151,7 +152,7 @@ def test_concave_property_survives_the_mapping(ts, rhos):
 def test_design_rescues_concave_passive_at_100hz():
     """Sampled at 100 Hz, C-Passive as published saturates all the time and loses the reference;
     with the sampled-data design it tracks (spec §13; issue targets ≤ 0.018 m mean after 20 s)."""
-    published = run(Scenario(law="concave_passive", mode="sampled", rate_hz=100.0, duration=30.0, sampled_design=False))
+    published = run(Scenario(law="concave_passive", mode="sampled", rate_hz=100.0, duration=30.0, design=PUBLISHED))
     design = run(Scenario(law="concave_passive", mode="sampled", rate_hz=100.0, duration=30.0))
     assert published.metrics["saturation_fraction"] > 0.95 and published.metrics["mean_after_20s"] > 1.0
     assert design.metrics["mean_after_20s"] < 0.02 and design.metrics["max_after_20s"] < 0.03
@@ -166,8 +167,8 @@ def test_wrapped_yaw_derivative(vehicle):
     """ψ_d crossing north (2π → 0) between two samples: the design differences it wrapped."""
     x = np.zeros(12)
     x[6] = 1.0
-    for design, bound in ((True, 10.0), (False, None)):
-        c = Controller("passive", vehicle=vehicle, sample_period=0.01, sampled_design=design)
+    for design, bound in ((SampledDesign(), 10.0), (PUBLISHED, None)):
+        c = Controller("passive", vehicle=vehicle, sample_period=0.01, design=design)
         c.compute(0.0, x, np.array([1.0, -0.01, 0.0]))       # ψ_d = wrapTo2Pi(−0.01) ≈ 6.273
         out = c.compute(0.01, x, np.array([1.0, 0.01, 0.0]))  # ψ_d ≈ 0.01
         y4_yaw = abs(out.outputs[7])                          # ŷ4 = ω − ω_f, ω = 0: ω_f carries Θ̇_d
@@ -178,8 +179,8 @@ def test_wrapped_yaw_derivative(vehicle):
 
 
 # ---- the saturation governor of the concave factors (docs/sampled-data-design.md §9) -------------
-from hippo_controller.laws import G_Q3, GOV_TAU_DOWN, GOV_TAU_UP, governed, governor_update  # noqa: E402
-from hippo_sim.params import P_TMAX  # noqa: E402
+from hippo_core.laws import G_Q3, governed, governor_update  # noqa: E402
+from hippo_core.params import P_TMAX  # noqa: E402
 
 
 @given(st.floats(0.0, 1.0), st.floats(1e-4, 0.05), st.floats(1.001, 10.0), st.floats(0.0, 0.999))
@@ -189,8 +190,11 @@ def test_governor_falls_while_the_motors_saturate_and_recovers_after(P, lam, ts,
     lim = P[P_TMAX]
     saturating = np.array([4.0 * lim * over, 0.0, 0.0, 0.0])      # every motor at `over` × its limit
     inside = np.array([4.0 * lim * under, 0.0, 0.0, 0.0])
-    assert math.isclose(governor_update(lam, saturating, P, ts), max(0.0, lam - ts / GOV_TAU_DOWN), abs_tol=1e-15)
-    assert math.isclose(governor_update(lam, inside, P, ts), min(1.0, lam + ts / GOV_TAU_UP), abs_tol=1e-15)
+    o = controller_options(ts)[0]                                # the design's time constants
+    down, up = SampledDesign().governor_tau_down, SampledDesign().governor_tau_up
+    assert o.gov_tau_down == down and o.gov_tau_up == up
+    assert math.isclose(governor_update(lam, saturating, P, o), max(0.0, lam - o.ts / down), abs_tol=1e-15)
+    assert math.isclose(governor_update(lam, inside, P, o), min(1.0, lam + o.ts / up), abs_tol=1e-15)
 
 
 @given(st.floats(0.0, 1.0), st.lists(st.floats(0.0, 1e4), min_size=2, max_size=30))
@@ -198,15 +202,18 @@ def test_governed_gain_is_still_a_concave_factor(lam, rhos):
     """The governed pitch-attitude gain k_min + λ(k_c(V3) − k_min) of C-Passive: between k_min and the
     concave factor, largest at V3 = 0 and non-increasing in V3; λ = 1 is the concave factor, λ = 0 k_min."""
     G = default_gain_table("concave_passive")
-    row, mask = G_Q3 + 1, 1 << (G_Q3 + 1)
-    k = lambda v, lam_: governed(slider(v, *G[row]), G, row, mask, lam_)
+    row = G_Q3 + 1
+    o = controller_options(0.01)[0]                              # the design governs Q3,θ
+    assert o.governed[row] and sum(o.governed) == 1
+    k = lambda v, lam_: governed(slider(v, *G[row]), G, row, True, o, lam_)
     vals = [k(v, lam) for v in sorted(rhos)]
     for a, b in zip(vals, vals[1:]):
         assert b <= a * (1 + 1e-12)
     for v in rhos:
         assert G[row, 0] * (1 - 1e-12) <= k(v, lam) <= slider(v, *G[row]) * (1 + 1e-12)
         assert k(v, 1.0) == slider(v, *G[row]) and k(v, 0.0) == G[row, 0]
-        assert governed(slider(v, *G[row]), G, row, 0, lam) == slider(v, *G[row])     # rows outside the mask
+        assert governed(slider(v, *G[row]), G, row, False, o, lam) == slider(v, *G[row])  # governor off
+        assert governed(slider(v, *G[row - 1]), G, row - 1, True, o, lam) == slider(v, *G[row - 1])  # ungoverned row
 
 
 @pytest.mark.parametrize("ax,ay", [(6.0, 6.0), (3.0, 12.0), (5.0, 10.0)])
@@ -216,11 +223,11 @@ def test_governor_keeps_concave_passive_ahead_of_passive_near_the_speed_limit(ax
     than Passive. Without disturbance there the governor changes little."""
     sc = dict(mode="sampled", rate_hz=100.0, ax=ax, ay=ay, disturbance=True)
     passive = run(Scenario(law="passive", **sc)).metrics["mean_after_20s"]
-    plain = run(Scenario(law="concave_passive", design_governor=0, **sc)).metrics["mean_after_20s"]
+    plain = run(Scenario(law="concave_passive", design=SampledDesign(governor=False), **sc)).metrics["mean_after_20s"]
     governed_ = run(Scenario(law="concave_passive", **sc)).metrics["mean_after_20s"]
     assert plain > 2.0 * passive and plain > 1.0
     assert governed_ < passive
     calm = dict(sc, disturbance=False)
-    a = run(Scenario(law="concave_passive", design_governor=0, **calm)).metrics["mean_after_20s"]
+    a = run(Scenario(law="concave_passive", design=SampledDesign(governor=False), **calm)).metrics["mean_after_20s"]
     b = run(Scenario(law="concave_passive", **calm)).metrics["mean_after_20s"]
     assert b < run(Scenario(law="passive", **calm)).metrics["mean_after_20s"] and abs(b - a) < 0.01

@@ -5,8 +5,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hippo_sim.integrators import advance_plant
-from hippo_sim.model import (coriolis_matrix, damping_forces, euler_rate_matrix, euler_rate_matrix_inv,
+from hippo_core.step import advance_plant as _advance
+from hippo_core.model import (coriolis_matrix, damping_forces, euler_rate_matrix, euler_rate_matrix_inv,
                              mechanical_energy, restoring_forces, rotation_matrix, vehicle_derivative)
 
 ang = st.floats(-math.pi, math.pi, allow_nan=False)
@@ -57,6 +57,11 @@ def test_scalar_kernel_matches_matrix_form(P, xs, tau):
     assert np.allclose(xdot[0:3], rotation_matrix(x[3], x[4], x[5]) @ v[0:3], atol=1e-12)
     assert np.allclose(xdot[3:6], euler_rate_matrix(x[3], x[4]) @ v[3:6], atol=1e-10)
     assert np.allclose(xdot[6:12], vdot, rtol=1e-10, atol=1e-9)
+
+
+def advance_plant(t0, x, period, n_sub, f, tr, tp, ty, P, dist, injection):
+    """The plant step's RK4 advance with the wrench held (work arrays made here)."""
+    _advance(t0, x, period, n_sub, f, tr, tp, ty, P, dist, injection, *(np.empty(12) for _ in range(5)))
 
 
 @settings(max_examples=25, deadline=None)

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import yaml
 
-from hippo_controller.gains import GainError, gain_table, load_gains
-from hippo_sim.params import DEFAULT_VEHICLE_FILE, ParameterError, load_vehicle, vehicle_from_dict
+from hippo_core.gains import GainError, gain_table, load_gains
+from hippo_core.params import DEFAULT_VEHICLE_FILE, ParameterError, load_vehicle, vehicle_from_dict
 
 
 @pytest.fixture

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from hippo_controller.reference import InfinityReference
+from hippo_core.reference import InfinityReference
 
 
 def test_paper_reference_values():

@@ -11,7 +11,7 @@ from rclpy.parameter_client import AsyncParameterClient
 
 from hippo_experiments.headless import Scenario, run
 from hippo_msgs.msg import MotorCommands, TrajectorySetpoint
-from hippo_sim.ros_common import RELIABLE, ns_from_stamp, stamp_from_ns
+from hippo_ros.common import RELIABLE, ns_from_stamp, stamp_from_ns
 from ros_harness import Suite
 
 
@@ -84,7 +84,7 @@ def test_law_switch_through_parameter_service(suite_factory):
     assert "valid values: pd, passive, concave_passive, concave_pd" in bad.reason
     res = _set(s, "/controller", "control_law", "concave_passive")
     assert res.successful
-    switched_after = s.ctl._last_ns                # the last tick computed before the switch took
+    switched_after = s.ctl.controller.last_tick_ns                # the last tick computed before the switch took
     bad_gain = _set(s, "/controller", "concave_passive.Q1", [8.0, 50.0, 1.0])
     assert not bad_gain.successful and "needs 4 values" in bad_gain.reason
     neg_gain = _set(s, "/controller", "passive.Q2", -1.0)
@@ -209,7 +209,7 @@ def test_realtime_mode_holds_and_times_out_commands(suite_factory):
 def test_reference_path_is_latched_for_late_subscribers(suite_factory):
     from nav_msgs.msg import Path
 
-    from hippo_sim.ros_common import LATCHED
+    from hippo_ros.common import LATCHED
 
     s = suite_factory(nodes=("reference",), ref={"path_duration": 60.0, "path_step": 0.5})
     got = []
@@ -227,7 +227,7 @@ def test_gains_file_parameter_and_bad_file(suite_factory, tmp_path):
     import yaml
 
     from hippo_controller.controller_node import ControllerNode
-    from hippo_controller.gains import DEFAULT_GAINS_FILE
+    from hippo_core.gains import DEFAULT_GAINS_FILE
 
     doc = yaml.safe_load(open(DEFAULT_GAINS_FILE))
     doc["passive"]["Q1"]["value"] = 4.0

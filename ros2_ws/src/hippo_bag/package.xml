@@ -3,15 +3,21 @@
 <package format="3">
   <name>hippo_bag</name>
   <version>0.1.0</version>
-  <description>Recording of hippo runs to MCAP (rosbag2 layout) and their analysis from the bag, without a ROS environment.</description>
+  <description>Recording of hippo runs to MCAP (rosbag2 layout, recorder node) and their analysis from the bag without a ROS environment.</description>
   <maintainer email="hippo@example.org">hippo developers</maintainer>
   <license>Apache-2.0</license>
-  <exec_depend>rclpy</exec_depend>
+  <exec_depend>hippo_core</exec_depend>
+  <exec_depend>hippo_ros</exec_depend>
   <exec_depend>hippo_msgs</exec_depend>
   <exec_depend>hippo_experiments</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-mcap-ros2-support-pip</exec_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

@@ -3,12 +3,14 @@
 <package format="3">
   <name>hippo_controller</name>
   <version>0.1.0</version>
-  <description>HippoCampus control laws (PD, Passive, C-Passive, C-PD of Fan &amp; Werner) and the infinity reference; controller and reference nodes follow.</description>
+  <description>Controller node (PD, Passive, C-Passive, C-PD of Fan &amp; Werner through the controller step of hippo_core), reference node and parameter tool.</description>
   <maintainer email="hippo@example.org">hippo developers</maintainer>
   <license>Apache-2.0</license>
-  <exec_depend>hippo_sim</exec_depend>
+  <exec_depend>hippo_core</exec_depend>
+  <exec_depend>hippo_ros</exec_depend>
   <exec_depend>hippo_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

@@ -3,11 +3,10 @@
 <package format="3">
   <name>hippo_experiments</name>
   <version>0.1.0</version>
-  <description>Headless (ROS-free) closed-loop runs of the hippo suite: the paper's continuous-time reproduction and the sampled-data loop, metrics and figures.</description>
+  <description>Headless (ROS-free) closed-loop runs of the hippo suite on the hippo_core loops: the paper's continuous-time reproduction, the sampled-data loop, sweeps and figures.</description>
   <maintainer email="hippo@example.org">hippo developers</maintainer>
   <license>Apache-2.0</license>
-  <exec_depend>hippo_sim</exec_depend>
-  <exec_depend>hippo_controller</exec_depend>
+  <exec_depend>hippo_core</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <export>

@@ -3,15 +3,16 @@
 <package format="3">
   <name>hippo_sim</name>
   <version>0.1.0</version>
-  <description>HippoCampus AUV simulation core (6-DOF model, actuators, disturbance, integrators); the simulator node follows.</description>
+  <description>HippoCampus AUV simulator node: integrates the plant step of hippo_core and publishes odometry, applied torques and /clock (lockstep or realtime).</description>
   <maintainer email="hippo@example.org">hippo developers</maintainer>
   <license>Apache-2.0</license>
+  <exec_depend>hippo_core</exec_depend>
+  <exec_depend>hippo_ros</exec_depend>
+  <exec_depend>hippo_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>hippo_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

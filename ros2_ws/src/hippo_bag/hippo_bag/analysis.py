@@ -1,6 +1,6 @@
 """Metrics and time series of a recorded run, from the bag alone (no ROS environment).
 
-The metrics use the definitions of the headless runner (``hippo_experiments.metrics``) on the
+The metrics use the definitions of the headless runner (``hippo_core.metrics``) on the
 recorded ticks: e(t_k) = ‖X(t_k) − X_ref(t_k)‖ from the odometry and the setpoint of the same
 stamp; the saturation fraction from ``controller_state.saturating``; plus
 
@@ -14,9 +14,9 @@ from typing import List, Optional
 
 import numpy as np
 
-from hippo_controller.laws import LAW_LABELS
-from hippo_experiments.metrics import METRIC_KEYS, error_metrics, saturation_fraction
-from hippo_sim.conventions import YawUnwrapper, euler_from_quaternion
+from hippo_core.laws import LAW_LABELS
+from hippo_core.metrics import METRIC_KEYS, error_metrics, saturation_fraction
+from hippo_core.conventions import YawUnwrapper, euler_from_quaternion
 
 from .reader import BagData, BagError, read_bag
 

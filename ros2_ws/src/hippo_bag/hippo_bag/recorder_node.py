@@ -30,7 +30,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
-from hippo_sim.ros_common import LATCHED, ParameterSpec, declare_parameters, parameter_value
+from hippo_ros.common import LATCHED, ParameterSpec, declare_parameters, parameter_value
 
 
 from . import __version__
@@ -168,7 +168,7 @@ def main(args=None):
 
     from rclpy.signals import SignalHandlerOptions
 
-    from hippo_sim.ros_common import make_executor
+    from hippo_ros.common import make_executor
 
     stop = {"at": None}
 

@@ -1,4 +1,4 @@
-"""Controller node: runs one of the laws of ``hippo_controller.laws`` on every tick.
+"""Controller node: runs one of the laws of ``hippo_core.laws`` on every tick.
 
 Subscribes ``odometry`` (nav_msgs/Odometry) and ``setpoint`` (hippo_msgs/TrajectorySetpoint);
 publishes ``motor_commands`` (the requested motor torques L⁻¹U, before saturation) and
@@ -16,47 +16,67 @@ Law hand-over: a switch takes effect on the next tick, and the derivative memory
 samples of ν_f2, Θ_d, ω_f) is *reset*, so the new law's first derivatives are 0, exactly as at
 t = 0; the samples of the old law's internal signals mean nothing to the new one.
 
-Bad input: odometry with a non-finite value never reaches the law (that tick gets zero torque, a
-warning, and counts in ``invalid_inputs``); a tick whose setpoint does not come within
-``setpoint_timeout`` (wall) gets zero torque with one warning; when odometry stops for longer than
-``odometry_timeout`` the node commands zero torque once and warns once.
+Bad input: odometry with a non-finite value or a zero quaternion never reaches the law (that tick
+gets zero torque, a warning, and counts in ``invalid_inputs``); a tick whose setpoint does not come
+within ``setpoint_timeout`` (wall) gets zero torque with one warning; when odometry stops for longer
+than ``odometry_timeout`` the node commands zero torque once and warns once. Every tick answered,
+by the law or with zero torque, is remembered (``answer_memory`` ticks), so a repeated stamp gets
+the same answer again whatever path produced it; a stamp older than the last one the law ran for
+gets zero torque (its derivatives would go back in time).
+
+Parameters follow the ros2/demos pattern: the on-set callback validates (ranges, every law's gain
+table, active or not, entry by entry), the post-set callback applies; a switch or a new design
+takes effect on the next tick. The science is ``hippo_core.controller.Controller`` (the one
+controller step the headless loop runs too); this node converts messages and handles parameters
+and time.
 """
 from __future__ import annotations
 
 import math
 import time
+from collections import OrderedDict
 
 import numpy as np
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from hippo_core.controller import Controller, StaleTick
+from hippo_core.conventions import YawUnwrapper, odometry_problem, odometry_values, state_from_odometry
+from hippo_core.design import SampledDesign, design_for
+from hippo_core.gains import (CHANNELS, GainError, channel_spec, channel_values, default_gain_table, gain_table,
+                              is_concave_channel, load_gains)
+from hippo_core.laws import LAW_IDS
+from hippo_core.params import load_vehicle
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
-from hippo_sim.conventions import YawUnwrapper, euler_from_quaternion
-from hippo_sim.ros_common import (PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp,
-                                  run_node, seconds_from_ns, stamp_from_ns)
+from hippo_ros.common import (PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp,
+                              run_node, stamp_from_ns)
 
-from .controller import Controller
-from .gains import CHANNELS, CONCAVE_LAWS, GainError, default_gain_table, gain_table, load_gains
-from .laws import LAW_IDS
+_DESIGN = SampledDesign()
+
+
+def _gain_validator(law, name):
+    def check(values):
+        try:
+            channel_spec(law, name, values)
+        except GainError as exc:
+            return str(exc)
+        return None
+    return check
 
 
 def gain_parameters(gains_file: str = ""):
-    """One ParameterSpec per law and gain channel, defaults from ``gains_file`` (default: gains.yaml)."""
+    """One ParameterSpec per law and gain channel, defaults from ``gains_file`` (default: gains.yaml),
+    each validated entry by entry when set (active law or not)."""
     tables = load_gains(gains_file or None)
     specs = []
     for law, channels in CHANNELS.items():
         table = tables[law] if law in tables else default_gain_table(law)
-        row = 0
-        for name, n in channels:
-            concave = law in CONCAVE_LAWS and name != "K_omega"
-            default = ([float(v) for v in table[row:row + n].reshape(-1)] if concave
-                       else [float(v) for v in table[row:row + n, 1]])
-            what = ("k_min, k_max, beta, eta per channel (slider concave factor)" if concave
+        for name, _ in channels:
+            what = ("k_min, k_max, beta, eta per channel (slider concave factor)" if is_concave_channel(law, name)
                     else "one constant per channel")
-            specs.append(ParameterSpec(f"{law}.{name}", default, f"{law} gain {name}: {what}",
-                                       length=4 * n if concave else n, low=0.0))
-            row += n
+            specs.append(ParameterSpec(f"{law}.{name}", channel_values(law, name, table), f"{law} gain {name}: {what}",
+                                       low=0.0, validate=_gain_validator(law, name)))
     return specs
 
 
@@ -70,15 +90,27 @@ def _check_gains_file(path):
     return None
 
 
-def _table_from_params(law, values):
-    spec = {}
-    for name, n in CHANNELS[law]:
-        v = list(values[f"{law}.{name}"])
-        if law in CONCAVE_LAWS and name != "K_omega":
-            spec[name] = [dict(zip(("k_min", "k_max", "beta", "eta"), v[4 * i:4 * i + 4])) for i in range(n)]
-        else:
-            spec[name] = v
-    return gain_table(law, spec)
+def _check_vehicle(path):
+    if not path:
+        return None
+    try:
+        load_vehicle(path)
+    except ValueError as exc:
+        return str(exc)
+    return None
+
+
+def table_from_params(law, values):
+    """The gain table of ``law`` from the node's ``<law>.<gain>`` parameter values."""
+    return gain_table(law, {name: channel_spec(law, name, values[f"{law}.{name}"]) for name, _ in CHANNELS[law]})
+
+
+def _design(values) -> SampledDesign:
+    d = design_for(not values["sampled_design"], values["saturation_governor"])
+    if not d.enabled:
+        return d
+    return SampledDesign(rate_cap=values["roll_rate_cap"], governor=d.governor,
+                         governor_tau_down=values["governor_tau_down"], governor_tau_up=values["governor_tau_up"])
 
 
 class ControllerNode(Node):
@@ -87,46 +119,49 @@ class ControllerNode(Node):
         gf = declare_parameters(self, [ParameterSpec(
             "gains_file", "", "gain YAML giving the defaults of the <law>.<gain> parameters ('' = the paper's gains.yaml)",
             read_only=True, validate=_check_gains_file)])["gains_file"]
-        self._gain_specs = gain_parameters(gf)
         specs = [
             ParameterSpec("control_law", "passive", "control law, switchable at run time", choices=tuple(LAW_IDS)),
             ParameterSpec("setpoint_timeout", 0.5, "a tick whose setpoint is this late gets zero torque",
                           low=1e-3, high=60.0, unit="s (wall)"),
             ParameterSpec("odometry_timeout", 1.0, "without odometry for this long, command zero torque",
                           low=1e-3, high=60.0, unit="s (wall)"),
-            ParameterSpec("vehicle_file", "", "vehicle parameter YAML the law's model uses ('' = paper's)", read_only=True),
+            ParameterSpec("vehicle_file", "", "vehicle parameter YAML the law's model uses ('' = paper's)",
+                          read_only=True, validate=_check_vehicle),
             ParameterSpec("sampled_design", True, "Passive/C-Passive: the sampled-data design for control_period "
                           "(docs/sampled-data-design.md); false: the law as published (continuous time)"),
             ParameterSpec("saturation_governor", True, "C-Passive, sampled-data design: the concave factor of the "
                           "pitch-attitude gain rises only while the motors have room (docs/sampled-data-design.md "
                           "§9); false: the design without it"),
+            ParameterSpec("governor_tau_down", _DESIGN.governor_tau_down, "saturation governor: λ falls by Ts/τ per "
+                          "saturated tick", low=1e-3, high=100.0, unit="s"),
+            ParameterSpec("governor_tau_up", _DESIGN.governor_tau_up, "saturation governor: λ recovers by Ts/τ per "
+                          "tick with room", low=1e-3, high=100.0, unit="s"),
+            ParameterSpec("roll_rate_cap", _DESIGN.rate_cap, "sampled-data design: cap of a·Ts of the roll-rate loop "
+                          "(docs §8; 0: none)", low=0.0, high=100.0),
             ParameterSpec("predict_ticks", 0, "latency compensation: evaluate the law on the state predicted this "
                           "many periods ahead through the commands already queued (set it to the simulator's "
                           "command_delay_ticks; the reference's lookahead_ticks must be at least as large)",
                           low=0, high=100, read_only=True),
             ParameterSpec("control_period", 0.01, "sample period the sampled-data design is made for (the "
                           "simulator's control_period)", low=1e-4, high=1.0, unit="s"),
-        ] + self._gain_specs
-        p = declare_parameters(self, specs, on_change=self._on_change)
+            ParameterSpec("setpoint_buffer", 100, "setpoints kept for ticks still to come (lockstep: the reference "
+                          "publishes ahead)", low=2, high=100000),
+            ParameterSpec("answer_memory", 100, "ticks whose answer is kept for a repeated stamp", low=1, high=100000),
+        ] + gain_parameters(gf)
+        p = declare_parameters(self, specs, validate=self._validate, apply=self._apply)
         self._values = dict(p)
-        from hippo_sim.params import load_vehicle
-
-        self._ctrl = Controller(p["control_law"], gains=_table_from_params(p["control_law"], p),
+        self._ctrl = Controller(p["control_law"], gains=table_from_params(p["control_law"], p),
                                 vehicle=load_vehicle(p["vehicle_file"] or None),
-                                sample_period=p["control_period"], sampled_design=p["sampled_design"],
-                                governor=p["saturation_governor"])
-        self._predict = int(p["predict_ticks"])
-        self._ctrl.configure_latency(self._predict, p["control_period"])
+                                sample_period=p["control_period"], design=_design(p),
+                                predict_ticks=int(p["predict_ticks"]))
         self._pending_switch = None
         self._pending_design = None
         self._period_warned = False
-        self._setpoint_timeout = float(p["setpoint_timeout"])
-        self._odom_timeout = float(p["odometry_timeout"])
         self._yaw = YawUnwrapper()
         self._odom = {}              # stamp ns -> (state, wall time)
         self._setpoints = {}         # stamp ns -> position (3,)
-        self._last_ns = None
-        self._last_cmd = None
+        self._answers = OrderedDict()   # stamp ns -> MotorCommands already published (any path)
+        self._last_law_ns = None
         self._last_odom_wall = None
         self._odom_stale_sent = False
         self._setpoint_warned = False
@@ -139,53 +174,53 @@ class ControllerNode(Node):
         self.create_subscription(TrajectorySetpoint, "setpoint", self._on_setpoint, RELIABLE)
         self.create_timer(0.05, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"control law: {self._ctrl.law}"
-                               + (f" (sampled-data design, Ts = {p['control_period']:g} s)" if p["sampled_design"] else " (as published)"))
+                               + (f" (sampled-data design, Ts = {p['control_period']:g} s)" if self._ctrl.sampled_design
+                                  else " (as published)"))
 
     @property
     def law(self) -> str:
         return self._ctrl.law
 
+    @property
+    def controller(self) -> Controller:
+        return self._ctrl
+
     # ---- parameters ------------------------------------------------------------------------
-    def _on_change(self, changes):
-        merged = dict(self._values)
-        merged.update(changes)
-        law = merged["control_law"]
+    def _validate(self, values):
+        """Cross-parameter checks of a change (each gain is already checked entry by entry)."""
         try:
-            table = _table_from_params(law, merged)
-        except GainError as exc:
+            _design(values).validate()
+        except ValueError as exc:
             return str(exc)
-        self._values = merged
-        if "setpoint_timeout" in changes:
-            self._setpoint_timeout = float(changes["setpoint_timeout"])
-        if "odometry_timeout" in changes:
-            self._odom_timeout = float(changes["odometry_timeout"])
-        if any(k in changes for k in ("sampled_design", "control_period", "saturation_governor")):
-            self._pending_design = (float(merged["control_period"]), bool(merged["sampled_design"]),
-                                    bool(merged["saturation_governor"]))
-        if "control_law" in changes or any(k.startswith(law + ".") for k in changes):
-            self._pending_switch = (law, table, "control_law" in changes and law != self._ctrl.law)
         return None
+
+    def _apply(self, changes):
+        """Apply accepted changes; a law, gain or design change takes effect on the next tick."""
+        self._values.update(changes)
+        v = self._values
+        law = v["control_law"]
+        if any(k in changes for k in ("sampled_design", "control_period", "saturation_governor", "governor_tau_down",
+                                      "governor_tau_up", "roll_rate_cap")):
+            self._pending_design = (float(v["control_period"]), _design(v))
+        if "control_law" in changes or any(k.startswith(law + ".") for k in changes):
+            self._pending_switch = (law, table_from_params(law, v), "control_law" in changes and law != self._ctrl.law)
 
     # ---- inputs ----------------------------------------------------------------------------
     def _on_odometry(self, msg):
         ns = ns_from_stamp(msg.header.stamp)
         self._last_odom_wall = time.monotonic()
         self._odom_stale_sent = False
-        if ns == self._last_ns and self._last_cmd is not None:
-            self._pub_cmd.publish(self._last_cmd)        # retransmitted tick: same answer
+        if ns in self._answers:
+            self._pub_cmd.publish(self._answers[ns])        # a repeated tick: the same answer
             return
-        p, q, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
-        raw = [p.x, p.y, p.z, q.x, q.y, q.z, q.w, tw.linear.x, tw.linear.y, tw.linear.z,
-               tw.angular.x, tw.angular.y, tw.angular.z]
-        if not all(math.isfinite(v) for v in raw) or (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w) < 1e-12:
+        problem = odometry_problem(odometry_values(msg))
+        if problem:
             self.invalid_inputs += 1
-            self.get_logger().warning(f"odometry at t = {ns / 1e9:.4f} s is not finite; it does not reach the "
+            self.get_logger().warning(f"odometry at t = {ns / 1e9:.4f} s is {problem}; it does not reach the "
                                       "control law, commanding zero torque", throttle_duration_sec=1.0)
             self._command(ns, None)
             return
-        phi, theta, psi = euler_from_quaternion(q.x, q.y, q.z, q.w)
-        x = np.array([p.x, p.y, p.z, phi, theta, self._yaw(psi), tw.linear.x, tw.linear.y, tw.linear.z,
-                      tw.angular.x, tw.angular.y, tw.angular.z])
+        x = state_from_odometry(msg, self._yaw)
         if ns not in self._odom:          # a retransmission keeps the first arrival time
             self._odom[ns] = (x, time.monotonic())
         self._try(ns)
@@ -199,15 +234,16 @@ class ControllerNode(Node):
                                       throttle_duration_sec=1.0)
             return
         self._setpoints[ns] = pos
-        if len(self._setpoints) > 100:
-            for old in sorted(self._setpoints)[:-50]:
+        cap = int(self._values["setpoint_buffer"])
+        if len(self._setpoints) > cap:
+            for old in sorted(self._setpoints)[:len(self._setpoints) - cap // 2]:
                 del self._setpoints[old]
         self._try(ns)
 
     def _try(self, ns):
         """Evaluate tick ns once its odometry and the setpoint it needs (for t_ns, or for the predicted
         time t_ns + predict_ticks·Ts) are both there; called on every arrival of either."""
-        ahead = self._predict * int(round(self._values["control_period"] * 1e9))
+        ahead = self._ctrl.predict_ticks * self._ctrl.period_ns
         for k in list(self._odom):
             if k in self._odom and k + ahead in self._setpoints:
                 x, _ = self._odom.pop(k)
@@ -229,33 +265,37 @@ class ControllerNode(Node):
         if self._pending_switch is not None:
             self._apply_switch()
         if self._pending_design is not None:
-            ts, on, gov = self._pending_design
+            ts, design = self._pending_design
             self._pending_design = None
-            self._ctrl.configure_design(ts, on, governor=gov)
-            self.get_logger().info(f"sampled-data design {'on' if on else 'off (published law)'}, Ts = {ts:g} s"
-                                   + (f", saturation governor {'on' if gov else 'off'}" if on else ""))
+            self._ctrl.configure(ts, design, self._ctrl.predict_ticks)
+            self.get_logger().info(f"sampled-data design {design.describe()}, Ts = {ts:g} s")
         stamp = stamp_from_ns(ns)
         cmd = MotorCommands()
         cmd.header.stamp = stamp
         out = None
-        if x is None:
-            torque = np.zeros(4)
-            dt = 0.0
-        else:
-            if (self._ctrl.sampled_design and self._last_ns is not None and not self._period_warned
-                    and ns > self._last_ns and abs((ns - self._last_ns) / 1e9 - self._values["control_period"]) > 1e-6):
+        dt = 0.0
+        torque = np.zeros(4)
+        if x is not None:
+            last = self._ctrl.last_tick_ns
+            if (self._ctrl.sampled_design and last is not None and not self._period_warned
+                    and ns > last and abs((ns - last) / 1e9 - self._values["control_period"]) > 1e-6):
                 self._period_warned = True
                 self.get_logger().warning(
-                    f"ticks come every {(ns - self._last_ns) / 1e9:g} s but the sampled-data design is made for "
+                    f"ticks come every {(ns - last) / 1e9:g} s but the sampled-data design is made for "
                     f"control_period = {self._values['control_period']:g} s: set control_period to the simulator's")
             t0 = time.perf_counter()
-            out = self._ctrl.compute(seconds_from_ns(ns), x, x_ref)
+            try:
+                out = self._ctrl.step(ns, x, x_ref)
+            except StaleTick as exc:
+                self.invalid_inputs += 1
+                self.get_logger().warning(f"{exc}: commanding zero torque", throttle_duration_sec=1.0)
             dt = time.perf_counter() - t0
-            torque = out.torque
-            self.compute_times.append(dt)
+            if out is not None:
+                torque = out.torque
+                self.compute_times.append(dt)
         cmd.torque = f64_sequence(torque)
         self._pub_cmd.publish(cmd)
-        self._last_ns, self._last_cmd = ns, cmd
+        self._remember(ns, cmd)
         self.ticks += 1
 
         state = ControllerState()
@@ -278,21 +318,30 @@ class ControllerNode(Node):
         state.compute_time = dt
         self._pub_state.publish(state)
 
+    def _remember(self, ns, cmd):
+        """The one record of answered ticks: a repeated stamp gets this answer, whatever path made it."""
+        self._answers[ns] = cmd
+        self._answers.move_to_end(ns)
+        while len(self._answers) > int(self._values["answer_memory"]):
+            self._answers.popitem(last=False)
+
     def _watchdog(self):
         now = time.monotonic()
+        timeout = float(self._values["setpoint_timeout"])
         for ns, (_, since) in list(self._odom.items()):
-            if now - since > self._setpoint_timeout:
+            if now - since > timeout:
                 del self._odom[ns]
                 if not self._setpoint_warned:
                     self._setpoint_warned = True
                     self.get_logger().warning(f"no setpoint for t = {ns / 1e9:.4f} s within "
-                                              f"{self._setpoint_timeout:g} s: commanding zero torque")
+                                              f"{timeout:g} s: commanding zero torque")
                 self.invalid_inputs += 1
                 self._command(ns, None)
+        odom_timeout = float(self._values["odometry_timeout"])
         if (self._last_odom_wall is not None and not self._odom_stale_sent
-                and now - self._last_odom_wall > self._odom_timeout):
+                and now - self._last_odom_wall > odom_timeout):
             self._odom_stale_sent = True
-            self.get_logger().warning(f"no odometry for {self._odom_timeout:g} s: commanding zero torque")
+            self.get_logger().warning(f"no odometry for {odom_timeout:g} s: commanding zero torque")
             cmd = MotorCommands()
             cmd.header.stamp = self.get_clock().now().to_msg()
             cmd.torque = f64_sequence(np.zeros(4))

@@ -20,7 +20,7 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
-from hippo_sim.ros_common import parameter_value
+from hippo_ros.common import parameter_value
 
 
 def _parse(text: str):

@@ -1,4 +1,4 @@
-"""Reference node: the infinity trajectory of ``hippo_controller.reference`` on sim time.
+"""Reference node: the infinity trajectory of ``hippo_core.reference`` on sim time.
 
 On every /clock message it publishes ``setpoint`` (hippo_msgs/TrajectorySetpoint, stamped with that
 clock time: position, analytic velocity and acceleration, world frame NED). With ``lookahead_ticks``
@@ -18,11 +18,11 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from hippo_msgs.msg import TrajectorySetpoint
-from hippo_sim.conventions import WORLD_FRAME
-from hippo_sim.ros_common import (LATCHED, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp, run_node,
+from hippo_core.conventions import WORLD_FRAME
+from hippo_ros.common import (LATCHED, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp, run_node,
                                   seconds_from_ns, stamp_from_ns)
 
-from .reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE, InfinityReference, infinity_reference
+from hippo_core.reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE, InfinityReference, infinity_reference
 
 PARAMS = [
     ParameterSpec("ax", PAPER_AX, "amplitude of x_ref = ax sin(4 pi t / period)", low=-100.0, high=100.0, unit="m"),
@@ -43,7 +43,7 @@ PARAMS = [
 class ReferenceNode(Node):
     def __init__(self, **kwargs):
         super().__init__("reference", **kwargs)
-        p = declare_parameters(self, PARAMS, on_change=self._on_change)
+        p = declare_parameters(self, PARAMS, validate=self._validate, apply=self._apply)
         self._p = dict(p)
         self._ref = InfinityReference(p["ax"], p["ay"], p["z_rate"], p["period"])
         self._buf = np.empty(9)
@@ -55,16 +55,19 @@ class ReferenceNode(Node):
         self.create_subscription(ClockMsg, "/clock", self._on_clock, RELIABLE)
         self._publish_path()
 
-    def _on_change(self, changes):
-        merged = dict(self._p)
-        merged.update(changes)
+    @staticmethod
+    def _validate(values):
         try:
-            ref = InfinityReference(merged["ax"], merged["ay"], merged["z_rate"], merged["period"])
+            InfinityReference(values["ax"], values["ay"], values["z_rate"], values["period"])
         except ValueError as exc:
             return str(exc)
-        self._p, self._ref = merged, ref
-        self._publish_path()
         return None
+
+    def _apply(self, changes):
+        self._p.update(changes)
+        p = self._p
+        self._ref = InfinityReference(p["ax"], p["ay"], p["z_rate"], p["period"])
+        self._publish_path()
 
     def _publish_path(self):
         path = Path()

@@ -6,7 +6,7 @@ from typing import Sequence
 
 import numpy as np
 
-from hippo_controller.laws import LAW_LABELS
+from hippo_core.laws import LAW_LABELS
 
 COLORS = {"pd": "tab:blue", "passive": "tab:orange", "concave_passive": "tab:green", "concave_pd": "tab:purple"}
 

@@ -7,7 +7,7 @@
 * mode ``sampled``: the law at ``rate_hz`` with zero-order hold, the plant integrated with RK4
   substeps of at most ``max_substep`` (default 1 ms), derivatives as backward differences over Ts.
 
-It returns a :class:`RunResult` with the metrics of :mod:`hippo_experiments.metrics` and the logs.
+It returns a :class:`RunResult` with the metrics of :mod:`hippo_core.metrics` and the logs.
 """
 from __future__ import annotations
 
@@ -20,16 +20,18 @@ from typing import Callable, Iterable, Optional
 
 import numpy as np
 
-from hippo_controller.gains import check_law, default_gain_table, gain_table
-from hippo_controller.laws import (D_K, D_SIZE, D_V, D_Y, DEFAULT_CAP, DEFAULT_CAP_AXES, DEFAULT_GOV, DEFAULT_MAP, LAW_IDS, MEM_SIZE, O_CAP, O_CAPAX, O_GOV, O_MAP, O_SIZE, O_TS, O_WRAP)
-from hippo_controller.reference import InfinityReference
-from hippo_sim.actuators import SATURATION_MODES
-from hippo_sim.disturbance import INJECTIONS
-from hippo_sim.integrators import DEFAULT_MAX_SUBSTEP, period_ns_for, substeps_for
-from hippo_sim.params import VehicleParams, load_vehicle
-
-from .loops import paper_chunk, sampled_chunk
-from .metrics import tracking_metrics
+from hippo_core.actuators import SATURATION_MODES
+from hippo_core.closed_loop import paper_chunk, sampled_chunk
+from hippo_core.controller import Controller
+from hippo_core.design import PUBLISHED, SampledDesign
+from hippo_core.disturbance import INJECTIONS
+from hippo_core.gains import check_law
+from hippo_core.integrators import DEFAULT_MAX_SUBSTEP, period_ns_for
+from hippo_core.laws import D_K, D_SIZE, D_V, D_Y
+from hippo_core.metrics import tracking_metrics
+from hippo_core.params import VehicleParams, load_vehicle
+from hippo_core.plant import Plant
+from hippo_core.reference import InfinityReference
 
 MODES = ("paper", "sampled")
 PAPER_STEP = 1e-4
@@ -60,11 +62,8 @@ class Scenario:
     saturation: str = "clip"          # or "scale" (direction-preserving)
     log_rate_hz: Optional[float] = None   # rate of the full logs; None: 1 kHz paper, every sample sampled
     x0: Optional[tuple] = None
-    sampled_design: bool = True       # sampled mode: the sampled-data design of Passive/C-Passive (else: as published)
-    design_loops: int = DEFAULT_MAP   # which Σ loops the design maps (bit mask MAP_S1..MAP_S4)
-    design_cap: float = DEFAULT_CAP   # sampled-data design: cap of a·Ts of the capped Σ4 axes (0: none)
-    design_cap_axes: int = DEFAULT_CAP_AXES
-    design_governor: int = DEFAULT_GOV  # sampled-data design: gain rows under the saturation governor (0: none)
+    design: SampledDesign = SampledDesign()   # sampled mode: the sampled-data design of Passive/C-Passive
+                                              # (PUBLISHED: the laws as published); paper mode: always published
     delay_ticks: int = 0              # sampled mode: a command acts this many periods after it is computed
     predict: bool = False             # sampled mode: evaluate the law on the state predicted through the queue
 
@@ -95,15 +94,15 @@ class Scenario:
             raise ScenarioError("'delay_ticks' and 'predict' belong to the sampled mode")
         if self.x0 is not None and (len(self.x0) != 12 or not all(math.isfinite(float(v)) for v in self.x0)):
             raise ScenarioError("'x0' must be 12 finite numbers (x y z φ θ ψ u v w p q r)")
+        try:
+            self.design.validate()
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from None
 
-    def law_options(self) -> np.ndarray:
-        """``opt`` of the passive laws: the published law in paper mode or with sampled_design=False."""
-        opt = np.zeros(O_SIZE)
-        if self.mode == "sampled" and self.sampled_design:
-            opt[O_TS], opt[O_MAP], opt[O_WRAP] = self.sample_period, float(self.design_loops), 1.0
-            opt[O_CAP], opt[O_CAPAX] = float(self.design_cap), float(self.design_cap_axes)
-            opt[O_GOV] = float(self.design_governor)
-        return opt
+    @property
+    def uses_design(self) -> bool:
+        """Whether the sampled-data design changes this run's law (sampled mode, a passive law)."""
+        return self.mode == "sampled" and self.design.enabled and self.law in ("passive", "concave_passive")
 
     @property
     def period_ns(self) -> int:
@@ -133,7 +132,7 @@ class Scenario:
         d = "dist" if self.disturbance else "nodist"
         rate = "" if self.mode == "paper" else f"_{self.rate_hz:g}Hz"
         lat = (f"_delay{self.delay_ticks}" + ("_pred" if self.predict else "")) if self.delay_ticks else ""
-        pub = "_published" if self.mode == "sampled" and not self.sampled_design and self.law in ("passive", "concave_passive") else ""
+        pub = "_published" if self.mode == "sampled" and not self.design.enabled and self.law in ("passive", "concave_passive") else ""
         return f"{self.law}_{d}_{self.mode}{rate}{pub}{lat}"
 
 
@@ -176,8 +175,7 @@ class RunResult:
                     "integrator": (f"ode3 h={s.step:g} s, law in every stage" if s.mode == "paper"
                                    else f"ZOH + RK4 substeps h<={s.max_substep:g} s"),
                     "design": ("published (continuous time)" if s.mode == "paper" else
-                               "sampled-data" if s.sampled_design and s.law in ("passive", "concave_passive")
-                               else "published"),
+                               s.design.describe() if s.uses_design else "published"),
                     "delay_ticks": s.delay_ticks, "predict": bool(s.predict),
                     "steps": int(self.t.size - 1), "diverged_at_s": self.diverged_at,
                     "wall_time_s": round(self.wall_time, 3)})
@@ -205,21 +203,27 @@ class RunResult:
         return d
 
 
-def _gains_for(law: str, gains) -> np.ndarray:
-    if gains is None:
-        return default_gain_table(law)
-    if isinstance(gains, np.ndarray):
-        return np.ascontiguousarray(gains, dtype=float)
-    return gain_table(law, gains)
+def build(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None):
+    """The ``Controller`` and the ``Plant`` of a scenario: the objects the nodes use, so a headless run
+    and a ROS run are built by the same code."""
+    vehicle = vehicle or load_vehicle()
+    sampled = scenario.mode == "sampled"
+    ctrl = Controller(scenario.law, gains=gains, vehicle=vehicle,
+                      sample_period=scenario.sample_period if sampled else 0.0,
+                      design=scenario.design if sampled else PUBLISHED,
+                      predict_ticks=scenario.delay_ticks if scenario.predict else 0,
+                      max_substep=scenario.max_substep, saturation=scenario.saturation)
+    plant = Plant(scenario.sample_period, vehicle=vehicle, x0=scenario.x0, max_substep=scenario.max_substep,
+                  disturbance_scale=float(scenario.disturbance_scale) if scenario.disturbance else 0.0,
+                  injection=scenario.injection, saturation=scenario.saturation, delay_ticks=scenario.delay_ticks)
+    return ctrl, plant
 
 
 def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,
         progress: Optional[Callable[[float], None]] = None, chunks: int = 20) -> RunResult:
     """Simulate one scenario; ``progress(fraction)`` is called after each of ``chunks`` parts."""
     scenario.validate()
-    vehicle = vehicle or load_vehicle()
-    P = vehicle.packed()
-    G = _gains_for(scenario.law, gains)
+    ctrl, plant = build(scenario, vehicle, gains)
     ref = InfinityReference(scenario.ax, scenario.ay, scenario.z_rate, scenario.period).as_array()
     n = scenario.n_steps
     every = scenario.log_every
@@ -228,16 +232,11 @@ def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,
     sat = np.zeros(n + 1, dtype=np.bool_)
     logs = [np.full((m, 12), np.nan), np.full((m, 3), np.nan), np.full((m, 4), np.nan),
             np.full((m, 4), np.nan), np.full((m, 4), np.nan), np.full((m, D_SIZE), np.nan)]
-    x = np.zeros(12) if scenario.x0 is None else np.array(scenario.x0, dtype=float)
-    mem = np.zeros(MEM_SIZE)
-    mstate = np.zeros(2)
-    law_id = LAW_IDS[scenario.law]
-    dist = float(scenario.disturbance_scale) if scenario.disturbance else 0.0
-    inj = INJECTIONS[scenario.injection]
-    satm = SATURATION_MODES[scenario.saturation]
+    x = plant.x
+    law_id, G, Pc, c_opts, c_state, c_queue, out = ctrl.kernel_args()
+    Pp, p_opts, p_state, p_queue = plant.kernel_args()
+    dist = float(p_opts[0]["dist_scale"])
     Ts = scenario.sample_period
-    n_sub = substeps_for(Ts, scenario.max_substep) if scenario.mode == "sampled" else 0
-    queue = np.zeros((max(1, scenario.delay_ticks), 4))
     bounds = np.linspace(0, n + 1, max(1, chunks) + 1).astype(int)
     diverged = -1
     t0 = time.perf_counter()
@@ -246,12 +245,11 @@ def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,
         if k1 <= k0:
             continue
         if scenario.mode == "paper":
-            diverged = paper_chunk(k0, k1, n, Ts, law_id, G, P, ref, dist, inj, satm, x, mem, mstate,
-                                   every, err, sat, *logs)
+            diverged = paper_chunk(k0, k1, n, Ts, law_id, G, Pc, ref, dist, int(p_opts[0]["injection"]),
+                                   int(p_opts[0]["saturation"]), x, c_opts, c_state, every, err, sat, *logs)
         else:
-            diverged = sampled_chunk(k0, k1, n, scenario.period_ns, n_sub, law_id, G, P, ref, dist, inj, satm, x, mem,
-                                     mstate, every, err, sat, *logs, scenario.law_options(), scenario.delay_ticks,
-                                     bool(scenario.predict), queue)
+            diverged = sampled_chunk(k0, k1, n, ref, x, law_id, G, Pc, c_opts, c_state, c_queue, out,
+                                     Pp, p_opts, p_state, p_queue, every, err, sat, *logs)
         if progress is not None:
             progress(k1 / (n + 1))
         if diverged >= 0:
@@ -270,8 +268,7 @@ def warm_up() -> None:
     """Compile (or load from the numba cache) every kernel with one tiny run of each mode."""
     for mode in MODES:
         for law in ("pd", "passive"):
-            run(Scenario(law=law, mode=mode, duration=0.01 if mode == "sampled" else 0.0002,
-                         rate_hz=100.0 if mode == "sampled" else 100.0), chunks=1)
+            run(Scenario(law=law, mode=mode, duration=0.01 if mode == "sampled" else 0.0002), chunks=1)
 
 
 def _run_one(args):

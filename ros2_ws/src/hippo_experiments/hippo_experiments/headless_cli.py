@@ -8,10 +8,11 @@ import os
 import sys
 import time
 
-from hippo_controller.laws import DEFAULT_GOV, LAW_IDS, LAW_LABELS
+from hippo_core.design import design_for
+from hippo_core.laws import LAW_IDS, LAW_LABELS
 
 from .headless import MODES, Scenario, ScenarioError, paper_comparison, run, run_many, warm_up
-from .metrics import METRIC_KEYS
+from hippo_core.metrics import METRIC_KEYS
 
 EPILOG = """\
 examples:
@@ -146,19 +147,18 @@ def main(argv=None) -> int:
     try:
         vehicle = None
         if args.vehicle:
-            from hippo_sim.params import load_vehicle
+            from hippo_core.params import load_vehicle
 
             vehicle = load_vehicle(args.vehicle)
         gains = None
         if args.gains:
-            from hippo_controller.gains import load_gains
+            from hippo_core.gains import load_gains
 
             gains = load_gains(args.gains)
         common = dict(duration=args.duration, rate_hz=args.rate, step=args.step, max_substep=args.substep,
                       ax=args.ax, ay=args.ay, z_rate=args.z_rate, period=args.period, injection=args.injection,
-                      saturation=args.saturation, log_rate_hz=args.log_rate, sampled_design=not args.published,
-                      delay_ticks=args.delay, predict=args.predict,
-                      design_governor=0 if args.no_governor else DEFAULT_GOV)
+                      saturation=args.saturation, log_rate_hz=args.log_rate, design=design_for(args.published, not args.no_governor),
+                      delay_ticks=args.delay, predict=args.predict)
         if args.compare:
             scenarios = paper_comparison(mode=args.mode, **common)
         else:

@@ -19,11 +19,12 @@ from typing import Iterable, List
 
 import numpy as np
 
-from hippo_controller.laws import DEFAULT_GOV, LAW_IDS, LAW_LABELS
-from hippo_controller.reference import InfinityReference
+from hippo_core.design import design_for
+from hippo_core.laws import LAW_IDS, LAW_LABELS
+from hippo_core.reference import InfinityReference
 
 from .headless import Scenario, run, warm_up
-from .metrics import METRIC_KEYS
+from hippo_core.metrics import METRIC_KEYS
 
 DEFAULT_LAWS = ("pd", "passive", "concave_passive")
 
@@ -171,8 +172,8 @@ def main(argv=None) -> int:
         print("sweep.sh: error: rates and duration must be positive", file=sys.stderr)
         return 2
     dists = {"off": [False], "on": [True], "both": [False, True]}[args.disturbance]
-    scen = grid(args.ax, args.ay, dists, args.rate, laws, duration=args.duration, sampled_design=not args.published,
-                design_governor=0 if args.no_governor else DEFAULT_GOV, log_rate_hz=1.0)
+    scen = grid(args.ax, args.ay, dists, args.rate, laws, duration=args.duration,
+                design=design_for(args.published, not args.no_governor), log_rate_hz=1.0)
     t0 = time.perf_counter()
     last = [0.0]
 

@@ -2,14 +2,15 @@
 
 Topics (relative names, so a namespace works): subscribes ``motor_commands``
 (hippo_msgs/MotorCommands, requested motor torques); publishes ``odometry`` (nav_msgs/Odometry:
-pose in ``world_ned``, twist in ``base_link_frd``, see ``hippo_sim.conventions``), ``motor_torques``
+pose in ``world_ned``, twist in ``base_link_frd``, see ``hippo_core.conventions``), ``motor_torques``
 (the applied torques after per-motor saturation, stamped with the tick they act from) and ``/clock``.
 
 Modes (parameter ``mode``):
 
 * ``lockstep`` (default): deterministic, as fast as the computer allows. At tick k the simulator
   publishes /clock = t_k and the odometry of x(t_k), then waits for the command stamped t_k, applies
-  it (saturated) over [t_k, t_{k+1}) with the RK4 plant of ``hippo_sim.integrators`` and moves on.
+  it over [t_k, t_{k+1}) with the one plant step of hippo_core (``hippo_core.plant.Plant``: latency,
+  saturation, RK4 substeps, disturbance; the headless sampled loop runs the same step) and moves on.
   If that command does not come within ``retransmit_timeout`` (wall), tick k is published again
   (peers answer duplicates idempotently). A rejected command (NaN, ±inf, not 4 values) is counted,
   warned about and never applied: the tick runs with zero torque.
@@ -33,12 +34,13 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 
 from hippo_msgs.msg import MotorCommands
 
-from .actuators import SATURATION_MODES, saturate, wrench_from_motors
-from .conventions import BODY_FRAME, WORLD_FRAME, quaternion_from_euler, state_is_finite
-from .disturbance import INJECTIONS
-from .integrators import advance_plant, sample_time, substeps_for
-from .params import load_vehicle
-from .ros_common import PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp, run_node, stamp_from_ns
+from hippo_core.actuators import SATURATION_MODES
+from hippo_core.conventions import BODY_FRAME, WORLD_FRAME, quaternion_from_euler
+from hippo_core.disturbance import INJECTIONS
+from hippo_core.integrators import sample_time
+from hippo_core.params import load_vehicle
+from hippo_core.plant import Plant
+from hippo_ros.common import PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp, run_node, stamp_from_ns
 
 
 def _check_state(v):
@@ -98,28 +100,24 @@ PARAMS = [
 class SimulatorNode(Node):
     def __init__(self, **kwargs):
         super().__init__("simulator", **kwargs)
-        p = declare_parameters(self, PARAMS, on_change=self._on_change)
+        p = declare_parameters(self, PARAMS, apply=self._apply)
         self._mode = p["mode"]
-        self._period_ns = int(round(p["control_period"] * 1e9))
-        self._Ts = self._period_ns / 1e9
-        self._n_sub = substeps_for(self._Ts, p["physics_step"])
-        self._n_ticks = int(round(p["duration"] / self._Ts)) if p["duration"] > 0 else None
         self._dist_on = bool(p["disturbance"])
         self._dist_scale = float(p["disturbance_scale"])
-        self._injection = INJECTIONS[p["disturbance_injection"]]
-        self._sat_mode = SATURATION_MODES[p["saturation"]]
-        self._vehicle = load_vehicle(p["vehicle_file"] or None)
-        self._P = self._vehicle.packed()
+        self.plant = Plant(p["control_period"], vehicle=load_vehicle(p["vehicle_file"] or None), x0=p["initial_state"],
+                           max_substep=p["physics_step"], disturbance_scale=self._dist_scale if self._dist_on else 0.0,
+                           injection=p["disturbance_injection"], saturation=p["saturation"],
+                           delay_ticks=int(p["command_delay_ticks"]))
+        self._period_ns = self.plant.period_ns
+        self._Ts = self._period_ns / 1e9
+        self._n_ticks = int(round(p["duration"] / self._Ts)) if p["duration"] > 0 else None
         self._rtf = float(p["real_time_factor"])
         self._cmd_timeout = float(p["command_timeout"])
         self._retransmit = float(p["retransmit_timeout"])
         self._start_timeout = float(p["start_timeout"])
         self._summary_file = p["summary_file"]
         self._wait_for_recorder = bool(p["wait_for_recorder"])
-        self._delay = int(p["command_delay_ticks"])
-        self._delay_queue = []
 
-        self.x = np.array(p["initial_state"], dtype=float)
         self.k = 0
         self.done = False
         self.exit_code = 0
@@ -146,25 +144,30 @@ class SimulatorNode(Node):
         else:
             self._timer = self.create_timer(self._Ts / self._rtf, self._realtime_tick, clock=steady)
         self.get_logger().info(
-            f"{self._mode} simulation: Ts = {self._Ts:g} s, {self._n_sub} RK4 substeps, "
+            f"{self._mode} simulation: Ts = {self._Ts:g} s, {self.plant.n_sub} RK4 substeps, "
             f"duration = {p['duration']:g} s, disturbance {'on' if self._dist_on else 'off'}")
 
     # ---- parameters ------------------------------------------------------------------------
-    def _on_change(self, changes):
+    def _apply(self, changes):
+        """Run-time changes (validated by the specs): disturbance on/off and scale, the timeouts."""
         if "disturbance" in changes:
             self._dist_on = bool(changes["disturbance"])
         if "disturbance_scale" in changes:
             self._dist_scale = float(changes["disturbance_scale"])
+        self.plant.set_disturbance(self._dist_scale if self._dist_on else 0.0)
         if "command_timeout" in changes:
             self._cmd_timeout = float(changes["command_timeout"])
         if "retransmit_timeout" in changes:
             self._retransmit = float(changes["retransmit_timeout"])
-        return None
 
     # ---- publishing ------------------------------------------------------------------------
     @property
     def t(self) -> float:
         return sample_time(self.k, self._period_ns)
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.plant.x
 
     def _publish_clock(self):
         self._pub_clock.publish(ClockMsg(clock=stamp_from_ns(self.k * self._period_ns)))
@@ -237,26 +240,19 @@ class SimulatorNode(Node):
 
     # ---- integration -----------------------------------------------------------------------
     def _step(self, torque, clock_first=False):
-        """Apply ``torque`` (saturated) over [t_k, t_{k+1}) and advance k.
+        """The plant step over [t_k, t_{k+1}) under the requested ``torque``, then advance k.
 
         With ``clock_first`` /clock = t_{k+1} goes out before the integration, so the reference
         computes its setpoint while the plant is integrated (the odometry follows).
         """
-        if self._delay:                 # command latency: this tick gets the command of tick k − delay
-            self._delay_queue.append(np.asarray(torque, dtype=float))
-            torque = self._delay_queue.pop(0) if len(self._delay_queue) > self._delay else np.zeros(4)
-        Tsat = np.empty(4)
-        saturate(torque, self._P, self._sat_mode, Tsat)
-        self._pending_applied = (self.k, Tsat)
-        f, tr, tp, ty = wrench_from_motors(Tsat, self._P)
-        t0 = self.t
+        t0_ns = self.k * self._period_ns
         self.k += 1
         last = self._n_ticks is not None and self.k >= self._n_ticks
         if clock_first and not last:
             self._publish_clock()
-        advance_plant(t0, self.x, self._Ts, self._n_sub, f, tr, tp, ty, self._P,
-                      self._dist_scale if self._dist_on else 0.0, self._injection)
-        if not state_is_finite(self.x):
+        finite = self.plant.step(t0_ns, torque)
+        self._pending_applied = (self.k - 1, self.plant.applied)
+        if not finite:
             self.get_logger().error(f"simulation diverged: non-finite state at t = {self.t:.4f} s "
                                     f"(x = {self.x.tolist()}); stopping without publishing it")
             self.exit_code = 1

@@ -1,7 +1,7 @@
 """Geometry helpers of the controllers, model-spec §7 (paper §I notation, §III-A Definition 1)."""
 import math
 
-from hippo_sim._jit import njit
+from hippo_core._jit import njit
 
 EPS = 2.220446049250313e-16   # MATLAB eps, used where the authors' model adds it
 TWO_PI = 2.0 * math.pi

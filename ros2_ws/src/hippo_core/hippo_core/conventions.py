@@ -1,5 +1,8 @@
 """Frame and angle conventions of the suite's messages (plain numpy, no rclpy).
 
+The conversions here read messages by attribute only (duck typing), so the same function serves a
+node's rclpy message and a message decoded from a bag without ROS (``hippo_bag``).
+
 * World frame ``world_ned``: x north, y east, z down. Body frame ``base_link_frd``: x forward,
   y right, z down.
 * nav_msgs/Odometry carries the pose as the quaternion of the ZYX Euler angles (φ, θ, ψ),
@@ -60,3 +63,33 @@ class YawUnwrapper:
 
 def state_is_finite(x) -> bool:
     return bool(np.all(np.isfinite(np.asarray(x, dtype=float))))
+
+
+def ns_from_stamp(stamp) -> int:
+    """Integer nanoseconds of a builtin_interfaces/Time (sec, nanosec)."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def odometry_values(msg):
+    """The 13 numbers of a nav_msgs/Odometry: position (3), quaternion x y z w (4), body twist (6)."""
+    p, q, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+    return (p.x, p.y, p.z, q.x, q.y, q.z, q.w, tw.linear.x, tw.linear.y, tw.linear.z,
+            tw.angular.x, tw.angular.y, tw.angular.z)
+
+
+def odometry_problem(values):
+    """Why the odometry values cannot be a state (a non-finite entry, a zero quaternion), or None."""
+    if not all(math.isfinite(v) for v in values):
+        return "not finite"
+    qx, qy, qz, qw = values[3:7]
+    if qx * qx + qy * qy + qz * qz + qw * qw < 1e-12:
+        return "a zero quaternion"
+    return None
+
+
+def state_from_odometry(msg, yaw: YawUnwrapper) -> np.ndarray:
+    """The model state x (12,) of a nav_msgs/Odometry (pose in the world frame, twist in the body
+    frame), ψ unwrapped by ``yaw`` from consecutive messages. Check ``odometry_problem`` first."""
+    v = odometry_values(msg)
+    phi, theta, psi = euler_from_quaternion(*v[3:7])
+    return np.array([v[0], v[1], v[2], phi, theta, yaw(psi), *v[7:13]], dtype=float)

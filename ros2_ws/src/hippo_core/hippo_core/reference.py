@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hippo_sim._jit import njit
+from hippo_core._jit import njit
 
 PAPER_AX, PAPER_AY, PAPER_Z_RATE, PAPER_PERIOD = 4.0, 8.0, 0.1, 60.0
 

@@ -16,18 +16,21 @@ slider of the row's storage function.
 
 Time derivatives (the passive laws' ν̇_f2, Θ̇_d, ω̇_f) follow the Simulink Derivative block
 (spec §2): y(t) = (u(t) − u(t_last))/(t − t_last) with u(t_last) the input stored at the last
-*major* step, and y = 0 while nothing is stored. The caller owns that memory (``mem``, ``t_mem``,
-``has_mem``) and decides when to store ``dnew`` (every major step in paper mode, every sample in
-sampled mode), so the same kernel serves the continuous-time and the sampled loop.
+*major* step, and y = 0 while nothing is stored. A law reads that memory from the controller state
+``s`` (``hippo_core.design.CONTROLLER_STATE``: mem, t_mem, has_mem and the governor's λ) and writes
+the samples to store into ``dnew`` and returns the next λ; the caller decides when to commit them
+(every major step in paper mode, every tick in the controller step), so the same kernel serves the
+continuous-time and the sampled loop. ``o`` are the controller options (the sampled-data design,
+``hippo_core.design.CONTROLLER_OPTIONS``).
 """
 import math
 
 import numpy as np
 
-from hippo_sim._jit import njit
-from hippo_sim.actuators import motors_from_wrench
-from hippo_sim.model import rotation_matrix
-from hippo_sim.params import P_D, P_M, P_TMAX, P_W
+from ._jit import njit
+from .actuators import motors_from_wrench
+from .model import body_forces, rotation_matrix
+from .params import P_M, P_TMAX
 
 from .geometry import EPS, TWO_PI, direction, matlab_mod, slider, wrap_to_2pi, wrap_to_pi
 
@@ -39,26 +42,13 @@ LAW_IDS = {"pd": LAW_PD, "passive": LAW_PASSIVE, "concave_passive": LAW_CONCAVE_
 LAW_NAMES = {v: k for k, v in LAW_IDS.items()}
 LAW_LABELS = {"pd": "PD", "passive": "Passive", "concave_passive": "C-Passive", "concave_pd": "C-PD"}
 
-# options of the passive laws (``opt`` array): the sampled-data design (docs/sampled-data-design.md)
-O_TS, O_MAP, O_WRAP, O_CAP, O_CAPAX, O_GOV, O_SIZE = 0, 1, 2, 3, 4, 5, 6
-# design sample period (0: published law), loop mask, wrap Δψ_d, cap of a·Ts in Σ4 (0: none), capped axes (bits 1 p, 2 q, 4 r),
-# gain rows under the saturation governor (bit i: gain-table row i; 0: none)
-MAP_S1, MAP_S2, MAP_S3, MAP_S4 = 1, 2, 4, 8   # bits of the loop mask
-DEFAULT_MAP = MAP_S4                          # only the angular-rate loop needs it (docs)
-DEFAULT_CAP, DEFAULT_CAP_AXES = 1.5, 1        # feasibility: roll-rate loop a·Ts ≤ 1.5 (docs §8)
-# saturation governor of the concave factors (docs §9): the rise k_c(V) − k_min of the governed rows is scaled
-# by λ ∈ [0, 1], which falls at 1/GOV_TAU_DOWN per s while the motors saturate and recovers at 1/GOV_TAU_UP
-GOV_TAU_DOWN, GOV_TAU_UP = 0.1, 1.0           # s
-
 # diagnostics layout
 D_V, D_K, D_Y, D_SIZE = 0, 4, 12, 20
-MEM_SIZE = 10           # derivative memory: ν_f2 (3), Θ_d (3), ω_f (3); the governor's λ (1)
-M_GOV = 9
+MEM_SIZE = 9            # derivative memory: ν_f2 (3), Θ_d (3), ω_f (3)
 
 # gain table rows
 G_Q1, G_Q2, G_Q3, G_Q4, G_PASSIVE_ROWS = 0, 1, 2, 5, 8
 G_KPOS, G_KVEL, G_KP, G_KD, G_KOMEGA, G_PD_ROWS = 0, 1, 2, 5, 8, 11
-DEFAULT_GOV = 1 << (G_Q3 + 1)                 # the governor acts on the pitch-attitude gain Q3,θ (docs §9)
 
 
 @njit
@@ -82,22 +72,30 @@ def discrete_rate(a, ts):
 
 
 @njit
-def governed(k, G, row, mask, lam):
-    """The saturation governor (docs §9): k_min + λ (k − k_min) for a row in ``mask``, else k."""
-    if mask & (1 << row):
+def governed(k, G, row, on, o, lam):
+    """The saturation governor (docs §9): k_min + λ (k − k_min) for a governed row (``o.governed``), else k."""
+    if on and o.governed[row]:
         return G[row, 0] + lam * (k - G[row, 0])
     return k
 
 
 @njit
-def governor_update(lam, U, P, ts):
-    """λ of the next sample: down by Ts/GOV_TAU_DOWN if the command U saturates a motor (|L⁻¹U|_i > T̄,
-    spec §4), else up by Ts/GOV_TAU_UP, within [0, 1]."""
+def governor_update(lam, U, P, o):
+    """λ of the next sample: down by Ts/τ_down if the command U saturates a motor (|L⁻¹U|_i > T̄,
+    spec §4), else up by Ts/τ_up (``o.gov_tau_down``, ``o.gov_tau_up``), within [0, 1]."""
     T = np.empty(4)
     motors_from_wrench(U[0], U[1], U[2], U[3], P, T)
     saturated = np.max(np.abs(T)) > P[P_TMAX]
-    lam = lam - ts / GOV_TAU_DOWN if saturated else lam + ts / GOV_TAU_UP
+    lam = lam - o.ts / o.gov_tau_down if saturated else lam + o.ts / o.gov_tau_up
     return 0.0 if lam < 0.0 else (1.0 if lam > 1.0 else lam)
+
+
+@njit
+def any_governed(o):
+    for i in range(o.governed.shape[0]):
+        if o.governed[i]:
+            return True
+    return False
 
 
 @njit
@@ -109,7 +107,7 @@ def block_derivative(value, stored, t, t_mem, has_mem):
 
 
 @njit
-def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, opt):
+def passive_law(t, x, xref, G, concave, P, o, s, dnew, U, diag):
     """Passive (concave=False, spec §8) or concave-passive (concave=True, spec §9) law.
 
     Σ1 ŷ1 = Γ1ᵀ Rᵀ X_e, ν* = −Q1 ŷ1, Θ_d = [0, θ_d, ψ_d] (paper §IV-B.1, eq. (6));
@@ -117,18 +115,20 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, o
     Σ3 ω_f = T(Θ̄)⁻¹(−Q3 ŷ3 + Θ̇_d) (§IV-B.3);
     Σ4 τ2 = M2⁻¹(−Q4 ŷ4 − M2 O + M2 M2 ω̇_f) (eq. (9)).
 
-    ``opt`` = [Ts, loop mask, wrap, cap, capped axes, governed rows]: with Ts > 0 the loops in the
-    mask use the discretely exact gain (``discrete_rate`` applied to the loop rate after the concave
-    factor), with wrap the backward difference of ψ_d is wrapped to (−π, π] and V3 uses the wrapped
-    yaw error, the capped Σ4 axes keep a·Ts ≤ cap, and the concave factors of the governed gain rows
-    rise above k_min only by the governor's λ (kept in ``mem[M_GOV]``, see ``governor_update``).
-    opt = 0 is the published law.
+    Options ``o`` (the sampled-data design, docs/sampled-data-design.md): with o.ts > 0 the loops
+    marked map_* use the discretely exact gain (``discrete_rate`` applied to the loop rate after the
+    concave factor), with wrap_yaw the backward difference of ψ_d is wrapped to (−π, π] and V3 uses
+    the wrapped yaw error, the Σ4 axes in cap_axes keep a·Ts ≤ rate_cap, and the concave factors of
+    the governed gain rows rise above k_min only by the governor's λ (``s.lam``; the next value is
+    returned, see ``governor_update``). All-zero options are the published law.
     """
-    ts = opt[O_TS]
-    mask = int(opt[O_MAP])
-    wrap = opt[O_WRAP] > 0.5
-    gmask = int(opt[O_GOV]) if (concave and ts > 0.0) else 0
-    lam = mem[M_GOV] if has_mem else 1.0                           # governor: λ of this sample
+    ts = o.ts
+    wrap = o.wrap_yaw != 0
+    gov = concave and ts > 0.0 and any_governed(o)
+    has_mem = s.has_mem != 0
+    t_mem = s.t_mem
+    mem = s.mem
+    lam = s.lam                                                   # governor: λ of this sample
     phi, theta, psi = x[3], x[4], x[5]
     u, v, w = x[6], x[7], x[8]
     p, q, r = x[9], x[10], x[11]
@@ -145,8 +145,8 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, o
     g10, g11, g12 = direction(ub, v, w)
     y1 = g10 * rb0 + g11 * rb1 + g12 * rb2
     V1 = 0.5 * (xe0 * xe0 + xe1 * xe1 + xe2 * xe2)
-    Q1 = governed(gain(G, G_Q1, V1, concave), G, G_Q1, gmask, lam)
-    if ts > 0.0 and mask & MAP_S1:
+    Q1 = governed(gain(G, G_Q1, V1, concave), G, G_Q1, gov, o, lam)
+    if ts > 0.0 and o.map_position:
         Q1 = discrete_rate(Q1, ts)                                # loop rate a1 = Q1
     nu_star = -Q1 * y1
     nf0, nf1, nf2 = g10 * nu_star, g11 * nu_star, g12 * nu_star   # ν_f2 = Γ1 ν*
@@ -171,14 +171,14 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, o
     gam1 = g0 if g0 > 0.5 else 0.5
     y2 = u / gam1
     yh2 = y2 - nu_star
-    a0, a1, a2 = m1 * u, m2 * v, m3 * w                      # M1 ν
-    h0 = (a1 * r - a2 * q) - P[P_D] * abs(u) * u - m1 * nfd0  # H = (M1ν)×ω − D1ν − M1 ν̇_f2
-    h1 = (a2 * p - a0 * r) - P[P_D + 1] * abs(v) * v - m2 * nfd1
-    h2 = (a0 * q - a1 * p) - P[P_D + 2] * abs(w) * w - m3 * nfd2
+    n0, n1, n2, o0, o1, o2 = body_forces(x, P, 0.0, 0.0, 0.0, 0.0)   # the model's n(x) (spec §3)
+    h0 = n0 - m1 * nfd0                                       # H = (M1ν)×ω − D1ν − M1 ν̇_f2
+    h1 = n1 - m2 * nfd1
+    h2 = n2 - m3 * nfd2
     mg0, mg1, mg2 = m1 * g0, m2 * g1, m3 * g2                 # M1 Γ
     V2 = 0.5 * yh2 * yh2 * (mg0 * mg0 + mg1 * mg1 + mg2 * mg2)
-    Q2 = governed(gain(G, G_Q2, V2, concave), G, G_Q2, gmask, lam)
-    if ts > 0.0 and mask & MAP_S2:
+    Q2 = governed(gain(G, G_Q2, V2, concave), G, G_Q2, gov, o, lam)
+    if ts > 0.0 and o.map_surge:
         n2 = mg0 * mg0 + mg1 * mg1 + mg2 * mg2                   # loop rate a2 = Q2/‖M1Γ‖²
         Q2 = n2 * discrete_rate(Q2 / n2, ts)
     f = -(Q2 * yh2 + (h0 * mg0 + h1 * mg1 + h2 * mg2)) / (mg0 + EPS)
@@ -192,10 +192,10 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, o
     # V3 of the concave law uses the unwrapped yaw difference in the authors' model (spec §9); with the
     # design's wrap option it is the paper's ½ŷ3ᵀŷ3 of the wrapped error (no (2πn)² after a heading wrap)
     V3 = V3_unwrapped if (concave and not wrap) else 0.5 * (e0 * e0 + e1 * e1 + e2 * e2)
-    Q30 = governed(gain(G, G_Q3, V3, concave), G, G_Q3, gmask, lam)
-    Q31 = governed(gain(G, G_Q3 + 1, V3, concave), G, G_Q3 + 1, gmask, lam)
-    Q32 = governed(gain(G, G_Q3 + 2, V3, concave), G, G_Q3 + 2, gmask, lam)
-    if ts > 0.0 and mask & MAP_S3:                                # loop rates a3 = Q3
+    Q30 = governed(gain(G, G_Q3, V3, concave), G, G_Q3, gov, o, lam)
+    Q31 = governed(gain(G, G_Q3 + 1, V3, concave), G, G_Q3 + 1, gov, o, lam)
+    Q32 = governed(gain(G, G_Q3 + 2, V3, concave), G, G_Q3 + 2, gov, o, lam)
+    if ts > 0.0 and o.map_attitude:                                # loop rates a3 = Q3
         Q30, Q31, Q32 = discrete_rate(Q30, ts), discrete_rate(Q31, ts), discrete_rate(Q32, ts)
     c0, c1, c2 = -Q30 * e0 + thd0, -Q31 * e1 + thd1, -Q32 * e2 + thd2
     cf, sf = math.cos(phi), math.sin(phi)
@@ -211,33 +211,27 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, o
     # ---- Σ4: angular rates ---------------------------------------------------------------
     y40, y41, y42 = p - wf0, q - wf1, r - wf2
     V4 = 0.5 * ((j1 * y40) ** 2 + (j2 * y41) ** 2 + (j3 * y42) ** 2)
-    Q40 = governed(gain(G, G_Q4, V4, concave), G, G_Q4, gmask, lam)
-    Q41 = governed(gain(G, G_Q4 + 1, V4, concave), G, G_Q4 + 1, gmask, lam)
-    Q42 = governed(gain(G, G_Q4 + 2, V4, concave), G, G_Q4 + 2, gmask, lam)
-    if ts > 0.0 and mask & MAP_S4:                                # loop rates a4 = Q4/M2²
+    Q40 = governed(gain(G, G_Q4, V4, concave), G, G_Q4, gov, o, lam)
+    Q41 = governed(gain(G, G_Q4 + 1, V4, concave), G, G_Q4 + 1, gov, o, lam)
+    Q42 = governed(gain(G, G_Q4 + 2, V4, concave), G, G_Q4 + 2, gov, o, lam)
+    if ts > 0.0 and o.map_rate:                                   # loop rates a4 = Q4/M2²
         a40, a41, a42 = Q40 / (j1 * j1), Q41 / (j2 * j2), Q42 / (j3 * j3)
-        cap = opt[O_CAP] / ts if opt[O_CAP] > 0.0 else 0.0
-        capax = int(opt[O_CAPAX])
+        cap = o.rate_cap / ts if o.rate_cap > 0.0 else 0.0
         if cap > 0.0:                                             # feasibility-aware cap of the rate
-            if capax & 1 and a40 > cap:
+            if o.cap_axes[0] and a40 > cap:
                 a40 = cap
-            if capax & 2 and a41 > cap:
+            if o.cap_axes[1] and a41 > cap:
                 a41 = cap
-            if capax & 4 and a42 > cap:
+            if o.cap_axes[2] and a42 > cap:
                 a42 = cap
         Q40 = j1 * j1 * discrete_rate(a40, ts)
         Q41 = j2 * j2 * discrete_rate(a41, ts)
         Q42 = j3 * j3 * discrete_rate(a42, ts)
-    b0, b1, b2 = j1 * p, j2 * q, j3 * r                        # M2 ω
-    W = P[P_W]
-    o0 = (a1 * w - a2 * v) + (b1 * r - b2 * q) - P[P_D + 3] * abs(p) * p - W * math.cos(theta) * math.sin(phi)
-    o1 = (a2 * u - a0 * w) + (b2 * p - b0 * r) - P[P_D + 4] * abs(q) * q - W * math.sin(theta)
-    o2 = (a0 * v - a1 * u) + (b0 * q - b1 * p) - P[P_D + 5] * abs(r) * r
-    U[0] = f
+    U[0] = f                                                      # O = n_4..6 of the model
     U[1] = -Q40 * y40 / j1 - o0 + j1 * wfd0
     U[2] = -Q41 * y41 / j2 - o1 + j2 * wfd1
     U[3] = -Q42 * y42 / j3 - o2 + j3 * wfd2
-    dnew[M_GOV] = governor_update(lam, U, P, ts) if gmask else 1.0
+    lam_next = governor_update(lam, U, P, o) if gov else 1.0
 
     diag[D_V], diag[D_V + 1], diag[D_V + 2], diag[D_V + 3] = V1, V2, V3, V4
     diag[D_K], diag[D_K + 1] = Q1, Q2
@@ -246,6 +240,7 @@ def passive_law(t, x, xref, G, concave, P, mem, t_mem, has_mem, U, dnew, diag, o
     diag[D_Y], diag[D_Y + 1] = y1, yh2
     diag[D_Y + 2], diag[D_Y + 3], diag[D_Y + 4] = e0, e1, e2
     diag[D_Y + 5], diag[D_Y + 6], diag[D_Y + 7] = y40, y41, y42
+    return lam_next
 
 
 @njit
@@ -308,13 +303,16 @@ def pd_law(x, xref, G, concave, U, diag):
 
 
 @njit
-def evaluate_law(law_id, t, x, xref, G, P, mem, t_mem, has_mem, U, dnew, diag, opt):
-    """Dispatch to the law ``law_id`` (``LAW_*``); see the module docstring for the arguments."""
+def evaluate_law(law_id, t, x, xref, G, P, o, s, dnew, U, diag):
+    """Dispatch to the law ``law_id`` (``LAW_*``); see the module docstring for the arguments.
+
+    Returns the governor's λ for the next sample (1 for laws without the governor)."""
     if law_id == LAW_PASSIVE:
-        passive_law(t, x, xref, G, False, P, mem, t_mem, has_mem, U, dnew, diag, opt)
+        return passive_law(t, x, xref, G, False, P, o, s, dnew, U, diag)
     elif law_id == LAW_CONCAVE_PASSIVE:
-        passive_law(t, x, xref, G, True, P, mem, t_mem, has_mem, U, dnew, diag, opt)
+        return passive_law(t, x, xref, G, True, P, o, s, dnew, U, diag)
     elif law_id == LAW_CONCAVE_PD:
         pd_law(x, xref, G, True, U, diag)
     else:
         pd_law(x, xref, G, False, U, diag)
+    return 1.0

@@ -82,6 +82,42 @@ def gain_table(law: str, spec: Mapping[str, Any]) -> np.ndarray:
     return table
 
 
+def is_concave_channel(law: str, name: str) -> bool:
+    """Whether channel ``name`` of ``law`` is a concave factor (4 numbers per entry) or a constant."""
+    return law in CONCAVE_LAWS and name != "K_omega"
+
+
+def channel_spec(law: str, name: str, values) -> list:
+    """The YAML-style entries of one channel from its flat parameter values (a ROS double array:
+    k_min, k_max, beta, eta per entry for a concave factor, one constant per entry otherwise),
+    validated: raises GainError naming the law and the gain."""
+    n = dict(CHANNELS[check_law(law)])[name]
+    values = list(values)
+    if is_concave_channel(law, name):
+        if len(values) != 4 * n:
+            raise GainError(f"{law}: gain '{name}' needs {4 * n} values (k_min, k_max, beta, eta per channel), "
+                            f"got {len(values)}")
+        entries = [dict(zip(("k_min", "k_max", "beta", "eta"), values[4 * i:4 * i + 4])) for i in range(n)]
+    else:
+        if len(values) != n:
+            raise GainError(f"{law}: gain '{name}' needs {n} value(s), got {len(values)}")
+        entries = values
+    for i, e in enumerate(entries):
+        _row(e, name if n == 1 else f"{name}[{i}]", law, name == "K_omega")
+    return entries
+
+
+def channel_values(law: str, name: str, table: np.ndarray) -> list:
+    """The flat parameter values of channel ``name`` in a gain table (the inverse of ``channel_spec``)."""
+    row = 0
+    for ch, n in CHANNELS[law]:
+        if ch == name:
+            block = table[row:row + n]
+            return [float(v) for v in (block.reshape(-1) if is_concave_channel(law, name) else block[:, 1])]
+        row += n
+    raise GainError(f"{law}: no gain '{name}'")
+
+
 def load_gains(path: str | None = None) -> dict:
     """All laws' gain tables from the YAML file (default: the authors' gains)."""
     import yaml
@@ -92,6 +128,8 @@ def load_gains(path: str | None = None) -> dict:
             doc = yaml.safe_load(fh)
     except OSError as exc:
         raise GainError(f"cannot read gain file '{path}': {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        raise GainError(f"gain file '{path}' is not valid YAML: {exc}") from None
     if not isinstance(doc, Mapping):
         raise GainError(f"gain file '{path}' must map law names to gain sets")
     out = {}
@@ -102,6 +140,24 @@ def load_gains(path: str | None = None) -> dict:
         except GainError as exc:
             raise GainError(f"gain file '{path}': {exc}") from None
     return out
+
+
+def resolve_gain_table(law: str, gains=None) -> np.ndarray:
+    """The gain table of ``law`` from a table (validated like a YAML set), a YAML-style mapping, or
+    None for the default gains: the one place the node, the headless runner and the tests resolve gains."""
+    check_law(law)
+    if gains is None:
+        return default_gain_table(law)
+    if isinstance(gains, np.ndarray):
+        G = np.ascontiguousarray(gains, dtype=float)
+        rows = G_PD_ROWS if CHANNELS[law] is PD_CHANNELS else G_PASSIVE_ROWS
+        if G.shape != (rows, 4):
+            raise GainError(f"{law}: a gain table needs shape ({rows}, 4), got {G.shape}")
+        for i, row in enumerate(G):
+            _row({"k_min": row[0], "k_max": row[1], "beta": row[2], "eta": row[3]}, f"row {i}", law,
+                 allow_zero=True)
+        return G
+    return gain_table(law, gains)
 
 
 def default_gain_table(law: str) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Helpers shared by the suite's nodes (this module imports rclpy; the core modules do not).
+"""Helpers shared by the suite's nodes (this module imports rclpy; hippo_core does not).
 
 * ``ParameterSpec`` + ``declare_parameters``: every parameter with a descriptor (description, range,
   read-only) and a validator whose reason reaches the caller. The set-parameters callback is
@@ -22,6 +22,8 @@ from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from hippo_core.conventions import ns_from_stamp  # noqa: F401 - re-exported for the nodes
 
 # Subscriptions: reliable and deep enough that a lockstep tick is never dropped once matched.
 RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE)
@@ -88,15 +90,23 @@ class ParameterSpec:
         return None
 
 
-def declare_parameters(node, specs: Sequence[ParameterSpec], on_change: Optional[Callable[[dict], Optional[str]]] = None):
-    """Register validation, then declare ``specs``; returns {name: value}.
+def declare_parameters(node, specs: Sequence[ParameterSpec], validate: Optional[Callable[[dict], Optional[str]]] = None,
+                       apply: Optional[Callable[[dict], None]] = None):
+    """Register validation and application, then declare ``specs``; returns {name: value}.
 
-    ``on_change({name: value})`` is called for accepted runtime changes and may veto them with a reason.
+    The ros2/demos ``set_parameters_callback`` pattern: the on-set callback only *validates* (each
+    spec's range, length, choices and validator, then ``validate(merged)`` on the node's values with
+    the changes merged in, which may veto with a reason); the post-set callback *applies* the accepted
+    changes (``apply({name: value})``). The on-set callback is registered before declaring, so a bad
+    ``-p name:=value`` override at start-up is rejected with the same reason
+    (shared/docs/ros2-jazzy-from-pypi.md); ``apply`` runs for run-time changes only (the node reads
+    its start-up values from the returned dict).
     """
     by_name = {s.name: s for s in specs}
     state = {"declared": False}
+    values = {}
 
-    def callback(params):
+    def on_set(params):
         changes = {}
         for p in params:
             spec = by_name.get(p.name)
@@ -106,18 +116,26 @@ def declare_parameters(node, specs: Sequence[ParameterSpec], on_change: Optional
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
             changes[p.name] = p.value
-        if state["declared"] and changes and on_change is not None:
-            reason = on_change(changes)
+        if state["declared"] and changes and validate is not None:
+            reason = validate({**values, **changes})
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
 
-    node.add_on_set_parameters_callback(callback)
-    values = {}
+    def post_set(params):
+        changes = {p.name: p.value for p in params if p.name in by_name}
+        if not state["declared"] or not changes:
+            return
+        values.update(changes)
+        if apply is not None:
+            apply(changes)
+
+    node.add_on_set_parameters_callback(on_set)
+    node.add_post_set_parameters_callback(post_set)
     for s in specs:
         values[s.name] = node.declare_parameter(s.name, s.default, s.descriptor()).value
     state["declared"] = True
-    return values
+    return dict(values)
 
 
 def f64_sequence(values) -> array.array:
@@ -144,10 +162,6 @@ def parameter_value(pv):
 
 def stamp_from_ns(ns: int) -> Time:
     return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
-
-
-def ns_from_stamp(stamp) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
 def seconds_from_ns(ns: int) -> float:

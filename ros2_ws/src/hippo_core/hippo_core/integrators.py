@@ -2,9 +2,10 @@
 
 * ``ode3`` (Bogacki–Shampine, 3 stages, no FSAL stage) is the solver of the authors' Simulink
   model (model-spec §2). Its closed-loop use, with the control law re-evaluated in every stage, is
-  in ``hippo_experiments.headless``; here are its Butcher coefficients.
+  in ``hippo_core.closed_loop``; here are its Butcher coefficients.
 * ``rk4`` integrates the plant alone between control samples while a zero-order hold keeps the
-  applied input constant (the ``sampled`` mode and the simulator node). Between samples the plant is
+  applied input constant (the plant step of ``hippo_core.step``: the sampled loop and the simulator
+  node). Between samples the plant is
   smooth (the input is constant, d(t) is analytic, |v|v is C¹), so classical RK4 converges at 4th
   order; its fastest open-loop mode is the roll pendulum (√(W/M_44) ≈ 12.9 rad/s), giving
   (λh)⁵/120 ≈ 3·10⁻¹¹ per 1 ms step.
@@ -64,16 +65,3 @@ def substeps_for(period, max_substep):
     if n * max_substep < period * (1.0 - 1e-12):
         n += 1
     return n if n > 0 else 1
-
-
-@njit
-def advance_plant(t0, x, period, n_sub, f, tr, tp, ty, P, dist_scale, injection):
-    """Advance the plant state x (in place) from t0 over ``period`` in n_sub RK4 steps, input held."""
-    k1 = x.copy()
-    k2 = x.copy()
-    k3 = x.copy()
-    k4 = x.copy()
-    xs = x.copy()
-    h = period / n_sub
-    for j in range(n_sub):
-        rk4_plant_step(t0 + j * h, x, h, f, tr, tp, ty, P, dist_scale, injection, k1, k2, k3, k4, xs)

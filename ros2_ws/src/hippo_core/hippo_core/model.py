@@ -8,7 +8,7 @@ x[9:12] = ω = (p, q, r) body angular velocity [rad/s].
 
 with the diagonal total inertia M, C(v) from the total M (Fossen Thm 3.2), purely quadratic
 damping D(v) and the restoring moment of a neutrally buoyant vehicle. All functions are numba
-kernels (see ``_jit``) that read the packed parameter array of :mod:`hippo_sim.params`.
+kernels (see ``_jit``) that read the packed parameter array of :mod:`hippo_core.params`.
 """
 import math
 
@@ -107,12 +107,37 @@ def restoring_forces(phi, theta, P):
 
 
 @njit
+def body_forces(x, P, f, tau_roll, tau_pitch, tau_yaw):
+    """τ + n(x) of M v̇ = τ + n(x), as 6 scalars, with τ = [f, 0, 0, τ_roll, τ_pitch, τ_yaw] and n the
+    Coriolis, damping and restoring terms (spec §3):
+
+        n_1..3 = (M1ν)×ω − D1ν,   n_4..6 = (M1ν)×ν + (M2ω)×ω − D2ω − g2(φ, θ)
+
+    (−C(v)v − D(v)v − g(η) with C from the total M). The plant (``vehicle_derivative``) and the
+    passive laws' model terms (H of Σ2 and O of Σ4, spec §8: τ = 0) both use this one function; τ
+    is added first so that both keep the rounding of the authors' term order.
+    """
+    phi, theta = x[3], x[4]
+    u, v, w = x[6], x[7], x[8]
+    p, q, r = x[9], x[10], x[11]
+    a0, a1, a2 = P[P_M] * u, P[P_M + 1] * v, P[P_M + 2] * w                # a = M1 ν
+    b0, b1, b2 = P[P_M + 3] * p, P[P_M + 4] * q, P[P_M + 5] * r            # b = M2 ω
+    W = P[P_W]
+    n0 = f + (a1 * r - a2 * q) - P[P_D] * abs(u) * u
+    n1 = 0.0 + (a2 * p - a0 * r) - P[P_D + 1] * abs(v) * v
+    n2 = 0.0 + (a0 * q - a1 * p) - P[P_D + 2] * abs(w) * w
+    n3 = tau_roll + (a1 * w - a2 * v) + (b1 * r - b2 * q) - P[P_D + 3] * abs(p) * p - W * math.cos(theta) * math.sin(phi)
+    n4 = tau_pitch + (a2 * u - a0 * w) + (b2 * p - b0 * r) - P[P_D + 4] * abs(q) * q - W * math.sin(theta)
+    n5 = tau_yaw + (a0 * v - a1 * u) + (b0 * q - b1 * p) - P[P_D + 5] * abs(r) * r
+    return n0, n1, n2, n3, n4, n5
+
+
+@njit
 def vehicle_derivative(x, f, tau_roll, tau_pitch, tau_yaw, P, xdot):
     """Write ẋ of the unforced-by-disturbance model into ``xdot`` (spec §3, paper eq. (1)).
 
     (f, τ_roll, τ_pitch, τ_yaw) is the *applied* (saturated) input; τ = [f, 0, 0, τ_roll, τ_pitch, τ_yaw].
-        M1 ν̇ = [f, 0, 0] + (M1ν)×ω − D1 ν
-        M2 ω̇ = [τ_roll, τ_pitch, τ_yaw] + (M1ν)×ν + (M2ω)×ω − D2 ω − g2(φ, θ)
+        Ẋ = R(Θ) ν,   Θ̇ = T(Θ) ω,   M v̇ = τ + n(x)   (``body_forces``)
     """
     phi, theta, psi = x[3], x[4], x[5]
     u, v, w = x[6], x[7], x[8]
@@ -129,20 +154,14 @@ def vehicle_derivative(x, f, tau_roll, tau_pitch, tau_yaw, P, xdot):
     xdot[3] = p + sf * tt * q + cf * tt * r
     xdot[4] = cf * q - sf * r
     xdot[5] = (sf * q + cf * r) / ct
-    # kinetics
-    m1, m2, m3 = P[P_M], P[P_M + 1], P[P_M + 2]
-    j1, j2, j3 = P[P_M + 3], P[P_M + 4], P[P_M + 5]
-    a0, a1, a2 = m1 * u, m2 * v, m3 * w          # a = M1 ν
-    b0, b1, b2 = j1 * p, j2 * q, j3 * r          # b = M2 ω
-    W = P[P_W]
-    # a × ω
-    xdot[6] = (f + (a1 * r - a2 * q) - P[P_D] * abs(u) * u) / m1
-    xdot[7] = ((a2 * p - a0 * r) - P[P_D + 1] * abs(v) * v) / m2
-    xdot[8] = ((a0 * q - a1 * p) - P[P_D + 2] * abs(w) * w) / m3
-    # a × ν + b × ω − D2 ω − g2
-    xdot[9] = (tau_roll + (a1 * w - a2 * v) + (b1 * r - b2 * q) - P[P_D + 3] * abs(p) * p - W * ct * sf) / j1
-    xdot[10] = (tau_pitch + (a2 * u - a0 * w) + (b2 * p - b0 * r) - P[P_D + 4] * abs(q) * q - W * st) / j2
-    xdot[11] = (tau_yaw + (a0 * v - a1 * u) + (b0 * q - b1 * p) - P[P_D + 5] * abs(r) * r) / j3
+    # kinetics M v̇ = τ + n
+    g0, g1, g2, g3, g4, g5 = body_forces(x, P, f, tau_roll, tau_pitch, tau_yaw)
+    xdot[6] = g0 / P[P_M]
+    xdot[7] = g1 / P[P_M + 1]
+    xdot[8] = g2 / P[P_M + 2]
+    xdot[9] = g3 / P[P_M + 3]
+    xdot[10] = g4 / P[P_M + 4]
+    xdot[11] = g5 / P[P_M + 5]
 
 
 @njit

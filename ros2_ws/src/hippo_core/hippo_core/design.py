@@ -1,0 +1,197 @@
+"""Named option and state records of the controller step and the plant step (``hippo_core.step``).
+
+The kernels take one-element numpy record arrays (numba passes a record by reference, so a kernel
+reads ``o.ts`` and updates ``s.lam`` in place; as ``np.recarray`` the same attribute access works
+in the interpreted kernels of ``HIPPO_JIT=0``). This module defines their fields, builds
+them from Python values (``controller_options``, ``plant_options``: the one place where a design,
+a latency compensation or a plant setting becomes kernel data) and makes fresh states.
+
+Controller options (``CONTROLLER_OPTIONS``)
+    ts                sample period the sampled-data design is made for [s] (0: the law as published)
+    period_ns         the controller's tick period in integer ns (prediction, reference time)
+    map_position, map_surge, map_attitude, map_rate
+                      which Σ1..Σ4 loops use the discretely exact rate (docs/sampled-data-design.md §3)
+    wrap_yaw          backward difference of ψ_d wrapped to (−π, π], V3 of the wrapped yaw error
+    rate_cap          cap of a·Ts of the capped Σ4 axes (0: none; docs §8)
+    cap_axes (3)      which Σ4 axes (roll, pitch, yaw) are capped
+    governed (8)      gain-table rows under the saturation governor (docs §9)
+    gov_tau_down, gov_tau_up   the governor's fall and recovery time constants [s]
+    predict_ticks     latency compensation: the law runs on the state predicted this many ticks ahead
+    predict_substeps  RK4 substeps per tick of that prediction
+Controller state (``CONTROLLER_STATE``)
+    mem (9)           Derivative-block memory: ν_f2 (3), Θ_d (3), ω_f (3) (spec §2)
+    t_mem, has_mem    time of the stored samples and whether there are any
+    lam               the saturation governor's λ ∈ [0, 1]
+    last_ns           stamp of the last tick the law ran for (−1: none): a repeat gets that answer
+    head              oldest slot of the prediction queue (the commands already sent, not yet acting)
+Plant options (``PLANT_OPTIONS``) and state (``PLANT_STATE``)
+    period_ns, n_sub, dist_scale, injection, saturation, delay_ticks; state: head of the delay
+    queue and the torques applied over the last period.
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import Tuple
+
+import numpy as np
+
+from .actuators import SAT_CLIP, SATURATION_MODES
+from .disturbance import INJECTIONS
+from .integrators import DEFAULT_MAX_SUBSTEP, substeps_for
+from .laws import G_PASSIVE_ROWS, G_Q3, MEM_SIZE
+
+CONTROLLER_OPTIONS = np.dtype([
+    ("ts", "f8"), ("period_ns", "i8"),
+    ("map_position", "u1"), ("map_surge", "u1"), ("map_attitude", "u1"), ("map_rate", "u1"),
+    ("wrap_yaw", "u1"), ("rate_cap", "f8"), ("cap_axes", "u1", (3,)),
+    ("governed", "u1", (G_PASSIVE_ROWS,)), ("gov_tau_down", "f8"), ("gov_tau_up", "f8"),
+    ("saturation", "i8"), ("predict_ticks", "i8"), ("predict_substeps", "i8"),
+])
+CONTROLLER_STATE = np.dtype([
+    ("mem", "f8", (MEM_SIZE,)), ("t_mem", "f8"), ("has_mem", "u1"), ("lam", "f8"),
+    ("last_ns", "i8"), ("head", "i8"),
+])
+PLANT_OPTIONS = np.dtype([
+    ("period_ns", "i8"), ("n_sub", "i8"), ("dist_scale", "f8"), ("injection", "i8"), ("saturation", "i8"),
+    ("delay_ticks", "i8"),
+])
+PLANT_STATE = np.dtype([("head", "i8"), ("applied", "f8", (4,))])
+
+
+def _record(dtype) -> np.recarray:
+    return np.zeros(1, dtype=dtype).view(np.recarray)
+STEP_OUTPUT = np.dtype([
+    ("wrench", "f8", (4,)), ("torque", "f8", (4,)), ("torque_sat", "f8", (4,)), ("saturated", "u1"),
+    ("diag", "f8", (20,)), ("x_law", "f8", (12,)), ("t_law", "f8"),
+])
+
+SIGMA_LOOPS = ("position", "surge", "attitude", "rate")      # Σ1..Σ4
+RATE_AXES = ("roll", "pitch", "yaw")
+GAIN_ROWS = ("Q1", "Q2", "Q3.roll", "Q3.pitch", "Q3.yaw", "Q4.roll", "Q4.pitch", "Q4.yaw")
+assert len(GAIN_ROWS) == G_PASSIVE_ROWS and GAIN_ROWS[G_Q3 + 1] == "Q3.pitch"
+
+
+@dataclasses.dataclass(frozen=True)
+class SampledDesign:
+    """The sampled-data design of Passive and C-Passive (docs/sampled-data-design.md).
+
+    Defaults are the suite's design: only the angular-rate loop Σ4 maps its rate (§3), the roll-rate
+    loop keeps a·Ts ≤ 1.5 (§8), ψ_d is differenced wrapped, and C-Passive's pitch-attitude concave
+    factor Q3,θ rises only while the motors have room (the saturation governor, §9), falling at
+    Ts/0.1 s per saturated sample and recovering at Ts/1 s. ``enabled=False``: the law as published.
+    """
+
+    enabled: bool = True
+    loops: Tuple[str, ...] = ("rate",)
+    rate_cap: float = 1.5
+    capped_axes: Tuple[str, ...] = ("roll",)
+    governor: bool = True
+    governed_gains: Tuple[str, ...] = ("Q3.pitch",)
+    governor_tau_down: float = 0.1
+    governor_tau_up: float = 1.0
+
+    def validate(self) -> None:
+        for name, got, valid in (("loops", self.loops, SIGMA_LOOPS), ("capped_axes", self.capped_axes, RATE_AXES),
+                                 ("governed_gains", self.governed_gains, GAIN_ROWS)):
+            bad = [g for g in got if g not in valid]
+            if bad:
+                raise ValueError(f"design {name}: unknown {', '.join(map(repr, bad))}; valid: {', '.join(valid)}")
+        if not (self.rate_cap >= 0.0 and np.isfinite(self.rate_cap)):
+            raise ValueError(f"design rate_cap must be a finite number >= 0 (a·Ts), got {self.rate_cap!r}")
+        for name in ("governor_tau_down", "governor_tau_up"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0.0):
+                raise ValueError(f"design {name} must be a positive number of seconds, got {v!r}")
+
+    def describe(self) -> str:
+        if not self.enabled:
+            return "published"
+        return "sampled-data" + ("" if self.governor else " (no governor)")
+
+
+PUBLISHED = SampledDesign(enabled=False)
+
+
+def design_for(published: bool = False, governor: bool = True) -> SampledDesign:
+    """The design a command line or a node parameter set selects (``--published``, ``--no-governor``)."""
+    return PUBLISHED if published else SampledDesign(governor=governor)
+
+
+def controller_options(sample_period: float = 0.0, design: SampledDesign = SampledDesign(), predict_ticks: int = 0,
+                       max_substep: float = DEFAULT_MAX_SUBSTEP, saturation: str = "clip") -> np.ndarray:
+    """The controller step's options for a tick period (s; 0: continuous time, the paper loop).
+
+    The design applies only with a positive period (a continuous-time loop has no Ts to design for).
+    """
+    design.validate()
+    if saturation not in SATURATION_MODES:
+        raise ValueError(f"unknown saturation mode '{saturation}'; valid: {', '.join(SATURATION_MODES)}")
+    if not (isinstance(predict_ticks, (int, np.integer)) and 0 <= predict_ticks <= 100):
+        raise ValueError(f"predict_ticks must be an integer in [0, 100], got {predict_ticks!r}")
+    if predict_ticks and sample_period <= 0:
+        raise ValueError("predict_ticks needs a positive sample period")
+    o = _record(CONTROLLER_OPTIONS)
+    r = o[0]
+    period_ns = int(round(sample_period * 1e9)) if sample_period > 0 else 0
+    r["period_ns"] = period_ns
+    r["saturation"] = SATURATION_MODES[saturation]
+    r["predict_ticks"] = int(predict_ticks)
+    r["predict_substeps"] = substeps_for(period_ns / 1e9, max_substep) if predict_ticks else 1
+    r["gov_tau_down"], r["gov_tau_up"] = design.governor_tau_down, design.governor_tau_up
+    if design.enabled and period_ns > 0:
+        r["ts"] = period_ns / 1e9
+        for name in design.loops:
+            r["map_" + name] = 1
+        r["wrap_yaw"] = 1
+        r["rate_cap"] = design.rate_cap
+        for i, axis in enumerate(RATE_AXES):
+            r["cap_axes"][i] = axis in design.capped_axes
+        if design.governor:
+            for i, row in enumerate(GAIN_ROWS):
+                r["governed"][i] = row in design.governed_gains
+    return o
+
+
+def controller_state() -> np.ndarray:
+    """A fresh controller state: no stored derivative samples (the next derivatives are 0, as at
+    t = 0), λ = 1, no tick yet, an empty prediction queue."""
+    s = _record(CONTROLLER_STATE)
+    s[0]["lam"] = 1.0
+    s[0]["last_ns"] = -1
+    return s
+
+
+def plant_options(period: float, max_substep: float = DEFAULT_MAX_SUBSTEP, disturbance_scale: float = 0.0,
+                  injection: str = "acceleration", saturation: str = "clip", delay_ticks: int = 0) -> np.ndarray:
+    """The plant step's options: tick period (s), RK4 substep bound, scale of d(t) (0: off), its
+    injection (spec §5), the actuators' saturation (spec §4), the command latency in ticks."""
+    if injection not in INJECTIONS:
+        raise ValueError(f"unknown disturbance injection '{injection}'; valid: {', '.join(INJECTIONS)}")
+    if saturation not in SATURATION_MODES:
+        raise ValueError(f"unknown saturation mode '{saturation}'; valid: {', '.join(SATURATION_MODES)}")
+    if not (isinstance(delay_ticks, (int, np.integer)) and 0 <= delay_ticks <= 100):
+        raise ValueError(f"delay_ticks must be an integer in [0, 100], got {delay_ticks!r}")
+    o = _record(PLANT_OPTIONS)
+    r = o[0]
+    r["period_ns"] = int(round(period * 1e9))
+    r["n_sub"] = substeps_for(r["period_ns"] / 1e9, max_substep)
+    r["dist_scale"] = float(disturbance_scale)
+    r["injection"] = INJECTIONS[injection]
+    r["saturation"] = SATURATION_MODES[saturation]
+    r["delay_ticks"] = int(delay_ticks)
+    return o
+
+
+def plant_state() -> np.ndarray:
+    return _record(PLANT_STATE)
+
+
+def step_output() -> np.ndarray:
+    out = _record(STEP_OUTPUT)
+    out[0]["diag"][:] = np.nan
+    return out
+
+
+__all__ = ["CONTROLLER_OPTIONS", "CONTROLLER_STATE", "PLANT_OPTIONS", "PLANT_STATE", "STEP_OUTPUT", "SampledDesign",
+           "PUBLISHED", "design_for", "controller_options", "controller_state", "plant_options", "plant_state", "step_output",
+           "SAT_CLIP", "SIGMA_LOOPS", "RATE_AXES", "GAIN_ROWS"]

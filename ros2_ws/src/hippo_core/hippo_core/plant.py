@@ -1,0 +1,57 @@
+"""``Plant``: the one plant step (``hippo_core.step.plant_step``) with its state.
+
+The simulator node advances its vehicle with ``Plant.step`` once per tick; the headless sampled loop
+hands the same arrays (``kernel_args``) to the compiled loop, which calls the same step.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .design import plant_options, plant_state
+from .integrators import DEFAULT_MAX_SUBSTEP
+from .params import VehicleParams, load_vehicle
+from .step import plant_step
+
+
+class Plant:
+    """The vehicle x (12,) with its actuators, disturbance and command latency, advanced tick by tick."""
+
+    def __init__(self, period: float, vehicle: VehicleParams | None = None, x0=None,
+                 max_substep: float = DEFAULT_MAX_SUBSTEP, disturbance_scale: float = 0.0,
+                 injection: str = "acceleration", saturation: str = "clip", delay_ticks: int = 0):
+        self.vehicle = vehicle or load_vehicle()
+        self._P = self.vehicle.packed()
+        self._opts = plant_options(period, max_substep, disturbance_scale, injection, saturation, delay_ticks)
+        self._state = plant_state()
+        self._queue = np.zeros((max(1, int(delay_ticks)), 4))
+        self._work = tuple(np.empty(12) for _ in range(5))
+        self.x = np.zeros(12) if x0 is None else np.array(x0, dtype=float)
+
+    @property
+    def period_ns(self) -> int:
+        return int(self._opts[0]["period_ns"])
+
+    @property
+    def n_sub(self) -> int:
+        return int(self._opts[0]["n_sub"])
+
+    @property
+    def applied(self) -> np.ndarray:
+        """The motor torques that acted over the last tick (after latency and saturation)."""
+        return self._state[0]["applied"].copy()
+
+    def set_disturbance(self, scale: float) -> None:
+        """Scale of d(t) from the next tick on (0: off)."""
+        self._opts[0]["dist_scale"] = float(scale)
+
+    def kernel_args(self):
+        """(P, options, state, queue): what ``plant_step`` takes after (t_ns, x, command)."""
+        return self._P, self._opts, self._state, self._queue
+
+    def step(self, t_ns: int, command) -> bool:
+        """Advance x over the tick starting at t_ns under the requested motor torques ``command`` (4,);
+        False when the state became non-finite."""
+        cmd = np.ascontiguousarray(command, dtype=float)
+        if cmd.shape != (4,):
+            raise ValueError(f"a motor command has 4 torques, got shape {cmd.shape}")
+        return bool(plant_step(int(t_ns), self.x, cmd, *self.kernel_args(), *self._work))

@@ -1,0 +1,135 @@
+"""The one controller step and the one plant step (numba kernels).
+
+Every caller runs the science through these two functions: the controller node (through
+``hippo_core.controller.Controller``), the simulator node (through ``hippo_core.plant.Plant``) and
+the headless sampled loop (``hippo_core.closed_loop.sampled_chunk``, which calls both directly). So
+a lockstep ROS run and a headless run of the same scenario are the same computation, and a
+mechanism added here (an estimator, a motor model) reaches every path at once.
+
+``controller_step``: measurement in → estimate / prediction → law → allocation L⁻¹ → saturation →
+state update (derivative memory, governor λ, prediction queue) → command out.
+``plant_step``: held command in → command latency → actuators (saturation, spec §4) → L →
+RK4 substeps of the plant with the disturbance d(t) (spec §3, §5).
+Options and states are the records of ``hippo_core.design``.
+"""
+import math
+
+import numpy as np
+
+from ._jit import njit
+from .actuators import motors_from_wrench, saturate, wrench_from_motors
+from .integrators import rk4_plant_step
+from .laws import D_SIZE, MEM_SIZE, evaluate_law
+
+STEP_EVALUATED = 0   # the law ran for this tick
+STEP_REPEATED = 1    # the tick the law ran for last: ``out`` still holds its answer
+STEP_STALE = 2       # older than the last tick the law ran for: not evaluated
+
+
+@njit
+def advance_plant(t0, x, period, n_sub, f, tr, tp, ty, P, dist_scale, injection, k1, k2, k3, k4, xs):
+    """Advance x (in place) from t0 over ``period`` in n_sub RK4 steps with the input held."""
+    h = period / n_sub
+    for j in range(n_sub):
+        rk4_plant_step(t0 + j * h, x, h, f, tr, tp, ty, P, dist_scale, injection, k1, k2, k3, k4, xs)
+
+
+@njit
+def _all_finite(x):
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return False
+    return True
+
+
+@njit
+def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
+    """One tick of the controller at stamp ``t_ns`` (integer ns) on the measured state x (12,).
+
+    * estimate: today the measurement itself (the hook where an estimator goes);
+    * prediction (``o.predict_ticks`` = n > 0): the law runs on the state predicted n ticks ahead
+      through the n commands already sent (``queue``, oldest at ``s.head``) with the model P and no
+      disturbance, at t = t_ns + n·Ts, on the reference ``xref`` of that time;
+    * the law (``hippo_core.laws``), L⁻¹, saturation in the mode the controller assumes;
+    * state update: derivative memory and governor λ committed, the saturated command queued.
+
+    Returns STEP_EVALUATED, or STEP_REPEATED for the tick it ran for last (``out`` untouched: it
+    still holds that tick's answer; a lockstep retransmission), or STEP_STALE for an older tick
+    (not evaluated: its derivatives would difference backwards in time).
+    """
+    o = opts[0]
+    s = state[0]
+    r = out[0]
+    if s.last_ns >= 0:
+        if t_ns == s.last_ns:
+            return STEP_REPEATED
+        if t_ns < s.last_ns:
+            return STEP_STALE
+    n = o.predict_ticks
+    xl = r.x_law
+    for i in range(12):
+        xl[i] = x[i]
+    t_law_ns = t_ns
+    if n > 0:
+        ts = o.period_ns / 1e9
+        k1 = np.empty(12)
+        k2 = np.empty(12)
+        k3 = np.empty(12)
+        k4 = np.empty(12)
+        xs = np.empty(12)
+        for j in range(n):
+            q = queue[(s.head + j) % n]
+            f, tr, tp, ty = wrench_from_motors(q, P)
+            advance_plant(((t_ns + j * o.period_ns) / 1e9), xl, ts, o.predict_substeps, f, tr, tp, ty, P, 0.0, 0,
+                          k1, k2, k3, k4, xs)
+        t_law_ns = t_ns + n * o.period_ns
+    t = t_law_ns / 1e9
+    dnew = np.empty(MEM_SIZE)
+    lam = evaluate_law(law_id, t, xl, xref, G, P, o, s, dnew, r.wrench, r.diag)
+    for i in range(MEM_SIZE):
+        s.mem[i] = dnew[i]
+    s.lam = lam
+    s.t_mem = t
+    s.has_mem = 1
+    s.last_ns = t_ns
+    r.t_law = t
+    U = r.wrench
+    motors_from_wrench(U[0], U[1], U[2], U[3], P, r.torque)
+    r.saturated = saturate(r.torque, P, o.saturation, r.torque_sat)
+    if n > 0:
+        for i in range(4):
+            queue[s.head, i] = r.torque_sat[i]
+        s.head = (s.head + 1) % n
+    return STEP_EVALUATED
+
+
+@njit
+def plant_step(t_ns, x, command, P, opts, state, queue, k1, k2, k3, k4, xs):
+    """Advance the plant state x (12,) in place over one tick [t_ns, t_ns + Ts) under ``command``.
+
+    The requested motor torques act ``o.delay_ticks`` ticks late (zero torque until the queue has
+    filled; ``queue`` holds the waiting commands, oldest at ``s.head``), saturated by the actuators
+    (``o.saturation``, spec §4), as the wrench L·T_sat held over the tick, with ``o.dist_scale``·d(t)
+    (spec §5) and ``o.n_sub`` RK4 substeps. ``s.applied`` receives the torques that acted.
+    k1..k4, xs are (12,) work arrays. Returns False when the state became non-finite.
+    """
+    o = opts[0]
+    s = state[0]
+    n = o.delay_ticks
+    if n > 0:
+        for i in range(4):
+            held = queue[s.head, i]
+            queue[s.head, i] = command[i]
+            s.applied[i] = held
+        s.head = (s.head + 1) % n
+        saturate(s.applied, P, o.saturation, s.applied)
+    else:
+        saturate(command, P, o.saturation, s.applied)
+    f, tr, tp, ty = wrench_from_motors(s.applied, P)
+    advance_plant(t_ns / 1e9, x, o.period_ns / 1e9, o.n_sub, f, tr, tp, ty, P, o.dist_scale, o.injection,
+                  k1, k2, k3, k4, xs)
+    return _all_finite(x)
+
+
+__all__ = ["controller_step", "plant_step", "advance_plant", "STEP_EVALUATED", "STEP_REPEATED", "STEP_STALE",
+           "D_SIZE"]

@@ -1,0 +1,6 @@
+"""hippo_ros: ROS 2 helpers of the hippo nodes (imports rclpy; the science lives in hippo_core).
+
+``common``: QoS profiles, ParameterSpec + declare_parameters, stamp and message conversions,
+make_executor, run_node.
+"""
+__version__ = "0.1.0"
