@@ -1,0 +1,274 @@
+"""The controller node on its own (no simulator package needed): it runs the one controller step,
+answers repeated ticks whatever path produced them, and validates every law's gains when set.
+
+Self-contained (no conftest fixtures, no hippo_sim, no hippo_experiments), so the controller-only
+install test (test_controller_only_install in this file) can run it with the simulator package absent
+from the workspace. The plant that closes the loop here is hippo_core's Plant, the one plant step the
+simulator node runs too.
+"""
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
+
+from hippo_controller.controller_node import ControllerNode  # noqa: E402
+from hippo_core.controller import Controller  # noqa: E402
+from hippo_core.conventions import quaternion_from_euler  # noqa: E402
+from hippo_core.plant import Plant  # noqa: E402
+from hippo_core.reference import InfinityReference  # noqa: E402
+from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint  # noqa: E402
+from hippo_ros.common import RELIABLE, make_executor, ns_from_stamp, stamp_from_ns  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PERIOD_NS = 10_000_000
+
+
+def _domain(offset):
+    """A domain id of this test run's own: ROS_DOMAIN_ID of the environment (scripts/env.sh gives each
+    checkout one) shifted by the test's offset and the pid, within 0..101."""
+    base = int(os.environ.get("ROS_DOMAIN_ID", "0"))
+    return (base + 37 + offset + os.getpid() % 13) % 102
+
+
+class Bench:
+    """A controller node, a probe node that publishes odometry/setpoints and records the answers."""
+
+    def __init__(self, domain, overrides=()):
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, domain_id=domain)
+        self.ex = make_executor(self.ctx)
+        self.ctl = ControllerNode(context=self.ctx, parameter_overrides=list(overrides))
+        self.probe = rclpy.create_node("probe", context=self.ctx)
+        self.odom = self.probe.create_publisher(Odometry, "odometry", RELIABLE)
+        self.sp = self.probe.create_publisher(TrajectorySetpoint, "setpoint", RELIABLE)
+        self.cmds, self.states = [], []
+        self.probe.create_subscription(MotorCommands, "motor_commands",
+                                       lambda m: self.cmds.append((ns_from_stamp(m.header.stamp), list(m.torque))), RELIABLE)
+        self.probe.create_subscription(ControllerState, "controller_state", self.states.append, RELIABLE)
+        for n in (self.ctl, self.probe):
+            self.ex.add_node(n)
+        self.spin_until(lambda: self.odom.get_subscription_count() > 0 and self.sp.get_subscription_count() > 0
+                        and self.ctl._pub_cmd.get_subscription_count() > 0)
+
+    def spin_until(self, pred, timeout=20.0):
+        deadline = time.monotonic() + timeout
+        while not pred():
+            if time.monotonic() > deadline:
+                raise TimeoutError("condition not reached in time")
+            self.ex.spin_once(timeout_sec=0.02)
+
+    def publish(self, ns, x, xref=None):
+        if xref is not None:
+            m = TrajectorySetpoint()
+            m.header.stamp = stamp_from_ns(ns)
+            m.position.x, m.position.y, m.position.z = (float(v) for v in xref)
+            self.sp.publish(m)
+        o = Odometry()
+        o.header.stamp = stamp_from_ns(ns)
+        p = o.pose.pose
+        p.position.x, p.position.y, p.position.z = (float(v) for v in x[0:3])
+        q = quaternion_from_euler(x[3], x[4], x[5])
+        p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = q
+        tw = o.twist.twist
+        tw.linear.x, tw.linear.y, tw.linear.z = (float(v) for v in x[6:9])
+        tw.angular.x, tw.angular.y, tw.angular.z = (float(v) for v in x[9:12])
+        self.odom.publish(o)
+
+    def set(self, name, value):
+        client = AsyncParameterClient(self.probe, "/controller")
+        self.spin_until(client.services_are_ready)
+        fut = client.set_parameters([Parameter(name, value=value)])
+        self.spin_until(fut.done)
+        return fut.result().results[0]
+
+    def close(self):
+        for n in (self.ctl, self.probe):
+            n.destroy_node()
+        self.ctx.try_shutdown()
+
+
+@pytest.fixture
+def bench_factory():
+    made = []
+
+    def make(offset, overrides=()):
+        b = Bench(_domain(offset), overrides)
+        made.append(b)
+        return b
+
+    yield make
+    for b in made:
+        b.close()
+
+
+def test_node_closes_the_loop_with_the_plant_step_and_equals_the_controller_step(bench_factory):
+    """Through DDS, the node's commands for a closed loop with hippo_core's Plant are exactly those of
+    a Controller stepped on the same odometry (the node only converts messages)."""
+    plant, ref = Plant(0.01), InfinityReference()
+    twin = Controller("concave_passive", sample_period=0.01)
+    Controller("concave_passive", sample_period=0.01).compute(0.0, np.zeros(12), np.zeros(3))   # compile first
+    Plant(0.01).step(0, np.zeros(4))
+    b = bench_factory(0, [Parameter("control_law", value="concave_passive")])
+    for k in range(200):
+        ns = k * PERIOD_NS
+        xref = ref.sample(ns / 1e9)[0]
+        x_sent = plant.x.copy()
+        b.publish(ns, x_sent, xref)
+        b.spin_until(lambda: any(c[0] == ns for c in b.cmds))
+        torque = next(c[1] for c in b.cmds if c[0] == ns)
+        want = twin.step(ns, x_sent, xref)          # the node saw x_sent through a quaternion round trip
+        assert np.allclose(torque, want.torque, rtol=1e-9, atol=1e-9), k
+        plant.step(ns, np.array(torque))
+    target = ref.sample(2.0)[0]
+    assert np.all(np.isfinite(plant.x))
+    assert np.linalg.norm(plant.x[0:3] - target) < 0.5 * np.linalg.norm(target)   # it went after the reference
+
+
+def test_repeated_tick_after_invalid_odometry_gets_the_same_answer(bench_factory):
+    """Issue: a NaN odometry with an unused stamp, then the odometry of the tick just computed again:
+    the controller crashed with a division by zero. Now the repeat gets the answer it had, the node
+    stays alive, and the next tick is computed normally."""
+    b = bench_factory(1, [Parameter("control_law", value="concave_passive")])
+    x = np.zeros(12)
+    x[6] = 0.5
+    for k in range(3):
+        b.publish(k * PERIOD_NS, x, [0.1 * k, 0.0, 0.0])
+    b.spin_until(lambda: len(b.cmds) >= 3)
+    last_ns, last_torque = b.cmds[-1]
+    bad = x.copy()
+    bad[0] = math.nan
+    b.publish(777 * PERIOD_NS + 1, bad)                          # invalid, with a stamp no tick uses
+    b.spin_until(lambda: len(b.cmds) >= 4)
+    assert b.cmds[-1] == (777 * PERIOD_NS + 1, [0.0, 0.0, 0.0, 0.0])
+    b.publish(last_ns, x)                                       # the tick just computed, again
+    b.spin_until(lambda: len(b.cmds) >= 5)
+    assert b.cmds[-1] == (last_ns, last_torque)
+    b.publish(777 * PERIOD_NS + 1, bad)                          # a repeat of the zero-torque tick too
+    b.spin_until(lambda: len(b.cmds) >= 6)
+    assert b.cmds[-1] == (777 * PERIOD_NS + 1, [0.0, 0.0, 0.0, 0.0])
+    b.publish(3 * PERIOD_NS, x, [0.3, 0.0, 0.0])                  # and the run goes on
+    b.spin_until(lambda: len(b.cmds) >= 7)
+    assert b.cmds[-1][0] == 3 * PERIOD_NS and all(math.isfinite(v) for v in b.cmds[-1][1])
+    assert b.ctl.controller.last_tick_ns == 3 * PERIOD_NS
+
+
+def test_stale_tick_gets_zero_torque_not_a_backwards_derivative(bench_factory):
+    b = bench_factory(2, [Parameter("control_law", value="passive")])
+    x = np.zeros(12)
+    for k in (5, 6):
+        b.publish(k * PERIOD_NS, x, [1.0, 0.0, 0.0])
+    b.spin_until(lambda: len(b.cmds) >= 2)
+    b.publish(2 * PERIOD_NS, x, [1.0, 0.0, 0.0])                 # older than the last tick evaluated
+    b.spin_until(lambda: len(b.cmds) >= 3)
+    assert b.cmds[-1] == (2 * PERIOD_NS, [0.0, 0.0, 0.0, 0.0])
+    assert b.ctl.invalid_inputs == 1 and b.ctl.controller.last_tick_ns == 6 * PERIOD_NS
+
+
+BAD_GAINS = [
+    ("concave_pd.k_pos", [20.0, 8.0, 1.0, 0.01], "k_max = 8.0 < k_min = 20.0"),
+    ("pd.k_pos", [0.0], "out of range"),
+    ("concave_pd.k_vel", [8.0, 20.0, 1.0, 0.0], "eta > 0"),
+    ("concave_passive.Q1", [8.0, 50.0, 1.0], "needs 4 values"),
+    ("passive.Q3", [0.01, 5.0], "needs 3 value"),
+    ("passive.Q2", [-1.0], "out of range"),
+]
+
+
+@pytest.mark.parametrize("name,value,reason", BAD_GAINS)
+def test_gains_of_every_law_are_validated_when_set(bench_factory, name, value, reason):
+    """Active or not, a law's gain that is out of range is rejected at set time with the reason, and
+    the value in force stays (issue: only the active law's table was checked, at the switch)."""
+    b = bench_factory(3, [Parameter("control_law", value="concave_passive")])
+    before = b.ctl.get_parameter(name).value
+    res = b.set(name, value)
+    assert not res.successful and reason in res.reason, res.reason
+    assert list(b.ctl.get_parameter(name).value) == list(before)
+
+
+@pytest.mark.parametrize("name,value,reason", BAD_GAINS[:3])
+def test_bad_gain_overrides_are_rejected_at_start_up(name, value, reason):
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=_domain(4))
+    try:
+        with pytest.raises(Exception, match=reason.replace("(", r"\(").replace(")", r"\)")):
+            ControllerNode(context=ctx, parameter_overrides=[Parameter("control_law", value="passive"),
+                                                             Parameter(name, value=value)])
+    finally:
+        ctx.try_shutdown()
+
+
+def test_valid_gain_of_an_inactive_law_is_used_at_the_switch(bench_factory):
+    b = bench_factory(5, [Parameter("control_law", value="passive")])
+    assert b.set("pd.k_pos", [4.0]).successful
+    assert b.ctl.controller.law == "passive"
+    assert b.set("control_law", "pd").successful
+    x = np.zeros(12)
+    b.publish(0, x, [1.0, 0.0, 0.0])
+    b.spin_until(lambda: len(b.states) >= 1)
+    assert b.ctl.controller.law == "pd" and b.states[-1].gains[0] == 4.0   # k_pos in use
+
+
+def test_malformed_gains_file_is_rejected_with_a_reason(tmp_path):
+    bad = tmp_path / "gains.yaml"
+    bad.write_text("passive: {Q1: [1, 2\n")
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=_domain(6))
+    try:
+        with pytest.raises(Exception, match="is not valid YAML"):
+            ControllerNode(context=ctx, parameter_overrides=[Parameter("gains_file", value=str(bad))])
+    finally:
+        ctx.try_shutdown()
+
+
+def test_tunable_design_constants_are_parameters(bench_factory):
+    b = bench_factory(7, [Parameter("control_law", value="concave_passive"),
+                          Parameter("governor_tau_down", value=0.5), Parameter("roll_rate_cap", value=1.0)])
+    o = b.ctl.controller.options[0]
+    assert o.gov_tau_down == 0.5 and o.rate_cap == 1.0
+    assert not b.set("governor_tau_up", -1.0).successful
+    assert b.set("governor_tau_up", 2.0).successful
+    b.publish(0, np.zeros(12), [1.0, 0.0, 0.0])                 # applied on the next tick
+    b.spin_until(lambda: len(b.cmds) >= 1)
+    assert b.ctl.controller.options[0].gov_tau_up == 2.0
+
+
+@pytest.mark.launch
+def test_controller_only_install(tmp_path):
+    """A controller deployment: build only what the controller needs (hippo_core, hippo_ros,
+    hippo_msgs, hippo_controller) into a fresh install, and run this file's node tests there with the
+    simulator package (and the experiments and bag packages) absent."""
+    venv = os.path.dirname(os.path.dirname(sys.executable))
+    colcon = [sys.executable, "-m", "colcon"]
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith(("AMENT_", "COLCON_", "CMAKE_PREFIX", "PYTHONPATH", "ROS_PACKAGE_PATH"))}
+    env.update(AMENT_PREFIX_PATH=venv, CMAKE_PREFIX_PATH=venv)
+    ws = tmp_path / "ws"
+    (ws / "src").mkdir(parents=True)
+    for pkg in ("hippo_msgs", "hippo_core", "hippo_ros", "hippo_controller"):
+        shutil.copytree(os.path.join(ROOT, "ros2_ws", "src", pkg), ws / "src" / pkg,
+                        ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    build = subprocess.run(colcon + ["build", "--packages-up-to", "hippo_controller", "--event-handlers",
+                                     "console_cohesion-", "--cmake-args", "-DBUILD_TESTING=OFF",
+                                     f"-DPython3_EXECUTABLE={sys.executable}"],
+                           cwd=ws, env=env, capture_output=True, text=True, timeout=900)
+    assert build.returncode == 0, build.stdout[-3000:] + build.stderr[-3000:]
+    built = sorted(p.name for p in (ws / "install").iterdir() if p.is_dir())
+    assert built == ["hippo_controller", "hippo_core", "hippo_msgs", "hippo_ros"]
+    script = (f"source {ws}/install/setup.bash && "
+              f"python -c 'import importlib.util as u, sys; sys.exit(any(u.find_spec(p) for p in "
+              f"(\"hippo_sim\", \"hippo_experiments\", \"hippo_bag\")))' && "
+              f"python -m pytest -q -p no:cacheprovider --noconftest -m 'not launch' {os.path.abspath(__file__)}")
+    env["ROS_LOG_DIR"] = str(tmp_path / "log")
+    run = subprocess.run(["bash", "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900)
+    assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-3000:]
+    assert " passed" in run.stdout and "failed" not in run.stdout
