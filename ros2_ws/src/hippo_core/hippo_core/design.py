@@ -35,7 +35,7 @@ from typing import Tuple
 
 import numpy as np
 
-from .actuators import SAT_CLIP, SATURATION_MODES
+from .actuators import SATURATION_MODES
 from .disturbance import INJECTIONS
 from .integrators import DEFAULT_MAX_SUBSTEP, substeps_for
 from .laws import G_PASSIVE_ROWS, G_Q3, MEM_SIZE
@@ -194,4 +194,4 @@ def step_output() -> np.ndarray:
 
 __all__ = ["CONTROLLER_OPTIONS", "CONTROLLER_STATE", "PLANT_OPTIONS", "PLANT_STATE", "STEP_OUTPUT", "SampledDesign",
            "PUBLISHED", "design_for", "controller_options", "controller_state", "plant_options", "plant_state", "step_output",
-           "SAT_CLIP", "SIGMA_LOOPS", "RATE_AXES", "GAIN_ROWS"]
+           "SIGMA_LOOPS", "RATE_AXES", "GAIN_ROWS"]

@@ -19,7 +19,7 @@ import numpy as np
 from ._jit import njit
 from .actuators import motors_from_wrench, saturate, wrench_from_motors
 from .integrators import rk4_plant_step
-from .laws import D_SIZE, MEM_SIZE, evaluate_law
+from .laws import MEM_SIZE, evaluate_law
 
 STEP_EVALUATED = 0   # the law ran for this tick
 STEP_REPEATED = 1    # the tick the law ran for last: ``out`` still holds its answer
@@ -131,5 +131,4 @@ def plant_step(t_ns, x, command, P, opts, state, queue, k1, k2, k3, k4, xs):
     return _all_finite(x)
 
 
-__all__ = ["controller_step", "plant_step", "advance_plant", "STEP_EVALUATED", "STEP_REPEATED", "STEP_STALE",
-           "D_SIZE"]
+__all__ = ["controller_step", "plant_step", "advance_plant", "STEP_EVALUATED", "STEP_REPEATED", "STEP_STALE"]

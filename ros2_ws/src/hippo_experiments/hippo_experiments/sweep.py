@@ -20,7 +20,8 @@ from typing import Iterable, List
 import numpy as np
 
 from hippo_core.design import design_for
-from hippo_core.laws import LAW_IDS, LAW_LABELS
+from hippo_core.gains import check_law
+from hippo_core.laws import LAW_LABELS
 from hippo_core.reference import InfinityReference
 
 from .headless import Scenario, run, warm_up
@@ -164,9 +165,11 @@ def main(argv=None) -> int:
     ap.add_argument("--json", action="store_true", help="one JSON object per run on stdout (the table on stderr)")
     args = ap.parse_args(argv)
     laws = [l.strip() for l in args.law.split(",") if l.strip()]
-    bad = [l for l in laws if l not in LAW_IDS]
-    if bad:
-        print(f"sweep.sh: error: unknown control law '{bad[0]}'; valid: {', '.join(LAW_IDS)}", file=sys.stderr)
+    try:
+        for law in laws:
+            check_law(law)
+    except ValueError as exc:
+        print(f"sweep.sh: error: {exc}", file=sys.stderr)
         return 2
     if any(r <= 0 for r in args.rate) or not args.duration > 0:
         print("sweep.sh: error: rates and duration must be positive", file=sys.stderr)
