@@ -47,7 +47,7 @@ from hippo_core.design import SampledDesign, design_for
 from hippo_core.gains import (CHANNELS, GainError, channel_spec, channel_values, default_gain_table, gain_table,
                               is_concave_channel, load_gains)
 from hippo_core.laws import LAW_IDS
-from hippo_core.params import load_vehicle
+from hippo_core.params import load_vehicle, vehicle_file_problem
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
 from hippo_ros.common import (PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp,
                               run_node, stamp_from_ns)
@@ -90,16 +90,6 @@ def _check_gains_file(path):
     return None
 
 
-def _check_vehicle(path):
-    if not path:
-        return None
-    try:
-        load_vehicle(path)
-    except ValueError as exc:
-        return str(exc)
-    return None
-
-
 def table_from_params(law, values):
     """The gain table of ``law`` from the node's ``<law>.<gain>`` parameter values."""
     return gain_table(law, {name: channel_spec(law, name, values[f"{law}.{name}"]) for name, _ in CHANNELS[law]})
@@ -126,7 +116,7 @@ class ControllerNode(Node):
             ParameterSpec("odometry_timeout", 1.0, "without odometry for this long, command zero torque",
                           low=1e-3, high=60.0, unit="s (wall)"),
             ParameterSpec("vehicle_file", "", "vehicle parameter YAML the law's model uses ('' = paper's)",
-                          read_only=True, validate=_check_vehicle),
+                          read_only=True, validate=vehicle_file_problem),
             ParameterSpec("sampled_design", True, "Passive/C-Passive: the sampled-data design for control_period "
                           "(docs/sampled-data-design.md); false: the law as published (continuous time)"),
             ParameterSpec("saturation_governor", True, "C-Passive, sampled-data design: the concave factor of the "

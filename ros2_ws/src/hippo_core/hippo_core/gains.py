@@ -13,6 +13,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .laws import G_PASSIVE_ROWS, G_PD_ROWS, LAW_IDS
+from .params import read_yaml
 
 DEFAULT_GAINS_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "gains.yaml")
 
@@ -120,16 +121,8 @@ def channel_values(law: str, name: str, table: np.ndarray) -> list:
 
 def load_gains(path: str | None = None) -> dict:
     """All laws' gain tables from the YAML file (default: the authors' gains)."""
-    import yaml
-
     path = path or DEFAULT_GAINS_FILE
-    try:
-        with open(path, "r", encoding="utf-8") as fh:
-            doc = yaml.safe_load(fh)
-    except OSError as exc:
-        raise GainError(f"cannot read gain file '{path}': {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise GainError(f"gain file '{path}' is not valid YAML: {exc}") from None
+    doc = read_yaml(path, "gain file", GainError)
     if not isinstance(doc, Mapping):
         raise GainError(f"gain file '{path}' must map law names to gain sets")
     out = {}

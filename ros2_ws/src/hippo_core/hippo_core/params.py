@@ -151,16 +151,34 @@ def vehicle_from_dict(doc: Mapping[str, Any], where: str = "vehicle parameters")
     return vp
 
 
-def load_vehicle(path: str | None = None) -> VehicleParams:
-    """Load the vehicle parameter YAML (default: the paper's HippoCampus set)."""
+def read_yaml(path: str, what: str, error=ValueError):
+    """The YAML document of ``path``; ``error`` (a ValueError subclass) with a message naming the
+    file as the ``what`` it is when it cannot be read or is not YAML. Shared by the vehicle and gain files."""
     import yaml
 
-    path = path or DEFAULT_VEHICLE_FILE
     try:
         with open(path, "r", encoding="utf-8") as fh:
-            doc = yaml.safe_load(fh)
+            return yaml.safe_load(fh)
     except OSError as exc:
-        raise ParameterError(f"cannot read vehicle parameter file '{path}': {exc.strerror}") from None
+        raise error(f"cannot read {what} '{path}': {exc.strerror}") from None
     except yaml.YAMLError as exc:
-        raise ParameterError(f"vehicle parameter file '{path}' is not valid YAML: {exc}") from None
+        raise error(f"{what} '{path}' is not valid YAML: {exc}") from None
+
+
+def load_vehicle(path: str | None = None) -> VehicleParams:
+    """Load the vehicle parameter YAML (default: the paper's HippoCampus set)."""
+    path = path or DEFAULT_VEHICLE_FILE
+    doc = read_yaml(path, "vehicle parameter file", ParameterError)
     return vehicle_from_dict(doc, where=f"vehicle parameter file '{path}'")
+
+
+def vehicle_file_problem(path: str):
+    """Why ``path`` is not a usable vehicle file (None when it is, or when it is '' = the default):
+    the validator of the nodes' ``vehicle_file`` parameters."""
+    if not path:
+        return None
+    try:
+        load_vehicle(path)
+    except ParameterError as exc:
+        return str(exc)
+    return None

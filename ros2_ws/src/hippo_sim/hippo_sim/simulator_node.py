@@ -38,7 +38,7 @@ from hippo_core.actuators import SATURATION_MODES
 from hippo_core.conventions import BODY_FRAME, WORLD_FRAME, quaternion_from_euler
 from hippo_core.disturbance import INJECTIONS
 from hippo_core.integrators import sample_time
-from hippo_core.params import load_vehicle
+from hippo_core.params import load_vehicle, vehicle_file_problem
 from hippo_core.plant import Plant
 from hippo_ros.common import PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp, run_node, stamp_from_ns
 
@@ -48,16 +48,6 @@ def _check_state(v):
         return f"'initial_state' needs 12 values (x y z phi theta psi u v w p q r), got {len(v)}"
     if abs(v[4]) >= math.pi / 2:
         return "'initial_state' pitch must satisfy |theta| < pi/2 (Euler singularity)"
-    return None
-
-
-def _check_vehicle(path):
-    if not path:
-        return None
-    try:
-        load_vehicle(path)
-    except ValueError as exc:
-        return str(exc)
     return None
 
 
@@ -78,7 +68,7 @@ PARAMS = [
                   choices=tuple(INJECTIONS), read_only=True),
     ParameterSpec("saturation", "clip", "actuator saturation: per-motor clip (paper) or direction-preserving scale",
                   choices=tuple(SATURATION_MODES), read_only=True),
-    ParameterSpec("vehicle_file", "", "vehicle parameter YAML ('' = the paper's HippoCampus)", validate=_check_vehicle,
+    ParameterSpec("vehicle_file", "", "vehicle parameter YAML ('' = the paper's HippoCampus)", validate=vehicle_file_problem,
                   read_only=True),
     ParameterSpec("real_time_factor", 1.0, "realtime mode: sim seconds per wall second", low=0.01, high=1000.0,
                   read_only=True),
