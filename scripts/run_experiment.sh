@@ -31,14 +31,15 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ ${#LAWS[@]} -gt 0 ] || LAWS=(pd passive concave_passive)
-for l in "${LAWS[@]}"; do check_law "$l"; done
 case "$DIST" in off) DISTS=(off) ;; on) DISTS=(on) ;; both) DISTS=(off on) ;; *) die "--disturbance must be off, on or both, got '$DIST'" ;; esac
-OUT="${OUT:-$ROOT/runs/$(date +%Y%m%d-%H%M%S)}"
-mkdir -p "$OUT"
-OUT="$(cd "$OUT" && pwd)"
 
 "$ROOT/scripts/setup.sh" >&2
 export HIPPO_SKIP_SETUP=1
+# every law before the first run: the launcher knows them (hippo_core.laws.LAW_IDS, the only list)
+bad=$(source "$ROOT/scripts/env.sh" && python -m hippo_bringup.launch --check-law "${LAWS[@]}" 2>&1) || die "${bad#launch.sh: }"
+OUT="${OUT:-$ROOT/runs/$(date +%Y%m%d-%H%M%S)}"
+mkdir -p "$OUT"
+OUT="$(cd "$OUT" && pwd)"
 total=$(( ${#LAWS[@]} * ${#DISTS[@]} )); i=0; failed=0; bags=()
 echo "[experiment] $total run(s) of ${DURATION} s at ${RATE} Hz into $OUT" >&2
 for d in "${DISTS[@]}"; do

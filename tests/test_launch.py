@@ -2,11 +2,16 @@
 switching the law of a running controller from a shell (scripts/param.sh)."""
 import json
 import os
+import re
 import signal
 import subprocess
 import time
 
+import pytest
+
 from launching import launch
+
+pytestmark = pytest.mark.launch
 
 
 def _alive(pid):
@@ -96,3 +101,86 @@ def test_switch_law_from_a_shell(root):
     s = summary(out, err)
     assert s["exit_codes"]["controller"] == 0
     assert not any(_alive(pid) for pid in s["pids"])
+
+
+# ---- the launcher's command line (hippo_bringup.launch): rejected before any node starts ----
+
+OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", "--ax", "--ay", "--domain",
+           "--namespace", "--record", "--published", "--no-governor", "--delay", "--predict", "--quiet")
+BAD = [
+    (("--law", "lqr"), "--law: unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd"),
+    (("--delay", "1.5"), "--delay must be a whole number of periods in 0..100, got '1.5'"),
+    (("--delay", "101"), "--delay must be a whole number of periods in 0..100, got '101'"),
+    (("--delay", "-1"), "--delay must be a whole number of periods in 0..100, got '-1'"),
+    (("--rate", "0"), "--rate must be a positive number, got '0'"),
+    (("--rate", "-100"), "--rate must be a positive number, got '-100'"),
+    (("--duration", "inf"), "--duration must be a positive number, got 'inf'"),
+    (("--ax", "abc"), "--ax must be a finite number, got 'abc'"),
+    (("--disturbance", "yes"), "--disturbance must be on or off, got 'yes'"),
+    (("--mode", "fast"), "--mode must be lockstep or realtime, got 'fast'"),
+    (("--domain", "999"), "--domain must be a whole number in 0..232, got '999'"),
+    (("--rate",), "option --rate needs a value"),
+    (("--frob",), "unknown option '--frob' (see --help)"),
+]
+
+
+@pytest.mark.parametrize("args,message", BAD, ids=[" ".join(a) for a, _ in BAD])
+def test_bad_option_is_rejected_before_any_node(root, tmp_path, args, message):
+    env = dict(os.environ, HIPPO_SKIP_SETUP="1", TMPDIR=str(tmp_path))
+    t0 = time.monotonic()
+    p = subprocess.run([os.path.join(root, "scripts", "launch.sh"), "--quiet", *args], env=env,
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2, p.stderr
+    assert p.stderr.strip() == f"launch.sh: {message}"
+    assert p.stdout == ""                                   # no run, no summary
+    assert not list(tmp_path.iterdir())                     # no run directory: nothing was started
+    assert time.monotonic() - t0 < 15.0
+
+
+@pytest.mark.parametrize("args,message", BAD, ids=[" ".join(a) for a, _ in BAD])
+def test_bad_option_starts_no_process(monkeypatch, capsys, args, message):
+    from hippo_bringup import launch as launcher
+
+    def no_popen(*a, **kw):
+        raise AssertionError(f"a process was started: {a}")
+
+    monkeypatch.setattr(launcher.subprocess, "Popen", no_popen)
+    monkeypatch.setattr(launcher.tempfile, "mkdtemp", no_popen)
+    assert launcher.main(list(args)) == 2
+    assert capsys.readouterr().err.strip() == f"launch.sh: {message}"
+
+
+def test_check_law(root):
+    from hippo_bringup import launch as launcher
+    from hippo_core.laws import LAW_IDS
+
+    assert launcher.main(["--check-law", *LAW_IDS]) == 0
+    assert launcher.main(["--check-law", "pd", "lqr"]) == 2
+
+
+def test_help_lists_every_option(root):
+    p = subprocess.run([os.path.join(root, "scripts", "launch.sh"), "--help"], capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 0, p.stderr
+    text = p.stdout
+    assert text.startswith("usage: launch.sh ")
+    for opt in OPTIONS + ("--check-law", "--help"):       # each at the start of a line of its own, with its help
+        assert re.search(rf"^  (-h, )?{opt}( |$)", text, re.M), opt
+    for law in ("pd", "passive", "concave_passive", "concave_pd"):
+        assert law in text
+    assert "examples:" in text and "HIPPO_RECORDER_NICE" in text and "exit_codes" in text
+    # nothing the parser knows goes undocumented
+    from hippo_bringup.launch import build_parser
+
+    known = {s for a in build_parser()._actions for s in a.option_strings if s.startswith("--")}
+    assert known == set(OPTIONS) | {"--check-law", "--help"}
+    assert all(a.help for a in build_parser()._actions)
+
+
+def test_run_experiment_rejects_an_unknown_law_before_any_run(root, tmp_path):
+    out = tmp_path / "exp"
+    p = subprocess.run([os.path.join(root, "scripts", "run_experiment.sh"), "--law", "pd,lqr", "--out", str(out)],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 2
+    assert "run_experiment.sh: unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd" in p.stderr
+    assert "[experiment]" not in p.stderr and not out.exists()

@@ -1,0 +1,538 @@
+"""The launcher behind ``scripts/launch.sh``: one run of the hippo suite as separate processes.
+
+``python -m hippo_bringup.launch --help`` explains every option. In short: check the options (exit 2
+with a message that names the option), find the nodes' executables (``ros2 run`` where ros2cli
+exists, else the same ament-index look-up by hand), start the simulator, the controller, the
+reference and, with ``--record``, the recorder (at ``nice HIPPO_RECORDER_NICE``), wait for the
+simulator to finish (a peer that dies first fails the run), stop every node with SIGINT (SIGKILL
+after 5 s) and print one JSON line on stdout. SIGINT or SIGTERM stops the run the same way and
+exits 130.
+
+Children inherit the launcher's process group (tests and users stop a run through the launcher's
+pid, and Ctrl-C in a terminal reaches every node directly too) and start with the default SIGINT
+disposition: the launcher catches SIGINT and SIGTERM before it starts any node, and exec() resets a
+caught signal to its default, also when the launcher itself was started with SIGINT ignored (as a
+non-interactive shell does with ``cmd &``).
+
+This module imports no rclpy; it needs hippo_core only for the list of laws and the design.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from typing import Dict, List, Optional, Sequence, Tuple
+
+from hippo_core.design import design_for
+from hippo_core.laws import LAW_IDS
+
+PROG = "launch.sh"
+STOP_GRACE_S = 5.0          # SIGINT, then SIGKILL after this long
+POLL_S = 0.05               # the wait loop's period
+SETTLE_S = 0.3              # after the simulator ends: let the last tick's answers (controller, recorder) through
+MAX_DELAY_TICKS = 100       # the simulator's command_delay_ticks and the controller's predict_ticks range
+MAX_DOMAIN_ID = 232         # the largest ROS_DOMAIN_ID rmw implementations accept
+DISTURBANCES = ("on", "off")
+MODES = ("lockstep", "realtime")
+PEERS = ("controller", "reference", "recorder")    # the nodes the simulator needs; one that dies first fails the run
+
+# options that take a value: the value is the next argument, whatever it looks like (``--ax -1e3``,
+# ``--law --quiet`` is the unknown law '--quiet'), as the shell version took it
+VALUE_OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", "--ax", "--ay",
+                 "--domain", "--namespace", "--record", "--delay")
+
+DESCRIPTION = """\
+Start the hippo suite (simulator, controller, reference; with --record also the recorder) as
+separate processes and wait for the run."""
+
+EPILOG = """\
+how nodes start:
+  `ros2 run PKG EXE --ros-args -r __ns:=NS -p name:=value ...` where ros2cli exists, else the same
+  look-up by hand (the PyPI wheels have no ros2cli): the first AMENT_PREFIX_PATH prefix that has
+  share/ament_index/resource_index/packages/PKG, then PREFIX/lib/PKG/EXE. The recorder alone runs
+  at nice HIPPO_RECORDER_NICE (default 19), off the lockstep's critical path.
+
+isolation and logs:
+  The run's ROS_DOMAIN_ID is --domain, else the environment's (scripts/env.sh gives each checkout
+  one of its own); discovery is localhost-only (ROS_AUTOMATIC_DISCOVERY_RANGE from scripts/env.sh).
+  Every run gets a directory RUN_DIR = ${TMPDIR:-/tmp}/hippo-run.XXXXXXXX with ROS_LOG_DIR=RUN_DIR/ros_log,
+  each node's output in RUN_DIR/NAME.log (also on stderr unless --quiet) and the simulator's
+  RUN_DIR/summary.json.
+
+stopping, output, exit status:
+  The run ends when the simulator has run --duration; a controller, reference or recorder that exits
+  before it fails the run. Ctrl-C or SIGTERM stops every node cleanly (SIGINT, SIGKILL after 5 s) and
+  exits 130; no process is left behind. At the end one line of JSON goes to stdout: the simulator's
+  summary (sim_time_s, wall_time_s, real_time_factor, ticks, rejected_commands, ...) plus law,
+  disturbance, mode, rate_hz, interrupted, run_dir, pids, bag and exit_codes. The exit status is 0,
+  1 if a node failed or could not be found, 2 for a bad option, 130 after a signal.
+  Switch the law of a running controller with scripts/param.sh set [NS]/controller control_law LAW.
+
+environment:
+  HIPPO_SKIP_SETUP=1     scripts/launch.sh does not run scripts/setup.sh first
+  HIPPO_RECORDER_NICE=N  the recorder's nice level (default 19)
+  TMPDIR                 where the run directory is made (default /tmp)
+
+examples:
+  scripts/launch.sh --law concave_passive --disturbance on --duration 100
+  scripts/launch.sh --law passive --record runs/          # runs/passive_dist-off_100Hz_<date>.mcap
+  scripts/launch.sh --law pd --record /tmp/pd.mcap --quiet | tail -n 1
+  scripts/launch.sh --mode realtime --rtf 1 --duration 600 --domain 42
+      # and in another shell: ROS_DOMAIN_ID=42 scripts/param.sh set /controller control_law pd
+  scripts/launch.sh --law concave_passive --disturbance on --delay 1 --predict
+  scripts/launch.sh --law passive --published --rate 200
+  scripts/launch.sh --namespace /hippo1 --domain 12"""
+
+
+class UsageError(Exception):
+    """A bad command line: the message names the option and what is wrong with its value (exit 2)."""
+
+
+class LaunchError(Exception):
+    """A node cannot be started (exit 1)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):      # argparse's own complaints, in launch.sh's one-line form
+        raise UsageError(f"{message} (see --help)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    laws = ", ".join(LAW_IDS)
+    p = _Parser(prog=PROG, description=DESCRIPTION, epilog=EPILOG, allow_abbrev=False,
+                formatter_class=argparse.RawDescriptionHelpFormatter,
+                usage="%(prog)s [--law L] [--disturbance on|off] [--duration S] [--rate HZ]\n"
+                      "                 [--mode lockstep|realtime] [--rtf X] [--ax M --ay M] [--domain N]\n"
+                      "                 [--namespace NS] [--record PATH] [--published] [--no-governor]\n"
+                      "                 [--delay N [--predict]] [--quiet]")
+    run = p.add_argument_group("the run")
+    run.add_argument("--law", metavar="L", default="passive", help=f"control law: {laws} (default: passive)")
+    run.add_argument("--disturbance", metavar="on|off", default="off",
+                     help="the model's disturbance on or off (default: off)")
+    run.add_argument("--duration", metavar="S", default="100", help="sim time of the run in s, > 0 (default: 100)")
+    run.add_argument("--rate", metavar="HZ", default="100",
+                     help="control rate in Hz, > 0: the simulator's tick, the controller's period (default: 100)")
+    run.add_argument("--mode", metavar="lockstep|realtime", default="lockstep",
+                     help="lockstep: every tick waits for the controller's command, as fast as the nodes answer "
+                          "(deterministic); realtime: paced by the wall clock at --rtf, the latest command is held "
+                          "(default: lockstep)")
+    run.add_argument("--rtf", metavar="X", default="1", help="real-time factor of --mode realtime, > 0 (default: 1)")
+    run.add_argument("--ax", metavar="M", default="4", help="a_x of the infinity-shaped reference in m (default: 4)")
+    run.add_argument("--ay", metavar="M", default="8", help="a_y of the infinity-shaped reference in m (default: 8)")
+    law = p.add_argument_group("design and latency")
+    law.add_argument("--published", action="store_true",
+                     help="run Passive/C-Passive as published (continuous-time design) instead of the "
+                          "sampled-data design (docs/sampled-data-design.md)")
+    law.add_argument("--no-governor", action="store_true",
+                     help="the sampled-data design without C-Passive's saturation governor (docs §9)")
+    law.add_argument("--delay", metavar="N", default="0",
+                     help=f"every command acts N control periods late, N in 0..{MAX_DELAY_TICKS} "
+                          "(simulator command_delay_ticks; default: 0)")
+    law.add_argument("--predict", action="store_true",
+                     help="the controller's latency compensation for --delay N (predict_ticks = N)")
+    ros = p.add_argument_group("ROS, recording, output")
+    ros.add_argument("--domain", metavar="N", default="",
+                     help=f"ROS_DOMAIN_ID of the run, 0..{MAX_DOMAIN_ID} (default: the environment's)")
+    ros.add_argument("--namespace", metavar="NS", default="", help="run every node in namespace NS (e.g. /hippo1)")
+    ros.add_argument("--record", metavar="PATH", default="",
+                     help="record every topic of the run to one MCAP file with the hippo_bag recorder node: PATH, "
+                          "or a file named after the run (LAW_dist-on|off_RATEHz_DATE.mcap) inside PATH when PATH "
+                          "is a directory or ends with /")
+    ros.add_argument("--quiet", action="store_true",
+                     help="no progress and no node output on stderr (the nodes' output still goes to RUN_DIR/NAME.log)")
+    tools = p.add_argument_group("for scripts")
+    tools.add_argument("--check-law", metavar="L", nargs="+",
+                       help="only check that each L is a control law: exit 0, or exit 2 naming the one that is not")
+    return p
+
+
+def _join_values(argv: Sequence[str]) -> List[str]:
+    """``--opt VALUE`` -> ``--opt=VALUE`` for the options that take a value, so argparse takes any VALUE."""
+    out, i = [], 0
+    while i < len(argv):
+        a = argv[i]
+        if a in VALUE_OPTIONS:
+            if i + 1 >= len(argv):
+                raise UsageError(f"option {a} needs a value")
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(a)
+            i += 1
+    return out
+
+
+def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
+    args, extra = build_parser().parse_known_args(_join_values(sys.argv[1:] if argv is None else argv))
+    if extra:
+        raise UsageError(f"unknown option '{extra[0]}' (see --help)")
+    return args
+
+
+# ---- validators: each returns the value as the nodes get it, or raises UsageError naming the option ----
+
+def check_law(law: str, option: Optional[str] = "--law") -> str:
+    """One of ``hippo_core.laws.LAW_IDS`` (the only list of laws)."""
+    if law not in LAW_IDS:
+        raise UsageError(f"{option + ': ' if option else ''}unknown control law '{law}'; valid: {', '.join(LAW_IDS)}")
+    return law
+
+
+def check_choice(option: str, value: str, valid: Sequence[str]) -> str:
+    if value not in valid:
+        raise UsageError(f"{option} must be {', '.join(valid[:-1])} or {valid[-1]}, got '{value}'")
+    return value
+
+
+def check_number(option: str, text: str, positive: bool = True) -> str:
+    """A finite (and positive) decimal number, as a ROS double literal (``repr`` of the float)."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and (v > 0 or not positive)):
+        raise UsageError(f"{option} must be a {'positive' if positive else 'finite'} number, got '{text}'")
+    return repr(v)
+
+
+def check_whole(option: str, text: str, top: int, what: str = "a whole number") -> int:
+    if not (re.fullmatch(r"[0-9]+", text) and int(text) <= top):
+        raise UsageError(f"{option} must be {what} in 0..{top}, got '{text}'")
+    return int(text)
+
+
+@dataclasses.dataclass(frozen=True)
+class Settings:
+    """A checked command line; the number fields are ROS double literals (``'100.0'``)."""
+    law: str
+    disturbance: str
+    duration: str
+    rate: str
+    mode: str
+    rtf: str
+    ax: str
+    ay: str
+    domain: Optional[str]
+    namespace: str
+    record: str
+    published: bool
+    governor: bool
+    delay: int
+    predict: bool
+    quiet: bool
+    recorder_nice: int = 19
+
+    @property
+    def period(self) -> str:
+        """The tick period in s, rounded to whole ns as the nodes count it."""
+        return repr(round(1e9 / float(self.rate)) / 1e9)
+
+    @property
+    def predict_ticks(self) -> int:
+        return self.delay if self.predict else 0
+
+    @property
+    def sampled_design(self) -> bool:
+        return design_for(self.published, self.governor).enabled
+
+
+def settings_from(args: argparse.Namespace) -> Settings:
+    """Check every option, in the order the shell version did; the first bad one raises UsageError."""
+    law = check_law(args.law)
+    disturbance = check_choice("--disturbance", args.disturbance, DISTURBANCES)
+    mode = check_choice("--mode", args.mode, MODES)
+    duration = check_number("--duration", args.duration)
+    rate = check_number("--rate", args.rate)
+    rtf = check_number("--rtf", args.rtf)
+    ax = check_number("--ax", args.ax, positive=False)
+    ay = check_number("--ay", args.ay, positive=False)
+    delay = check_whole("--delay", args.delay, MAX_DELAY_TICKS, "a whole number of periods")
+    domain = str(check_whole("--domain", args.domain, MAX_DOMAIN_ID)) if args.domain else None
+    nice = os.environ.get("HIPPO_RECORDER_NICE") or "19"
+    if not re.fullmatch(r"-?[0-9]+", nice):
+        raise UsageError(f"HIPPO_RECORDER_NICE must be a whole number (a nice level), got '{nice}'")
+    return Settings(law=law, disturbance=disturbance, duration=duration, rate=rate, mode=mode, rtf=rtf, ax=ax, ay=ay,
+                    domain=domain, namespace=args.namespace, record=args.record, published=args.published,
+                    governor=not args.no_governor, delay=delay, predict=args.predict, quiet=args.quiet,
+                    recorder_nice=int(nice))
+
+
+# ---- starting nodes ----
+
+def resolve(pkg: str, exe: str) -> str:
+    """What ``ros2 run PKG EXE`` would execute: PREFIX/lib/PKG/EXE of the first prefix that has PKG."""
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        if prefix and os.path.exists(os.path.join(prefix, "share", "ament_index", "resource_index", "packages", pkg)):
+            path = os.path.join(prefix, "lib", pkg, exe)
+            if os.path.isfile(path) and os.access(path, os.X_OK):
+                return path
+            raise LaunchError(f"package '{pkg}' has no executable '{exe}' in {prefix}/lib/{pkg}")
+    raise LaunchError(f"package '{pkg}' not found in AMENT_PREFIX_PATH")
+
+
+def node_command(pkg: str, exe: str) -> List[str]:
+    if shutil.which("ros2"):
+        return ["ros2", "run", pkg, exe]
+    return [resolve(pkg, exe)]
+
+
+def yaml_string(text: str) -> str:
+    """``text`` as a single-quoted YAML scalar: rcl parses ``-p name:=value`` as YAML, and a JSON object
+    unquoted would be a mapping, not the string parameter."""
+    return "'" + text.replace("'", "''") + "'"
+
+
+def bag_path(record: str, s: Settings) -> Optional[str]:
+    """The bag file of ``--record`` (its directory is made), or None without recording."""
+    if not record:
+        return None
+    if os.path.isdir(record) or record.endswith("/"):
+        os.makedirs(record, exist_ok=True)
+        rate = s.rate[:-2] if s.rate.endswith(".0") else s.rate
+        return os.path.join(os.path.abspath(record),
+                            f"{s.law}_dist-{s.disturbance}_{rate}Hz_{time.strftime('%Y%m%d-%H%M%S')}.mcap")
+    parent = os.path.dirname(record) or "."
+    os.makedirs(parent, exist_ok=True)
+    return os.path.join(os.path.abspath(parent), os.path.basename(record))
+
+
+@dataclasses.dataclass
+class Node:
+    name: str
+    pkg: str
+    exe: str
+    params: List[Tuple[str, object]]
+    nice: Optional[int] = None
+
+    def argv(self, namespace: str) -> List[str]:
+        pre = ["nice", "-n", str(self.nice)] if self.nice is not None else []
+        ns = ["-r", f"__ns:={namespace}"] if namespace else []
+        params = []
+        for k, v in self.params:
+            params += ["-p", f"{k}:={_ros_literal(v)}"]
+        return pre + node_command(self.pkg, self.exe) + ["--ros-args"] + ns + params
+
+
+def _ros_literal(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    return str(v)
+
+
+def run_info(s: Settings, domain: str) -> str:
+    """The run's settings for the bag's ``hippo_run`` metadata (every value a string, as before)."""
+    return json.dumps({
+        "law": s.law, "disturbance": s.disturbance, "mode": s.mode, "rate_hz": s.rate, "duration_s": s.duration,
+        "ax": s.ax, "ay": s.ay, "design": "sampled-data" if s.sampled_design else "published",
+        "saturation_governor": _ros_literal(s.governor), "delay_ticks": str(s.delay),
+        "predict_ticks": str(s.predict_ticks), "real_time_factor": s.rtf, "domain": domain,
+        "namespace": s.namespace or "/"})
+
+
+def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Node]:
+    """The nodes of the run, in start order: the recorder first (it must be up before the first tick)."""
+    sim_time = os.environ.get("SIMTIME") or "true"
+    nodes = []
+    if bag:
+        nodes.append(Node("recorder", "hippo_bag", "recorder",
+                          [("path", bag), ("run_info", yaml_string(run_info(s, domain)))], nice=s.recorder_nice))
+    nodes.append(Node("simulator", "hippo_sim", "simulator", [
+        ("mode", s.mode), ("control_period", s.period), ("duration", s.duration),
+        ("disturbance", s.disturbance == "on"), ("real_time_factor", s.rtf),
+        ("summary_file", os.path.join(run_dir, "summary.json")), ("wait_for_recorder", bool(bag)),
+        ("command_delay_ticks", s.delay)]))
+    nodes.append(Node("controller", "hippo_controller", "controller", [
+        ("control_law", s.law), ("use_sim_time", sim_time), ("control_period", s.period),
+        ("sampled_design", s.sampled_design), ("saturation_governor", s.governor),
+        ("predict_ticks", s.predict_ticks)]))
+    nodes.append(Node("reference", "hippo_controller", "reference", [
+        ("ax", s.ax), ("ay", s.ay), ("use_sim_time", sim_time), ("lookahead_ticks", max(s.delay, 1)),
+        ("tick_period", s.period)]))
+    return nodes
+
+
+def _exit_code(returncode: int) -> int:
+    """As a shell reports it: 128 + N for a process killed by signal N."""
+    return 128 - returncode if returncode < 0 else returncode
+
+
+def _pump(src, log_path: str) -> None:
+    """Copy a node's output to its log file and to stderr (what ``tee`` did)."""
+    with src, open(log_path, "wb") as log:
+        while True:
+            chunk = os.read(src.fileno(), 65536)
+            if not chunk:
+                return
+            log.write(chunk)
+            log.flush()
+            try:
+                sys.stderr.buffer.write(chunk)
+                sys.stderr.flush()
+            except (OSError, ValueError):
+                pass
+
+
+class Launch:
+    def __init__(self, s: Settings):
+        self.s = s
+        self.procs: Dict[str, subprocess.Popen] = {}
+        self.codes: Dict[str, int] = {}
+        self.pumps: List[threading.Thread] = []
+        self.interrupted = False
+        self.run_dir = ""
+        self.bag: Optional[str] = None
+
+    def say(self, msg: str) -> None:
+        if not self.s.quiet:
+            print(f"[launch] {msg}", file=sys.stderr, flush=True)
+
+    def _on_signal(self, signum, frame) -> None:
+        self.interrupted = True
+
+    def start(self, node: Node) -> None:
+        argv = node.argv(self.s.namespace)
+        log_path = os.path.join(self.run_dir, f"{node.name}.log")
+        if self.s.quiet:
+            with open(log_path, "wb") as log:
+                p = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT)
+        else:
+            p = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+            t = threading.Thread(target=_pump, args=(p.stdout, log_path), name=f"pump-{node.name}", daemon=True)
+            t.start()
+            self.pumps.append(t)
+        self.procs[node.name] = p
+
+    def stop_all(self) -> None:
+        """SIGINT every node still running, SIGKILL after STOP_GRACE_S."""
+        for p in self.procs.values():
+            p.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + STOP_GRACE_S
+        for name, p in self.procs.items():
+            while p.poll() is None and time.monotonic() < deadline:
+                time.sleep(POLL_S)
+            if p.poll() is None:
+                print(f"{PROG}: {name} did not stop on SIGINT, killing it", file=sys.stderr, flush=True)
+                p.kill()
+
+    def collect(self) -> None:
+        for name, p in self.procs.items():
+            if name not in self.codes:
+                self.codes[name] = _exit_code(p.wait())
+        for t in self.pumps:
+            t.join(timeout=2.0)
+
+    def wait(self) -> bool:
+        """Until the simulator is done; True if a peer died first (its code is then never 0)."""
+        sim = self.procs["simulator"]
+        peers = [n for n in PEERS if n in self.procs]
+        while not self.interrupted and sim.poll() is None:
+            for name in peers:
+                p = self.procs[name]
+                if name not in self.codes and p.poll() is not None:
+                    code = _exit_code(p.returncode)
+                    print(f"{PROG}: {name} exited early (code {code}); stopping the run", file=sys.stderr, flush=True)
+                    self.codes[name] = code or 1
+                    return True
+            time.sleep(POLL_S)
+        return False
+
+    def report(self) -> None:
+        try:
+            with open(os.path.join(self.run_dir, "summary.json")) as fh:
+                out = json.load(fh)
+        except (OSError, ValueError):
+            out = {"sim_time_s": None, "wall_time_s": None, "real_time_factor": None, "ticks": None,
+                   "rejected_commands": None}
+        names = ["simulator", "controller", "reference"] + (["recorder"] if self.bag else [])
+        out.update({"law": self.s.law, "disturbance": self.s.disturbance, "mode": self.s.mode,
+                    "rate_hz": float(self.s.rate), "interrupted": self.interrupted, "run_dir": self.run_dir,
+                    "pids": [self.procs[n].pid for n in names if n in self.procs], "bag": self.bag,
+                    "exit_codes": {n: self.codes.get(n) for n in names}})
+        print(json.dumps(out), flush=True)
+
+    def run(self) -> int:
+        s = self.s
+        if s.domain is not None:
+            os.environ["ROS_DOMAIN_ID"] = s.domain
+        domain = os.environ.get("ROS_DOMAIN_ID", "")
+        # every executable is found before anything is made or started: a missing one starts no node
+        try:
+            for node in plan(s, "RUN_DIR", "BAG" if s.record else None, domain):
+                node.argv(s.namespace)
+        except LaunchError as exc:
+            print(f"{PROG}: {exc}", file=sys.stderr)
+            return 1
+        self.bag = bag_path(s.record, s)
+        self.run_dir = tempfile.mkdtemp(prefix="hippo-run.", dir=os.environ.get("TMPDIR") or "/tmp")
+        os.environ["ROS_LOG_DIR"] = os.path.join(self.run_dir, "ros_log")
+        self.say(f"ROS_DOMAIN_ID={domain}  logs: {self.run_dir}  "
+                 f"(switch the law: scripts/param.sh set {s.namespace}/controller control_law LAW)")
+        # caught before the first node starts: the nodes then begin with the default dispositions (exec
+        # resets a caught signal), even if this process was started with SIGINT ignored
+        signal.signal(signal.SIGINT, self._on_signal)
+        signal.signal(signal.SIGTERM, self._on_signal)
+        start_failed = False
+        for node in plan(s, self.run_dir, self.bag, domain):
+            if self.interrupted:
+                break
+            try:
+                self.start(node)
+            except OSError as exc:
+                print(f"{PROG}: cannot start {node.name}: {exc}", file=sys.stderr, flush=True)
+                start_failed = True
+                break
+        if not (self.interrupted or start_failed):
+            p = self.procs
+            self.say(f"started simulator ({p['simulator'].pid}), controller ({p['controller'].pid}), "
+                     f"reference ({p['reference'].pid})"
+                     + (f", recorder ({p['recorder'].pid}) -> {self.bag}" if self.bag else "")
+                     + f": {s.law}, disturbance {s.disturbance}, {s.mode}, {s.rate} Hz, {s.duration} s")
+        peer_died = self.wait() if not (self.interrupted or start_failed) else False
+        if not (peer_died or start_failed or self.interrupted):
+            time.sleep(SETTLE_S)
+        told = self.interrupted
+        if told:
+            self.say("stopping (signal)")
+        self.stop_all()
+        self.collect()
+        if self.interrupted and not told:
+            self.say("stopping (signal)")
+        self.report()
+        if self.interrupted:
+            return 130
+        rc = 0
+        for name in ["simulator"] + [n for n in PEERS if n in self.procs]:
+            code = self.codes.get(name)
+            if code != 0:
+                rc = 1
+                print(f"{PROG}: {name} failed (exit {'?' if code is None else code}); its output: "
+                      f"{self.run_dir}/{name}.log", file=sys.stderr)
+        return rc
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    try:
+        args = parse_args(argv)
+        if args.check_law:
+            for law in args.check_law:
+                check_law(law, option=None)
+            return 0
+        s = settings_from(args)
+    except UsageError as exc:
+        print(f"{PROG}: {exc}", file=sys.stderr)
+        return 2
+    return Launch(s).run()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
