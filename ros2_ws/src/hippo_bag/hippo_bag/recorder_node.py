@@ -11,6 +11,14 @@ Start-up handshake: the recorder subscribes to ``motor_torques`` only after its 
 subscriptions have matched their publishers; a simulator with ``wait_for_recorder`` starts its
 first tick only when ``motor_torques`` has a subscriber, so nothing of tick 0 is missed.
 
+Pace (lockstep): the recorder publishes ``recorder_progress`` (rosgraph_msgs/Clock): the stamp up
+to which every per-tick topic has been written. A simulator with ``wait_for_recorder`` publishes tick
+k only when that is at least tick k − recorder_window, so a recorder that falls behind (busy cores,
+SIGSTOP) slows the run and never loses a message; the bag of a stalled run equals an unstalled one.
+Loss accounting (any mode): per topic, the ticks missing between the first and the last stamp
+written (at the period of /clock) go into the metadata ``hippo_recording`` at the end and into
+``summary_file``; in realtime mode, where the run cannot wait, that is where a loss shows.
+
 SIGINT and SIGTERM finalize the file (summary, index, footer); the file is flushed every
 ``flush_period`` s, so after a SIGKILL at most about that much is lost.
 """
@@ -30,7 +38,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
-from hippo_ros.common import LATCHED, ParameterSpec, declare_parameters, parameter_value
+from hippo_ros.common import LATCHED, RELIABLE, ParameterSpec, declare_parameters, parameter_value
 
 
 from . import __version__
@@ -48,6 +56,8 @@ TOPICS = {
     "/parameter_events": (ParameterEvent, "rcl_interfaces/msg/ParameterEvent", False),
 }
 HANDSHAKE_TOPIC = "motor_torques"
+# topics with one message per tick: their stamps make the progress report and the loss count
+PROGRESS_TOPICS = ("odometry", "motor_commands", "motor_torques", "controller_state", "/clock")
 _NOOP = os.environ.get("HIPPO_RECORDER_NOOP") == "1"    # benchmarking only: receive, write nothing
 # deep reader queues: the recorder runs at a lower priority and may lag behind the lockstep for a while
 # and transient local: the suite's publishers keep their last 100 messages for a reader that matches late
@@ -68,6 +78,10 @@ class RecorderNode(Node):
                           low=0.01, high=60.0, unit="s (wall)", read_only=True),
             ParameterSpec("run_info", "{}", "JSON object with the run's settings, stored as MCAP metadata 'hippo_run'",
                           read_only=True, validate=_check_json),
+            ParameterSpec("summary_file", "", "write the recording summary (messages and missing ticks per topic, "
+                          "JSON) here at the end ('' = none)", read_only=True),
+            ParameterSpec("progress_every", 10, "publish recorder_progress after this many ticks of progress",
+                          low=1, high=1000, read_only=True),
             ParameterSpec("handshake_timeout", 10.0, "subscribe to motor_torques after this long even if a "
                           "publisher is still missing", low=0.0, high=600.0, unit="s (wall)", read_only=True),
         ])
@@ -80,6 +94,13 @@ class RecorderNode(Node):
         self.writer.metadata("hippo_run", info)
         self._subs = {}
         self._last_clock_ns = 0
+        self._summary_file = p["summary_file"]
+        self._progress_every = int(p["progress_every"])
+        self._last = {t: None for t in PROGRESS_TOPICS}    # last stamp written per per-tick topic
+        self._stamps = {t: set() for t in PROGRESS_TOPICS}
+        self._period_ns = None
+        self._progress_sent = -1
+        self._pub_progress = self.create_publisher(ClockMsg, "recorder_progress", RELIABLE)
         self._resolved_topics = {t: self._resolved(t) for t in TOPICS}
         for topic, (typ, name, latched) in TOPICS.items():
             if topic != HANDSHAKE_TOPIC:
@@ -105,16 +126,57 @@ class RecorderNode(Node):
         return f"{ns}/{topic}"
 
     def _on_message(self, topic, type_name, data):
-        if self.writer.closed or _NOOP:
+        if self.writer.closed:
             return
         stamp = None if topic == "/parameter_events" else stamp_ns_from_cdr(data)
         if stamp is None:
             stamp = self._last_clock_ns      # parameter events carry their node's clock: use the sim time
         elif topic == "/clock":
             self._last_clock_ns = stamp
-        self.writer.write(self._resolved_topics[topic], type_name, data, stamp)
+        if not _NOOP:
+            self.writer.write(self._resolved_topics[topic], type_name, data, stamp)
+        if topic in self._last:
+            self._track(topic, stamp)
+
+    def _track(self, topic, stamp):
+        """Per-tick bookkeeping: stamps written per topic, the tick period, and the progress report."""
+        self._stamps[topic].add(stamp)
+        prev = self._last[topic]
+        if prev is None or stamp > prev:
+            if topic == "/clock" and prev is not None and self._period_ns is None:
+                self._period_ns = stamp - prev
+            self._last[topic] = stamp
+        # motor_torques of tick k goes out with the odometry of tick k + 1: count it one period later
+        if any(v is None for v in self._last.values()) or self._period_ns is None:
+            return
+        progress = min(v + (self._period_ns if t == "motor_torques" else 0) for t, v in self._last.items())
+        if progress - self._progress_sent >= self._progress_every * self._period_ns:
+            self._send_progress(progress)       # (the housekeeping timer sends the rest)
+
+    def _send_progress(self, progress):
+        self._progress_sent = progress
+        m = ClockMsg()
+        m.clock.sec, m.clock.nanosec = int(progress // 1_000_000_000), int(progress % 1_000_000_000)
+        self._pub_progress.publish(m)
+
+    def recording_summary(self) -> dict:
+        """Messages and missing ticks per per-tick topic (between its first and last stamp)."""
+        out = {"period_ns": self._period_ns, "topics": {}}
+        for topic, stamps in self._stamps.items():
+            missing = None
+            if stamps and self._period_ns:
+                span = (max(stamps) - min(stamps)) // self._period_ns + 1
+                missing = int(span - len(stamps))
+            out["topics"][self._resolved_topics[topic]] = {"ticks": len(stamps), "missing_ticks": missing}
+        out["missing_ticks"] = sum(v["missing_ticks"] or 0 for v in out["topics"].values())
+        return out
 
     def _housekeeping(self):
+        # a lockstep simulator may wait for the last few ticks' report: send any progress not sent yet
+        if self._period_ns is not None and all(v is not None for v in self._last.values()):
+            progress = min(v + (self._period_ns if t == "motor_torques" else 0) for t, v in self._last.items())
+            if progress > self._progress_sent:
+                self._send_progress(progress)
         if HANDSHAKE_TOPIC not in self._subs:
             missing = [t for t, s in self._subs.items() if t in ("odometry", "setpoint", "motor_commands",
                                                                  "controller_state", "/clock")
@@ -146,8 +208,15 @@ class RecorderNode(Node):
 
     def destroy_node(self):
         if not self.writer.closed:
+            summary = self.recording_summary()
+            self.writer.metadata("hippo_recording", {"missing_ticks": summary["missing_ticks"],
+                                                     "topics": summary["topics"]})
             self.writer.close()
-            self.get_logger().info(f"closed {self.writer.path} ({self.writer.count} messages)")
+            self.get_logger().info(f"closed {self.writer.path} ({self.writer.count} messages, "
+                                   f"{summary['missing_ticks']} ticks missing)")
+            if self._summary_file:
+                with open(self._summary_file, "w") as fh:
+                    json.dump(summary, fh)
         super().destroy_node()
 
 

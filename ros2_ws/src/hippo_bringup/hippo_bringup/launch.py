@@ -345,7 +345,8 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
     nodes = []
     if bag:
         nodes.append(Node("recorder", "hippo_bag", "recorder",
-                          [("path", bag), ("run_info", yaml_string(run_info(s, domain)))], nice=s.recorder_nice))
+                          [("path", bag), ("run_info", yaml_string(run_info(s, domain))),
+                           ("summary_file", os.path.join(run_dir, "recording.json"))], nice=s.recorder_nice))
     nodes.append(Node("simulator", "hippo_sim", "simulator", [
         ("mode", s.mode), ("control_period", s.period), ("duration", s.duration),
         ("disturbance", s.disturbance == "on"), ("real_time_factor", s.rtf),
@@ -454,6 +455,16 @@ class Launch:
             out = {"sim_time_s": None, "wall_time_s": None, "real_time_factor": None, "ticks": None,
                    "rejected_commands": None}
         names = ["simulator", "controller", "reference"] + (["recorder"] if self.bag else [])
+        if self.bag:        # the recorder's own count: messages and missing ticks per topic
+            try:
+                with open(os.path.join(self.run_dir, "recording.json")) as fh:
+                    out["recording"] = json.load(fh)
+            except (OSError, ValueError):
+                out["recording"] = None
+            lost = (out["recording"] or {}).get("missing_ticks")
+            if lost:
+                print(f"launch.sh: the recorder missed {lost} ticks of per-tick topics (see 'recording' below and "
+                      f"the bag's hippo_recording metadata)", file=sys.stderr, flush=True)
         out.update({"law": self.s.law, "disturbance": self.s.disturbance, "mode": self.s.mode,
                     "rate_hz": float(self.s.rate), "interrupted": self.interrupted, "run_dir": self.run_dir,
                     "pids": [self.procs[n].pid for n in names if n in self.procs], "bag": self.bag,

@@ -111,7 +111,8 @@ class ControllerNode(Node):
             read_only=True, validate=_check_gains_file)])["gains_file"]
         specs = [
             ParameterSpec("control_law", "passive", "control law, switchable at run time", choices=tuple(LAW_IDS)),
-            ParameterSpec("setpoint_timeout", 0.5, "a tick whose setpoint is this late gets zero torque",
+            ParameterSpec("setpoint_timeout", 5.0, "a tick whose setpoint is this late gets zero torque (long enough "
+                          "that a reference stalled for a moment does not change a lockstep run)",
                           low=1e-3, high=60.0, unit="s (wall)"),
             ParameterSpec("odometry_timeout", 1.0, "without odometry for this long, command zero torque",
                           low=1e-3, high=60.0, unit="s (wall)"),
@@ -333,7 +334,9 @@ class ControllerNode(Node):
             self._odom_stale_sent = True
             self.get_logger().warning(f"no odometry for {odom_timeout:g} s: commanding zero torque")
             cmd = MotorCommands()
-            cmd.header.stamp = self.get_clock().now().to_msg()
+            # stamped with the last tick answered: a lockstep simulator (stalled, not dead) ignores it
+            # when it resumes at the next tick; a realtime one applies the latest command, this zero
+            cmd.header.stamp = stamp_from_ns(next(reversed(self._answers), 0))
             cmd.torque = f64_sequence(np.zeros(4))
             self._pub_cmd.publish(cmd)
 

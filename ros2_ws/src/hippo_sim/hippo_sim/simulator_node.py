@@ -82,7 +82,16 @@ PARAMS = [
                   "(zero torque until then): command latency, deterministic in lockstep", low=0, high=100,
                   read_only=True),
     ParameterSpec("wait_for_recorder", False, "lockstep: start only when the node 'recorder' subscribes to "
-                  "'motor_torques' (it does so last, after its other topics matched)", read_only=True),
+                  "'motor_torques' (it does so last, after its other topics matched), keep at most "
+                  "recorder_window ticks ahead of what it has written, and end only when it has the last tick",
+                  read_only=True),
+    ParameterSpec("recorder_window", 50, "lockstep with wait_for_recorder: publish tick k only when the recorder "
+                  "reports (recorder_progress) every topic written up to tick k - window; below the publishers' "
+                  "history of 100, so a recorder that falls behind slows the run instead of losing messages "
+                  "(0: never wait)", low=0, high=90, read_only=True),
+    ParameterSpec("recorder_timeout", 30.0, "lockstep with wait_for_recorder: at the end, wait this long for the "
+                  "recorder to report the last tick before giving up (the bag may then miss the end)",
+                  low=0.0, high=3600.0, unit="s (wall)", read_only=True),
     ParameterSpec("summary_file", "", "write the run summary (JSON) here at the end ('' = log only)", read_only=True),
 ]
 
@@ -106,7 +115,13 @@ class SimulatorNode(Node):
         self._retransmit = float(p["retransmit_timeout"])
         self._start_timeout = float(p["start_timeout"])
         self._summary_file = p["summary_file"]
-        self._wait_for_recorder = bool(p["wait_for_recorder"])
+        self._wait_for_recorder = bool(p["wait_for_recorder"]) and self._mode == "lockstep"
+        self._rec_window = int(p["recorder_window"])
+        self._rec_timeout = float(p["recorder_timeout"])
+        self._rec_progress_ns = -1      # every topic written up to this stamp (the recorder says)
+        self._held = False              # the current tick waits for the recorder
+        self._ending_since = None       # the last tick went out; waiting for the recorder to have it
+        self.recorder_waits = 0
 
         self.k = 0
         self.done = False
@@ -128,6 +143,8 @@ class SimulatorNode(Node):
         self._pub_torque = self.create_publisher(MotorCommands, "motor_torques", PUBLISHED)
         self._pub_clock = self.create_publisher(ClockMsg, "/clock", PUBLISHED)
         self._sub_cmd = self.create_subscription(MotorCommands, "motor_commands", self._on_command, RELIABLE)
+        if self._wait_for_recorder:
+            self.create_subscription(ClockMsg, "recorder_progress", self._on_recorder_progress, RELIABLE)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         if self._mode == "lockstep":
             self._timer = self.create_timer(0.01, self._lockstep_watchdog, clock=steady)
@@ -218,15 +235,55 @@ class SimulatorNode(Node):
             else:
                 self._latest_cmd = (torque, time.monotonic())
             return
-        if self.done or not self._started or ns != self.k * self._period_ns:
-            return                    # a duplicate answer to a retransmitted tick, or a late one
+        if self.done or self._ending_since is not None or not self._started or ns != self.k * self._period_ns:
+            return                    # a duplicate answer to a retransmitted tick, a late one, or the final state's
         if reason:
             self._reject(reason, ns)
             torque = np.zeros(4)
             self.zero_torque_ticks += 1
         self._step(torque, clock_first=True)
-        if not self.done:
+        if self._ending_since is None and not self.done:
+            self._publish_or_hold()
+
+    # ---- the recorder's pace (lockstep, wait_for_recorder) -----------------------------------
+    def _recorder_allows(self) -> bool:
+        """Tick k may go out when the recorder has written every topic up to tick k − window: the
+        publishers keep 100 messages, so nothing it has not taken yet can be overwritten."""
+        if not self._wait_for_recorder or self._rec_window == 0:
+            return True
+        return (self.k - self._rec_window) * self._period_ns <= self._rec_progress_ns
+
+    def _publish_or_hold(self):
+        if self._recorder_allows():
             self._publish_tick(clock=False)
+            return
+        if not self._held:
+            self.recorder_waits += 1
+            self.get_logger().info(f"waiting for the recorder (it has t <= {self._rec_progress_ns / 1e9:.2f} s, "
+                                   f"tick t = {self.t:.2f} s)", throttle_duration_sec=5.0)
+        self._held = True
+        self._wait_since = None              # no retransmission while the recorder holds the tick
+
+    def _on_recorder_progress(self, msg):
+        self._rec_progress_ns = max(self._rec_progress_ns, ns_from_stamp(msg.clock))
+        if self._held and self._recorder_allows():
+            self._held = False
+            self._publish_tick(clock=False)
+            if self._ending_since is not None:
+                self._ending_since = time.monotonic()
+        if self._ending_since is not None:
+            self._try_finish()
+
+    def _try_finish(self):
+        """End once the recorder has every topic of the last tick (or after recorder_timeout)."""
+        if self._held:
+            return
+        have_all = not self._wait_for_recorder or self._rec_progress_ns >= self.k * self._period_ns
+        if have_all or time.monotonic() - self._ending_since > self._rec_timeout:
+            if not have_all:
+                self.get_logger().warning(f"the recorder did not report the last tick within "
+                                          f"{self._rec_timeout:g} s: the bag may miss the end")
+            self._finish()
 
     # ---- integration -----------------------------------------------------------------------
     def _step(self, torque, clock_first=False):
@@ -250,8 +307,14 @@ class SimulatorNode(Node):
             self._finish()
             return
         if last:
-            self._publish_tick()      # the final state, so every recorder sees x(T)
-            self._finish()
+            self._ending_since = time.monotonic()
+            if self._wait_for_recorder:
+                self._publish_clock()
+                self._publish_or_hold()   # the final state, so every recorder sees x(T)
+                self._try_finish()
+            else:
+                self._publish_tick()
+                self._finish()
 
     def _recorder_subscribed(self) -> bool:
         """The recorder (node 'recorder') subscribes to motor_torques last, after its other topics matched."""
@@ -277,6 +340,9 @@ class SimulatorNode(Node):
                                         + (", and the recorder on 'motor_torques')" if self._wait_for_recorder else ")"))
                 self.exit_code = 1
                 self._finish()
+            return
+        if self._ending_since is not None:
+            self._try_finish()
             return
         if self._wait_since is not None and now - self._wait_since > self._retransmit:
             self.retransmissions += 1
@@ -315,7 +381,7 @@ class SimulatorNode(Node):
         return {"sim_time_s": round(sim, 9), "wall_time_s": round(wall, 3),
                 "real_time_factor": round(sim / wall, 2) if wall > 0 else None, "ticks": self.k,
                 "rejected_commands": self.rejected_commands, "zero_torque_ticks": self.zero_torque_ticks,
-                "retransmissions": self.retransmissions, "mode": self._mode,
+                "retransmissions": self.retransmissions, "recorder_waits": self.recorder_waits, "mode": self._mode,
                 "diverged": self.exit_code != 0, "stopped_early": self.interrupted}
 
     def destroy_node(self):

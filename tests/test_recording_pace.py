@@ -1,0 +1,139 @@
+"""Recording that cannot drop silently: in lockstep a recorder that falls behind slows the run and the
+bag stays complete; a stalled process of any kind (SIGSTOP/SIGCONT) or CPU-bound load on both cores
+leaves a bag equal, message for message, to the bag of an undisturbed run.
+
+Runs scripts/launch.sh (four processes); compares bags per topic by stamp (a retransmitted tick is
+recorded twice with the same bytes; one per stamp is kept). controller_state carries the wall-clock
+compute time of each tick, which is compared decoded with that field left out.
+"""
+import json
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+pytestmark = pytest.mark.launch
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+LAUNCH = os.path.join(ROOT, "scripts", "launch.sh")
+DURATION = 30.0
+TICKS = int(DURATION * 100)
+PER_TICK = ("/odometry", "/motor_commands", "/controller_state", "/clock")
+
+
+def _start(bag, extra_env=None):
+    env = dict(os.environ, HIPPO_SKIP_SETUP="1", **(extra_env or {}))
+    return subprocess.Popen([LAUNCH, "--quiet", "--law", "concave_passive", "--disturbance", "on", "--duration",
+                             str(DURATION), "--record", bag], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+
+
+def _finish(proc, timeout=300):
+    out, err = proc.communicate(timeout=timeout)
+    assert proc.returncode == 0, err[-3000:]
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def _children(pid):
+    """PIDs of the launcher's node processes, by node name (from their command lines)."""
+    out = {}
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        with open(f"/proc/{pid}/task/{tid}/children") as fh:
+            for c in fh.read().split():
+                with open(f"/proc/{c}/cmdline", "rb") as f2:
+                    cmd = f2.read().decode(errors="replace")
+                for name in ("simulator", "controller", "reference", "recorder"):
+                    if f"/{name}\0" in cmd or cmd.endswith(f"/{name}"):
+                        out[name] = int(c)
+    return out
+
+
+def _wait(pred, timeout, what):
+    deadline = time.monotonic() + timeout
+    while not pred():
+        if time.monotonic() > deadline:
+            raise TimeoutError(what)
+        time.sleep(0.02)
+
+
+def _content(bag):
+    """topic → {stamp: comparable content}, one per stamp."""
+    out = {}
+    dec = DecoderFactory()
+    with open(bag, "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[dec])
+        for schema, channel, message in reader.iter_messages():
+            if channel.topic == "/parameter_events":
+                continue
+            if channel.topic == "/controller_state":
+                m = dec.decoder_for(channel.message_encoding, schema)(message.data)
+                value = (m.law, tuple(m.storage), tuple(m.gains), tuple(m.outputs), tuple(m.wrench), m.saturating,
+                         tuple(m.requested), tuple(m.saturated), m.valid_input)
+            else:
+                value = bytes(message.data)
+            out.setdefault(channel.topic, {}).setdefault(message.log_time, value)
+    return out
+
+
+def _assert_complete(content):
+    for topic in PER_TICK:
+        assert len(content[topic]) == TICKS + 1, (topic, len(content[topic]))
+    assert len(content["/motor_torques"]) == TICKS
+
+
+def _assert_equal(a, b):
+    assert set(a) == set(b)
+    for topic in a:
+        assert a[topic] == b[topic], topic
+
+
+@pytest.fixture(scope="module")
+def reference_bag(tmp_path_factory):
+    bag = str(tmp_path_factory.mktemp("pace") / "undisturbed.mcap")
+    summary = _finish(_start(bag))
+    content = _content(bag)
+    _assert_complete(content)
+    assert summary["recording"]["missing_ticks"] == 0
+    return content
+
+
+@pytest.mark.parametrize("victim", ["recorder", "simulator", "controller", "reference"])
+def test_a_stalled_process_leaves_the_bag_of_an_undisturbed_run(tmp_path, reference_bag, victim):
+    bag = str(tmp_path / f"stalled-{victim}.mcap")
+    proc = _start(bag)
+    try:
+        _wait(lambda: len(_children(proc.pid)) == 4, 30, "the four nodes did not start")
+        pid = _children(proc.pid)[victim]
+        _wait(lambda: os.path.exists(bag) and os.path.getsize(bag) > 100_000, 60, "the run did not get going")
+        os.kill(pid, signal.SIGSTOP)
+        time.sleep(1.0)                               # the stall itself (the stimulus, not a wait)
+        os.kill(pid, signal.SIGCONT)
+        summary = _finish(proc)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    content = _content(bag)
+    _assert_complete(content)
+    _assert_equal(content, reference_bag)
+    assert summary["recording"]["missing_ticks"] == 0
+    if victim == "recorder":
+        assert summary["recorder_waits"] >= 1          # the simulator waited for it instead of thinning the bag
+
+
+def test_cpu_bound_load_on_both_cores_loses_nothing(tmp_path, reference_bag):
+    burners = [subprocess.Popen(["python3", "-c", "while True: pass"]) for _ in range(2)]
+    try:
+        bag = str(tmp_path / "loaded.mcap")
+        summary = _finish(_start(bag))
+    finally:
+        for b in burners:
+            b.kill()
+            b.wait()
+    content = _content(bag)
+    _assert_complete(content)
+    _assert_equal(content, reference_bag)
+    assert summary["recording"]["missing_ticks"] == 0
