@@ -35,3 +35,32 @@ def vehicle():
 @pytest.fixture(scope="session")
 def P(vehicle):
     return vehicle.packed()
+
+
+# ---- tiers (markers registered in pytest.ini) -------------------------------------------------------
+TIERS = ("unit", "closed_loop", "ros", "launch")
+# The tier of every test of a module, unless the test carries a tier marker itself (test_laws.py and
+# test_model.py mark their simulation tests closed_loop one by one; the rest of them is unit).
+MODULE_TIERS = {
+    "test_launch.py": "launch", "test_bag.py": "launch",
+    "test_ros_inprocess.py": "ros", "test_controller_node.py": "ros",
+    "test_closed_loop.py": "closed_loop", "test_sweep.py": "closed_loop", "test_cli.py": "closed_loop",
+    "test_laws.py": "unit", "test_model.py": "unit",
+    "test_actuators.py": "unit", "test_geometry.py": "unit", "test_params.py": "unit", "test_reference.py": "unit",
+}
+
+
+def pytest_collection_modifyitems(config, items):
+    untiered = set()
+    for item in items:
+        if any(item.get_closest_marker(t) for t in TIERS):
+            continue
+        tier = MODULE_TIERS.get(item.path.name)
+        if tier is None:
+            untiered.add(item.path.name)
+        else:
+            item.add_marker(getattr(pytest.mark, tier))
+    for name in sorted(untiered):  # such tests still run in the full suite, but in no -m tier selection
+        config.issue_config_time_warning(pytest.PytestWarning(
+            f"{name} has tests without a tier marker: add the module to MODULE_TIERS in tests/conftest.py "
+            f"or mark its tests with one of {', '.join(TIERS)}"), stacklevel=2)

@@ -1,7 +1,10 @@
 """In-process ROS harness for the tests: one context, one executor, the suite's nodes and a probe."""
 from __future__ import annotations
 
+import errno
+import fcntl
 import itertools
+import os
 import time
 
 import numpy as np
@@ -13,7 +16,71 @@ from hippo_msgs.msg import ControllerState, MotorCommands
 from hippo_core.conventions import YawUnwrapper, euler_from_quaternion
 from hippo_ros.common import RELIABLE, make_executor, ns_from_stamp
 
-_domains = itertools.count(140)
+# ---- ROS domain ids: each test run owns its own ----------------------------------------------------
+# The rule. Every in-process context of a test run gets its domain id from domain_id(). The first call
+# claims DOMAINS_PER_RUN ids for this pytest process: an id is claimed by holding an exclusive flock on
+# /tmp/hippo-ros-domains/<id>.lock, which the kernel releases when the process ends however it ends
+# (SIGKILL included), so two concurrent runs on one host (two checkouts, or one checkout twice) never
+# get the same id and a crashed run never leaves an id taken. Candidates are 0..101 only (the Linux
+# range: higher ids put the DDS ports into the ephemeral port range; 215..232 would work but are left
+# alone), never the ROS_DOMAIN_ID of the environment (scripts/env.sh gives each checkout its own, which
+# scripts/launch.sh and scripts/param.sh use interactively), and 0..9, 100, 101 first, because env.sh
+# hands out 10..99 to checkouts and a launch.sh run of another checkout takes no lock. The search
+# starts at an offset from the pid, so concurrent runs rarely try the same lock. The claimed ids are
+# handed out round-robin, so two consecutive contexts of a run never share a domain.
+# (test_launch.py and test_bag.py give scripts/launch.sh fixed ids of their own, 171 and up.)
+DOMAIN_RANGE = range(0, 102)
+DOMAINS_PER_RUN = 2
+LOCK_DIR = os.environ.get("HIPPO_DOMAIN_LOCK_DIR", "/tmp/hippo-ros-domains")
+_claimed: list = []          # (domain id, open lock fd) held for the life of this process
+_next_claimed = None
+
+
+def _candidates():
+    env = os.environ.get("ROS_DOMAIN_ID", "")
+    own = int(env) if env.strip().isdigit() else None
+    preferred = [d for d in DOMAIN_RANGE if not 10 <= d <= 99 and d != own]
+    rest = [d for d in DOMAIN_RANGE if 10 <= d <= 99 and d != own]
+    k = os.getpid()
+    return (preferred[k % len(preferred):] + preferred[:k % len(preferred)]
+            + rest[k % len(rest):] + rest[:k % len(rest)])
+
+
+def _try_claim(d):
+    path = os.path.join(LOCK_DIR, f"{d}.lock")
+    try:
+        fd = os.open(path, os.O_RDONLY)            # an existing file may belong to another user
+    except FileNotFoundError:
+        fd = os.open(path, os.O_RDONLY | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as exc:
+        os.close(fd)
+        if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
+            return False                           # another run holds it
+        raise
+    _claimed.append((d, fd))
+    return True
+
+
+def domain_id() -> int:
+    """A ROS domain id of this test run's own (see the rule above)."""
+    global _next_claimed
+    if _next_claimed is None:
+        if not os.path.isdir(LOCK_DIR):
+            os.makedirs(LOCK_DIR, exist_ok=True)
+            try:
+                os.chmod(LOCK_DIR, 0o1777)         # every user's runs take their locks here
+            except PermissionError:
+                pass
+        for d in _candidates():
+            if len(_claimed) == DOMAINS_PER_RUN:
+                break
+            _try_claim(d)
+        if not _claimed:
+            raise RuntimeError(f"no free ROS domain id in 0..101: every lock in {LOCK_DIR} is held by another run")
+        _next_claimed = itertools.cycle([d for d, _ in _claimed])
+    return next(_next_claimed)
 
 
 def params(d: dict):
@@ -74,7 +141,7 @@ class Suite:
         from hippo_sim.simulator_node import SimulatorNode
 
         self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx, domain_id=next(_domains))
+        rclpy.init(context=self.ctx, domain_id=domain_id())
         self.executor = make_executor(self.ctx)
         self.nodes = []
         self.sim = self.ctl = self.ref = None
@@ -106,19 +173,39 @@ class Suite:
         self.executor.add_node(node)
         return node
 
-    def spin_until(self, pred, timeout=120.0):
-        t0 = time.monotonic()
+    def spin_until(self, pred, timeout=120.0, what="condition"):
+        """Spin until ``pred()`` holds; TimeoutError after ``timeout`` s (``what``: a text, or a callable
+        that says at the deadline what was not reached)."""
+        deadline = time.monotonic() + timeout
         while not pred():
-            if time.monotonic() - t0 > timeout:
-                raise TimeoutError("condition not reached in time")
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"{what() if callable(what) else what} not reached within {timeout:g} s")
             self.executor.spin_once(timeout_sec=0.05)
 
-    def run_to_end(self, timeout=300.0):
-        self.spin_until(lambda: self.sim.done, timeout)
-        # drain what is still in flight to the probe
-        t_end = time.monotonic() + 0.3
-        while time.monotonic() < t_end:
-            self.executor.spin_once(timeout_sec=0.02)
+    def run_to_end(self, timeout=300.0, drain_timeout=30.0):
+        """Spin until the simulator is done, then until the probe holds everything the run's end put in
+        flight (see ``missing``), instead of draining for a fixed time."""
+        self.spin_until(lambda: self.sim.done, timeout, what="the simulator's end")
+        self.spin_until(lambda: not self.missing(), drain_timeout,
+                        what=lambda: f"delivery to the probe (still missing: {', '.join(self.missing())})")
+
+    def missing(self) -> list:
+        """What the probe has not received yet of the simulator's last outputs: the last odometry it
+        published (x(T) after a full run; the last finite state after a divergence), the applied torques
+        of the last tick it integrated, and, with the controller in the suite, the controller's command
+        and state for that last odometry (the controller answers every odometry: by its law, or with zero
+        torque after setpoint_timeout)."""
+        sim, p = self.sim, self.probe
+        if p is None or sim is None or not sim._started:
+            return []
+        diverged = sim.exit_code != 0
+        last_odom = (sim.k - 1 if diverged else sim.k) * sim._period_ns
+        want = [("odometry", p.odom, last_odom)]
+        if sim.k >= 1:
+            want.append(("motor_torques", p.applied, (sim.k - 1) * sim._period_ns))
+        if self.ctl is not None:
+            want += [("motor_commands", p.cmd, last_odom), ("controller_state", p.state, last_odom)]
+        return [f"{topic} at {ns / 1e9:g} s" for topic, got, ns in want if not any(r[0] == ns for r in reversed(got))]
 
     def close(self):
         for n in self.nodes + ([self.probe.node] if self.probe else []):

@@ -78,7 +78,7 @@ def test_bad_vehicle_file(tmp_path):
     out = cli("--vehicle", str(p), "--duration", "1")
     assert out.returncode == 2 and "missing entry 'mass'" in out.stderr and str(p) in out.stderr
     doc = yaml.safe_load(open(DEFAULT_VEHICLE_FILE))
-    doc["vehicle"]["inertia"]["value"] = [0.00241, 0.01072, -0.01072]
+    doc["vehicle"]["inertia"]["value"][2] *= -1.0                  # a negative I_z
     p.write_text(yaml.safe_dump(doc))
     out = cli("--vehicle", str(p), "--duration", "1")
     assert out.returncode == 2 and "inertia[z]" in out.stderr

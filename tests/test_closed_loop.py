@@ -3,6 +3,7 @@ and the sampled mode against the continuous-time one."""
 import numpy as np
 import pytest
 
+from hippo_core.params import P_TMAX
 from hippo_experiments.headless import Scenario, ScenarioError, paper_comparison, run, run_many
 
 
@@ -28,12 +29,12 @@ def test_paper_claims_with_disturbance(comparison):
 
 
 @pytest.mark.parametrize("law", ["pd", "passive", "concave_passive", "concave_pd"])
-def test_each_law_tracks_short_horizon(law):
+def test_each_law_tracks_short_horizon(law, P):
     r = run(Scenario(law=law, duration=12.0))
     assert r.diverged_at is None
     late = r.t >= 6.0
     assert np.max(r.error[late]) < 0.25, law
-    assert np.all(np.abs(r.torque_sat) <= 3.0)
+    assert np.all(np.abs(r.torque_sat) <= P[P_TMAX])
 
 
 @pytest.mark.parametrize("law,t_thrust", [("passive", 0.16), ("concave_passive", 0.23)])
@@ -46,12 +47,13 @@ def test_no_thrust_while_turning_on_the_spot(law, t_thrust):
     assert np.all(r.saturated[1:int(0.1 / 1e-4)])
 
 
-def test_saturation_invariant_along_runs():
+def test_saturation_invariant_along_runs(P):
+    lim = P[P_TMAX]
     r = run(Scenario(law="concave_passive", disturbance=True, duration=5.0, log_rate_hz=1e4))
-    assert np.all(np.abs(r.torque_sat) <= 3.0)
+    assert np.all(np.abs(r.torque_sat) <= lim)
     free = ~r.saturated
     assert np.array_equal(r.torque_sat[free], r.torque[free])
-    assert np.all(np.abs(r.torque[r.saturated]).max(axis=1) > 3.0)
+    assert np.all(np.abs(r.torque[r.saturated]).max(axis=1) > lim)
 
 
 @pytest.mark.parametrize("law", ["pd", "passive", "concave_pd"])
@@ -149,10 +151,10 @@ def test_prediction_recovers_the_targets_within_a_millimetre(latency_runs):
     assert p["mean_after_20s"] <= 0.037 + 1e-3 and p["max_after_20s"] <= 0.24 + 1e-3
 
 
-def test_delay_applies_commands_late():
+def test_delay_applies_commands_late(P):
     """delay_ticks = 2: the applied torque at sample k is the command computed at k − 2 (zero before)."""
     r = run(Scenario(law="pd", mode="sampled", rate_hz=100.0, duration=0.5, delay_ticks=2))
     ref = run(Scenario(law="pd", mode="sampled", rate_hz=100.0, duration=0.5))
     assert np.all(r.torque_sat[:2] == 0.0)
-    assert np.array_equal(r.torque_sat[2:4], np.clip(r.torque[0:2], -3, 3))
+    assert np.array_equal(r.torque_sat[2:4], np.clip(r.torque[0:2], -P[P_TMAX], P[P_TMAX]))
     assert not np.array_equal(r.state[-1], ref.state[-1])

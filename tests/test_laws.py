@@ -1,4 +1,5 @@
 """Control laws: the passivity equations they solve, the Controller interface, compiled = interpreted."""
+import functools
 import json
 import math
 import os
@@ -13,18 +14,32 @@ from hypothesis import strategies as st
 from hippo_core.controller import Controller
 from hippo_core.gains import GainError, default_gain_table
 from hippo_core.design import PUBLISHED, SampledDesign, controller_options, controller_state
-from hippo_core.laws import D_K, D_SIZE, D_Y, LAW_IDS, MEM_SIZE, evaluate_law
-from hippo_experiments.headless import Scenario, run
+from hippo_core.laws import D_K, D_SIZE, D_Y, G_Q4, LAW_IDS, MEM_SIZE, evaluate_law
 from hippo_core.model import euler_rate_matrix, vehicle_derivative
+from hippo_core.params import P_M
+from hippo_experiments.headless import Scenario, run
+
+# Tiers (tests/conftest.py): the tests that run a simulation (run(Scenario(...))) are marked closed_loop
+# here; the conftest hook gives every unmarked test of this module the unit marker.
 
 state = st.tuples(*([st.floats(-2, 2)] * 3 + [st.floats(-0.5, 0.5)] * 2 + [st.floats(-4, 4)]
                     + [st.floats(0.1, 1.2)] + [st.floats(-0.3, 0.3)] * 2 + [st.floats(-0.5, 0.5)] * 3))
 refpos = st.tuples(st.floats(-3, 3), st.floats(-3, 3), st.floats(-1, 1))
 
 
+@functools.lru_cache(maxsize=None)
+def _default_gains(law):
+    return default_gain_table(law)
+
+
+def _gains(law):
+    """The default gain table of ``law``: the gain file read once per run, not once per example."""
+    return _default_gains(law).copy()
+
+
 def _eval(law, x, xref, P):
     U, dnew, diag = np.empty(4), np.zeros(MEM_SIZE), np.empty(D_SIZE)
-    evaluate_law(LAW_IDS[law], 1.0, np.array(x), np.array(xref), default_gain_table(law), P,
+    evaluate_law(LAW_IDS[law], 1.0, np.array(x), np.array(xref), _gains(law), P,
                  controller_options()[0], controller_state()[0], dnew, U, diag)
     return U, diag
 
@@ -49,6 +64,7 @@ def test_passive_laws_solve_eqs_7_and_9(P, x, xref, law):
     assert np.allclose(M2 * xdot[9:12], -Q4 * y4 / M2, rtol=1e-8, atol=1e-9 * (1 + np.max(np.abs(Q4 * y4 / M2))))
 
 
+@pytest.mark.closed_loop
 @pytest.mark.parametrize("law", ["passive", "concave_passive"])
 @pytest.mark.parametrize("disturbance", [False, True])
 def test_sigma3_dissipation_along_trajectory(law, disturbance, P):
@@ -75,11 +91,12 @@ def test_controller_interface_and_first_instant(vehicle):
     out = c.compute(0.0, np.zeros(12), np.zeros(3))
     assert out.torque.shape == (4,) and out.wrench.shape == (4,)
     assert out.storage.shape == (4,) and out.gains.shape == (8,) and out.outputs.shape == (8,)
-    assert np.allclose(out.gains, [8, 10, 0.01, 5, 8, 0.001, 0.1, 0.1])
+    assert np.allclose(out.gains, default_gain_table("passive")[:, 1], rtol=1e-12)   # the gains at V = 0: k_max
     out2 = c.compute(1e-2, np.zeros(12), np.array([0.008, 0.008, 0.001]))
     assert out2.saturated and np.max(np.abs(out2.torque)) > 1e3
 
 
+@pytest.mark.closed_loop
 def test_controller_matches_sampled_loop(vehicle):
     """Controller.compute called once per period reproduces the sampled loop's commands exactly."""
     r = run(Scenario(law="concave_passive", mode="sampled", rate_hz=200.0, duration=0.5))
@@ -99,6 +116,7 @@ def test_set_law_rejects_unknown_and_keeps_old(vehicle):
         c.compute(0.0, np.zeros(11), np.zeros(3))
 
 
+@pytest.mark.closed_loop
 def test_compiled_kernels_agree_with_interpreted_python(root):
     """The numba-compiled loop and the same code run as plain Python give the same trajectory."""
     code = ("import json,numpy as np;from hippo_experiments.headless import run,Scenario;"
@@ -136,11 +154,11 @@ def test_mapped_rate_reduces_to_continuous_as_ts_vanishes(a):
 
 
 @given(st.floats(1e-4, 0.05), st.lists(st.floats(0.0, 1e4), min_size=2, max_size=30))
-def test_concave_property_survives_the_mapping(ts, rhos):
+def test_concave_property_survives_the_mapping(P, ts, rhos):
     """Q4,2 of C-Passive after the mapping: still the largest at V4 = 0 and non-increasing in V4
     (a concave factor, paper Definition 1), because a_d is increasing in a."""
-    m2 = 0.02022
-    k_min, k_max, beta, eta = 0.1, 10.0, 0.01, 0.02
+    m2 = P[P_M + 4]                                             # M_q: the pitch entry of M2
+    k_min, k_max, beta, eta = _gains("concave_passive")[G_Q4 + 1]   # the pitch row of Q4
     q = lambda v: m2 * m2 * discrete_rate(slider(v, k_min, k_max, beta, eta) / (m2 * m2), ts)
     vals = [q(v) for v in sorted(rhos)]
     for x, y in zip(vals, vals[1:]):
@@ -149,7 +167,8 @@ def test_concave_property_survives_the_mapping(ts, rhos):
     assert q(1e12) <= q(0.0)
 
 
-def test_design_rescues_concave_passive_at_100hz():
+@pytest.mark.closed_loop
+def test_design_rescues_concave_passive_at_100hz(P):
     """Sampled at 100 Hz, C-Passive as published saturates all the time and loses the reference;
     with the sampled-data design it tracks (spec §13; issue targets ≤ 0.018 m mean after 20 s)."""
     published = run(Scenario(law="concave_passive", mode="sampled", rate_hz=100.0, duration=30.0, design=PUBLISHED))
@@ -159,8 +178,8 @@ def test_design_rescues_concave_passive_at_100hz():
     assert np.mean(design.saturated[design.t >= 5.0]) < 0.05      # past the start-up transient
     # and it is the Σ4 mapping that matters: the rate loop's effective Q4 stays below M2²/Ts
     q4 = design.diag[:, D_K + 5:D_K + 8]
-    m2 = np.array([0.00421, 0.02022, 0.02022])
-    assert np.all(q4[1:] <= m2 ** 2 / 0.01 * (1 + 1e-12))     # deadbeat at most: pole e^(−aTs) ≥ 0
+    m2, ts = P[P_M + 3:P_M + 6], 1.0 / 100.0
+    assert np.all(q4[1:] <= m2 ** 2 / ts * (1 + 1e-12))       # deadbeat at most: pole e^(−aTs) ≥ 0
 
 
 def test_wrapped_yaw_derivative(vehicle):
@@ -201,7 +220,7 @@ def test_governor_falls_while_the_motors_saturate_and_recovers_after(P, lam, ts,
 def test_governed_gain_is_still_a_concave_factor(lam, rhos):
     """The governed pitch-attitude gain k_min + λ(k_c(V3) − k_min) of C-Passive: between k_min and the
     concave factor, largest at V3 = 0 and non-increasing in V3; λ = 1 is the concave factor, λ = 0 k_min."""
-    G = default_gain_table("concave_passive")
+    G = _gains("concave_passive")
     row = G_Q3 + 1
     o = controller_options(0.01)[0]                              # the design governs Q3,θ
     assert o.governed[row] and sum(o.governed) == 1
@@ -216,6 +235,7 @@ def test_governed_gain_is_still_a_concave_factor(lam, rhos):
         assert governed(slider(v, *G[row - 1]), G, row - 1, True, o, lam) == slider(v, *G[row - 1])  # ungoverned row
 
 
+@pytest.mark.closed_loop
 @pytest.mark.parametrize("ax,ay", [(6.0, 6.0), (3.0, 12.0), (5.0, 10.0)])
 def test_governor_keeps_concave_passive_ahead_of_passive_near_the_speed_limit(ax, ay):
     """With disturbance at 1.4–1.5 m/s of peak reference speed (100 Hz): without the governor the sampled

@@ -12,6 +12,8 @@ from hippo_core.model import (coriolis_matrix, damping_forces, euler_rate_matrix
 ang = st.floats(-math.pi, math.pi, allow_nan=False)
 pitch = st.floats(-1.4, 1.4, allow_nan=False)
 vel = st.floats(-3, 3, allow_nan=False)
+# Tiers (tests/conftest.py): no test here runs a closed-loop simulation (run(Scenario(...))), so all are
+# unit; one that does gets @pytest.mark.closed_loop.
 
 
 @given(ang, pitch, st.floats(-20, 20, allow_nan=False))

@@ -1,6 +1,7 @@
 """The node suite in one process (in-process executor): lockstep tracking, agreement with the
 headless sampled loop, determinism, law switching through the parameter service, bad input."""
 import math
+import time
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from hippo_experiments.headless import Scenario, run
 from hippo_msgs.msg import MotorCommands, TrajectorySetpoint
 from hippo_ros.common import RELIABLE, ns_from_stamp, stamp_from_ns
-from ros_harness import Suite
+from ros_harness import Suite, domain_id
 
 
 @pytest.fixture
@@ -104,7 +105,7 @@ def test_out_of_range_override_rejected_at_start():
     from hippo_controller.controller_node import ControllerNode
 
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=199)
+    rclpy.init(context=ctx, domain_id=domain_id())
     try:
         with pytest.raises(Exception, match="valid values: pd, passive"):
             ControllerNode(context=ctx, parameter_overrides=[Parameter("control_law", value="lqr")])
@@ -188,39 +189,59 @@ def test_missing_setpoint_gives_zero_torque(suite_factory):
                       nodes=("simulator", "controller"))
     s.run_to_end(timeout=30.0)
     assert s.sim.k == 5 and all(not valid for _, _, valid, _ in s.probe.state)
-    assert s.ctl.invalid_inputs >= 5            # 5 ticks (+ the final state, if answered before the end)
+    assert s.ctl.invalid_inputs == 6            # 5 ticks and the final state (run_to_end waits for its answer)
 
 
 def test_realtime_mode_holds_and_times_out_commands(suite_factory):
-    """Realtime: paced by the wall clock; with no controller every tick gets zero torque (warned once)."""
-    import time as _time
+    """Realtime: paced by the wall clock; with no controller every tick gets zero torque.
 
-    s = suite_factory(sim={"mode": "realtime", "real_time_factor": 5.0, "duration": 1.0, "command_timeout": 0.05},
+    Pacing is checked where load cannot break the check. The simulator steps once per call of its
+    steady-clock timer (period Ts/rtf), and an rcl timer called late skips the periods it missed
+    (rcl_timer_call moves its next call to the first period boundary after now) rather than catching up
+    in a burst; so sim time never runs ahead of (wall time since the first tick) × rtf by more than one
+    period Ts, however loaded the machine. Load only makes a run slower than rtf, so the slow side has a
+    loose bound only: real_time_factor > 1.5, which a run that ignored real_time_factor (1x) fails, while
+    runs with four busy loops on this 2-core machine still reached 3.6 (unloaded: 4.6 to 5.0). (This
+    replaces 0.15 s < wall < 2 s and 3 < real_time_factor < 6, which a loaded machine can break.)"""
+    rtf, ts, duration = 5.0, 0.01, 1.0
+    s = suite_factory(sim={"mode": "realtime", "real_time_factor": rtf, "duration": duration, "command_timeout": 0.05},
                       nodes=("simulator",))
-    t0 = _time.monotonic()
+    seen = []                                          # (stamp ns, wall time it arrived)
+    s.probe.node.create_subscription(Odometry, "odometry",
+                                     lambda m: seen.append((ns_from_stamp(m.header.stamp), time.monotonic())), RELIABLE)
+    t0 = time.monotonic()        # no callback runs outside the spin: the first tick comes after this
     s.run_to_end(timeout=30.0)
-    wall = _time.monotonic() - t0
     assert s.sim.k == 100 and s.sim.zero_torque_ticks == 100
-    assert 0.15 < wall < 2.0                           # 1 s of sim time at 5x: about 0.2 s of wall time
-    summ = s.sim.summary()
-    assert 3.0 < summ["real_time_factor"] < 6.0
+    assert sorted(ns for ns, _ in seen) == [k * 10_000_000 for k in range(101)]
+    ahead = max(ns / 1e9 - (wall - t0) * rtf for ns, wall in seen)
+    assert ahead <= ts + 1e-6, f"sim time ran {ahead:.4f} s ahead of wall time x {rtf:g}"
+    summ = s.sim.summary()                             # sim / wall from the first tick to the last
+    assert summ["sim_time_s"] == duration
+    assert 1.5 < summ["real_time_factor"] <= rtf * duration / (duration - ts) + 0.005   # (rounded to 0.01)
 
 
 def test_reference_path_is_latched_for_late_subscribers(suite_factory):
+    """The path goes out once (when the node starts); a subscriber that comes after that publication is
+    done still gets it, from the publisher's transient-local history."""
     from nav_msgs.msg import Path
+    from rclpy.qos import DurabilityPolicy
 
     from hippo_ros.common import LATCHED
 
     s = suite_factory(nodes=("reference",), ref={"path_duration": 60.0, "path_step": 0.5})
-    got = []
-    s.spin_until(lambda: s.ref.count_subscribers("reference_path") == 0, timeout=1.0)
-    late = s.probe.node.create_subscription(Path, "reference_path", got.append, LATCHED)
-    s.spin_until(lambda: len(got) == 1, timeout=10.0)
-    poses = got[0].poses
-    assert len(poses) == 121 and got[0].header.frame_id == "world_ned"
+    pubs = s.probe.node.get_publishers_info_by_topic("reference_path")
+    assert [(i.node_name, i.qos_profile.durability) for i in pubs] == [("reference", DurabilityPolicy.TRANSIENT_LOCAL)]
+    first, late = [], []
+    s.probe.node.create_subscription(Path, "reference_path", first.append, LATCHED)
+    s.spin_until(lambda: len(first) == 1, timeout=10.0)          # the publication is done: a reader has it
+    s.probe.node.create_subscription(Path, "reference_path", late.append, LATCHED)
+    s.spin_until(lambda: len(late) == 1 and s.ref.count_subscribers("reference_path") == 2, timeout=10.0)
+    assert late[0] == first[0]
+    assert len(first) == 1           # the newcomer got the stored copy: a new publication would reach both
+    poses = late[0].poses
+    assert len(poses) == 121 and late[0].header.frame_id == "world_ned"
     p = poses[15].pose.position                       # t = 7.5 s: x at its peak a_x = 4
     assert abs(p.x - 4.0) < 1e-9 and abs(p.z - 0.75) < 1e-9
-    assert late is not None
 
 
 def test_gains_file_parameter_and_bad_file(suite_factory, tmp_path):
