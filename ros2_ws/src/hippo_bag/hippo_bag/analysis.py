@@ -5,23 +5,40 @@ recorded ticks: e(t_k) = ‖X(t_k) − X_ref(t_k)‖ from the odometry and the s
 stamp; the saturation fraction from ``controller_state.saturating``; plus
 
     control_effort   mean over the applied ticks of Σ_i T_i² (applied motor torques, motor units²)
+
+The odometry is turned into the state by ``hippo_core.conventions`` (the same code as the nodes):
+``odometry_problem`` rejects a message that is not a state, ``state_from_odometry`` converts it.
+
+Completeness: a lockstep run of N = duration/period steps has the ticks t_k = k·period, k = 0..N.
+Odometry, setpoint, motor_commands and controller_state carry one message per tick (k = 0..N),
+motor_torques one per integrated step (k = 0..N−1). N comes from the simulator's tick count when
+the run metadata has it (``hippo_run.ticks``), else from ``hippo_run`` duration_s and rate_hz (what
+launch.sh writes), else from the simulator's parameters ``duration`` and ``control_period``. The
+bag's count per topic is the number of distinct stamps on that grid; a difference is a warning
+naming the missing times, and ``RunData.complete`` is False.
 """
 from __future__ import annotations
 
 import dataclasses
 import json
-from typing import List, Optional
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
+from hippo_core.conventions import YawUnwrapper, ns_from_stamp, odometry_problem, odometry_values, state_from_odometry
 from hippo_core.laws import LAW_LABELS
 from hippo_core.metrics import METRIC_KEYS, error_metrics, saturation_fraction
-from hippo_core.conventions import YawUnwrapper, euler_from_quaternion
 
 from .reader import BagData, BagError, read_bag
 
 REQUIRED = ("odometry", "setpoint")
 TOPICS = ("odometry", "setpoint", "motor_commands", "motor_torques", "controller_state", "/parameter_events")
+# topics whose messages the analysis reads (undecodable: the bag cannot be analysed)
+ANALYSED = ("odometry", "setpoint", "motor_commands", "motor_torques", "controller_state")
+# topic → the last tick index it carries, relative to the run's step count N (N + offset)
+TICK_TOPICS = {"odometry": 0, "setpoint": 0, "motor_commands": 0, "controller_state": 0, "motor_torques": -1}
+TICK_SHORT = {"odometry": "odo", "setpoint": "sp", "motor_commands": "cmd", "controller_state": "st",
+              "motor_torques": "trq"}
 ANALYSIS_KEYS = METRIC_KEYS + ("control_effort",)
 
 
@@ -53,6 +70,10 @@ class RunData:
     gains: np.ndarray        # (s, 8)
     saturating: np.ndarray   # (s,)
     law_switches: List[tuple]
+    ticks_run: Optional[int] = None                                       # ticks the run had (k = 0..N), None: unknown
+    ticks_source: str = ""                                                # where ticks_run comes from
+    ticks_bag: Dict[str, int] = dataclasses.field(default_factory=dict)   # topic → distinct tick stamps in the bag
+    missing_ticks: Dict[str, int] = dataclasses.field(default_factory=dict)  # topic → ticks of the run it lacks
 
     @property
     def law(self) -> str:
@@ -76,6 +97,16 @@ class RunData:
     def ref_xyz(self) -> np.ndarray:
         return self.ref
 
+    @property
+    def complete(self) -> bool:
+        """The bag holds every tick of the run on every tick topic (False also when the count is unknown)."""
+        return self.ticks_run is not None and not any(self.missing_ticks.values())
+
+    @property
+    def ticks_bag_text(self) -> str:
+        """The bag's tick counts as odo/sp/cmd/st/trq."""
+        return "/".join(str(self.ticks_bag.get(t, 0)) for t in TICK_TOPICS)
+
     def metrics(self) -> dict:
         # errors on the ticks with odometry and setpoint, saturation on the ticks with a controller state
         m = error_metrics(self.t, self.error) if self.t.size else {k: None for k in METRIC_KEYS}
@@ -88,6 +119,10 @@ class RunData:
                "rate_hz": _num(self.run_info.get("rate_hz")), "mode": self.run_info.get("mode"),
                "duration_s": float(self.t[-1]) if self.t.size else None, "ticks": int(self.t.size)}
         out.update(self.metrics())
+        out["ticks_run"] = self.ticks_run
+        out["ticks_bag"] = dict(self.ticks_bag)
+        out["missing_ticks"] = dict(self.missing_ticks)
+        out["complete"] = self.complete
         out["law_switches"] = len(self.law_switches)
         out["warnings"] = list(self.warnings)
         return out
@@ -100,11 +135,6 @@ def _num(v):
         return None
 
 
-def _stamp(msg) -> int:
-    st = msg.header.stamp
-    return int(st.sec) * 1_000_000_000 + int(st.nanosec)
-
-
 def _unique(pairs):
     """Keep the first message of each stamp (retransmitted ticks are recorded twice)."""
     seen = {}
@@ -114,10 +144,92 @@ def _unique(pairs):
     return ks, [seen[k] for k in ks]
 
 
+def _json_values(values: dict) -> dict:
+    out = {}
+    for k, v in values.items():
+        try:
+            out[k] = json.loads(v)
+        except (TypeError, ValueError):
+            out[k] = v
+    return out
+
+
+def run_grid(run_info: dict, metadata: dict) -> Tuple[Optional[int], Optional[int], str]:
+    """(N steps, period in ns, source) of the run from its metadata; (None, period or None, "") if unknown."""
+    sim = next((v for k, v in metadata.items() if k.startswith("parameters:") and k.endswith("/simulator")), None)
+    sim = _json_values(sim) if sim else {}
+    period_ns = None
+    rate = _num(run_info.get("rate_hz"))
+    if rate and rate > 0:
+        period_ns = int(round(1e9 / rate))
+    elif (_num(sim.get("control_period")) or 0) > 0:
+        period_ns = int(round(_num(sim["control_period"]) * 1e9))
+    if not period_ns:
+        return None, None, ""
+    ticks = run_info.get("ticks")
+    if isinstance(ticks, int) and not isinstance(ticks, bool) and ticks >= 0:
+        return ticks, period_ns, f"the simulator's tick count {ticks}"
+    dur = _num(run_info.get("duration_s"))
+    if dur is not None and dur > 0:
+        return int(round(dur * 1e9 / period_ns)), period_ns, f"{dur:g} s at {1e9 / period_ns:g} Hz in 'hippo_run'"
+    dur = _num(sim.get("duration"))
+    if dur is not None and dur > 0:
+        return (int(round(dur * 1e9 / period_ns)), period_ns,
+                f"the simulator's parameters: {dur:g} s at {1e9 / period_ns:g} Hz")
+    return None, period_ns, ""
+
+
+def _ranges(ks: np.ndarray, period_ns: int, most: int = 3) -> str:
+    """'t = 0.12–0.15 s, 2.17–3.00 s and 2 more ranges' for the tick indices ks (sorted)."""
+    if ks.size == 0:
+        return ""
+    breaks = np.flatnonzero(np.diff(ks) != 1)
+    starts = np.concatenate(([ks[0]], ks[breaks + 1]))
+    ends = np.concatenate((ks[breaks], [ks[-1]]))
+    parts = []
+    for a, b in zip(starts[:most], ends[:most]):
+        ta, tb = a * period_ns / 1e9, b * period_ns / 1e9
+        parts.append(f"{ta:.2f} s" if a == b else f"{ta:.2f}–{tb:.2f} s")
+    more = f" and {starts.size - most} more ranges" if starts.size > most else ""
+    return "t = " + ", ".join(parts) + more
+
+
+def tick_counts(stamps: Dict[str, list], n_steps: Optional[int], period_ns: Optional[int]):
+    """(distinct tick stamps per topic, missing ticks per topic, missing tick indices per topic)."""
+    have, missing, where = {}, {}, {}
+    for topic, off in TICK_TOPICS.items():
+        ns = np.unique(np.asarray(stamps.get(topic, []), dtype=np.int64))
+        if period_ns is None:
+            have[topic] = int(ns.size)
+            continue
+        on_grid = ns[(ns % period_ns) == 0] // period_ns
+        if n_steps is not None:
+            last = n_steps + off
+            on_grid = on_grid[(on_grid >= 0) & (on_grid <= last)]
+            gap = np.setdiff1d(np.arange(max(last + 1, 0), dtype=np.int64), on_grid, assume_unique=True)
+            missing[topic], where[topic] = int(gap.size), gap
+        have[topic] = int(on_grid.size)
+    return have, missing, where
+
+
+def _fields(path: str, topic: str, fn):
+    """``fn()``, turning a decoded message without the expected fields into a BagError naming the bag."""
+    try:
+        return fn()
+    except (AttributeError, TypeError, ValueError, IndexError, KeyError) as exc:
+        raise BagError(f"{path}: the messages on {topic} do not have the fields the analysis reads "
+                       f"({type(exc).__name__}: {exc}); the bag's schema for {topic} is damaged or of another "
+                       "message version") from None
+
+
 def load_run(path: str) -> RunData:
     """Read a bag and line up its ticks; raises BagError when it holds no usable run at all."""
     bag: BagData = read_bag(path, TOPICS)
     warnings = list(bag.warnings)
+    for topic in ANALYSED:
+        why = bag.undecodable_reason(topic)
+        if why and not bag.topic(topic):
+            raise BagError(f"{path}: the messages on {topic} cannot be decoded: {why}")
     missing = [t for t in REQUIRED if not bag.topic(t)]
     if missing:
         present = ", ".join(bag.topics_present) or "none"
@@ -127,46 +239,72 @@ def load_run(path: str) -> RunData:
         warnings.append(msg)
     run_info = {}
     if "hippo_run" in bag.metadata:
-        for k, v in bag.metadata["hippo_run"].items():
-            try:
-                run_info[k] = json.loads(v)
-            except ValueError:
-                run_info[k] = v
+        run_info = _json_values(bag.metadata["hippo_run"])
     else:
         warnings.append(f"{path}: no 'hippo_run' metadata; the run is labelled from its messages")
 
     yaw = YawUnwrapper()
-    odo_ns, odo = _unique((_stamp(m), m) for _, m in bag.topic("odometry"))
-    states = []
-    for m in odo:
-        p, q, tw = m.pose.pose.position, m.pose.pose.orientation, m.twist.twist
-        phi, th, psi = euler_from_quaternion(q.x, q.y, q.z, q.w)
-        states.append([p.x, p.y, p.z, phi, th, yaw(psi), tw.linear.x, tw.linear.y, tw.linear.z,
-                       tw.angular.x, tw.angular.y, tw.angular.z])
-    sp_ns, sp = _unique((_stamp(m), m) for _, m in bag.topic("setpoint"))
-    sp_map = {ns: (m.position.x, m.position.y, m.position.z) for ns, m in zip(sp_ns, sp)}
-    idx = [i for i, ns in enumerate(odo_ns) if ns in sp_map]
-    if odo_ns and sp_ns and len(idx) < len(odo_ns):
-        warnings.append(f"{path}: {len(odo_ns) - len(idx)} odometry ticks have no setpoint of the same stamp")
-    t = np.array([odo_ns[i] for i in idx], dtype=np.int64) / 1e9
+    odo_ns, odo = _fields(path, "odometry", lambda: _unique((ns_from_stamp(m.header.stamp), m)
+                                                             for _, m in bag.topic("odometry")))
+    good_ns, states, bad = [], [], []
+    for ns, m in zip(odo_ns, odo):
+        problem = _fields(path, "odometry", lambda m=m: odometry_problem(odometry_values(m)))
+        if problem:
+            bad.append((ns, problem))
+            continue
+        good_ns.append(ns)
+        states.append(state_from_odometry(m, yaw))
+    if bad:
+        warnings.append(f"{path}: {len(bad)} odometry messages are not a state ({bad[0][1]} at t = "
+                        f"{bad[0][0] / 1e9:.3f} s{', ...' if len(bad) > 1 else ''}); skipped them")
+    sp_ns, sp = _fields(path, "setpoint", lambda: _unique((ns_from_stamp(m.header.stamp), m)
+                                                          for _, m in bag.topic("setpoint")))
+    sp_map = _fields(path, "setpoint", lambda: {ns: (float(m.position.x), float(m.position.y), float(m.position.z))
+                                                for ns, m in zip(sp_ns, sp)})
+    idx = [i for i, ns in enumerate(good_ns) if ns in sp_map]
+    if good_ns and sp_ns and len(idx) < len(good_ns):
+        warnings.append(f"{path}: {len(good_ns) - len(idx)} odometry ticks have no setpoint of the same stamp")
+    t = np.array([good_ns[i] for i in idx], dtype=np.int64) / 1e9
     state = np.array([states[i] for i in idx]).reshape(-1, 12)
-    ref = np.array([sp_map[odo_ns[i]] for i in idx]).reshape(-1, 3)
+    ref = np.array([sp_map[good_ns[i]] for i in idx]).reshape(-1, 3)
     error = np.linalg.norm(ref - state[:, 0:3], axis=1) if len(idx) else np.zeros(0)
 
-    ap_ns, ap = _unique((_stamp(m), list(m.torque)) for _, m in bag.topic("motor_torques"))
-    cm_ns, cm = _unique((_stamp(m), list(m.torque)) for _, m in bag.topic("motor_commands"))
-    st_ns, st = _unique((_stamp(m), m) for _, m in bag.topic("controller_state"))
+    ap_ns, ap = _fields(path, "motor_torques", lambda: _unique((ns_from_stamp(m.header.stamp), list(m.torque))
+                                                               for _, m in bag.topic("motor_torques")))
+    cm_ns, cm = _fields(path, "motor_commands", lambda: _unique((ns_from_stamp(m.header.stamp), list(m.torque))
+                                                                for _, m in bag.topic("motor_commands")))
+
+    def controller_state():
+        st_ns, st = _unique((ns_from_stamp(m.header.stamp), m) for _, m in bag.topic("controller_state"))
+        return (st_ns, [str(m.law) for m in st], np.array([list(m.storage) for m in st], dtype=float).reshape(-1, 4),
+                np.array([list(m.gains) for m in st], dtype=float).reshape(-1, 8),
+                np.array([bool(m.saturating) for m in st], dtype=bool))
+
+    st_ns, laws, storage, gains, saturating = _fields(path, "controller_state", controller_state)
     applied = np.array([a for a in ap if len(a) == 4]).reshape(-1, 4)
     commands = np.array([c for c in cm if len(c) == 4]).reshape(-1, 4)
     switches, last = [], None
-    for ns, m in zip(st_ns, st):
-        if last is not None and m.law != last:
-            switches.append((ns / 1e9, last, m.law))
-        last = m.law
+    for ns, law in zip(st_ns, laws):
+        if last is not None and law != last:
+            switches.append((ns / 1e9, last, law))
+        last = law
+
+    # completeness: the run's ticks against the bag's stamps, per topic
+    n_steps, period_ns, source = run_grid(run_info, bag.metadata)
+    have, lack, where = tick_counts({"odometry": odo_ns, "setpoint": sp_ns, "motor_commands": cm_ns,
+                                     "controller_state": st_ns, "motor_torques": ap_ns}, n_steps, period_ns)
+    ticks_run = None if n_steps is None else n_steps + 1
+    if ticks_run is None:
+        warnings.append(f"{path}: the bag does not say how many ticks the run had (no duration_s and rate_hz in "
+                        "'hippo_run', no simulator parameters); its completeness is not checked")
+    elif any(lack.values()):
+        parts = [f"{topic} {have[topic]} of {ticks_run + off} (missing {_ranges(where[topic], period_ns)})"
+                 for topic, off in TICK_TOPICS.items() if lack[topic]]
+        warnings.append(f"{path}: incomplete: the run had {ticks_run} ticks ({source}); the bag holds "
+                        + "; ".join(parts))
     return RunData(
         path=path, metadata=bag.metadata, run_info=run_info, warnings=warnings, t=t, state=state, ref=ref,
         error=error, t_applied=np.array(ap_ns) / 1e9, applied=applied, t_cmd=np.array(cm_ns) / 1e9,
-        commands=commands, t_state=np.array(st_ns) / 1e9, laws=[m.law for m in st],
-        storage=np.array([list(m.storage) for m in st]).reshape(-1, 4),
-        gains=np.array([list(m.gains) for m in st]).reshape(-1, 8),
-        saturating=np.array([bool(m.saturating) for m in st], dtype=bool), law_switches=switches)
+        commands=commands, t_state=np.array(st_ns) / 1e9, laws=laws, storage=storage, gains=gains,
+        saturating=saturating, law_switches=switches, ticks_run=ticks_run, ticks_source=source,
+        ticks_bag=have, missing_ticks=lack)

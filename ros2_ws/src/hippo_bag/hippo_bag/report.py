@@ -7,32 +7,44 @@ from typing import List, Sequence
 
 from hippo_experiments.figures import error_figure, storage_gain_figure, torque_figure, trajectory_figure
 
-from .analysis import ANALYSIS_KEYS, RunData
+from .analysis import ANALYSIS_KEYS, TICK_SHORT, TICK_TOPICS, RunData
 
 COLUMNS = ("label",) + ANALYSIS_KEYS
+TICKS_HEAD = "bag ticks " + "/".join(TICK_SHORT[t] for t in TICK_TOPICS)
 
 
 def _fmt(v, w=12):
     return "-".rjust(w) if v is None else f"{v:{w}.4f}"
 
 
+def _ticks_run(r: RunData) -> str:
+    return "?" if r.ticks_run is None else str(r.ticks_run)
+
+
 def table(runs: Sequence[RunData]) -> str:
-    head = f"{'run':<34}" + "".join(f"{k:>21}" for k in ANALYSIS_KEYS)
+    """One row per run: the metrics, the ticks the run had and the ticks the bag holds per topic
+    (odometry/setpoint/motor_commands/controller_state/motor_torques; a trailing ! marks a gap)."""
+    head = (f"{'run':<34}" + "".join(f"{k:>21}" for k in ANALYSIS_KEYS) + f"{'run ticks':>11}"
+            + f"  {TICKS_HEAD}")
     lines = [head, "-" * len(head)]
     for r in runs:
         m = r.metrics()
-        lines.append(f"{r.label:<34}" + "".join(_fmt(m[k], 21) for k in ANALYSIS_KEYS))
+        lines.append(f"{r.label:<34}" + "".join(_fmt(m[k], 21) for k in ANALYSIS_KEYS) + f"{_ticks_run(r):>11}"
+                     + f"  {r.ticks_bag_text}{'' if r.complete else ' !'}")
     return "\n".join(lines)
 
 
 def write_csv(runs: Sequence[RunData], path: str) -> str:
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["bag", "law", "disturbance", "rate_hz", "ticks"] + list(ANALYSIS_KEYS))
+        w.writerow(["bag", "law", "disturbance", "rate_hz", "ticks"] + list(ANALYSIS_KEYS) + ["ticks_run"]
+                   + [f"ticks_{t}" for t in TICK_TOPICS] + ["complete"])
         for r in runs:
             s = r.summary()
             w.writerow([s["bag"], s["law"], s["disturbance"], s["rate_hz"], s["ticks"]]
-                       + ["" if s[k] is None else repr(s[k]) for k in ANALYSIS_KEYS])
+                       + ["" if s[k] is None else repr(s[k]) for k in ANALYSIS_KEYS]
+                       + ["" if r.ticks_run is None else r.ticks_run]
+                       + [r.ticks_bag.get(t, 0) for t in TICK_TOPICS] + [str(r.complete).lower()])
     return path
 
 
@@ -50,14 +62,18 @@ def write_report(runs: Sequence[RunData], out_dir: str, title: str = "hippo runs
                                  f"Tracking error, disturbance {dist}"))
     figs.append(torque_figure(runs, os.path.join(out_dir, "motor_torques.png")))
     figs.append(storage_gain_figure(runs, os.path.join(out_dir, "storage_and_gains.png")))
-    lines = [f"# {title}", "", "| run | " + " | ".join(ANALYSIS_KEYS) + " |",
-             "|---|" + "---|" * len(ANALYSIS_KEYS)]
+    lines = [f"# {title}", "", "| run | " + " | ".join(ANALYSIS_KEYS) + f" | run ticks | {TICKS_HEAD} |",
+             "|---|" + "---|" * (len(ANALYSIS_KEYS) + 2)]
     for r in runs:
         m = r.metrics()
-        lines.append(f"| {r.label} | " + " | ".join("-" if m[k] is None else f"{m[k]:.4f}" for k in ANALYSIS_KEYS) + " |")
+        lines.append(f"| {r.label} | " + " | ".join("-" if m[k] is None else f"{m[k]:.4f}" for k in ANALYSIS_KEYS)
+                     + f" | {_ticks_run(r)} | {r.ticks_bag_text}{'' if r.complete else ' (incomplete)'} |")
     lines += ["", "Errors are ‖X − X_ref‖ in m at every control tick (mean/max after 20 s, mean over the last 20 s);",
               "saturation_fraction is the share of ticks whose requested motor command exceeds the limit;",
-              "control_effort is the mean over ticks of Σ T_i² of the applied motor torques.", ""]
+              "control_effort is the mean over ticks of Σ T_i² of the applied motor torques;",
+              "run ticks are the ticks t_0..t_N the run had (from its metadata); bag ticks are the distinct",
+              "tick stamps the bag holds on odometry/setpoint/motor_commands/controller_state/motor_torques",
+              "(motor_torques: one per step, N).", ""]
     for f in figs:
         lines += [f"![{os.path.basename(f)}]({os.path.basename(f)})", ""]
     lines += ["## Runs", ""]
