@@ -28,7 +28,9 @@ from hippo_ros.common import RELIABLE, make_executor, ns_from_stamp
 # hands out 10..99 to checkouts and a launch.sh run of another checkout takes no lock. The search
 # starts at an offset from the pid, so concurrent runs rarely try the same lock. The claimed ids are
 # handed out round-robin, so two consecutive contexts of a run never share a domain.
-# (test_launch.py and test_bag.py give scripts/launch.sh fixed ids of their own, 171 and up.)
+# Multi-process runs (scripts/launch.sh) take a fresh id each from fresh_domain_id(): a stopped run's
+# participants stay in the DDS graph for a while, so a later run in the same domain would find them
+# (a parameter call answered by nobody, a stray message in a bag).
 DOMAIN_RANGE = range(0, 102)
 DOMAINS_PER_RUN = 2
 LOCK_DIR = os.environ.get("HIPPO_DOMAIN_LOCK_DIR", "/tmp/hippo-ros-domains")
@@ -61,6 +63,16 @@ def _try_claim(d):
         raise
     _claimed.append((d, fd))
     return True
+
+
+def fresh_domain_id() -> int:
+    """A domain id that no other context or run of this test process has used (claimed like the above)."""
+    domain_id()                                    # the in-process ids first
+    taken = {d for d, _ in _claimed}
+    for d in _candidates():
+        if d not in taken and _try_claim(d):
+            return d
+    raise RuntimeError(f"no free ROS domain id in 0..101: every lock in {LOCK_DIR} is held")
 
 
 def domain_id() -> int:

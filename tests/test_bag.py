@@ -17,9 +17,10 @@ from hippo_bag.writer import BagWriter
 from hippo_experiments.headless import Scenario, run
 from hippo_core.metrics import METRIC_KEYS, tracking_metrics
 from launching import launch, stop
-from ros_harness import Suite
+from ros_harness import Suite, fresh_domain_id
 
 
+@pytest.mark.unit
 def test_schema_is_rosbag2_concatenation():
     text = schema_text("nav_msgs/msg/Odometry")
     assert text.startswith(msg_text("nav_msgs", "Odometry").rstrip("\n"))
@@ -91,7 +92,7 @@ def test_bag_metrics_equal_headless(tmp_path):
 
 def test_sigkilled_recorder_leaves_a_readable_bag(root, tmp_path):
     bag = str(tmp_path / "killed.mcap")
-    p = launch(root, "--law", "passive", "--duration", "2000", "--record", bag, domain=181)
+    p = launch(root, "--law", "passive", "--duration", "2000", "--record", bag, domain=fresh_domain_id())
     try:
         deadline = time.monotonic() + 60
         pid = None
@@ -243,6 +244,7 @@ def _first_by_stamp(pairs):
     return dict(sorted(out.items()))
 
 
+@pytest.mark.unit
 def test_golden_bag_is_read_completely_and_its_metrics_follow_from_its_messages():
     from hippo_core.conventions import YawUnwrapper, state_from_odometry
 
@@ -531,6 +533,7 @@ def test_the_tick_count_comes_from_the_metadata(tmp_path):
 
 # ---- package.xml ----------------------------------------------------------------------------------------
 
+@pytest.mark.unit
 def test_package_xml_declares_what_hippo_bag_uses(root):
     import ast
     import xml.etree.ElementTree as ET

@@ -28,16 +28,15 @@ from hippo_core.plant import Plant  # noqa: E402
 from hippo_core.reference import InfinityReference  # noqa: E402
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint  # noqa: E402
 from hippo_ros.common import RELIABLE, make_executor, ns_from_stamp, stamp_from_ns  # noqa: E402
+from ros_harness import domain_id  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PERIOD_NS = 10_000_000
 
 
 def _domain(offset):
-    """A domain id of this test run's own: ROS_DOMAIN_ID of the environment (scripts/env.sh gives each
-    checkout one) shifted by the test's offset and the pid, within 0..101."""
-    base = int(os.environ.get("ROS_DOMAIN_ID", "0"))
-    return (base + 37 + offset + os.getpid() % 13) % 102
+    """A domain id of this test run's own (ros_harness.domain_id: locked per pytest process)."""
+    return domain_id()
 
 
 class Bench:

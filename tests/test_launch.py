@@ -8,6 +8,7 @@ import subprocess
 import time
 
 import pytest
+from ros_harness import fresh_domain_id
 
 from launching import launch
 
@@ -34,7 +35,7 @@ def summary(out, err=""):
 
 def test_short_run_exits_cleanly(root):
     p = launch(root, "--law", "concave_pd", "--duration", "3", "--disturbance", "on", "--namespace", "/hippo1",
-               domain=171)
+               domain=fresh_domain_id())
     out, err = p.communicate(timeout=120)
     assert p.returncode == 0, err
     s = summary(out, err)
@@ -47,7 +48,7 @@ def test_short_run_exits_cleanly(root):
 
 
 def test_sigterm_stops_every_node(root):
-    p = launch(root, "--duration", "1000", domain=172)
+    p = launch(root, "--duration", "1000", domain=fresh_domain_id())
     time.sleep(6.0)
     p.send_signal(signal.SIGTERM)
     out, err = p.communicate(timeout=60)
@@ -59,7 +60,7 @@ def test_sigterm_stops_every_node(root):
 
 
 def test_failing_node_fails_the_run(root):
-    p = launch(root, "--ax", "1000", "--duration", "5", domain=173)    # out of the reference's range
+    p = launch(root, "--ax", "1000", "--duration", "5", domain=fresh_domain_id())    # out of the reference's range
     out, err = p.communicate(timeout=120)
     assert p.returncode != 0
     s = summary(out, err)
@@ -71,16 +72,16 @@ def test_failing_node_fails_the_run(root):
 
 
 def test_bad_arguments(root):
-    p = launch(root, "--law", "lqr", domain=174)
+    p = launch(root, "--law", "lqr", domain=fresh_domain_id())
     out, err = p.communicate(timeout=30)
     assert p.returncode == 2 and "unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd" in err
-    p = launch(root, "--rate", "0", domain=174)
+    p = launch(root, "--rate", "0", domain=fresh_domain_id())
     out, err = p.communicate(timeout=30)
     assert p.returncode == 2 and "--rate must be a positive number" in err
 
 
 def test_switch_law_from_a_shell(root):
-    domain = 175
+    domain = fresh_domain_id()
     p = launch(root, "--mode", "realtime", "--rtf", "1", "--duration", "600", domain=domain)
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     param = os.path.join(root, "scripts", "param.sh")

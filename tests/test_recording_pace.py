@@ -15,6 +15,7 @@ import time
 import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from ros_harness import fresh_domain_id
 
 pytestmark = pytest.mark.launch
 
@@ -27,8 +28,8 @@ PER_TICK = ("/odometry", "/motor_commands", "/controller_state", "/clock")
 
 def _start(bag, extra_env=None):
     env = dict(os.environ, HIPPO_SKIP_SETUP="1", **(extra_env or {}))
-    return subprocess.Popen([LAUNCH, "--quiet", "--law", "concave_passive", "--disturbance", "on", "--duration",
-                             str(DURATION), "--record", bag], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    return subprocess.Popen([LAUNCH, "--quiet", "--domain", str(fresh_domain_id()), "--law", "concave_passive",
+                             "--disturbance", "on", "--duration", str(DURATION), "--record", bag], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
 
 

@@ -38,6 +38,7 @@ from hippo_core.laws import LAW_IDS
 
 PROG = "launch.sh"
 STOP_GRACE_S = 5.0          # SIGINT, then SIGKILL after this long
+RECORDER_GRACE_S = 60.0     # the recorder's: at nice 19 on busy cores, draining and closing the bag may take a while
 POLL_S = 0.05               # the wait loop's period
 SETTLE_S = 0.3              # after the simulator ends: let the last tick's answers (controller, recorder) through
 MAX_DELAY_TICKS = 100       # the simulator's command_delay_ticks and the controller's predict_ticks range
@@ -71,7 +72,8 @@ isolation and logs:
 
 stopping, output, exit status:
   The run ends when the simulator has run --duration; a controller, reference or recorder that exits
-  before it fails the run. Ctrl-C or SIGTERM stops every node cleanly (SIGINT, SIGKILL after 5 s) and
+  before it fails the run. Ctrl-C or SIGTERM stops every node cleanly (SIGINT, SIGKILL after 5 s; the
+  recorder, which may still be closing its bag, after 60 s) and
   exits 130; no process is left behind. At the end one line of JSON goes to stdout: the simulator's
   summary (sim_time_s, wall_time_s, real_time_factor, ticks, rejected_commands, ...) plus law,
   disturbance, mode, rate_hz, interrupted, run_dir, pids, bag and exit_codes. The exit status is 0,
@@ -414,11 +416,13 @@ class Launch:
         self.procs[node.name] = p
 
     def stop_all(self) -> None:
-        """SIGINT every node still running, SIGKILL after STOP_GRACE_S."""
+        """SIGINT every node still running, SIGKILL after STOP_GRACE_S (the recorder: RECORDER_GRACE_S, since
+        a bag killed while it closes loses its summary)."""
         for p in self.procs.values():
             p.send_signal(signal.SIGINT)
-        deadline = time.monotonic() + STOP_GRACE_S
+        t0 = time.monotonic()
         for name, p in self.procs.items():
+            deadline = t0 + (RECORDER_GRACE_S if name == "recorder" else STOP_GRACE_S)
             while p.poll() is None and time.monotonic() < deadline:
                 time.sleep(POLL_S)
             if p.poll() is None:
