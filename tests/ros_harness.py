@@ -13,7 +13,7 @@ from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
 
 from hippo_msgs.msg import ControllerState, MotorCommands
-from hippo_core.conventions import YawUnwrapper, euler_from_quaternion
+from hippo_core.conventions import YawUnwrapper, odometry_problem, odometry_values, state_from_odometry
 from hippo_ros.common import RELIABLE, make_executor, ns_from_stamp
 
 # ---- ROS domain ids: each test run owns its own ----------------------------------------------------
@@ -105,6 +105,7 @@ class Probe:
     def __init__(self, ctx, topics=("odometry", "motor_commands", "motor_torques", "controller_state", "setpoint")):
         self.node = rclpy.create_node("probe", context=ctx)
         self.odom, self.cmd, self.applied, self.state = [], [], [], []
+        self.rejected_odometry = []
         self._yaw = YawUnwrapper()
         from hippo_msgs.msg import TrajectorySetpoint
 
@@ -117,10 +118,10 @@ class Probe:
             self.node.create_subscription(typ, t, cb, RELIABLE)
 
     def _on_odom(self, m):
-        p, q, tw = m.pose.pose.position, m.pose.pose.orientation, m.twist.twist
-        phi, th, psi = euler_from_quaternion(q.x, q.y, q.z, q.w)
-        self.odom.append((ns_from_stamp(m.header.stamp), [p.x, p.y, p.z, phi, th, self._yaw(psi), tw.linear.x,
-                                                          tw.linear.y, tw.linear.z, tw.angular.x, tw.angular.y, tw.angular.z]))
+        if odometry_problem(odometry_values(m)):
+            self.rejected_odometry.append(ns_from_stamp(m.header.stamp))     # an injected bad one (test_faults)
+            return
+        self.odom.append((ns_from_stamp(m.header.stamp), state_from_odometry(m, self._yaw).tolist()))
 
     def _on_sp(self, m):
         self.setpoints.append((ns_from_stamp(m.header.stamp), [m.position.x, m.position.y, m.position.z]))

@@ -235,10 +235,11 @@ class SimulatorNode(Node):
             else:
                 self._latest_cmd = (torque, time.monotonic())
             return
+        if reason:
+            self._reject(reason, ns)          # counted and warned about whatever its stamp
         if self.done or self._ending_since is not None or not self._started or ns != self.k * self._period_ns:
             return                    # a duplicate answer to a retransmitted tick, a late one, or the final state's
         if reason:
-            self._reject(reason, ns)
             torque = np.zeros(4)
             self.zero_torque_ticks += 1
         self._step(torque, clock_first=True)
