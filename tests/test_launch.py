@@ -107,10 +107,15 @@ def test_switch_law_from_a_shell(root):
 # ---- the launcher's command line (hippo_bringup.launch): rejected before any node starts ----
 
 OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", "--ax", "--ay", "--domain",
-           "--namespace", "--record", "--published", "--no-governor", "--delay", "--predict", "--quiet")
+           "--namespace", "--record", "--published", "--no-governor", "--delay", "--predict", "--quiet",
+           "--odom-noise", "--motor-lag", "--plant-vehicle", "--mismatch", "--seed")
 BAD = [
     (("--law", "lqr"), "--law: unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd"),
     (("--delay", "1.5"), "--delay must be a whole number of periods in 0..100, got '1.5'"),
+    (("--odom-noise", "loud"), "--odom-noise: odometry noise 'loud': give one of none, good, tank, harsh or four "
+                               "numbers 'σp,σa_deg,σv,σr_deg' >= 0 (m, deg, m/s, deg/s)"),
+    (("--motor-lag", "-1"), "--motor-lag: motor lag '-1': give one time constant or 'UP,DOWN' in seconds, each in [0, 10]"),
+    (("--mismatch", "0.7"), "--mismatch must be in [0, 0.6), got '0.7'"),
     (("--delay", "101"), "--delay must be a whole number of periods in 0..100, got '101'"),
     (("--delay", "-1"), "--delay must be a whole number of periods in 0..100, got '-1'"),
     (("--rate", "0"), "--rate must be a positive number, got '0'"),

@@ -32,7 +32,8 @@ from hippo_core.metrics import METRIC_KEYS, error_metrics, saturation_fraction
 from .reader import BagData, BagError, read_bag
 
 REQUIRED = ("odometry", "setpoint")
-TOPICS = ("odometry", "setpoint", "motor_commands", "motor_torques", "controller_state", "/parameter_events")
+TOPICS = ("odometry", "ground_truth/odometry", "setpoint", "motor_commands", "motor_torques", "controller_state",
+          "/parameter_events")
 # topics whose messages the analysis reads (undecodable: the bag cannot be analysed)
 ANALYSED = ("odometry", "setpoint", "motor_commands", "motor_torques", "controller_state")
 # topic → the last tick index it carries, relative to the run's step count N (N + offset)
@@ -244,8 +245,10 @@ def load_run(path: str) -> RunData:
         warnings.append(f"{path}: no 'hippo_run' metadata; the run is labelled from its messages")
 
     yaw = YawUnwrapper()
+    # the metrics use the true state where the simulator published it (noisy odometry), else the odometry
+    truth = "ground_truth/odometry" if bag.topic("ground_truth/odometry") else "odometry"
     odo_ns, odo = _fields(path, "odometry", lambda: _unique((ns_from_stamp(m.header.stamp), m)
-                                                             for _, m in bag.topic("odometry")))
+                                                             for _, m in bag.topic(truth)))
     good_ns, states, bad = [], [], []
     for ns, m in zip(odo_ns, odo):
         problem = _fields(path, "odometry", lambda m=m: odometry_problem(odometry_values(m)))

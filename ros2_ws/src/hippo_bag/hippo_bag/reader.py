@@ -45,10 +45,13 @@ class BagData:
     summary_intact: bool = True                          # the summary passed its CRC (or had none to check)
 
     def _match(self, mapping, name):
-        for t, v in mapping.items():
-            if t == name or t.endswith("/" + name.lstrip("/")):
-                return t, v
-        return None, None
+        """The topic ``name`` with or without a namespace: the shortest recorded topic that is it or ends
+        in '/name' ('odometry' is /ns/odometry, not /ns/ground_truth/odometry)."""
+        hits = [t for t in mapping if t == name or t.endswith("/" + name.lstrip("/"))]
+        if not hits:
+            return None, None
+        t = min(hits, key=len)
+        return t, mapping[t]
 
     def topic(self, name: str) -> List[Tuple[int, object]]:
         return self._match(self.messages, name)[1] or []

@@ -47,6 +47,7 @@ from .writer import BagWriter, stamp_ns_from_cdr
 # topic (relative unless absolute) → (type, type name, latched)
 TOPICS = {
     "odometry": (Odometry, "nav_msgs/msg/Odometry", False),
+    "ground_truth/odometry": (Odometry, "nav_msgs/msg/Odometry", False),
     "setpoint": (TrajectorySetpoint, "hippo_msgs/msg/TrajectorySetpoint", False),
     "motor_commands": (MotorCommands, "hippo_msgs/msg/MotorCommands", False),
     "motor_torques": (MotorCommands, "hippo_msgs/msg/MotorCommands", False),

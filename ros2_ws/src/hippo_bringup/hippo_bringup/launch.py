@@ -33,7 +33,7 @@ import threading
 import time
 from typing import Dict, List, Optional, Sequence, Tuple
 
-from hippo_core.design import design_for
+from hippo_core.design import design_for, motor_lag, noise_sigmas
 from hippo_core.laws import LAW_IDS
 
 PROG = "launch.sh"
@@ -142,6 +142,17 @@ def build_parser() -> argparse.ArgumentParser:
                           "(simulator command_delay_ticks; default: 0)")
     law.add_argument("--predict", action="store_true",
                      help="the controller's latency compensation for --delay N (predict_ticks = N)")
+    real = p.add_argument_group("reality: a plant that is not the model (simulator parameters)")
+    real.add_argument("--odom-noise", metavar="PROFILE", default="none",
+                      help="noise of the odometry the controller sees (the true state goes to ground_truth/odometry): "
+                           "none, good, tank, harsh or 'sp,sa_deg,sv,sr_deg' (default: none)")
+    real.add_argument("--motor-lag", metavar="S", default="0",
+                      help="the motors' first-order lag in s, or 'UP,DOWN' spin-up/spin-down (default: 0)")
+    real.add_argument("--plant-vehicle", metavar="FILE", default="",
+                      help="the plant's own vehicle YAML (default: the paper's, which the controller assumes)")
+    real.add_argument("--mismatch", metavar="F", default="0",
+                      help="seeded random factors on the plant's parameters, F in [0, 0.6) (default: 0)")
+    real.add_argument("--seed", metavar="N", default="0", help="seed of the noise and the mismatch (default: 0)")
     ros = p.add_argument_group("ROS, recording, output")
     ros.add_argument("--domain", metavar="N", default="",
                      help=f"ROS_DOMAIN_ID of the run, 0..{MAX_DOMAIN_ID} (default: the environment's)")
@@ -233,6 +244,11 @@ class Settings:
     predict: bool
     quiet: bool
     recorder_nice: int = 19
+    odom_noise: str = "none"
+    motor_lag: Tuple[float, float] = (0.0, 0.0)
+    plant_vehicle: str = ""
+    mismatch: str = "0.0"
+    seed: int = 0
 
     @property
     def period(self) -> str:
@@ -260,13 +276,27 @@ def settings_from(args: argparse.Namespace) -> Settings:
     ay = check_number("--ay", args.ay, positive=False)
     delay = check_whole("--delay", args.delay, MAX_DELAY_TICKS, "a whole number of periods")
     domain = str(check_whole("--domain", args.domain, MAX_DOMAIN_ID)) if args.domain else None
+    for option, parse, value in (("--odom-noise", noise_sigmas, args.odom_noise), ("--motor-lag", motor_lag, args.motor_lag)):
+        try:
+            parse(value)
+        except ValueError as exc:
+            raise UsageError(f"{option}: {exc}") from None
+    lag = motor_lag(args.motor_lag)
+    mismatch = check_number("--mismatch", args.mismatch, positive=False)
+    if not 0.0 <= float(mismatch) < 0.6:
+        raise UsageError(f"--mismatch must be in [0, 0.6), got '{args.mismatch}'")
+    seed = check_whole("--seed", args.seed, 2 ** 31 - 1)
+    if args.plant_vehicle and not os.path.isfile(args.plant_vehicle):
+        raise UsageError(f"--plant-vehicle: no such file '{args.plant_vehicle}'")
     nice = os.environ.get("HIPPO_RECORDER_NICE") or "19"
     if not re.fullmatch(r"-?[0-9]+", nice):
         raise UsageError(f"HIPPO_RECORDER_NICE must be a whole number (a nice level), got '{nice}'")
     return Settings(law=law, disturbance=disturbance, duration=duration, rate=rate, mode=mode, rtf=rtf, ax=ax, ay=ay,
                     domain=domain, namespace=args.namespace, record=args.record, published=args.published,
                     governor=not args.no_governor, delay=delay, predict=args.predict, quiet=args.quiet,
-                    recorder_nice=int(nice))
+                    recorder_nice=int(nice), odom_noise=args.odom_noise, motor_lag=lag,
+                    plant_vehicle=os.path.abspath(args.plant_vehicle) if args.plant_vehicle else "",
+                    mismatch=mismatch, seed=seed)
 
 
 # ---- starting nodes ----
@@ -338,7 +368,8 @@ def run_info(s: Settings, domain: str) -> str:
         "ax": s.ax, "ay": s.ay, "design": "sampled-data" if s.sampled_design else "published",
         "saturation_governor": _ros_literal(s.governor), "delay_ticks": str(s.delay),
         "predict_ticks": str(s.predict_ticks), "real_time_factor": s.rtf, "domain": domain,
-        "namespace": s.namespace or "/"})
+        "namespace": s.namespace or "/", "odom_noise": s.odom_noise, "motor_lag": ",".join(map(repr, s.motor_lag)),
+        "plant_vehicle": s.plant_vehicle, "mismatch": s.mismatch, "seed": str(s.seed)})
 
 
 def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Node]:
@@ -353,7 +384,9 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("mode", s.mode), ("control_period", s.period), ("duration", s.duration),
         ("disturbance", s.disturbance == "on"), ("real_time_factor", s.rtf),
         ("summary_file", os.path.join(run_dir, "summary.json")), ("wait_for_recorder", bool(bag)),
-        ("command_delay_ticks", s.delay)]))
+        ("command_delay_ticks", s.delay), ("odometry_noise", yaml_string(s.odom_noise)),
+        ("motor_lag", "[" + ", ".join(map(repr, s.motor_lag)) + "]"), ("vehicle_file", s.plant_vehicle or "''"),
+        ("mismatch", s.mismatch), ("seed", s.seed)]))
     nodes.append(Node("controller", "hippo_controller", "controller", [
         ("control_law", s.law), ("use_sim_time", sim_time), ("control_period", s.period),
         ("sampled_design", s.sampled_design), ("saturation_governor", s.governor),

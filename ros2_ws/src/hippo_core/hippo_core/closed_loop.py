@@ -22,7 +22,7 @@ from .actuators import motors_from_wrench, saturate, wrench_from_motors
 from .integrators import ODE3_B1, ODE3_B2, ODE3_B3, ODE3_C2, ODE3_C3, plant_derivative
 from .laws import D_SIZE, MEM_SIZE, evaluate_law
 from .reference import infinity_reference
-from .step import _all_finite, controller_step, plant_step
+from .step import _all_finite, controller_step, measure, plant_step
 
 LOG_COLUMNS = {"state": 12, "ref": 3, "wrench": 4, "torque": 4, "torque_sat": 4, "diag": D_SIZE}
 
@@ -122,7 +122,8 @@ def sampled_chunk(k0, k1, n_samples, ref, x, law_id, G, Pc, c_opts, c_state, c_q
     """Ticks k0 ≤ k < k1 of the sampled-data loop: ``controller_step`` at t_k (with the controller's
     model Pc and the arrays of a ``Controller``), then ``plant_step`` over [t_k, t_{k+1}) (with the
     plant's parameters Pp and the arrays of a ``Plant``), exactly as the controller and simulator
-    nodes run them in lockstep.
+    nodes run them in lockstep. The controller sees the measured state (``measure``: the odometry
+    the simulator publishes, noise and biases included); the error and the logs use the true state.
 
     Time is kept as ROS keeps it, in integer nanoseconds: the tick stamp is k·period_ns and the
     kernels form t = ns/1e9, so the nodes, whose stamps carry k·period_ns, see bit-identical times.
@@ -137,6 +138,7 @@ def sampled_chunk(k0, k1, n_samples, ref, x, law_id, G, Pc, c_opts, c_state, c_q
     pst = p_state[0]
     rbuf = np.empty(9)
     xlog = np.empty(12)
+    z = np.empty(12)
     k1v = np.empty(12)
     k2v = np.empty(12)
     k3v = np.empty(12)
@@ -145,7 +147,8 @@ def sampled_chunk(k0, k1, n_samples, ref, x, law_id, G, Pc, c_opts, c_state, c_q
     for k in range(k0, k1):
         t_ns = k * period_ns
         infinity_reference((t_ns + ahead_ns) / 1e9, ref[0], ref[1], ref[2], ref[3], rbuf)
-        controller_step(t_ns, x, rbuf, law_id, G, Pc, c_opts, c_state, c_queue, out)
+        measure(t_ns, x, p_opts, p_state, z)
+        controller_step(t_ns, z, rbuf, law_id, G, Pc, c_opts, c_state, c_queue, out)
         satf[k] = r.saturated
         infinity_reference(t_ns / 1e9, ref[0], ref[1], ref[2], ref[3], rbuf)
         err[k] = _error_norm(x, rbuf)

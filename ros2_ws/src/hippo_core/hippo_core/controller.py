@@ -60,6 +60,10 @@ class Controller:
         self._max_substep = float(max_substep)
         self._saturation = saturation
         self._out = step_output()
+        # views of the output record's fields, bound once (a record field look-up per tick costs µs)
+        out = self._out
+        self._views = tuple(out[f][0] for f in ("torque", "wrench", "torque_sat", "diag"))
+        self._saturated = out["saturated"]
         self._state = controller_state()
         self.configure(sample_period, design, predict_ticks)
         self.set_law(law, gains)
@@ -139,14 +143,14 @@ class Controller:
         x_ref = np.ascontiguousarray(x_ref, dtype=float)
         if x.shape != (12,) or x_ref.shape != (3,):
             raise ValueError(f"state must have 12 entries and reference 3, got {x.shape} and {x_ref.shape}")
-        status = controller_step(int(t_ns), x, x_ref, *self.kernel_args())
+        status = controller_step(int(t_ns), x, x_ref, self._law_id, self._G, self._P, self._opts, self._state,
+                                 self._queue, self._out)
         if status == STEP_STALE:
             raise StaleTick(f"tick t = {t_ns / 1e9:.4f} s is older than the last one evaluated "
                             f"({self.last_tick_ns / 1e9:.4f} s)")
-        r = self._out[0]
-        d = r["diag"]
-        return ControlOutput(torque=r["torque"].copy(), wrench=r["wrench"].copy(), saturated=bool(r["saturated"]),
-                             torque_sat=r["torque_sat"].copy(), storage=d[D_V:D_V + 4].copy(),
+        torque, wrench, torque_sat, d = self._views
+        return ControlOutput(torque=torque.copy(), wrench=wrench.copy(), saturated=bool(self._saturated[0]),
+                             torque_sat=torque_sat.copy(), storage=d[D_V:D_V + 4].copy(),
                              gains=d[D_K:D_K + 8].copy(), outputs=d[D_Y:D_Y + 8].copy(),
                              repeated=status == STEP_REPEATED)
 

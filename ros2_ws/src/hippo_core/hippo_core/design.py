@@ -25,8 +25,12 @@ Controller state (``CONTROLLER_STATE``)
     last_ns           stamp of the last tick the law ran for (−1: none): a repeat gets that answer
     head              oldest slot of the prediction queue (the commands already sent, not yet acting)
 Plant options (``PLANT_OPTIONS``) and state (``PLANT_STATE``)
-    period_ns, n_sub, dist_scale, injection, saturation, delay_ticks; state: head of the delay
-    queue and the torques applied over the last period.
+    period_ns, n_sub, dist_scale, injection, saturation, delay_ticks; motor_tau_up, motor_tau_down
+    (first-order lag of each motor's torque, spin-up and spin-down time constants [s], 0: instant);
+    noise_sigma (4): white Gaussian σ of the measured position [m], attitude [rad], linear velocity
+    [m/s] and angular rate [rad/s]; bias_walk (4): σ of their random-walk biases [unit/√s]; seed.
+    State: head of the delay queue, the torques applied over the last period, the motors' torques,
+    the measurement biases (12).
 """
 from __future__ import annotations
 
@@ -53,9 +57,53 @@ CONTROLLER_STATE = np.dtype([
 ])
 PLANT_OPTIONS = np.dtype([
     ("period_ns", "i8"), ("n_sub", "i8"), ("dist_scale", "f8"), ("injection", "i8"), ("saturation", "i8"),
-    ("delay_ticks", "i8"),
+    ("delay_ticks", "i8"), ("motor_tau_up", "f8"), ("motor_tau_down", "f8"),
+    ("noise_sigma", "f8", (4,)), ("bias_walk", "f8", (4,)), ("seed", "u8"),
 ])
-PLANT_STATE = np.dtype([("head", "i8"), ("applied", "f8", (4,))])
+PLANT_STATE = np.dtype([("head", "i8"), ("applied", "f8", (4,)), ("motor", "f8", (4,)), ("bias", "f8", (12,))])
+
+# odometry noise profiles (issue 10): σ of position [m], attitude [deg], linear velocity [m/s], rate [deg/s]
+NOISE_PROFILES = {
+    "none": (0.0, 0.0, 0.0, 0.0),
+    "good": (1e-3, 0.1, 5e-3, 0.1),
+    "tank": (5e-3, 0.3, 1e-2, 0.3),
+    "harsh": (2e-2, 1.0, 3e-2, 1.0),
+}
+
+
+def noise_sigmas(spec: str) -> Tuple[float, float, float, float]:
+    """(σ_pos m, σ_att rad, σ_vel m/s, σ_rate rad/s) of a profile name or of 'σp,σa_deg,σv,σr_deg'."""
+    text = str(spec).strip()
+    if text in NOISE_PROFILES:
+        vals = NOISE_PROFILES[text]
+    else:
+        try:
+            vals = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            vals = ()
+        if len(vals) != 4 or not all(np.isfinite(v) and v >= 0.0 for v in vals):
+            raise ValueError(f"odometry noise '{spec}': give one of {', '.join(NOISE_PROFILES)} or four numbers "
+                             "'σp,σa_deg,σv,σr_deg' >= 0 (m, deg, m/s, deg/s)")
+    p, a, v, r = vals
+    return float(p), float(np.deg2rad(a)), float(v), float(np.deg2rad(r))
+
+
+def motor_lag(spec) -> Tuple[float, float]:
+    """(τ_up, τ_down) [s] of a motor-lag setting: one number for both, or 'UP,DOWN'; 0: instant."""
+    if isinstance(spec, (int, float)):
+        vals = (float(spec), float(spec))
+    elif isinstance(spec, (tuple, list)):
+        vals = tuple(float(v) for v in spec)
+    else:
+        try:
+            vals = tuple(float(v) for v in str(spec).split(","))
+        except ValueError:
+            vals = ()
+        if len(vals) == 1:
+            vals = vals * 2
+    if len(vals) != 2 or not all(np.isfinite(v) and 0.0 <= v <= 10.0 for v in vals):
+        raise ValueError(f"motor lag '{spec}': give one time constant or 'UP,DOWN' in seconds, each in [0, 10]")
+    return vals[0], vals[1]
 
 
 def _record(dtype) -> np.recarray:
@@ -162,9 +210,12 @@ def controller_state() -> np.ndarray:
 
 
 def plant_options(period: float, max_substep: float = DEFAULT_MAX_SUBSTEP, disturbance_scale: float = 0.0,
-                  injection: str = "acceleration", saturation: str = "clip", delay_ticks: int = 0) -> np.ndarray:
+                  injection: str = "acceleration", saturation: str = "clip", delay_ticks: int = 0,
+                  lag=(0.0, 0.0), noise="none", bias_walk=(0.0, 0.0, 0.0, 0.0), seed: int = 0) -> np.ndarray:
     """The plant step's options: tick period (s), RK4 substep bound, scale of d(t) (0: off), its
-    injection (spec §5), the actuators' saturation (spec §4), the command latency in ticks."""
+    injection (spec §5), the actuators' saturation (spec §4), the command latency in ticks, the
+    motors' lag (``motor_lag``), the odometry noise (``noise_sigmas``: a profile or four σ), the
+    random-walk biases' σ per √s (position m, attitude rad, velocity m/s, rate rad/s) and the seed."""
     if injection not in INJECTIONS:
         raise ValueError(f"unknown disturbance injection '{injection}'; valid: {', '.join(INJECTIONS)}")
     if saturation not in SATURATION_MODES:
@@ -179,6 +230,15 @@ def plant_options(period: float, max_substep: float = DEFAULT_MAX_SUBSTEP, distu
     r["injection"] = INJECTIONS[injection]
     r["saturation"] = SATURATION_MODES[saturation]
     r["delay_ticks"] = int(delay_ticks)
+    r["motor_tau_up"], r["motor_tau_down"] = motor_lag(lag)
+    r["noise_sigma"][:] = noise_sigmas(noise)
+    bw = [float(v) for v in bias_walk]
+    if len(bw) != 4 or not all(np.isfinite(v) and v >= 0.0 for v in bw):
+        raise ValueError(f"bias_walk needs 4 numbers >= 0 (m, rad, m/s, rad/s per sqrt(s)), got {bias_walk!r}")
+    r["bias_walk"][:] = bw
+    if not (isinstance(seed, (int, np.integer)) and 0 <= int(seed) < 2 ** 63):
+        raise ValueError(f"seed must be a whole number in [0, 2^63), got {seed!r}")
+    r["seed"] = int(seed)
     return o
 
 
@@ -193,5 +253,5 @@ def step_output() -> np.ndarray:
 
 
 __all__ = ["CONTROLLER_OPTIONS", "CONTROLLER_STATE", "PLANT_OPTIONS", "PLANT_STATE", "STEP_OUTPUT", "SampledDesign",
-           "PUBLISHED", "design_for", "controller_options", "controller_state", "plant_options", "plant_state", "step_output",
+           "PUBLISHED", "design_for", "controller_options", "NOISE_PROFILES", "noise_sigmas", "motor_lag", "controller_state", "plant_options", "plant_state", "step_output",
            "SIGMA_LOOPS", "RATE_AXES", "GAIN_ROWS"]

@@ -182,3 +182,32 @@ def vehicle_file_problem(path: str):
     except ParameterError as exc:
         return str(exc)
     return None
+
+
+def mismatched(vehicle: VehicleParams, fraction: float, seed: int) -> VehicleParams:
+    """A plant that is not the model: the vehicle with seeded random factors (issue 10), drawn with
+    numpy's PCG64 in this order: mass, inertia (3), added mass (6) ×U(1−F, 1+F); quadratic damping (6)
+    ×U(1−1.5F, 1+1.5F); restoring moment z_g g m ×U(1−F, 1+F) (through z_g, after the mass factor).
+    ``fraction`` F in [0, 0.6); F = 0 returns the vehicle unchanged. The same (F, seed) gives the same
+    plant on every machine (PCG64's stream and ``Generator.uniform`` are stable across numpy versions)."""
+    F = float(fraction)
+    if not (math.isfinite(F) and 0.0 <= F < 0.6):
+        raise ParameterError(f"model mismatch fraction must be in [0, 0.6), got {fraction!r}")
+    if F == 0.0:
+        return vehicle
+    rng = np.random.Generator(np.random.PCG64(int(seed)))
+    u = lambda n, w: rng.uniform(1.0 - w, 1.0 + w, n)          # noqa: E731
+    mass = vehicle.mass * u(1, F)[0]
+    inertia = tuple(np.array(vehicle.inertia) * u(3, F))
+    added = u(6, F)
+    lin = tuple(np.array(vehicle.added_mass_linear) * added[:3])
+    ang = tuple(np.array(vehicle.added_mass_angular) * added[3:])
+    damp = u(6, 1.5 * F)
+    dlin = tuple(np.array(vehicle.damping_linear) * damp[:3])
+    dang = tuple(np.array(vehicle.damping_angular) * damp[3:])
+    w = u(1, F)[0]
+    z_g = vehicle.z_g * w * vehicle.mass / mass                  # W = z_g g m scales by w
+    return vehicle.replace(name=f"{vehicle.name} (mismatch F={F:g}, seed {int(seed)})", mass=float(mass),
+                           inertia=tuple(float(v) for v in inertia), added_mass_linear=tuple(float(v) for v in lin),
+                           added_mass_angular=tuple(float(v) for v in ang), damping_linear=tuple(float(v) for v in dlin),
+                           damping_angular=tuple(float(v) for v in dang), z_g=float(z_g))

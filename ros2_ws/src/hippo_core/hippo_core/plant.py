@@ -10,7 +10,7 @@ import numpy as np
 from .design import plant_options, plant_state
 from .integrators import DEFAULT_MAX_SUBSTEP
 from .params import VehicleParams, load_vehicle
-from .step import plant_step
+from .step import measure, plant_step
 
 
 class Plant:
@@ -18,10 +18,14 @@ class Plant:
 
     def __init__(self, period: float, vehicle: VehicleParams | None = None, x0=None,
                  max_substep: float = DEFAULT_MAX_SUBSTEP, disturbance_scale: float = 0.0,
-                 injection: str = "acceleration", saturation: str = "clip", delay_ticks: int = 0):
+                 injection: str = "acceleration", saturation: str = "clip", delay_ticks: int = 0,
+                 motor_lag=(0.0, 0.0), noise="none", bias_walk=(0.0, 0.0, 0.0, 0.0), seed: int = 0):
+        """``vehicle``: the plant's parameters (with model mismatch, not the controller's). The rest:
+        ``hippo_core.design.plant_options``."""
         self.vehicle = vehicle or load_vehicle()
         self._P = self.vehicle.packed()
-        self._opts = plant_options(period, max_substep, disturbance_scale, injection, saturation, delay_ticks)
+        self._opts = plant_options(period, max_substep, disturbance_scale, injection, saturation, delay_ticks,
+                                   motor_lag, noise, bias_walk, seed)
         self._state = plant_state()
         self._queue = np.zeros((max(1, int(delay_ticks)), 4))
         self._work = tuple(np.empty(12) for _ in range(5))
@@ -39,6 +43,17 @@ class Plant:
     def applied(self) -> np.ndarray:
         """The motor torques that acted over the last tick (after latency and saturation)."""
         return self._state[0]["applied"].copy()
+
+    @property
+    def noise_sigma(self) -> np.ndarray:
+        """σ of the measured position, attitude, linear velocity, angular rate (m, rad, m/s, rad/s)."""
+        return self._opts[0]["noise_sigma"].copy()
+
+    def measure(self, t_ns: int) -> np.ndarray:
+        """The odometry of tick t_ns as the controller sees it (true state + noise + biases); once per tick."""
+        z = np.empty(12)
+        measure(int(t_ns), self.x, self._opts, self._state, z)
+        return z
 
     def set_disturbance(self, scale: float) -> None:
         """Scale of d(t) from the next tick on (0: off)."""

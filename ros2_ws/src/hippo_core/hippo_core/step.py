@@ -8,8 +8,11 @@ mechanism added here (an estimator, a motor model) reaches every path at once.
 
 ``controller_step``: measurement in → estimate / prediction → law → allocation L⁻¹ → saturation →
 state update (derivative memory, governor λ, prediction queue) → command out.
-``plant_step``: held command in → command latency → actuators (saturation, spec §4) → L →
-RK4 substeps of the plant with the disturbance d(t) (spec §3, §5).
+``plant_step``: held command in → command latency → actuators (saturation, spec §4; the motors'
+first-order lag) → L → RK4 substeps of the plant with the disturbance d(t) (spec §3, §5).
+``measure``: the odometry the controller sees, the true state plus seeded white noise and random-walk
+biases (counter-based random numbers: a function of (seed, tick, component), so the node and the
+headless loop, and a retransmitted tick, draw the same).
 Options and states are the records of ``hippo_core.design``.
 """
 import math
@@ -32,6 +35,54 @@ def advance_plant(t0, x, period, n_sub, f, tr, tp, ty, P, dist_scale, injection,
     h = period / n_sub
     for j in range(n_sub):
         rk4_plant_step(t0 + j * h, x, h, f, tr, tp, ty, P, dist_scale, injection, k1, k2, k3, k4, xs)
+
+
+@njit
+def _mix64(z):
+    """splitmix64's finaliser: a bijective 64-bit hash (Steele, Lea, Flood 2014)."""
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+@njit
+def _uniform(seed, k, j):
+    """A uniform number in (0, 1) that depends only on (seed, tick k, stream j)."""
+    z = _mix64(np.uint64(seed) * np.uint64(0x9E3779B97F4A7C15) + np.uint64(k))
+    z = _mix64(z ^ (np.uint64(j) * np.uint64(0xD1B54A32D192ED03) + np.uint64(1)))
+    return ((z >> np.uint64(11)) + np.uint64(1)) * (1.0 / 9007199254740993.0)
+
+
+@njit
+def gaussian(seed, k, j):
+    """A standard normal number of (seed, tick k, stream j) (Box–Muller on two counter-based uniforms)."""
+    u1 = _uniform(seed, k, 2 * j)
+    u2 = _uniform(seed, k, 2 * j + 1)
+    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+
+
+@njit
+def measure(t_ns, x, opts, state, z):
+    """The measured state z (12,) of the true state x at tick stamp t_ns: x + b + σ·n per component
+    (σ of position, attitude, velocity, rate: ``o.noise_sigma``), with the random-walk biases b
+    advanced by ``o.bias_walk``·√Ts·n' first. Call once per tick (the biases are state)."""
+    o = opts[0]
+    s = state[0]
+    k = t_ns // o.period_ns
+    ts = o.period_ns / 1e9
+    noisy = False
+    for g in range(4):
+        if o.noise_sigma[g] > 0.0 or o.bias_walk[g] > 0.0:
+            noisy = True
+    for i in range(12):
+        z[i] = x[i]
+    if not noisy:
+        return
+    for i in range(12):
+        g = i // 3
+        if o.bias_walk[g] > 0.0:
+            s.bias[i] += o.bias_walk[g] * math.sqrt(ts) * gaussian(o.seed, k, 12 + i)
+        z[i] = x[i] + s.bias[i] + o.noise_sigma[g] * gaussian(o.seed, k, i)
 
 
 @njit
@@ -125,10 +176,38 @@ def plant_step(t_ns, x, command, P, opts, state, queue, k1, k2, k3, k4, xs):
         saturate(s.applied, P, o.saturation, s.applied)
     else:
         saturate(command, P, o.saturation, s.applied)
-    f, tr, tp, ty = wrench_from_motors(s.applied, P)
-    advance_plant(t_ns / 1e9, x, o.period_ns / 1e9, o.n_sub, f, tr, tp, ty, P, o.dist_scale, o.injection,
-                  k1, k2, k3, k4, xs)
+    if o.motor_tau_up <= 0.0 and o.motor_tau_down <= 0.0:
+        f, tr, tp, ty = wrench_from_motors(s.applied, P)
+        advance_plant(t_ns / 1e9, x, o.period_ns / 1e9, o.n_sub, f, tr, tp, ty, P, o.dist_scale, o.injection,
+                      k1, k2, k3, k4, xs)
+        for i in range(4):
+            s.motor[i] = s.applied[i]
+        return _all_finite(x)
+    # the motors' first-order lag: over each RK4 substep the torque moves exactly toward the saturated
+    # command, T(t+h) = T_c + (T − T_c) e^(−h/τ) (τ_up when |T_c| > |T|, else τ_down), and the plant sees its
+    # mean over the substep, T_c + (T − T_c)(τ/h)(1 − e^(−h/τ))
+    h = o.period_ns / 1e9 / o.n_sub
+    target = np.empty(4)
+    mean = np.empty(4)
+    acted = np.zeros(4)
+    for i in range(4):
+        target[i] = s.applied[i]
+    for j in range(o.n_sub):
+        for i in range(4):
+            tau = o.motor_tau_up if abs(target[i]) > abs(s.motor[i]) else o.motor_tau_down
+            if tau <= 0.0:
+                mean[i] = target[i]
+                s.motor[i] = target[i]
+            else:
+                e = math.exp(-h / tau)
+                mean[i] = target[i] + (s.motor[i] - target[i]) * (tau / h) * (1.0 - e)
+                s.motor[i] = target[i] + (s.motor[i] - target[i]) * e
+            acted[i] += mean[i] / o.n_sub
+        f, tr, tp, ty = wrench_from_motors(mean, P)
+        rk4_plant_step(t_ns / 1e9 + j * h, x, h, f, tr, tp, ty, P, o.dist_scale, o.injection, k1, k2, k3, k4, xs)
+    for i in range(4):
+        s.applied[i] = acted[i]
     return _all_finite(x)
 
 
-__all__ = ["controller_step", "plant_step", "advance_plant", "STEP_EVALUATED", "STEP_REPEATED", "STEP_STALE"]
+__all__ = ["controller_step", "plant_step", "measure", "gaussian", "advance_plant", "STEP_EVALUATED", "STEP_REPEATED", "STEP_STALE"]

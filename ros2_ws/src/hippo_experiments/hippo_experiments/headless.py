@@ -23,13 +23,13 @@ import numpy as np
 from hippo_core.actuators import SATURATION_MODES
 from hippo_core.closed_loop import paper_chunk, sampled_chunk
 from hippo_core.controller import Controller
-from hippo_core.design import PUBLISHED, SampledDesign
+from hippo_core.design import PUBLISHED, SampledDesign, motor_lag, noise_sigmas
 from hippo_core.disturbance import INJECTIONS
 from hippo_core.gains import check_law
 from hippo_core.integrators import DEFAULT_MAX_SUBSTEP, period_ns_for
 from hippo_core.laws import D_K, D_SIZE, D_V, D_Y
 from hippo_core.metrics import tracking_metrics
-from hippo_core.params import VehicleParams, load_vehicle
+from hippo_core.params import VehicleParams, load_vehicle, mismatched
 from hippo_core.plant import Plant
 from hippo_core.reference import InfinityReference
 
@@ -66,6 +66,12 @@ class Scenario:
                                               # (PUBLISHED: the laws as published); paper mode: always published
     delay_ticks: int = 0              # sampled mode: a command acts this many periods after it is computed
     predict: bool = False             # sampled mode: evaluate the law on the state predicted through the queue
+    # reality (issue 10), sampled mode: what the plant does that the model does not
+    odom_noise: str = "none"          # none|good|tank|harsh or "σp,σa_deg,σv,σr_deg": noise of the odometry the law sees
+    motor_lag: str = "0"              # the motors' first-order lag τ (s), or "UP,DOWN" spin-up/spin-down
+    plant_vehicle_file: Optional[str] = None   # the plant's own vehicle file (default: the controller's)
+    mismatch: float = 0.0             # F: seeded random factors on the plant's parameters (params.mismatched)
+    seed: int = 0                     # seed of the noise and of the mismatch draw
 
     def validate(self) -> None:
         check_law_s(self.law)
@@ -96,8 +102,21 @@ class Scenario:
             raise ScenarioError("'x0' must be 12 finite numbers (x y z φ θ ψ u v w p q r)")
         try:
             self.design.validate()
+            noise_sigmas(self.odom_noise)
+            motor_lag(self.motor_lag)
         except ValueError as exc:
             raise ScenarioError(str(exc)) from None
+        if not (isinstance(self.mismatch, (int, float)) and 0.0 <= self.mismatch < 0.6):
+            raise ScenarioError(f"'mismatch' must be a fraction in [0, 0.6), got {self.mismatch!r}")
+        if not (isinstance(self.seed, int) and 0 <= self.seed < 2 ** 63):
+            raise ScenarioError(f"'seed' must be a whole number >= 0, got {self.seed!r}")
+        if self.mode == "paper" and (self.reality or self.plant_vehicle_file):
+            raise ScenarioError("odometry noise, motor lag, a plant vehicle and mismatch belong to the sampled mode")
+
+    @property
+    def reality(self) -> bool:
+        """Whether the plant differs from the ideal one (noise, lag, mismatch)."""
+        return any(noise_sigmas(self.odom_noise)) or any(motor_lag(self.motor_lag)) or self.mismatch > 0.0
 
     @property
     def uses_design(self) -> bool:
@@ -132,6 +151,14 @@ class Scenario:
         d = "dist" if self.disturbance else "nodist"
         rate = "" if self.mode == "paper" else f"_{self.rate_hz:g}Hz"
         lat = (f"_delay{self.delay_ticks}" + ("_pred" if self.predict else "")) if self.delay_ticks else ""
+        if self.odom_noise != "none":
+            lat += f"_noise-{self.odom_noise}"
+        if any(motor_lag(self.motor_lag)):
+            lat += f"_lag{self.motor_lag}"
+        if self.mismatch > 0.0:
+            lat += f"_mismatch{self.mismatch:g}"
+        if self.reality:
+            lat += f"_seed{self.seed}"
         pub = "_published" if self.mode == "sampled" and not self.design.enabled and self.law in ("passive", "concave_passive") else ""
         return f"{self.law}_{d}_{self.mode}{rate}{pub}{lat}"
 
@@ -177,6 +204,8 @@ class RunResult:
                     "design": ("published (continuous time)" if s.mode == "paper" else
                                s.design.describe() if s.uses_design else "published"),
                     "delay_ticks": s.delay_ticks, "predict": bool(s.predict),
+                    "odom_noise": s.odom_noise, "motor_lag": s.motor_lag, "plant_vehicle": s.plant_vehicle_file,
+                    "mismatch": s.mismatch, "seed": s.seed,
                     "steps": int(self.t.size - 1), "diverged_at_s": self.diverged_at,
                     "wall_time_s": round(self.wall_time, 3)})
         return out
@@ -207,15 +236,18 @@ def build(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None):
     """The ``Controller`` and the ``Plant`` of a scenario: the objects the nodes use, so a headless run
     and a ROS run are built by the same code."""
     vehicle = vehicle or load_vehicle()
+    plant_vehicle = load_vehicle(scenario.plant_vehicle_file) if scenario.plant_vehicle_file else vehicle
+    plant_vehicle = mismatched(plant_vehicle, scenario.mismatch, scenario.seed)
     sampled = scenario.mode == "sampled"
     ctrl = Controller(scenario.law, gains=gains, vehicle=vehicle,
                       sample_period=scenario.sample_period if sampled else 0.0,
                       design=scenario.design if sampled else PUBLISHED,
                       predict_ticks=scenario.delay_ticks if scenario.predict else 0,
                       max_substep=scenario.max_substep, saturation=scenario.saturation)
-    plant = Plant(scenario.sample_period, vehicle=vehicle, x0=scenario.x0, max_substep=scenario.max_substep,
+    plant = Plant(scenario.sample_period, vehicle=plant_vehicle, x0=scenario.x0, max_substep=scenario.max_substep,
                   disturbance_scale=float(scenario.disturbance_scale) if scenario.disturbance else 0.0,
-                  injection=scenario.injection, saturation=scenario.saturation, delay_ticks=scenario.delay_ticks)
+                  injection=scenario.injection, saturation=scenario.saturation, delay_ticks=scenario.delay_ticks,
+                  motor_lag=scenario.motor_lag, noise=scenario.odom_noise, seed=scenario.seed)
     return ctrl, plant
 
 

@@ -90,6 +90,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--predict", action="store_true",
                    help="sampled mode: latency compensation, the law on the state predicted through the queued commands")
     p.add_argument("--vehicle", metavar="FILE", help="vehicle parameter YAML (default: the paper's HippoCampus)")
+    real = p.add_argument_group("reality (sampled mode; issue 10): a plant that is not the model")
+    real.add_argument("--odom-noise", default="none", metavar="PROFILE",
+                      help="odometry noise the law sees: none, good (1 mm, 0.1°, 5 mm/s, 0.1°/s), tank (5 mm, 0.3°, "
+                           "1 cm/s, 0.3°/s), harsh (2 cm, 1°, 3 cm/s, 1°/s) or 'σp,σa_deg,σv,σr_deg' (default: none)")
+    real.add_argument("--motor-lag", default="0", metavar="S",
+                      help="the motors' first-order lag τ in s, or 'UP,DOWN' spin-up/spin-down (default: 0, instant)")
+    real.add_argument("--plant-vehicle", metavar="FILE", default=None,
+                      help="the plant's own vehicle YAML (default: the controller's, --vehicle)")
+    real.add_argument("--mismatch", type=number("--mismatch"), default=0.0, metavar="F",
+                      help="seeded random factors on the plant: mass, inertia, added mass ×U(1−F,1+F), damping "
+                           "×U(1−1.5F,1+1.5F), restoring moment ×U(1−F,1+F) (default: 0)")
+    real.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the noise and the mismatch (default: 0)")
     p.add_argument("--gains", metavar="FILE", help="gain YAML (default: the authors' gains)")
     p.add_argument("--compare", action="store_true",
                    help="run the paper's comparison: PD, Passive, C-Passive, each without and with disturbance")
@@ -158,7 +170,9 @@ def main(argv=None) -> int:
         common = dict(duration=args.duration, rate_hz=args.rate, step=args.step, max_substep=args.substep,
                       ax=args.ax, ay=args.ay, z_rate=args.z_rate, period=args.period, injection=args.injection,
                       saturation=args.saturation, log_rate_hz=args.log_rate, design=design_for(args.published, not args.no_governor),
-                      delay_ticks=args.delay, predict=args.predict)
+                      delay_ticks=args.delay, predict=args.predict, odom_noise=args.odom_noise,
+                      motor_lag=args.motor_lag, plant_vehicle_file=args.plant_vehicle, mismatch=args.mismatch,
+                      seed=args.seed)
         if args.compare:
             scenarios = paper_comparison(mode=args.mode, **common)
         else:

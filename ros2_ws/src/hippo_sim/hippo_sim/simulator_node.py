@@ -2,7 +2,9 @@
 
 Topics (relative names, so a namespace works): subscribes ``motor_commands``
 (hippo_msgs/MotorCommands, requested motor torques); publishes ``odometry`` (nav_msgs/Odometry:
-pose in ``world_ned``, twist in ``base_link_frd``, see ``hippo_core.conventions``), ``motor_torques``
+pose in ``world_ned``, twist in ``base_link_frd``, see ``hippo_core.conventions``; with
+``odometry_noise`` the measured state, its covariance the diagonal σ², zero meaning ground truth),
+``ground_truth/odometry`` (the true state, when noisy or subscribed), ``motor_torques``
 (the applied torques after per-motor saturation, stamped with the tick they act from) and ``/clock``.
 
 Modes (parameter ``mode``):
@@ -38,9 +40,38 @@ from hippo_core.actuators import SATURATION_MODES
 from hippo_core.conventions import BODY_FRAME, WORLD_FRAME, quaternion_from_euler
 from hippo_core.disturbance import INJECTIONS
 from hippo_core.integrators import sample_time
-from hippo_core.params import load_vehicle, vehicle_file_problem
+from hippo_core.design import noise_sigmas
+from hippo_core.params import load_vehicle, mismatched, vehicle_file_problem
 from hippo_core.plant import Plant
 from hippo_ros.common import PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp, run_node, stamp_from_ns
+
+
+def _odometry(stamp, x, pose_cov=None, twist_cov=None) -> Odometry:
+    """nav_msgs/Odometry of the state x: pose in the world frame, twist in the body frame; the
+    covariances are the diagonal σ² of the noise (all zero: ground truth)."""
+    msg = Odometry()
+    msg.header.stamp = stamp
+    msg.header.frame_id = WORLD_FRAME
+    msg.child_frame_id = BODY_FRAME
+    pose = msg.pose.pose
+    pose.position.x, pose.position.y, pose.position.z = float(x[0]), float(x[1]), float(x[2])
+    qx, qy, qz, qw = quaternion_from_euler(x[3], x[4], x[5])
+    pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = qx, qy, qz, qw
+    tw = msg.twist.twist
+    tw.linear.x, tw.linear.y, tw.linear.z = float(x[6]), float(x[7]), float(x[8])
+    tw.angular.x, tw.angular.y, tw.angular.z = float(x[9]), float(x[10]), float(x[11])
+    if pose_cov is not None:
+        msg.pose.covariance = pose_cov
+        msg.twist.covariance = twist_cov
+    return msg
+
+
+def _check(parse, value):
+    try:
+        parse(value)
+    except ValueError as exc:
+        return str(exc)
+    return None
 
 
 def _check_state(v):
@@ -78,6 +109,19 @@ PARAMS = [
                   low=0.01, high=60.0, unit="s (wall)"),
     ParameterSpec("start_timeout", 60.0, "lockstep: give up when no controller appears within this time",
                   low=0.1, high=3600.0, unit="s (wall)"),
+    ParameterSpec("odometry_noise", "none", "noise of the published odometry (the true state goes to "
+                  "ground_truth/odometry): none, good, tank, harsh or 'sp,sa_deg,sv,sr_deg' (m, deg, m/s, deg/s; "
+                  "white Gaussian per component, seeded)", read_only=True, validate=lambda v: _check(noise_sigmas, v)),
+    ParameterSpec("odometry_bias_walk", [0.0, 0.0, 0.0, 0.0], "random-walk biases of the odometry: sigma per "
+                  "sqrt(s) of position, attitude, linear velocity, angular rate (m, rad, m/s, rad/s)", length=4,
+                  low=0.0, high=10.0, read_only=True),
+    ParameterSpec("motor_lag", [0.0, 0.0], "the motors' first-order lag: spin-up and spin-down time constants "
+                  "(0: instant)", length=2, low=0.0, high=10.0, unit="s", read_only=True),
+    ParameterSpec("mismatch", 0.0, "model mismatch: seeded random factors on the plant's parameters (mass, inertia, "
+                  "added mass x U(1-F,1+F), damping x U(1-1.5F,1+1.5F), restoring moment x U(1-F,1+F))", low=0.0,
+                  high=0.59, read_only=True),
+    ParameterSpec("seed", 0, "seed of the odometry noise and of the mismatch draw", low=0, high=2 ** 31 - 1,
+                  read_only=True),
     ParameterSpec("command_delay_ticks", 0, "a command acts this many control periods after its tick "
                   "(zero torque until then): command latency, deterministic in lockstep", low=0, high=100,
                   read_only=True),
@@ -103,10 +147,17 @@ class SimulatorNode(Node):
         self._mode = p["mode"]
         self._dist_on = bool(p["disturbance"])
         self._dist_scale = float(p["disturbance_scale"])
-        self.plant = Plant(p["control_period"], vehicle=load_vehicle(p["vehicle_file"] or None), x0=p["initial_state"],
+        vehicle = mismatched(load_vehicle(p["vehicle_file"] or None), p["mismatch"], p["seed"])
+        self.plant = Plant(p["control_period"], vehicle=vehicle, x0=p["initial_state"],
                            max_substep=p["physics_step"], disturbance_scale=self._dist_scale if self._dist_on else 0.0,
                            injection=p["disturbance_injection"], saturation=p["saturation"],
-                           delay_ticks=int(p["command_delay_ticks"]))
+                           delay_ticks=int(p["command_delay_ticks"]), motor_lag=tuple(p["motor_lag"]),
+                           noise=p["odometry_noise"], bias_walk=tuple(p["odometry_bias_walk"]), seed=int(p["seed"]))
+        sp, sa, sv, sr = (float(v) for v in self.plant.noise_sigma)
+        self._pose_cov = np.diag([sp * sp] * 3 + [sa * sa] * 3).reshape(-1)   # 0: ground truth (no noise)
+        self._twist_cov = np.diag([sv * sv] * 3 + [sr * sr] * 3).reshape(-1)
+        self._measured = (-1, None)     # (tick, measured state): one draw per tick, retransmissions reuse it
+        self._noisy = bool(np.any(self.plant.noise_sigma > 0) or any(p["odometry_bias_walk"]))
         self._period_ns = self.plant.period_ns
         self._Ts = self._period_ns / 1e9
         self._n_ticks = int(round(p["duration"] / self._Ts)) if p["duration"] > 0 else None
@@ -140,6 +191,7 @@ class SimulatorNode(Node):
         self._pending_applied = None
 
         self._pub_odom = self.create_publisher(Odometry, "odometry", PUBLISHED)
+        self._pub_truth = self.create_publisher(Odometry, "ground_truth/odometry", PUBLISHED)
         self._pub_torque = self.create_publisher(MotorCommands, "motor_torques", PUBLISHED)
         self._pub_clock = self.create_publisher(ClockMsg, "/clock", PUBLISHED)
         self._sub_cmd = self.create_subscription(MotorCommands, "motor_commands", self._on_command, RELIABLE)
@@ -184,20 +236,12 @@ class SimulatorNode(Node):
         stamp = stamp_from_ns(ns)
         if clock:
             self._pub_clock.publish(ClockMsg(clock=stamp))
-        x = self.x
-        msg = Odometry()
-        msg.header.stamp = stamp
-        msg.header.frame_id = WORLD_FRAME
-        msg.child_frame_id = BODY_FRAME
-        pose = msg.pose.pose
-        pose.position.x, pose.position.y, pose.position.z = float(x[0]), float(x[1]), float(x[2])
-        qx, qy, qz, qw = quaternion_from_euler(x[3], x[4], x[5])
-        pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = qx, qy, qz, qw
-        tw = msg.twist.twist
-        tw.linear.x, tw.linear.y, tw.linear.z = float(x[6]), float(x[7]), float(x[8])
-        tw.angular.x, tw.angular.y, tw.angular.z = float(x[9]), float(x[10]), float(x[11])
-        self._pub_odom.publish(msg)
+        if self._measured[0] != self.k:
+            self._measured = (self.k, self.plant.measure(ns))
+        self._pub_odom.publish(_odometry(stamp, self._measured[1], self._pose_cov, self._twist_cov))
         self._wait_since = time.monotonic()
+        if self._noisy or self._pub_truth.get_subscription_count():
+            self._pub_truth.publish(_odometry(stamp, self.x))
         self._publish_applied()
 
     def _publish_applied(self):
@@ -402,7 +446,7 @@ class SimulatorNode(Node):
         from rclpy.duration import Duration
 
         deadline = time.monotonic() + 1.0
-        for pub in (self._pub_odom, self._pub_clock, self._pub_torque):
+        for pub in (self._pub_odom, self._pub_truth, self._pub_clock, self._pub_torque):
             left = deadline - time.monotonic()
             if left <= 0:
                 break
