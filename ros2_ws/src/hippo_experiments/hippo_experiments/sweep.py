@@ -24,7 +24,7 @@ from hippo_core.gains import check_law
 from hippo_core.laws import LAW_LABELS
 from hippo_core.reference import InfinityReference
 
-from .headless import Scenario, run, warm_up
+from .headless import Scenario, ScenarioError, run, warm_up
 from hippo_core.metrics import METRIC_KEYS
 
 DEFAULT_LAWS = ("pd", "passive", "concave_passive")
@@ -161,6 +161,11 @@ def main(argv=None) -> int:
     ap.add_argument("--published", action="store_true", help="Passive/C-Passive as published, not the sampled-data design")
     ap.add_argument("--no-governor", action="store_true",
                     help="the sampled-data design without C-Passive's saturation governor (docs §9)")
+    ap.add_argument("--odom-noise", default="none", metavar="PROFILE",
+                    help="odometry noise of every run: none, good, tank, harsh or 'sp,sa_deg,sv,sr_deg' (default: none)")
+    ap.add_argument("--motor-lag", default="0", metavar="S", help="the motors' lag in s, or 'UP,DOWN' (default: 0)")
+    ap.add_argument("--mismatch", type=float, default=0.0, metavar="F", help="model mismatch fraction (default: 0)")
+    ap.add_argument("--seed", type=int, default=0, metavar="N", help="seed of noise and mismatch (default: 0)")
     ap.add_argument("--out", metavar="DIR", default=None, help="write sweep.csv, sweep.jsonl and heat maps here")
     ap.add_argument("--json", action="store_true", help="one JSON object per run on stdout (the table on stderr)")
     args = ap.parse_args(argv)
@@ -176,7 +181,14 @@ def main(argv=None) -> int:
         return 2
     dists = {"off": [False], "on": [True], "both": [False, True]}[args.disturbance]
     scen = grid(args.ax, args.ay, dists, args.rate, laws, duration=args.duration,
-                design=design_for(args.published, not args.no_governor), log_rate_hz=1.0)
+                design=design_for(args.published, not args.no_governor), log_rate_hz=1.0,
+                odom_noise=args.odom_noise, motor_lag=args.motor_lag, mismatch=args.mismatch, seed=args.seed)
+    try:
+        for sc in scen:
+            sc.validate()
+    except ScenarioError as exc:
+        print(f"sweep.sh: error: {exc}", file=sys.stderr)
+        return 2
     t0 = time.perf_counter()
     last = [0.0]
 
