@@ -143,3 +143,36 @@ def test_lockstep_with_noise_lag_and_mismatch_equals_headless_and_is_seeded():
     assert np.array_equal(T1, T2) and cmd1 == cmd2                     # one seed: bitwise the same run
     X3, T3, _, _ = _lockstep(12)
     assert not np.allclose(T1, T3)                                      # another seed: another run
+
+
+# ---- toward a design that survives them (experimental options of the sampled-data design) -------------
+from hippo_core.design import SampledDesign, estimator_gains  # noqa: E402
+
+ROBUST = dict(guidance="velocity", guidance_gain=8.0, derivative_filter=0.1)
+
+
+@pytest.mark.unit
+def test_estimator_gains_solve_the_scalar_riccati_equation():
+    """scipy's DARE for the kinematic filter equals the closed form P = (q + √(q² + 4qr))/2, L = P/(P + r)."""
+    sp, sa, sv, sr = noise_sigmas("tank")
+    ts = 0.01
+    for (s_meas, s_rate), L in zip(((sp, sv), (sa, sr)), estimator_gains((sp, sa, sv, sr), ts)):
+        q, r = (s_rate * ts) ** 2, s_meas ** 2
+        P = (q + math.sqrt(q * q + 4 * q * r)) / 2
+        assert math.isclose(L, P / (P + r), rel_tol=1e-9)
+    assert estimator_gains((0, 0, 0, 0), ts) == [0.0, 0.0]
+
+
+@pytest.mark.closed_loop
+@pytest.mark.parametrize("law", ["passive", "concave_passive"])
+def test_velocity_guidance_filters_and_estimator_track_under_tank_noise(law):
+    """Tank noise (5 mm, 0.3°, 1 cm/s, 0.3°/s): today's design loses the reference (> 0.5 m mean error
+    after 20 s); velocity guidance with analytic Θ̇_d, command filters and the kinematic Kalman filter
+    tracks within 3 cm, and changes little without noise."""
+    sc = dict(law=law, mode="sampled", duration=40.0, odom_noise="tank", seed=2, log_rate_hz=1.0)
+    today = run(Scenario(**sc)).metrics["mean_after_20s"]
+    robust = SampledDesign(**ROBUST, estimator_noise=noise_sigmas("tank"))
+    new = run(Scenario(**sc, design=robust)).metrics["mean_after_20s"]
+    assert today > 0.5 and new < 0.03
+    calm = run(Scenario(**dict(sc, odom_noise="none"), design=robust)).metrics["mean_after_20s"]
+    assert calm < 0.02

@@ -150,7 +150,7 @@ class ControllerNode(Node):
         self._period_warned = False
         self._yaw = YawUnwrapper()
         self._odom = {}              # stamp ns -> (state, wall time)
-        self._setpoints = {}         # stamp ns -> position (3,)
+        self._setpoints = {}         # stamp ns -> position, velocity, acceleration (9,)
         self._answers = OrderedDict()   # stamp ns -> MotorCommands already published (any path)
         self._last_law_ns = None
         self._last_odom_wall = None
@@ -218,7 +218,8 @@ class ControllerNode(Node):
 
     def _on_setpoint(self, msg):
         ns = ns_from_stamp(msg.header.stamp)
-        pos = np.array([msg.position.x, msg.position.y, msg.position.z])
+        pos = np.array([msg.position.x, msg.position.y, msg.position.z, msg.velocity.x, msg.velocity.y,
+                        msg.velocity.z, msg.acceleration.x, msg.acceleration.y, msg.acceleration.z])
         if not np.all(np.isfinite(pos)):
             self.invalid_inputs += 1
             self.get_logger().warning(f"setpoint at t = {ns / 1e9:.4f} s is not finite; ignored",

@@ -141,8 +141,11 @@ class Controller:
     def step(self, t_ns: int, x, x_ref) -> ControlOutput:
         x = np.ascontiguousarray(x, dtype=float)
         x_ref = np.ascontiguousarray(x_ref, dtype=float)
-        if x.shape != (12,) or x_ref.shape != (3,):
-            raise ValueError(f"state must have 12 entries and reference 3, got {x.shape} and {x_ref.shape}")
+        if x_ref.shape == (3,):                    # position only: velocity and acceleration 0
+            x_ref = np.concatenate([x_ref, np.zeros(6)])
+        if x.shape != (12,) or x_ref.shape != (9,):
+            raise ValueError(f"state must have 12 entries and reference 3 (position) or 9 (position, velocity, "
+                             f"acceleration), got {x.shape} and {x_ref.shape}")
         status = controller_step(int(t_ns), x, x_ref, self._law_id, self._G, self._P, self._opts, self._state,
                                  self._queue, self._out)
         if status == STEP_STALE:

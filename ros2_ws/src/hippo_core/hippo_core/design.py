@@ -50,10 +50,12 @@ CONTROLLER_OPTIONS = np.dtype([
     ("wrap_yaw", "u1"), ("rate_cap", "f8"), ("cap_axes", "u1", (3,)),
     ("governed", "u1", (G_PASSIVE_ROWS,)), ("gov_tau_down", "f8"), ("gov_tau_up", "f8"),
     ("saturation", "i8"), ("predict_ticks", "i8"), ("predict_substeps", "i8"),
+    ("guidance", "u1"), ("guidance_gain", "f8"), ("filter_tau", "f8"),
+    ("estimator_gain", "f8", (2,)),
 ])
 CONTROLLER_STATE = np.dtype([
     ("mem", "f8", (MEM_SIZE,)), ("t_mem", "f8"), ("has_mem", "u1"), ("lam", "f8"),
-    ("last_ns", "i8"), ("head", "i8"),
+    ("last_ns", "i8"), ("head", "i8"), ("x_hat", "f8", (6,)), ("has_estimate", "u1"),
 ])
 PLANT_OPTIONS = np.dtype([
     ("period_ns", "i8"), ("n_sub", "i8"), ("dist_scale", "f8"), ("injection", "i8"), ("saturation", "i8"),
@@ -137,6 +139,12 @@ class SampledDesign:
     governed_gains: Tuple[str, ...] = ("Q3.pitch",)
     governor_tau_down: float = 0.1
     governor_tau_up: float = 1.0
+    guidance: str = "line_of_sight"      # or "velocity": D = Ẋ_ref − Q1 X_e (experimental, issue 10)
+    guidance_gain: float = 0.0           # cap of Q1 in D (0: none)
+    derivative_filter: float = 0.0       # τ of the command filters of ν_f2 and ω_f (0: backward differences)
+    estimator_noise: Tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)   # σ the controller assumes
+    # (position m, attitude rad, velocity m/s, rate rad/s): > 0 turns on the kinematic Kalman filter of
+    # position and attitude (``estimator_gains``)
 
     def validate(self) -> None:
         for name, got, valid in (("loops", self.loops, SIGMA_LOOPS), ("capped_axes", self.capped_axes, RATE_AXES),
@@ -163,6 +171,24 @@ PUBLISHED = SampledDesign(enabled=False)
 def design_for(published: bool = False, governor: bool = True) -> SampledDesign:
     """The design a command line or a node parameter set selects (``--published``, ``--no-governor``)."""
     return PUBLISHED if published else SampledDesign(governor=governor)
+
+
+def estimator_gains(sigma, ts: float):
+    """Steady-state Kalman gains (position, attitude) of the kinematic filter p̂⁺ = p̂ + Ts·ṗ_meas +
+    L (p_meas − p̂): a random walk driven by the integrated rate noise (q = (σ_rate·Ts)²) measured with
+    noise r = σ², per component; the scalar discrete algebraic Riccati equation, solved with scipy."""
+    sp, sa, sv, sr = (float(v) for v in sigma)
+    out = []
+    for s_meas, s_rate in ((sp, sv), (sa, sr)):
+        if s_meas <= 0.0:
+            out.append(0.0)
+            continue
+        from scipy.linalg import solve_discrete_are
+
+        q, r = max(s_rate * ts, 1e-12) ** 2, s_meas ** 2
+        P = float(solve_discrete_are(np.array([[1.0]]), np.array([[1.0]]), np.array([[q]]), np.array([[r]]))[0, 0])
+        out.append(P / (P + r))
+    return out
 
 
 def controller_options(sample_period: float = 0.0, design: SampledDesign = SampledDesign(), predict_ticks: int = 0,
@@ -197,6 +223,10 @@ def controller_options(sample_period: float = 0.0, design: SampledDesign = Sampl
         if design.governor:
             for i, row in enumerate(GAIN_ROWS):
                 r["governed"][i] = row in design.governed_gains
+        r["estimator_gain"][:] = estimator_gains(design.estimator_noise, period_ns / 1e9)
+        r["guidance"] = 1 if design.guidance == "velocity" else 0
+        r["guidance_gain"] = design.guidance_gain
+        r["filter_tau"] = design.derivative_filter
     return o
 
 

@@ -107,6 +107,15 @@ def block_derivative(value, stored, t, t_mem, has_mem):
 
 
 @njit
+def filtered_derivative(value, z, has_mem, tau, ts):
+    """(ż, z_next) of the first-order command filter τ ż + z = value sampled at Ts: ż = (value − z)/τ
+    and the exact step z_next = z + (1 − e^(−Ts/τ))(value − z); z starts at the first value (ż = 0)."""
+    if not has_mem:
+        return 0.0, value
+    return (value - z) / tau, z - math.expm1(-ts / tau) * (value - z)
+
+
+@njit
 def passive_law(t, x, xref, G, concave, P, o, s, dnew, U, diag):
     """Passive (concave=False, spec §8) or concave-passive (concave=True, spec §9) law.
 
@@ -148,23 +157,57 @@ def passive_law(t, x, xref, G, concave, P, o, s, dnew, U, diag):
     Q1 = governed(gain(G, G_Q1, V1, concave), G, G_Q1, gov, o, lam)
     if ts > 0.0 and o.map_position:
         Q1 = discrete_rate(Q1, ts)                                # loop rate a1 = Q1
-    nu_star = -Q1 * y1
+    guided = o.guidance != 0 and ts > 0.0
+    if guided:
+        # velocity guidance (robust design): the world-frame velocity command D = Ẋ_ref − Q1 X_e sets the speed
+        # (its component along Γ1) and the attitude (its direction), so Θ_d stays well conditioned at small
+        # errors; Θ̇_d is analytic, from Ḋ = Ẍ_ref − Q1 (R ν − Ẋ_ref) (Q̇1 neglected), not a difference
+        kq = Q1 if o.guidance_gain <= 0.0 or Q1 < o.guidance_gain else o.guidance_gain
+        D0, D1, D2 = xref[3] - kq * xe0, xref[4] - kq * xe1, xref[5] - kq * xe2
+        nu_star = g10 * (R[0, 0] * D0 + R[1, 0] * D1 + R[2, 0] * D2) + g11 * (R[0, 1] * D0 + R[1, 1] * D1 + R[2, 1] * D2) \
+            + g12 * (R[0, 2] * D0 + R[1, 2] * D1 + R[2, 2] * D2)
+        h = math.sqrt(D0 * D0 + D1 * D1)
+        theta_d = math.atan2(-D2, h + EPS)
+        psi_d = wrap_to_2pi(math.atan2(D1, D0))
+        vw0 = R[0, 0] * u + R[0, 1] * v + R[0, 2] * w                # Ẋ = R ν
+        vw1 = R[1, 0] * u + R[1, 1] * v + R[1, 2] * w
+        vw2 = R[2, 0] * u + R[2, 1] * v + R[2, 2] * w
+        Dd0 = xref[6] - kq * (vw0 - xref[3])
+        Dd1 = xref[7] - kq * (vw1 - xref[4])
+        Dd2 = xref[8] - kq * (vw2 - xref[5])
+        hh = D0 * D0 + D1 * D1 + EPS
+        hd = (D0 * Dd0 + D1 * Dd1) / (h + EPS)
+        psi_rate = (D0 * Dd1 - D1 * Dd0) / hh
+        theta_rate = (-Dd2 * h + D2 * hd) / (D2 * D2 + h * h + EPS)
+    else:
+        nu_star = -Q1 * y1
+        theta_d = math.atan2(xe2, math.sqrt(xe0 * xe0 + xe1 * xe1) + EPS)
+        psi_d = wrap_to_2pi(math.atan2(-xe1, -xe0))
+        psi_rate = theta_rate = 0.0
     nf0, nf1, nf2 = g10 * nu_star, g11 * nu_star, g12 * nu_star   # ν_f2 = Γ1 ν*
-    theta_d = math.atan2(xe2, math.sqrt(xe0 * xe0 + xe1 * xe1) + EPS)
-    psi_d = wrap_to_2pi(math.atan2(-xe1, -xe0))
 
     # Derivative blocks: ν̇_f2 and Θ̇_d
-    dnew[0], dnew[1], dnew[2] = nf0, nf1, nf2
     dnew[3], dnew[4], dnew[5] = 0.0, theta_d, psi_d
-    nfd0 = block_derivative(nf0, mem[0], t, t_mem, has_mem)
-    nfd1 = block_derivative(nf1, mem[1], t, t_mem, has_mem)
-    nfd2 = block_derivative(nf2, mem[2], t, t_mem, has_mem)
-    thd0 = block_derivative(0.0, mem[3], t, t_mem, has_mem)
-    thd1 = block_derivative(theta_d, mem[4], t, t_mem, has_mem)
-    if wrap and has_mem:
-        thd2 = wrap_to_pi(psi_d - mem[5]) / (t - t_mem)           # ψ_d crosses 0/2π on other references
+    if o.filter_tau > 0.0 and ts > 0.0:
+        # command filter (dynamic surface control): ν̇_f2 as the derivative of its first-order low-pass
+        # (state in the memory), (ν_f2 − z)/τ, instead of a difference of measured signals over Ts
+        nfd0, dnew[0] = filtered_derivative(nf0, mem[0], has_mem, o.filter_tau, ts)
+        nfd1, dnew[1] = filtered_derivative(nf1, mem[1], has_mem, o.filter_tau, ts)
+        nfd2, dnew[2] = filtered_derivative(nf2, mem[2], has_mem, o.filter_tau, ts)
     else:
-        thd2 = block_derivative(psi_d, mem[5], t, t_mem, has_mem)
+        dnew[0], dnew[1], dnew[2] = nf0, nf1, nf2
+        nfd0 = block_derivative(nf0, mem[0], t, t_mem, has_mem)
+        nfd1 = block_derivative(nf1, mem[1], t, t_mem, has_mem)
+        nfd2 = block_derivative(nf2, mem[2], t, t_mem, has_mem)
+    thd0 = block_derivative(0.0, mem[3], t, t_mem, has_mem)
+    if guided:
+        thd1, thd2 = theta_rate, psi_rate
+    else:
+        thd1 = block_derivative(theta_d, mem[4], t, t_mem, has_mem)
+        if wrap and has_mem:
+            thd2 = wrap_to_pi(psi_d - mem[5]) / (t - t_mem)           # ψ_d crosses 0/2π on other references
+        else:
+            thd2 = block_derivative(psi_d, mem[5], t, t_mem, has_mem)
 
     # ---- Σ2: surge / thrust --------------------------------------------------------------
     g0, g1, g2 = direction(u, v, w)
@@ -203,10 +246,15 @@ def passive_law(t, x, xref, G, concave, P, o, s, dnew, U, diag):
     wf0 = c0 - sb * c2                                         # T(Θ̄)⁻¹ c
     wf1 = cf * c1 + sf * cb * c2
     wf2 = -sf * c1 + cf * cb * c2
-    dnew[6], dnew[7], dnew[8] = wf0, wf1, wf2
-    wfd0 = block_derivative(wf0, mem[6], t, t_mem, has_mem)
-    wfd1 = block_derivative(wf1, mem[7], t, t_mem, has_mem)
-    wfd2 = block_derivative(wf2, mem[8], t, t_mem, has_mem)
+    if o.filter_tau > 0.0 and ts > 0.0:
+        wfd0, dnew[6] = filtered_derivative(wf0, mem[6], has_mem, o.filter_tau, ts)
+        wfd1, dnew[7] = filtered_derivative(wf1, mem[7], has_mem, o.filter_tau, ts)
+        wfd2, dnew[8] = filtered_derivative(wf2, mem[8], has_mem, o.filter_tau, ts)
+    else:
+        dnew[6], dnew[7], dnew[8] = wf0, wf1, wf2
+        wfd0 = block_derivative(wf0, mem[6], t, t_mem, has_mem)
+        wfd1 = block_derivative(wf1, mem[7], t, t_mem, has_mem)
+        wfd2 = block_derivative(wf2, mem[8], t, t_mem, has_mem)
 
     # ---- Σ4: angular rates ---------------------------------------------------------------
     y40, y41, y42 = p - wf0, q - wf1, r - wf2

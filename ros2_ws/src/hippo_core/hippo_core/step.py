@@ -23,6 +23,7 @@ from ._jit import njit
 from .actuators import motors_from_wrench, saturate, wrench_from_motors
 from .integrators import rk4_plant_step
 from .laws import MEM_SIZE, evaluate_law
+from .model import euler_rate_matrix, rotation_matrix
 
 STEP_EVALUATED = 0   # the law ran for this tick
 STEP_REPEATED = 1    # the tick the law ran for last: ``out`` still holds its answer
@@ -94,10 +95,37 @@ def _all_finite(x):
 
 
 @njit
+def estimate(x, o, s, xl):
+    """Kinematic Kalman filter (steady-state gains L = ``o.estimator_gain``): the position and attitude
+    estimates move with the measured rates, p̂⁺ = p̂ + Ts·R(Θ)ν, Θ̂⁺ = Θ̂ + Ts·T(Θ)ω (predicted from the
+    last tick), and toward the measurement by L. Velocities and rates pass through. Writes xl."""
+    ts = o.period_ns / 1e9
+    if not s.has_estimate:
+        for i in range(6):
+            s.x_hat[i] = x[i]
+        s.has_estimate = 1
+    else:
+        for g in range(2):
+            L = o.estimator_gain[g]
+            for i in range(3 * g, 3 * g + 3):
+                s.x_hat[i] = s.x_hat[i] + L * (x[i] - s.x_hat[i]) if L > 0.0 else x[i]
+    for i in range(6):
+        xl[i] = s.x_hat[i]
+    # predict to the next tick with the measured rates (the model's kinematics)
+    phi, theta, psi = s.x_hat[3], s.x_hat[4], s.x_hat[5]
+    R = rotation_matrix(phi, theta, psi)
+    T = euler_rate_matrix(phi, theta)
+    for i in range(3):
+        s.x_hat[i] += ts * (R[i, 0] * x[6] + R[i, 1] * x[7] + R[i, 2] * x[8])
+        s.x_hat[3 + i] += ts * (T[i, 0] * x[9] + T[i, 1] * x[10] + T[i, 2] * x[11])
+
+
+@njit
 def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
     """One tick of the controller at stamp ``t_ns`` (integer ns) on the measured state x (12,).
 
-    * estimate: today the measurement itself (the hook where an estimator goes);
+    * estimate: the measurement itself, or with ``o.estimator_gain`` the kinematic Kalman filter of
+      position and attitude (``estimate``);
     * prediction (``o.predict_ticks`` = n > 0): the law runs on the state predicted n ticks ahead
       through the n commands already sent (``queue``, oldest at ``s.head``) with the model P and no
       disturbance, at t = t_ns + n·Ts, on the reference ``xref`` of that time;
@@ -120,6 +148,8 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
     xl = r.x_law
     for i in range(12):
         xl[i] = x[i]
+    if o.estimator_gain[0] > 0.0 or o.estimator_gain[1] > 0.0:
+        estimate(x, o, s, xl)
     t_law_ns = t_ns
     if n > 0:
         ts = o.period_ns / 1e9

@@ -8,7 +8,7 @@ import os
 import sys
 import time
 
-from hippo_core.design import design_for
+from hippo_core.design import SampledDesign, design_for, noise_sigmas
 from hippo_core.laws import LAW_IDS, LAW_LABELS
 
 from .headless import MODES, Scenario, ScenarioError, paper_comparison, run, run_many, warm_up
@@ -101,6 +101,16 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--mismatch", type=number("--mismatch"), default=0.0, metavar="F",
                       help="seeded random factors on the plant: mass, inertia, added mass ×U(1−F,1+F), damping "
                            "×U(1−1.5F,1+1.5F), restoring moment ×U(1−F,1+F) (default: 0)")
+    real.add_argument("--guidance", choices=["line_of_sight", "velocity"], default="line_of_sight",
+                      help="sampled-data design, experimental: Θ_d from the line of sight (default) or from the "
+                           "velocity command Ẋ_ref − Q1 X_e with an analytic Θ̇_d")
+    real.add_argument("--derivative-filter", type=number("--derivative-filter"), default=0.0, metavar="S",
+                      help="sampled-data design, experimental: τ of command filters for ν̇_f2 and ω̇_f (0: differences)")
+    real.add_argument("--guidance-gain", type=number("--guidance-gain"), default=0.0, metavar="K",
+                      help="cap of Q1 in the velocity command (0: none)")
+    real.add_argument("--estimator-noise", default="none", metavar="PROFILE",
+                      help="sampled-data design, experimental: the odometry noise the controller assumes (a profile as "
+                           "for --odom-noise); not none: a kinematic Kalman filter of position and attitude")
     real.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the noise and the mismatch (default: 0)")
     p.add_argument("--gains", metavar="FILE", help="gain YAML (default: the authors' gains)")
     p.add_argument("--compare", action="store_true",
@@ -169,7 +179,10 @@ def main(argv=None) -> int:
             gains = load_gains(args.gains)
         common = dict(duration=args.duration, rate_hz=args.rate, step=args.step, max_substep=args.substep,
                       ax=args.ax, ay=args.ay, z_rate=args.z_rate, period=args.period, injection=args.injection,
-                      saturation=args.saturation, log_rate_hz=args.log_rate, design=design_for(args.published, not args.no_governor),
+                      saturation=args.saturation, log_rate_hz=args.log_rate, design=(design_for(args.published, not args.no_governor) if args.published else
+                              SampledDesign(governor=not args.no_governor, guidance=args.guidance,
+                                            guidance_gain=args.guidance_gain, derivative_filter=args.derivative_filter,
+                                            estimator_noise=noise_sigmas(args.estimator_noise))),
                       delay_ticks=args.delay, predict=args.predict, odom_noise=args.odom_noise,
                       motor_lag=args.motor_lag, plant_vehicle_file=args.plant_vehicle, mismatch=args.mismatch,
                       seed=args.seed)
