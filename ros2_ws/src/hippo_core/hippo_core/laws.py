@@ -107,6 +107,16 @@ def block_derivative(value, stored, t, t_mem, has_mem):
 
 
 @njit
+def signal_rate(value, stored, t, t_mem, has_mem, tau, ts):
+    """(rate, sample to store) of a feed-forward signal: the Derivative block (spec §2), or with a filter
+    τ > 0 (sampled design only) the command filter's ``filtered_derivative`` (dynamic surface control:
+    the derivative of a first-order low-pass, noise gain 1/τ instead of 1/Ts)."""
+    if tau > 0.0 and ts > 0.0:
+        return filtered_derivative(value, stored, has_mem, tau, ts)
+    return block_derivative(value, stored, t, t_mem, has_mem), value
+
+
+@njit
 def filtered_derivative(value, z, has_mem, tau, ts):
     """(ż, z_next) of the first-order command filter τ ż + z = value sampled at Ts: ż = (value − z)/τ
     and the exact step z_next = z + (1 − e^(−Ts/τ))(value − z); z starts at the first value (ż = 0)."""
@@ -188,17 +198,9 @@ def passive_law(t, x, xref, G, concave, P, o, s, dnew, U, diag):
 
     # Derivative blocks: ν̇_f2 and Θ̇_d
     dnew[3], dnew[4], dnew[5] = 0.0, theta_d, psi_d
-    if o.filter_tau > 0.0 and ts > 0.0:
-        # command filter (dynamic surface control): ν̇_f2 as the derivative of its first-order low-pass
-        # (state in the memory), (ν_f2 − z)/τ, instead of a difference of measured signals over Ts
-        nfd0, dnew[0] = filtered_derivative(nf0, mem[0], has_mem, o.filter_tau, ts)
-        nfd1, dnew[1] = filtered_derivative(nf1, mem[1], has_mem, o.filter_tau, ts)
-        nfd2, dnew[2] = filtered_derivative(nf2, mem[2], has_mem, o.filter_tau, ts)
-    else:
-        dnew[0], dnew[1], dnew[2] = nf0, nf1, nf2
-        nfd0 = block_derivative(nf0, mem[0], t, t_mem, has_mem)
-        nfd1 = block_derivative(nf1, mem[1], t, t_mem, has_mem)
-        nfd2 = block_derivative(nf2, mem[2], t, t_mem, has_mem)
+    nfd0, dnew[0] = signal_rate(nf0, mem[0], t, t_mem, has_mem, o.filter_tau, ts)
+    nfd1, dnew[1] = signal_rate(nf1, mem[1], t, t_mem, has_mem, o.filter_tau, ts)
+    nfd2, dnew[2] = signal_rate(nf2, mem[2], t, t_mem, has_mem, o.filter_tau, ts)
     thd0 = block_derivative(0.0, mem[3], t, t_mem, has_mem)
     if guided:
         thd1, thd2 = theta_rate, psi_rate
@@ -246,15 +248,9 @@ def passive_law(t, x, xref, G, concave, P, o, s, dnew, U, diag):
     wf0 = c0 - sb * c2                                         # T(Θ̄)⁻¹ c
     wf1 = cf * c1 + sf * cb * c2
     wf2 = -sf * c1 + cf * cb * c2
-    if o.filter_tau > 0.0 and ts > 0.0:
-        wfd0, dnew[6] = filtered_derivative(wf0, mem[6], has_mem, o.filter_tau, ts)
-        wfd1, dnew[7] = filtered_derivative(wf1, mem[7], has_mem, o.filter_tau, ts)
-        wfd2, dnew[8] = filtered_derivative(wf2, mem[8], has_mem, o.filter_tau, ts)
-    else:
-        dnew[6], dnew[7], dnew[8] = wf0, wf1, wf2
-        wfd0 = block_derivative(wf0, mem[6], t, t_mem, has_mem)
-        wfd1 = block_derivative(wf1, mem[7], t, t_mem, has_mem)
-        wfd2 = block_derivative(wf2, mem[8], t, t_mem, has_mem)
+    wfd0, dnew[6] = signal_rate(wf0, mem[6], t, t_mem, has_mem, o.filter_tau, ts)
+    wfd1, dnew[7] = signal_rate(wf1, mem[7], t, t_mem, has_mem, o.filter_tau, ts)
+    wfd2, dnew[8] = signal_rate(wf2, mem[8], t, t_mem, has_mem, o.filter_tau, ts)
 
     # ---- Σ4: angular rates ---------------------------------------------------------------
     y40, y41, y42 = p - wf0, q - wf1, r - wf2
