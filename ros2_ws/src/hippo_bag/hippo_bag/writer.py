@@ -53,7 +53,7 @@ class BagWriter:
         self.count = 0
         self.closed = False
 
-    def channel(self, topic: str, type_name: str, latched: bool = False) -> int:
+    def channel(self, topic: str, type_name: str) -> int:
         if topic not in self._channels:
             if type_name not in self._schemas:
                 self._schemas[type_name] = self._w.register_schema(
