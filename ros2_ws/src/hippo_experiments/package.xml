@@ -9,6 +9,7 @@
   <exec_depend>hippo_core</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-distributed</exec_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

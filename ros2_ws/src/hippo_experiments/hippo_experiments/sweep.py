@@ -3,7 +3,9 @@
 Every (a_x, a_y, disturbance, rate, law) is an independent job: ``run_sweep`` hands the jobs to any
 executor with a ``map`` (default: a process pool over every core, after compiling once), so a
 larger executor (a cluster's) plugs in without touching the science. A cell (a_x, a_y,
-disturbance, rate) is won by the law with the smallest mean error after 20 s.
+disturbance, rate) is won by the law with the smallest mean error after 20 s. The CLI runs the jobs
+through ``campaign.run_campaign`` (the local pool, a local Dask cluster or a tcp:// scheduler, with
+a resumable store).
 """
 from __future__ import annotations
 
@@ -168,6 +170,16 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0, metavar="N", help="seed of noise and mismatch (default: 0)")
     ap.add_argument("--out", metavar="DIR", default=None, help="write sweep.csv, sweep.jsonl and heat maps here")
     ap.add_argument("--json", action="store_true", help="one JSON object per run on stdout (the table on stderr)")
+    ap.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
+                    help="run the jobs on this existing Dask cluster (default: the local process pool)")
+    ap.add_argument("--workers", type=int, metavar="N", default=None,
+                    help="start a local Dask cluster of N single-threaded worker processes")
+    ap.add_argument("--store", metavar="DIR", default=None,
+                    help="resumable results store (default: OUT/store with --out, else none); runs already "
+                         "in it are not computed again")
+    ap.add_argument("--fresh", action="store_true", help="ignore (set aside) the store and compute every run")
+    ap.add_argument("--report-only", action="store_true",
+                    help="recompute the table, CSV/JSON and heat maps from the store without running anything")
     args = ap.parse_args(argv)
     laws = [l.strip() for l in args.law.split(",") if l.strip()]
     try:
@@ -178,6 +190,16 @@ def main(argv=None) -> int:
         return 2
     if any(r <= 0 for r in args.rate) or not args.duration > 0:
         print("sweep.sh: error: rates and duration must be positive", file=sys.stderr)
+        return 2
+    if args.workers is not None and args.workers < 1:
+        print("sweep.sh: error: --workers must be at least 1", file=sys.stderr)
+        return 2
+    if args.scheduler and args.workers:
+        print("sweep.sh: error: give --scheduler or --workers, not both", file=sys.stderr)
+        return 2
+    store = args.store or (os.path.join(args.out, "store") if args.out else None)
+    if args.report_only and not store:
+        print("sweep.sh: error: --report-only needs --store DIR or --out DIR", file=sys.stderr)
         return 2
     dists = {"off": [False], "on": [True], "both": [False, True]}[args.disturbance]
     scen = grid(args.ax, args.ay, dists, args.rate, laws, duration=args.duration,
@@ -192,13 +214,46 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     last = [0.0]
 
-    def progress(done, total):
+    def progress(p):
         now = time.perf_counter()
-        if now - last[0] > 2.0 or done == total:
+        if now - last[0] > 2.0 or p["done"] == p["total"]:
             last[0] = now
-            print(f"[sweep] {done}/{total} runs ({now - t0:.1f} s)", file=sys.stderr, flush=True)
+            extra = f", {p['failed']} failed" if p["failed"] else ""
+            extra += f", {p['skipped']} from the store" if p["skipped"] else ""
+            extra += f", ETA {p['eta']:.0f} s" if p["eta"] is not None and p["done"] < p["total"] else ""
+            print(f"[sweep] {p['done']}/{p['total']} runs ({now - t0:.1f} s{extra})", file=sys.stderr, flush=True)
 
-    results = run_sweep(scen, progress=progress)
+    from .campaign import Store, job_key, run_campaign
+
+    rc = 0
+    if args.report_only:
+        st = Store(store)
+        recs = [st.get(job_key(sc)) for sc in scen]
+        results = [r["result"] for r in recs if r is not None and "result" in r]
+        n_failed = sum(1 for r in recs if r is not None and "error" in r)
+        missing = sum(1 for r in recs if r is None)
+        print(f"[sweep] report from {store}: {len(results)} of {len(scen)} runs"
+              + (f", {n_failed} failed" if n_failed else "") + (f", {missing} not in the store" if missing else ""),
+              file=sys.stderr)
+    else:
+        camp = run_campaign(scen, store, scheduler=args.scheduler, workers=args.workers, progress=progress,
+                            fresh=args.fresh)
+        results = [r for r in camp.results if r is not None]
+        sm = camp.summary
+        if store:
+            print(f"[sweep] store {store}: {sm['done']} done, {sm['failed']} failed, {sm['retried']} retried, "
+                  f"{sm['skipped']} skipped (already in the store)", file=sys.stderr)
+        for i, err in sorted(camp.errors.items()):
+            print(f"[sweep] run {scen[i].label()} (a_x {scen[i].ax:g}, a_y {scen[i].ay:g}) failed: "
+                  f"{err.strip().splitlines()[-1]}", file=sys.stderr)
+        if sm["interrupted"]:
+            print("[sweep] interrupted: the table below has the finished runs only", file=sys.stderr)
+            rc = 130
+        elif camp.errors:
+            rc = 1
+    if not results:
+        print("sweep.sh: error: no finished runs to report", file=sys.stderr)
+        return rc or 1
     cl = cells(results)
     head = f"{'dist':<4} {'rate':>6} {'a_x':>5} {'a_y':>5} {'v_peak':>7} " + "".join(f"{LAW_LABELS[l]:>11}" for l in laws) + "  winner"
     lines = [head, "-" * len(head)]
@@ -226,7 +281,7 @@ def main(argv=None) -> int:
         for p in heatmaps(cl, args.out, laws):
             print(f"[sweep] wrote {p}", file=sys.stderr)
     print(f"[sweep] {len(results)} runs in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
-    return 0
+    return rc
 
 
 if __name__ == "__main__":

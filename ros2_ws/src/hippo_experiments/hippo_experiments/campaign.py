@@ -1,0 +1,355 @@
+"""Campaigns: many headless runs on Dask distributed (or the local process pool), resumable.
+
+``run_campaign(scenarios, store_dir)`` runs each ``Scenario`` as one job (``sweep._job``):
+
+* engine: ``scheduler="tcp://HOST:PORT"`` uses an existing Dask cluster; ``workers=N`` starts a
+  ``distributed.LocalCluster`` of N single-threaded worker processes; neither: the local process
+  pool over every core (no cluster needed);
+* store: every job is keyed by the sha256 of its complete scenario (``dataclasses.asdict``, JSON with
+  sorted keys) and the code version (the digest of hippo_core's and hippo_experiments' sources and
+  hippo_core's data files); results are appended, fsync'd, to ``store_dir/results.jsonl`` as they
+  complete, one object per line ``{key, scenario, result | error, attempts}``. Running the same
+  campaign again computes only the keys not in the store (``fresh=True`` sets the old store aside);
+  a changed option or a changed source gives new keys. The store never holds a key twice;
+* faults: a job that raises is recorded as failed (its traceback) and the campaign goes on; with Dask
+  a worker that dies costs only its running jobs, which Dask reruns elsewhere (``retries=2``). A job
+  lost to the engine itself (a worker killed too often, a broken pool) is counted as failed but not
+  stored, so the next run tries it again. Ctrl-C stops cleanly and keeps everything finished.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import sys
+import time
+import traceback
+from typing import Callable, Dict, List, Optional, Sequence, Union
+
+from .headless import Scenario
+
+STORE_FILE = "results.jsonl"
+RETRIES = 2
+
+
+# ---- keys ------------------------------------------------------------------------------------
+
+_code_version: Optional[str] = None
+
+
+def code_version() -> str:
+    """Digest of the sources of hippo_core and hippo_experiments and of hippo_core's data files."""
+    global _code_version
+    if _code_version is None:
+        import importlib.util
+
+        from hippo_core._jit import _package_digest
+
+        h = hashlib.sha256()
+        for pkg in ("hippo_core", "hippo_experiments"):
+            h.update(pkg.encode() + b"\0" + _package_digest(pkg).encode())
+        spec = importlib.util.find_spec("hippo_core")
+        for d in spec.submodule_search_locations or []:
+            data = os.path.join(d, "data")
+            if os.path.isdir(data):
+                for name in sorted(os.listdir(data)):
+                    p = os.path.join(data, name)
+                    if os.path.isfile(p):
+                        with open(p, "rb") as fh:
+                            h.update(name.encode() + b"\0" + fh.read())
+        _code_version = h.hexdigest()[:16]
+    return _code_version
+
+
+def scenario_dict(s: Scenario) -> dict:
+    """The complete scenario as plain JSON data (nested dataclasses become dicts, tuples lists)."""
+    return json.loads(json.dumps(dataclasses.asdict(s), sort_keys=True))
+
+
+def job_key(s: Scenario, version: Optional[str] = None) -> str:
+    """sha256 of the complete scenario, the code version and (if any) the plant vehicle file's bytes."""
+    payload = {"scenario": scenario_dict(s), "code": version if version is not None else code_version()}
+    if s.plant_vehicle_file:
+        try:
+            with open(s.plant_vehicle_file, "rb") as fh:
+                payload["plant_vehicle_sha256"] = hashlib.sha256(fh.read()).hexdigest()
+        except OSError:
+            pass
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
+
+
+# ---- the job ---------------------------------------------------------------------------------
+
+def run_job(s: Scenario) -> dict:
+    """One job on a worker: ``{"result": ...}`` or ``{"error": traceback}`` (the science never raises
+    out of here, so Dask's retries are spent on lost workers only)."""
+    from .sweep import _job
+
+    try:
+        return {"result": json.loads(json.dumps(_job(s)))}
+    except Exception:  # noqa: BLE001 - any failure of the run is the job's result
+        return {"error": traceback.format_exc(limit=20)}
+
+
+def _warm() -> None:
+    from .headless import warm_up
+
+    warm_up()
+
+
+# ---- the store -------------------------------------------------------------------------------
+
+class Store:
+    """``results.jsonl`` in ``store_dir``: one record per key, appended and fsync'd."""
+
+    def __init__(self, store_dir: str, fresh: bool = False):
+        self.dir = store_dir
+        os.makedirs(store_dir, exist_ok=True)
+        self.path = os.path.join(store_dir, STORE_FILE)
+        if fresh and os.path.exists(self.path):
+            os.replace(self.path, self.path + f".{time.strftime('%Y%m%d-%H%M%S')}.bak")
+        self.records: Dict[str, dict] = {}
+        self._fh = None
+        if os.path.exists(self.path):
+            with open(self.path, "rb") as fh:
+                raw = fh.read()
+            for line in raw.splitlines():
+                try:
+                    rec = json.loads(line)
+                except ValueError:
+                    continue  # a line cut short by a crash mid-write
+                if isinstance(rec, dict) and "key" in rec:
+                    self.records.setdefault(rec["key"], rec)
+            if raw and not raw.endswith(b"\n"):
+                with open(self.path, "ab") as fh:  # the next record starts on its own line
+                    fh.write(b"\n")
+
+    def __contains__(self, key: str) -> bool:
+        return key in self.records
+
+    def get(self, key: str) -> Optional[dict]:
+        return self.records.get(key)
+
+    def put(self, rec: dict) -> bool:
+        """Append ``rec`` unless its key is already stored (then False)."""
+        if rec["key"] in self.records:
+            return False
+        if self._fh is None:
+            self._fh = open(self.path, "a")
+        self._fh.write(json.dumps(rec, sort_keys=True) + "\n")
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+        self.records[rec["key"]] = rec
+        return True
+
+    def close(self) -> None:
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+
+
+# ---- progress --------------------------------------------------------------------------------
+
+def _fmt_s(s: float) -> str:
+    return f"{s:.0f} s" if s < 120 else f"{s / 60:.1f} min"
+
+
+def stderr_progress(prefix: str = "[campaign]", every: float = 2.0) -> Callable[[dict], None]:
+    """A progress printer: ``done/total``, failures, skipped, elapsed and ETA, at most every ``every`` s."""
+    last = [0.0]
+
+    def show(p: dict) -> None:
+        now = time.perf_counter()
+        if now - last[0] < every and p["done"] < p["total"]:
+            return
+        last[0] = now
+        eta = "" if p["eta"] is None else f", ETA {_fmt_s(p['eta'])}"
+        print(f"{prefix} {p['done']}/{p['total']} runs, {p['failed']} failed"
+              + (f", {p['skipped']} from the store" if p["skipped"] else "")
+              + f" ({p['elapsed']:.1f} s{eta})", file=sys.stderr, flush=True)
+
+    return show
+
+
+# ---- the campaign ----------------------------------------------------------------------------
+
+@dataclasses.dataclass
+class CampaignResult:
+    results: List[Optional[dict]]      # in the order of the scenarios; None where the job failed
+    errors: Dict[int, str]             # index -> error text of the failed jobs
+    keys: List[str]
+    summary: dict                      # done, failed, retried, skipped, total, interrupted, elapsed_s
+    dashboard_link: Optional[str] = None
+
+
+def _engine_error(exc: BaseException) -> str:
+    return f"engine: {type(exc).__name__}: {exc}"
+
+
+def run_campaign(scenarios: Sequence[Scenario], store_dir: Optional[str] = None, scheduler: Optional[str] = None,
+                 workers: Optional[int] = None, progress: Union[bool, Callable[[dict], None], None] = True,
+                 fresh: bool = False, retries: int = RETRIES) -> CampaignResult:
+    """Run every scenario once (skipping keys already in ``store_dir``); see the module docstring."""
+    scenarios = list(scenarios)
+    for s in scenarios:
+        s.validate()
+    t0 = time.perf_counter()
+    version = code_version()
+    keys = [job_key(s, version) for s in scenarios]
+    store = Store(store_dir, fresh=fresh) if store_dir else None
+    show = stderr_progress() if progress is True else (progress or None)
+
+    todo: Dict[str, Scenario] = {}
+    skipped = set()
+    for k, s in zip(keys, scenarios):
+        if store is not None and k in store:
+            skipped.add(k)
+        else:
+            todo.setdefault(k, s)
+    recs: Dict[str, dict] = {k: store.get(k) for k in skipped}
+    engine_errors: Dict[str, str] = {}
+    unique_total = len(set(keys))
+    state = {"done": 0, "failed": 0, "retried": 0, "computed": 0}
+    interrupted = False
+    link = None
+
+    def finished(k: str, out: dict, attempts: int, persist: bool = True) -> None:
+        rec = {"key": k, "scenario": scenario_dict(todo[k]), "attempts": attempts, "code": version}
+        if "result" in out:
+            rec["result"] = out["result"]
+        else:
+            rec["error"] = out["error"]
+            state["failed"] += 1
+        state["done"] += 1
+        state["computed"] += 1
+        if attempts > 1:
+            state["retried"] += 1
+        if persist:
+            recs[k] = rec
+            if store is not None:
+                store.put(rec)
+        else:
+            engine_errors[k] = out["error"]
+        if show:
+            el = time.perf_counter() - t0
+            left = len(todo) - state["computed"]
+            eta = el / state["computed"] * left if state["computed"] else None
+            show({"done": state["done"] + len(skipped), "total": unique_total, "failed": state["failed"],
+                  "skipped": len(skipped), "elapsed": el, "eta": eta})
+
+    try:
+        if todo and (scheduler or workers):
+            link = _run_dask(todo, scheduler, workers, retries, finished)
+        elif todo:
+            _run_pool(todo, finished)
+    except KeyboardInterrupt:
+        interrupted = True
+        print("[campaign] interrupted: keeping the finished runs", file=sys.stderr, flush=True)
+    finally:
+        if store is not None:
+            store.close()
+
+    results: List[Optional[dict]] = []
+    errors: Dict[int, str] = {}
+    for i, k in enumerate(keys):
+        rec = recs.get(k)
+        if rec is not None and "result" in rec:
+            results.append(rec["result"])
+        else:
+            results.append(None)
+            if rec is not None or k in engine_errors:
+                errors[i] = rec["error"] if rec is not None else engine_errors[k]
+    summary = {"total": unique_total, "done": state["computed"] - state["failed"], "failed": state["failed"],
+               "retried": state["retried"], "skipped": len(skipped),
+               "skipped_failed": sum(1 for k in skipped if "error" in recs[k]),
+               "missing": unique_total - len(skipped) - state["computed"], "interrupted": interrupted,
+               "elapsed_s": time.perf_counter() - t0}
+    return CampaignResult(results, errors, keys, summary, link)
+
+
+def _run_pool(todo: Dict[str, Scenario], finished) -> None:
+    import multiprocessing as mp
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    from .headless import warm_up
+
+    warm_up()
+    ex = ProcessPoolExecutor(max_workers=min(len(todo), os.cpu_count() or 1), mp_context=mp.get_context("fork"))
+    try:
+        futs = {ex.submit(run_job, s): k for k, s in todo.items()}
+        pending = set(futs)
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in done:
+                try:
+                    finished(futs[f], f.result(), 1)
+                except Exception as exc:  # noqa: BLE001 - a broken pool: not the job's fault, not stored
+                    finished(futs[f], {"error": _engine_error(exc)}, 1, persist=False)
+        ex.shutdown()
+    except BaseException:
+        procs = list((getattr(ex, "_processes", None) or {}).values())
+        ex.shutdown(wait=False, cancel_futures=True)
+        for p in procs:
+            p.terminate()
+        raise
+
+
+def _run_dask(todo: Dict[str, Scenario], scheduler, workers, retries, finished) -> Optional[str]:
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler:
+        client = Client(scheduler)
+    else:
+        cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True)
+        client = Client(cluster)
+    link = None
+    try:
+        try:  # dashboard_link is a template even without a dashboard: ask the scheduler
+            if "dashboard" in (client.scheduler_info().get("services") or {}):
+                link = client.dashboard_link
+        except Exception:  # noqa: BLE001 - no dashboard (bokeh absent or disabled)
+            link = None
+        if link:
+            print(f"[campaign] Dask dashboard: {link}", file=sys.stderr, flush=True)
+        try:
+            client.run(_warm)
+        except Exception:  # noqa: BLE001 - warming is an optimisation only
+            pass
+        futs = {}
+        for k, s in todo.items():
+            futs[client.submit(run_job, s, key=f"hippo-{k}", pure=False, retries=retries)] = k
+
+        def attempts_on_scheduler(dask_scheduler, keys):
+            out = {}
+            for key in keys:
+                ts = dask_scheduler.tasks.get(key)
+                if ts is not None:
+                    left = ts.retries if ts.retries is not None else retries
+                    out[key] = 1 + int(ts.suspicious) + max(0, retries - left)
+            return out
+
+        ac = as_completed(list(futs), with_results=False)
+        try:
+            for batch in ac.batches():
+                try:
+                    att = client.run_on_scheduler(attempts_on_scheduler, keys=[f.key for f in batch])
+                except Exception:  # noqa: BLE001
+                    att = {}
+                for f in batch:
+                    k = futs[f]
+                    n = att.get(f.key, 1)
+                    try:
+                        finished(k, f.result(), n)
+                    except Exception as exc:  # noqa: BLE001 - a lost job (KilledWorker, ...): not stored
+                        finished(k, {"error": _engine_error(exc)}, n, persist=False)
+                    f.release()
+        except BaseException:
+            client.cancel(list(futs))
+            raise
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return link
