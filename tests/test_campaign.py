@@ -6,7 +6,7 @@ import signal
 
 import pytest
 
-from hippo_experiments.campaign import STORE_FILE, job_key, run_campaign, run_job
+from hippo_experiments.campaign import STORE_FILE, auto_batch, batch_sizes, job_key, run_campaign, run_job
 from hippo_experiments.headless import Scenario
 from hippo_experiments.sweep import grid
 
@@ -44,11 +44,24 @@ def test_keys_cover_the_complete_scenario():
     assert job_key(s, "v1") != job_key(s, "v2")
 
 
-def test_dask_equals_local_pool_and_serial(cluster, tmp_path):
+def test_auto_batch_spreads_dask_cost_but_keeps_tasks_per_worker():
+    short = _scen(1)                                   # 1 s runs: ~0.4 ms each
+    assert auto_batch(short * 100, 2) == 25            # bound by >= 4 tasks per worker
+    long_ = grid([2.0], [4.0], [False], [100.0], ["pd"], duration=100.0, log_rate_hz=1.0)  # ~40 ms each
+    assert auto_batch(long_ * 24, 2) == 3              # 24 jobs, 2 workers: 8 tasks
+    assert auto_batch(long_ * 10000, 2) == 13          # ~0.5 s of work per task
+    assert auto_batch(long_ * 3, 2) == 1 and auto_batch([], 2) == 1
+    sizes = batch_sizes(24, 2, 3)                      # cap while plenty remain, then down to single runs
+    assert sum(sizes) == 24 and max(sizes) == 3 and sizes[-1] == 1 and sizes == sorted(sizes, reverse=True)
+    assert batch_sizes(24, 1, 6) == [6, 6, 6, 6] and batch_sizes(0, 2, 3) == []
+
+
+@pytest.mark.parametrize("batch", [None, 3])
+def test_dask_equals_local_pool_and_serial(cluster, tmp_path, batch):
     sc = _scen()
     serial = [run_job(s)["result"] for s in sc]
     pool = run_campaign(sc, None, progress=False)
-    dask = run_campaign(sc, str(tmp_path), scheduler=cluster.scheduler_address, progress=False)
+    dask = run_campaign(sc, str(tmp_path), scheduler=cluster.scheduler_address, progress=False, batch=batch)
     assert _strip(dask.results) == _strip(pool.results) == _strip(serial)
     assert dask.summary["done"] == len(sc) and dask.summary["failed"] == 0
     recs = _lines(tmp_path)
@@ -58,9 +71,11 @@ def test_dask_equals_local_pool_and_serial(cluster, tmp_path):
 
 def test_resume_computes_only_the_rest_and_options_give_new_keys(cluster, tmp_path):
     sc = _scen(3)
-    first = run_campaign(sc[:2], str(tmp_path), scheduler=cluster.scheduler_address, progress=False)
+    first = run_campaign(sc[:2], str(tmp_path), scheduler=cluster.scheduler_address, progress=False, batch=2)
     assert first.summary["done"] == 2
-    full = run_campaign(sc, str(tmp_path), scheduler=cluster.scheduler_address, progress=False)
+    seen = []
+    full = run_campaign(sc, str(tmp_path), scheduler=cluster.scheduler_address, progress=seen.append, batch=3)
+    assert [p["done"] for p in seen] == list(range(3, len(sc) + 1))   # progress counts scenarios
     assert full.summary["skipped"] == 2 and full.summary["done"] == len(sc) - 2
     assert all(r is not None for r in full.results)
     again = run_campaign(sc, str(tmp_path), progress=False)  # local pool, same store: nothing to do
@@ -73,11 +88,14 @@ def test_resume_computes_only_the_rest_and_options_give_new_keys(cluster, tmp_pa
     assert len(keys) == len(set(keys))
 
 
-def test_failing_job_is_recorded_and_the_others_complete(cluster, tmp_path):
-    # a plant vehicle file that does not exist: validate() passes, the run raises on the worker
+@pytest.mark.parametrize("batch", [None, 5])
+def test_failing_job_is_recorded_and_the_others_complete(cluster, tmp_path, batch):
+    # a plant vehicle file that does not exist: validate() passes, the run raises on the worker;
+    # batch=5: the failing scenario shares its batch with four good ones
     bad = dataclasses.replace(_scen(1)[0], plant_vehicle_file=str(tmp_path / "missing.yaml"))
     sc = _scen(2) + [bad]
-    res = run_campaign(sc, str(tmp_path / "store"), scheduler=cluster.scheduler_address, progress=False)
+    res = run_campaign(sc, str(tmp_path / "store"), scheduler=cluster.scheduler_address, progress=False,
+                       batch=batch)
     assert res.summary["failed"] == 1 and res.summary["done"] == len(sc) - 1
     assert res.results[-1] is None and "missing.yaml" in res.errors[len(sc) - 1]
     recs = {r["key"]: r for r in _lines(tmp_path / "store")}
@@ -86,7 +104,8 @@ def test_failing_job_is_recorded_and_the_others_complete(cluster, tmp_path):
     assert again.summary["skipped"] == len(sc) and again.summary["skipped_failed"] == 1
 
 
-def test_killed_worker_loses_nothing(cluster, tmp_path):
+@pytest.mark.parametrize("batch", [None, 3])
+def test_killed_worker_loses_nothing(cluster, tmp_path, batch):
     client = distributed.Client(cluster.scheduler_address)
     pids = list(client.run(os.getpid).values())
     client.close()
@@ -98,7 +117,7 @@ def test_killed_worker_loses_nothing(cluster, tmp_path):
             os.kill(pids[0], signal.SIGKILL)
             killed.append(pids[0])
 
-    res = run_campaign(sc, str(tmp_path), scheduler=cluster.scheduler_address, progress=progress)
+    res = run_campaign(sc, str(tmp_path), scheduler=cluster.scheduler_address, progress=progress, batch=batch)
     assert killed
     assert res.summary["failed"] == 0 and res.summary["done"] == len(sc)
     assert all(r is not None for r in res.results)

@@ -11,8 +11,14 @@
   complete, one object per line ``{key, scenario, result | error, attempts}``. Running the same
   campaign again computes only the keys not in the store (``fresh=True`` sets the old store aside);
   a changed option or a changed source gives new keys. The store never holds a key twice;
-* faults: a job that raises is recorded as failed (its traceback) and the campaign goes on; with Dask
-  a worker that dies costs only its running jobs, which Dask reruns elsewhere (``retries=2``). A job
+* batches (Dask): scenarios go to Dask in batches, one task running a list of scenarios and returning
+  their results, so Dask's fixed cost per task (~10 ms) is spread over the batch. ``batch=N`` fixes
+  the size; by default (``batch=None``) it aims at ``BATCH_TARGET_S`` of estimated work per task but
+  keeps at least ``BATCH_MIN_TASKS_PER_WORKER`` tasks per worker thread (balance, progress). Results
+  are still stored and counted per scenario, as each batch completes;
+* faults: a job that raises is recorded as failed (its traceback) and the campaign goes on, also
+  inside a batch (the batch's other scenarios are unaffected); with Dask a worker that dies costs only
+  its running batches, which Dask reruns elsewhere (``retries=2``). A job
   lost to the engine itself (a worker killed too often, a broken pool) is counted as failed but not
   stored, so the next run tries it again. Ctrl-C stops cleanly and keeps everything finished.
 """
@@ -21,6 +27,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 import os
 import sys
 import time
@@ -31,6 +38,8 @@ from .headless import Scenario
 
 STORE_FILE = "results.jsonl"
 RETRIES = 2
+BATCH_TARGET_S = 0.5             # estimated work per Dask task, automatic batch size
+BATCH_MIN_TASKS_PER_WORKER = 4   # ... but at least this many tasks per worker thread
 
 
 # ---- keys ------------------------------------------------------------------------------------
@@ -92,10 +101,61 @@ def run_job(s: Scenario) -> dict:
         return {"error": traceback.format_exc(limit=20)}
 
 
-def _warm() -> None:
-    from .headless import warm_up
+def run_batch(batch: Sequence[Scenario]) -> List[dict]:
+    """A batch of jobs on a worker: ``run_job`` of each, in order (a failing one fails only itself)."""
+    return [run_job(s) for s in batch]
 
-    warm_up()
+
+def estimated_cost_s(s: Scenario) -> float:
+    """A rough estimate of one run's wall time (for batch sizing only): sampled mode ~4 us per control
+    period (a 100 s run at 100 Hz: ~40 ms), paper mode ~1 us per ode3 step."""
+    try:
+        if s.mode == "sampled":
+            return 4e-6 * s.duration * s.rate_hz
+        return 1e-6 * s.duration / s.step
+    except Exception:  # noqa: BLE001 - an estimate only
+        return 0.05
+
+
+def auto_batch(scenarios: Sequence[Scenario], n_workers: int, target_s: float = BATCH_TARGET_S,
+               min_tasks_per_worker: int = BATCH_MIN_TASKS_PER_WORKER) -> int:
+    """Batch size: enough scenarios for ``target_s`` of estimated work per task, but no more than
+    keeps ``min_tasks_per_worker`` tasks for each of ``n_workers`` worker threads."""
+    n = len(scenarios)
+    if n == 0:
+        return 1
+    mean = max(sum(estimated_cost_s(s) for s in scenarios) / n, 1e-6)
+    by_time = max(1, math.ceil(target_s / mean))
+    by_balance = max(1, n // (max(1, n_workers) * max(1, min_tasks_per_worker)))
+    return max(1, min(by_time, by_balance))
+
+
+_warmed = False
+
+
+def batch_sizes(n: int, n_workers: int, cap: int) -> List[int]:
+    """Sizes of the batches for ``n`` scenarios: ``cap`` while plenty remain, then shrinking (about
+    half of what each worker has left) down to single scenarios, so the workers finish together
+    (one worker: ``cap`` throughout, there is nothing to balance)."""
+    w = max(1, n_workers)
+    cap = max(1, cap)
+    sizes = []
+    left = n
+    while left > 0:
+        b = min(cap, left) if w == 1 else max(1, min(cap, -(-left // (2 * w)), left))
+        sizes.append(b)
+        left -= b
+    return sizes
+
+
+def _warm() -> None:
+    """Compile / load the kernels once per worker process (a warm worker costs no tiny runs again)."""
+    global _warmed
+    if not _warmed:
+        from .headless import warm_up
+
+        warm_up()
+        _warmed = True
 
 
 # ---- the store -------------------------------------------------------------------------------
@@ -189,7 +249,7 @@ def _engine_error(exc: BaseException) -> str:
 
 def run_campaign(scenarios: Sequence[Scenario], store_dir: Optional[str] = None, scheduler: Optional[str] = None,
                  workers: Optional[int] = None, progress: Union[bool, Callable[[dict], None], None] = True,
-                 fresh: bool = False, retries: int = RETRIES) -> CampaignResult:
+                 fresh: bool = False, retries: int = RETRIES, batch: Optional[int] = None) -> CampaignResult:
     """Run every scenario once (skipping keys already in ``store_dir``); see the module docstring."""
     scenarios = list(scenarios)
     for s in scenarios:
@@ -240,7 +300,7 @@ def run_campaign(scenarios: Sequence[Scenario], store_dir: Optional[str] = None,
 
     try:
         if todo and (scheduler or workers):
-            link = _run_dask(todo, scheduler, workers, retries, finished)
+            link = _run_dask(todo, scheduler, workers, retries, finished, batch)
         elif todo:
             _run_pool(todo, finished)
     except KeyboardInterrupt:
@@ -295,7 +355,8 @@ def _run_pool(todo: Dict[str, Scenario], finished) -> None:
         raise
 
 
-def _run_dask(todo: Dict[str, Scenario], scheduler, workers, retries, finished) -> Optional[str]:
+def _run_dask(todo: Dict[str, Scenario], scheduler, workers, retries, finished,
+              batch: Optional[int] = None) -> Optional[str]:
     from distributed import Client, LocalCluster, as_completed
 
     cluster = None
@@ -317,9 +378,28 @@ def _run_dask(todo: Dict[str, Scenario], scheduler, workers, retries, finished) 
             client.run(_warm)
         except Exception:  # noqa: BLE001 - warming is an optimisation only
             pass
+        n_threads = 0
+        if batch is None:
+            try:
+                n_threads = sum(int(w.get("nthreads", 1) or 1)
+                                for w in (client.scheduler_info().get("workers") or {}).values())
+            except Exception:  # noqa: BLE001
+                n_threads = 0
+            n_threads = n_threads or int(workers or 1)
+            sizes = batch_sizes(len(todo), n_threads, auto_batch(list(todo.values()), n_threads))
+        else:
+            b = max(1, int(batch))
+            sizes = [b] * (len(todo) // b) + ([len(todo) % b] if len(todo) % b else [])
+        items = list(todo.items())
         futs = {}
-        for k, s in todo.items():
-            futs[client.submit(run_job, s, key=f"hippo-{k}", pure=False, retries=retries)] = k
+        i = 0
+        for b in sizes:  # submitted in order: Dask runs the earlier (larger) batches first
+            ks = [k for k, _ in items[i:i + b]]
+            name = hashlib.sha256("".join(ks).encode()).hexdigest()
+            fut = client.submit(run_batch, [s for _, s in items[i:i + b]], key=f"hippo-batch-{name}",
+                                pure=False, retries=retries)
+            futs[fut] = ks
+            i += b
 
         def attempts_on_scheduler(dask_scheduler, keys):
             out = {}
@@ -332,18 +412,24 @@ def _run_dask(todo: Dict[str, Scenario], scheduler, workers, retries, finished) 
 
         ac = as_completed(list(futs), with_results=False)
         try:
-            for batch in ac.batches():
+            for group in ac.batches():
                 try:
-                    att = client.run_on_scheduler(attempts_on_scheduler, keys=[f.key for f in batch])
+                    att = client.run_on_scheduler(attempts_on_scheduler, keys=[f.key for f in group])
                 except Exception:  # noqa: BLE001
                     att = {}
-                for f in batch:
-                    k = futs[f]
+                for f in group:
+                    ks = futs[f]
                     n = att.get(f.key, 1)
                     try:
-                        finished(k, f.result(), n)
-                    except Exception as exc:  # noqa: BLE001 - a lost job (KilledWorker, ...): not stored
-                        finished(k, {"error": _engine_error(exc)}, n, persist=False)
+                        outs = f.result()
+                        if len(outs) != len(ks):
+                            raise RuntimeError(f"batch returned {len(outs)} results for {len(ks)} scenarios")
+                    except Exception as exc:  # noqa: BLE001 - a lost batch (KilledWorker, ...): not stored
+                        for k in ks:
+                            finished(k, {"error": _engine_error(exc)}, n, persist=False)
+                    else:
+                        for k, out in zip(ks, outs):
+                            finished(k, out, n)
                     f.release()
         except BaseException:
             client.cancel(list(futs))
