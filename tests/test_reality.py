@@ -176,3 +176,37 @@ def test_velocity_guidance_filters_and_estimator_track_under_tank_noise(law):
     assert today > 0.5 and new < 0.03
     calm = run(Scenario(**dict(sc, odom_noise="none"), design=robust)).metrics["mean_after_20s"]
     assert calm < 0.02
+
+
+@pytest.mark.ros
+def test_the_controller_node_takes_the_experimental_design_options():
+    """The node builds the same controller options as the headless runner for the same design."""
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from hippo_controller.controller_node import ControllerNode
+    from hippo_core.design import controller_options
+    from ros_harness import domain_id
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain_id())
+    try:
+        node = ControllerNode(context=ctx, parameter_overrides=[
+            Parameter("guidance", value="velocity"), Parameter("guidance_gain", value=8.0),
+            Parameter("derivative_filter", value=0.1), Parameter("estimator_noise", value="tank")])
+        want = controller_options(0.01, SampledDesign(**ROBUST, estimator_noise=noise_sigmas("tank")))
+        assert node.controller.options.tobytes() == want.tobytes()
+        node.destroy_node()
+        with pytest.raises(Exception, match="odometry noise 'loud'"):
+            ControllerNode(context=ctx, parameter_overrides=[Parameter("estimator_noise", value="loud")])
+    finally:
+        ctx.try_shutdown()
+
+
+@pytest.mark.closed_loop
+def test_headless_bias_walk_reaches_the_plant():
+    a = run(Scenario(law="passive", mode="sampled", duration=2.0, bias_walk=(0.05, 0.0, 0.0, 0.0), seed=1))
+    b = run(Scenario(law="passive", mode="sampled", duration=2.0))
+    assert a.summary()["bias_walk"] == [0.05, 0.0, 0.0, 0.0] and not np.allclose(a.state, b.state)
+    with pytest.raises(ScenarioError, match="bias_walk"):
+        Scenario(mode="sampled", bias_walk=(0.1, -1.0, 0.0, 0.0)).validate()

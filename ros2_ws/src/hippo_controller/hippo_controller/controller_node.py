@@ -43,7 +43,7 @@ from rclpy.node import Node
 
 from hippo_core.controller import Controller, StaleTick
 from hippo_core.conventions import YawUnwrapper, odometry_problem, odometry_values, state_from_odometry
-from hippo_core.design import SampledDesign, design_for
+from hippo_core.design import SampledDesign, design_for, noise_sigmas
 from hippo_core.gains import (CHANNELS, GainError, channel_spec, channel_values, default_gain_table, gain_table,
                               is_concave_channel, load_gains)
 from hippo_core.laws import LAW_IDS
@@ -100,7 +100,22 @@ def _design(values) -> SampledDesign:
     if not d.enabled:
         return d
     return SampledDesign(rate_cap=values["roll_rate_cap"], governor=d.governor,
-                         governor_tau_down=values["governor_tau_down"], governor_tau_up=values["governor_tau_up"])
+                         governor_tau_down=values["governor_tau_down"], governor_tau_up=values["governor_tau_up"],
+                         guidance=values["guidance"], guidance_gain=values["guidance_gain"],
+                         derivative_filter=values["derivative_filter"],
+                         estimator_noise=noise_sigmas(values["estimator_noise"]))
+
+
+def _check_noise(text):
+    try:
+        noise_sigmas(text)
+    except ValueError as exc:
+        return str(exc)
+    return None
+
+
+DESIGN_PARAMETERS = ("sampled_design", "control_period", "saturation_governor", "governor_tau_down", "governor_tau_up",
+                     "roll_rate_cap", "guidance", "guidance_gain", "derivative_filter", "estimator_noise")
 
 
 class ControllerNode(Node):
@@ -129,6 +144,17 @@ class ControllerNode(Node):
                           "tick with room", low=1e-3, high=100.0, unit="s"),
             ParameterSpec("roll_rate_cap", _DESIGN.rate_cap, "sampled-data design: cap of a·Ts of the roll-rate loop "
                           "(docs §8; 0: none)", low=0.0, high=100.0),
+            ParameterSpec("guidance", _DESIGN.guidance, "sampled-data design, experimental (docs §10): attitude from the "
+                          "line of sight, or from the velocity command Xdot_ref - k X_e with an analytic rate",
+                          choices=("line_of_sight", "velocity")),
+            ParameterSpec("guidance_gain", _DESIGN.guidance_gain, "velocity guidance: cap of Q1 in the velocity command "
+                          "(0: none)", low=0.0, high=1000.0, unit="1/s"),
+            ParameterSpec("derivative_filter", _DESIGN.derivative_filter, "sampled-data design, experimental: time "
+                          "constant of the command filters of the feed-forward derivatives (0: backward differences)",
+                          low=0.0, high=10.0, unit="s"),
+            ParameterSpec("estimator_noise", "none", "sampled-data design, experimental: the odometry noise the "
+                          "controller assumes (none, good, tank, harsh or 'sp,sa_deg,sv,sr_deg'); not none: the "
+                          "kinematic Kalman filter of position and attitude", validate=_check_noise),
             ParameterSpec("predict_ticks", 0, "latency compensation: evaluate the law on the state predicted this "
                           "many periods ahead through the commands already queued (set it to the simulator's "
                           "command_delay_ticks; the reference's lookahead_ticks must be at least as large)",
@@ -190,8 +216,7 @@ class ControllerNode(Node):
         self._values.update(changes)
         v = self._values
         law = v["control_law"]
-        if any(k in changes for k in ("sampled_design", "control_period", "saturation_governor", "governor_tau_down",
-                                      "governor_tau_up", "roll_rate_cap")):
+        if any(k in changes for k in DESIGN_PARAMETERS):
             self._pending_design = (float(v["control_period"]), _design(v))
         if "control_law" in changes or any(k.startswith(law + ".") for k in changes):
             self._pending_switch = (law, table_from_params(law, v), "control_law" in changes and law != self._ctrl.law)

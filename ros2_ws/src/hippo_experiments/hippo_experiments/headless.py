@@ -68,6 +68,7 @@ class Scenario:
     predict: bool = False             # sampled mode: evaluate the law on the state predicted through the queue
     # reality (issue 10), sampled mode: what the plant does that the model does not
     odom_noise: str = "none"          # none|good|tank|harsh or "σp,σa_deg,σv,σr_deg": noise of the odometry the law sees
+    bias_walk: tuple = (0.0, 0.0, 0.0, 0.0)   # σ per √s of the odometry's random-walk biases (m, rad, m/s, rad/s)
     motor_lag: str = "0"              # the motors' first-order lag τ (s), or "UP,DOWN" spin-up/spin-down
     plant_vehicle_file: Optional[str] = None   # the plant's own vehicle file (default: the controller's)
     mismatch: float = 0.0             # F: seeded random factors on the plant's parameters (params.mismatched)
@@ -106,6 +107,9 @@ class Scenario:
             motor_lag(self.motor_lag)
         except ValueError as exc:
             raise ScenarioError(str(exc)) from None
+        bw = tuple(self.bias_walk)
+        if len(bw) != 4 or not all(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 for v in bw):
+            raise ScenarioError(f"'bias_walk' needs 4 numbers >= 0 (m, rad, m/s, rad/s per sqrt(s)), got {self.bias_walk!r}")
         if not (isinstance(self.mismatch, (int, float)) and 0.0 <= self.mismatch < 0.6):
             raise ScenarioError(f"'mismatch' must be a fraction in [0, 0.6), got {self.mismatch!r}")
         if not (isinstance(self.seed, int) and 0 <= self.seed < 2 ** 63):
@@ -116,7 +120,8 @@ class Scenario:
     @property
     def reality(self) -> bool:
         """Whether the plant differs from the ideal one (noise, lag, mismatch)."""
-        return any(noise_sigmas(self.odom_noise)) or any(motor_lag(self.motor_lag)) or self.mismatch > 0.0
+        return (any(noise_sigmas(self.odom_noise)) or any(self.bias_walk) or any(motor_lag(self.motor_lag))
+                or self.mismatch > 0.0)
 
     @property
     def uses_design(self) -> bool:
@@ -204,7 +209,7 @@ class RunResult:
                     "design": ("published (continuous time)" if s.mode == "paper" else
                                s.design.describe() if s.uses_design else "published"),
                     "delay_ticks": s.delay_ticks, "predict": bool(s.predict),
-                    "odom_noise": s.odom_noise, "motor_lag": s.motor_lag, "plant_vehicle": s.plant_vehicle_file,
+                    "odom_noise": s.odom_noise, "bias_walk": list(s.bias_walk), "motor_lag": s.motor_lag, "plant_vehicle": s.plant_vehicle_file,
                     "mismatch": s.mismatch, "seed": s.seed,
                     "steps": int(self.t.size - 1), "diverged_at_s": self.diverged_at,
                     "wall_time_s": round(self.wall_time, 3)})
@@ -247,7 +252,8 @@ def build(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None):
     plant = Plant(scenario.sample_period, vehicle=plant_vehicle, x0=scenario.x0, max_substep=scenario.max_substep,
                   disturbance_scale=float(scenario.disturbance_scale) if scenario.disturbance else 0.0,
                   injection=scenario.injection, saturation=scenario.saturation, delay_ticks=scenario.delay_ticks,
-                  motor_lag=scenario.motor_lag, noise=scenario.odom_noise, seed=scenario.seed)
+                  motor_lag=scenario.motor_lag, noise=scenario.odom_noise, bias_walk=scenario.bias_walk,
+                  seed=scenario.seed)
     return ctrl, plant
 
 

@@ -56,6 +56,16 @@ def finite_float(name):
     return number(name)
 
 
+def _bias_walk(text):
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        vals = ()
+    if len(vals) != 4:
+        raise ScenarioError(f"--bias-walk needs four numbers 'BP,BA,BV,BR', got '{text}'")
+    return vals
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="headless.sh",
@@ -94,6 +104,9 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--odom-noise", default="none", metavar="PROFILE",
                       help="odometry noise the law sees: none, good (1 mm, 0.1°, 5 mm/s, 0.1°/s), tank (5 mm, 0.3°, "
                            "1 cm/s, 0.3°/s), harsh (2 cm, 1°, 3 cm/s, 1°/s) or 'σp,σa_deg,σv,σr_deg' (default: none)")
+    real.add_argument("--bias-walk", default="0,0,0,0", metavar="BP,BA,BV,BR",
+                      help="random-walk biases of the odometry: σ per √s of position, attitude, velocity, rate "
+                           "(m, rad, m/s, rad/s; default: none)")
     real.add_argument("--motor-lag", default="0", metavar="S",
                       help="the motors' first-order lag τ in s, or 'UP,DOWN' spin-up/spin-down (default: 0, instant)")
     real.add_argument("--plant-vehicle", metavar="FILE", default=None,
@@ -183,7 +196,7 @@ def main(argv=None) -> int:
                               SampledDesign(governor=not args.no_governor, guidance=args.guidance,
                                             guidance_gain=args.guidance_gain, derivative_filter=args.derivative_filter,
                                             estimator_noise=noise_sigmas(args.estimator_noise))),
-                      delay_ticks=args.delay, predict=args.predict, odom_noise=args.odom_noise,
+                      delay_ticks=args.delay, predict=args.predict, odom_noise=args.odom_noise, bias_walk=_bias_walk(args.bias_walk),
                       motor_lag=args.motor_lag, plant_vehicle_file=args.plant_vehicle, mismatch=args.mismatch,
                       seed=args.seed)
         if args.compare:
