@@ -92,7 +92,11 @@ if [ "$FORCE" = 1 ] || [ "$src_sha" != "$(cat "$WS/install/.hippo-stamp" 2>/dev/
       export CMAKE_PREFIX_PATH="$VENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
     fi
     cd "$WS"
-    python -m colcon build --symlink-install --event-handlers console_cohesion- summary- \
+    # ros2_ws/src/vendor/tf2_msgs stands in for geometry2's tf2_msgs, which the PyPI wheels lack;
+    # where a ROS install has the real one, that one is used
+    skip=()
+    if [ "$WORLD" = system ] && [ -d /opt/ros/jazzy/share/tf2_msgs ]; then skip=(--packages-skip tf2_msgs); fi
+    python -m colcon build --symlink-install --event-handlers console_cohesion- summary- ${skip[@]+"${skip[@]}"} \
       --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \
       > "$WS/build.log" 2>&1 || { tail -n 60 "$WS/build.log" >&2; echo "setup.sh: colcon build failed (full log: $WS/build.log)" >&2; exit 1; }
   )
