@@ -6,7 +6,7 @@
 #                             [--odom-noise P] [--motor-lag S] [--plant-vehicle FILE] [--mismatch F] [--seed N]
 #
 # With no arguments: PD, Passive and C-Passive, each without and with disturbance, 100 s of sim time
-# at 100 Hz in lockstep, six bags in runs/<timestamp>/, the metrics table on stdout, and
+# at 100 Hz in lockstep, six bag directories in runs/<timestamp>/, the metrics table on stdout, and
 # runs/<timestamp>/report.md (+ figures), metrics.csv and metrics.json. --law may be repeated or
 # comma-separated (pd, passive, concave_passive, concave_pd). Passive and C-Passive run the
 # sampled-data design (--published: as published; --no-governor: without C-Passive's saturation
@@ -48,7 +48,7 @@ echo "[experiment] $total run(s) of ${DURATION} s at ${RATE} Hz into $OUT" >&2
 for d in "${DISTS[@]}"; do
   for l in "${LAWS[@]}"; do
     i=$((i + 1))
-    bag="$OUT/${l}_dist-${d}.mcap"
+    bag="$OUT/${l}_dist-${d}"            # a bag directory: metadata.yaml + ${l}_dist-${d}_0.mcap
     printf '[experiment] %d/%d %s, disturbance %s ... ' "$i" "$total" "$l" "$d" >&2
     t0=$SECONDS
     if res=$("$ROOT/scripts/launch.sh" --quiet --law "$l" --disturbance "$d" --duration "$DURATION" --rate "$RATE" \
@@ -59,7 +59,7 @@ for d in "${DISTS[@]}"; do
     else
       failed=$((failed + 1)); echo "FAILED after $((SECONDS - t0)) s" >&2
       echo "$res" | tail -n 1 >> "$OUT/runs.jsonl"
-      [ -f "$bag" ] && bags+=("$bag")
+      [ -d "$bag" ] && bags+=("$bag")
     fi
   done
 done
@@ -67,5 +67,6 @@ done
 source "$ROOT/scripts/env.sh"
 python -m hippo_bag.analyze_cli "${bags[@]}" --csv "$OUT/metrics.csv" --report "$OUT" --json > "$OUT/metrics.json" 2> "$OUT/analysis.log" || failed=$((failed + 1))
 grep -v '^analyze.sh: wrote' "$OUT/analysis.log" || true
+echo "[experiment] bag directories (rosbag2 layout): ${bags[*]}" >&2
 echo "[experiment] report: $OUT/report.md   metrics: $OUT/metrics.csv, $OUT/metrics.json" >&2
 [ "$failed" = 0 ] || { echo "run_experiment.sh: $failed run(s) or analyses failed" >&2; exit 1; }

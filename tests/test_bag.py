@@ -1,5 +1,6 @@
-"""Recording to MCAP and the analysis from the bag: completeness, agreement with the live messages
-and with the headless runner, crash safety, the main job end to end, and damaged input."""
+"""Recording to bag directories (rosbag2's layout: metadata.yaml + NAME_0.mcap) and the analysis from the
+bag: completeness, agreement with the live messages and with the headless runner, crash safety, the main
+job end to end, and damaged input. (An independent reader, rosbags: tests/test_rosbags.py.)"""
 import json
 import os
 import signal
@@ -33,7 +34,8 @@ def test_schema_is_rosbag2_concatenation():
     assert text.count(SEPARATOR) == len(deps)
 
 
-def _recorded_suite(tmp_path, law, dist, duration, name="run.mcap", flush_period=0.5):
+def _recorded_suite(tmp_path, law, dist, duration, name="run", flush_period=0.5):
+    """A recorded in-process run: (its bag directory, the probe)."""
     bag = str(tmp_path / name)
     s = Suite(sim={"duration": duration, "disturbance": dist, "wait_for_recorder": True}, ctl={"control_law": law},
               rec={"path": bag, "flush_period": flush_period,
@@ -54,6 +56,10 @@ def test_recorded_run_decodes_completely_and_matches_live(tmp_path):
     bag, probe = _recorded_suite(tmp_path, "concave_passive", True, 5.0)
     data = read_bag(bag)
     assert data.complete and not data.warnings
+    assert sorted(os.listdir(bag)) == ["metadata.yaml", "run_0.mcap"]
+    assert data.bag_metadata["relative_file_paths"] == ["run_0.mcap"]
+    assert data.bag_metadata["message_count"] == sum(len(m) for m in data.messages.values())
+    assert read_bag(os.path.join(bag, "run_0.mcap")).messages.keys() == data.messages.keys()   # the file alone
     # every stamp that went out live is in the bag (a late-matching transient-local reader may see
     # a message twice; the analysis keeps one per stamp)
     stamps = {t: {ns for ns, _ in m} for t, m in data.messages.items()}
@@ -62,7 +68,8 @@ def test_recorded_run_decodes_completely_and_matches_live(tmp_path):
     assert stamps["/motor_torques"] == {ns for ns, _ in probe.applied} and len(stamps["/motor_torques"]) == 500
     assert stamps["/controller_state"] == {ns for ns, *_ in probe.state}
     assert len(stamps["/clock"]) == 501 and len(data.messages["/reference_path"]) >= 1
-    assert {"hippo_run", "parameters:/controller", "parameters:/simulator", "parameters:/reference"} <= set(data.metadata)
+    assert {"hippo_run", "parameters:/controller", "parameters:/simulator", "parameters:/reference", "rosbag2",
+            "hippo_recording"} <= set(data.metadata)
     assert data.metadata["parameters:/controller"]["control_law"] == "concave_passive"
     assert json.loads(data.metadata["parameters:/controller"]["concave_passive.Q1"]) == [8.0, 50.0, 1.0, 0.01]
     # log times are sim time: the stamps of the messages
@@ -91,19 +98,12 @@ def test_bag_metrics_equal_headless(tmp_path):
 
 
 def test_sigkilled_recorder_leaves_a_readable_bag(root, tmp_path):
-    bag = str(tmp_path / "killed.mcap")
+    bag = str(tmp_path / "killed")
+    mcap = os.path.join(bag, "killed_0.mcap")
     p = launch(root, "--law", "passive", "--duration", "2000", "--record", bag, domain=fresh_domain_id())
-    try:
-        deadline = time.monotonic() + 60
-        pid = None
-        while time.monotonic() < deadline and pid is None:
-            out = subprocess.run(["pgrep", "-f", f"path:={bag}"], capture_output=True, text=True).stdout.split()
-            pid = int(out[0]) if out else None
-            time.sleep(0.2)
-        assert pid, "recorder did not start"
-        time.sleep(3.0)
-        # only the recorder runs at a lower priority: the other nodes are on the lockstep's critical path
-        nice = {}
+
+    def nice_levels():
+        out = {}
         for child in subprocess.run(["pgrep", "-P", str(p.pid)], capture_output=True, text=True).stdout.split():
             try:
                 with open(f"/proc/{child}/cmdline", "rb") as fh:
@@ -113,11 +113,30 @@ def test_sigkilled_recorder_leaves_a_readable_bag(root, tmp_path):
                 continue
             for node in ("recorder", "simulator", "controller", "reference"):
                 if f"/{node} --ros-args" in cmd:
-                    nice[node] = prio
+                    out[node] = prio
+        return out
+
+    def poll(pred, what, timeout=120):
+        deadline = time.monotonic() + timeout
+        while not pred():
+            assert p.poll() is None, f"the run ended early ({what})"
+            assert time.monotonic() < deadline, what
+            time.sleep(0.1)
+
+    try:
+        def recorder_pids():
+            return [int(x) for x in subprocess.run(["pgrep", "-f", f"path:={bag}"], capture_output=True,
+                                                   text=True).stdout.split()]
+
+        poll(lambda: recorder_pids(), "recorder did not start")
+        pid = recorder_pids()[0]
+        # only the recorder runs at a lower priority: the other nodes are on the lockstep's critical path
+        poll(lambda: len(nice_levels()) == 4, "the four nodes did not start")
+        nice = nice_levels()
         base = os.getpriority(os.PRIO_PROCESS, 0)
-        assert set(nice) == {"recorder", "simulator", "controller", "reference"}, nice
         assert nice["recorder"] > base and all(nice[n] == base for n in ("simulator", "controller", "reference")), nice
-        time.sleep(3.0)
+        # the recording under way (several flushed chunks; on a loaded machine the start takes a while)
+        poll(lambda: os.path.isfile(mcap) and os.path.getsize(mcap) > 300_000, "the recording did not get going")
         os.kill(pid, signal.SIGKILL)
         out, err = p.communicate(timeout=60)
     finally:
@@ -125,8 +144,13 @@ def test_sigkilled_recorder_leaves_a_readable_bag(root, tmp_path):
     assert p.returncode != 0                               # a dead recorder fails the run, loudly
     summ = json.loads(out.strip().splitlines()[-1])
     assert summ["exit_codes"]["recorder"] == -9 or summ["exit_codes"]["recorder"] == 137
+    # the .mcap without its summary, and no metadata.yaml (written when the bag closes): our reader reads the
+    # directory's .mcap directly and says so
+    assert sorted(os.listdir(bag)) == ["killed_0.mcap"] and summ["bag"] == bag
     data = read_bag(bag)
-    assert not data.complete and data.warnings and bag in data.warnings[0]
+    assert not data.complete and data.warnings and data.bag_metadata is None
+    assert data.warnings[0].startswith(f"{bag}: no metadata.yaml") and "killed_0.mcap" in data.warnings[0]
+    assert any("no intact summary" in w or "truncated" in w for w in data.warnings[1:]), data.warnings
     run_ = load_run(bag)
     assert run_.t.size > 100
     lost_wall = (summ["sim_time_s"] - run_.t[-1]) / summ["real_time_factor"]
@@ -140,7 +164,10 @@ def test_run_experiment_end_to_end(root, tmp_path):
                         "--duration", "3", "--out", str(out_dir)], capture_output=True, text=True, timeout=600,
                        env=dict(os.environ, ROS_DOMAIN_ID="182"))
     assert p.returncode == 0, p.stderr
-    assert sorted(f.name for f in out_dir.glob("*.mcap")) == ["pd_dist-off.mcap", "pd_dist-on.mcap"]
+    bags = sorted(f.name for f in out_dir.iterdir() if f.is_dir())
+    assert bags == ["pd_dist-off", "pd_dist-on"] and not list(out_dir.glob("*.mcap"))
+    for b in bags:
+        assert sorted(os.listdir(out_dir / b)) == ["metadata.yaml", f"{b}_0.mcap"]
     assert "PD (dist off, 100 Hz)" in p.stdout and "PD (dist on, 100 Hz)" in p.stdout
     rows = (out_dir / "metrics.csv").read_text().strip().splitlines()
     assert len(rows) == 3 and rows[0].startswith("bag,law,disturbance")
@@ -148,6 +175,8 @@ def test_run_experiment_end_to_end(root, tmp_path):
     assert [r["disturbance"] for r in recs] == ["off", "on"]
     assert [r["ticks"] for r in recs] == [301, 301], recs
     report = (out_dir / "report.md").read_text()
+    for b in bags:
+        assert f"- bag directory: `{out_dir / b}`" in report
     for png in ("trajectories_dist-off.png", "error_dist-on.png", "motor_torques.png", "storage_and_gains.png"):
         assert f"]({png})" in report and (out_dir / png).stat().st_size > 5000
     assert "[experiment] 2/2" in p.stderr
@@ -156,8 +185,8 @@ def test_run_experiment_end_to_end(root, tmp_path):
 @pytest.fixture(scope="module")
 def good_bag(tmp_path_factory):
     d = tmp_path_factory.mktemp("good")
-    bag, _ = _recorded_suite(d, "passive", False, 4.0, name="good.mcap", flush_period=0.02)   # many chunks
-    return bag
+    bag, _ = _recorded_suite(d, "passive", False, 4.0, name="good", flush_period=0.02)   # many chunks
+    return os.path.join(bag, "good_0.mcap")          # the file: these tests damage it
 
 
 def analyze(*args):
@@ -195,7 +224,7 @@ def test_corrupt_bag_keeps_the_readable_part(good_bag, tmp_path):
 
 
 def test_bag_without_expected_topics(tmp_path):
-    path = tmp_path / "clock_only.mcap"
+    path = tmp_path / "clock_only"
     w = BagWriter(str(path))
     w.write("/clock", "rosgraph_msgs/msg/Clock", bytes([0, 1, 0, 0]) + (5).to_bytes(4, "little") + bytes(4), 5_000_000_000)
     w.close()
@@ -478,11 +507,17 @@ def test_a_directory_is_its_bags(tmp_path):
     empty = tmp_path / "empty"
     empty.mkdir()
     out = analyze(str(empty), GOLDEN)
-    assert out.returncode == 1 and f"{empty}: is a directory with no .mcap files in it" in out.stderr
+    assert out.returncode == 1 and f"{empty}: is a directory with no bags in it (no bag directory, no .mcap file)" in out.stderr
     assert "Passive (dist off, 100 Hz)" in out.stdout
-    with pytest.raises(BagError, match="is a directory; give the .mcap file"):
+    with pytest.raises(BagError, match="runs: is a directory, not a bag directory .no metadata.yaml and no runs_0.mcap"):
         read_bag(str(d))
-    assert "directory" in analyze("--help").stdout
+    assert "bag directory" in analyze("--help").stdout
+    # a directory of bag directories (run_experiment.sh's runs/<timestamp>) and files: each, in name order
+    w = BagWriter(str(d / "c"))
+    w.close()
+    out = analyze(str(d), "--json")
+    assert out.returncode == 1 and f"{d / 'c'}: the bag has no messages on odometry" in out.stderr
+    assert [json.loads(l)["bag"] for l in out.stdout.splitlines()] == [str(d / "a.mcap"), str(d / "b.mcap")]
 
 
 # ---- completeness ---------------------------------------------------------------------------------------
@@ -554,14 +589,16 @@ def test_package_xml_declares_what_hippo_bag_uses(root):
     # import name → the key that provides it: rosdistro's rosdep keys (rosdep/python.yaml) for the pip
     # and system packages (rosdistro has no key for mcap: it comes with mcap-ros2-support), package
     # names for ROS and workspace packages
-    key = {"numpy": "python3-numpy", "mcap": "mcap-ros2-support", "mcap_ros2": "mcap-ros2-support"}
+    key = {"numpy": "python3-numpy", "mcap": "mcap-ros2-support", "mcap_ros2": "mcap-ros2-support",
+           "yaml": "python3-yaml"}
     assert {key.get(m, m) for m in imported} <= deps, sorted({key.get(m, m) for m in imported} - deps)
     assert imported >= {"mcap", "mcap_ros2", "numpy", "rclpy", "hippo_core", "hippo_experiments"}
     # used without an import: matplotlib through hippo_experiments.figures (the report), and the .msg
     # files that schemas.py reads for the recorded types' MCAP schemas
-    assert {"python3-matplotlib", "std_msgs", "geometry_msgs", "builtin_interfaces"} <= deps
+    assert {"python3-matplotlib", "std_msgs", "geometry_msgs", "builtin_interfaces", "sensor_msgs"} <= deps
     # every non-workspace key is a rosdistro key (rosdep resolves it); a made-up key breaks `rosdep install`
     workspace = set(os.listdir(os.path.join(root, "ros2_ws", "src")))
-    ros = {"rclpy", "rcl_interfaces", "nav_msgs", "rosgraph_msgs", "std_msgs", "geometry_msgs", "builtin_interfaces"}
-    rosdistro_python = {"python3-numpy", "python3-matplotlib", "mcap-ros2-support"}
+    ros = {"rclpy", "rcl_interfaces", "nav_msgs", "rosgraph_msgs", "std_msgs", "geometry_msgs", "builtin_interfaces",
+           "tf2_msgs", "visualization_msgs", "sensor_msgs"}
+    rosdistro_python = {"python3-numpy", "python3-matplotlib", "mcap-ros2-support", "python3-yaml"}
     assert deps - workspace - ros <= rosdistro_python, sorted(deps - workspace - ros - rosdistro_python)

@@ -61,11 +61,17 @@ def _wait(pred, timeout, what):
         time.sleep(0.02)
 
 
+def _mcap(bag):
+    """The .mcap of the bag directory that ``--record x.mcap`` writes (x/x_0.mcap)."""
+    d = bag[:-5] if bag.endswith(".mcap") else bag
+    return os.path.join(d, os.path.basename(d) + "_0.mcap")
+
+
 def _content(bag):
     """topic → {stamp: comparable content}, one per stamp."""
     out = {}
     dec = DecoderFactory()
-    with open(bag, "rb") as fh:
+    with open(_mcap(bag), "rb") as fh:
         reader = make_reader(fh, decoder_factories=[dec])
         for schema, channel, message in reader.iter_messages():
             if channel.topic == "/parameter_events":
@@ -109,7 +115,8 @@ def test_a_stalled_process_leaves_the_bag_of_an_undisturbed_run(tmp_path, refere
     try:
         _wait(lambda: len(_children(proc.pid)) == 4, 30, "the four nodes did not start")
         pid = _children(proc.pid)[victim]
-        _wait(lambda: os.path.exists(bag) and os.path.getsize(bag) > 100_000, 60, "the run did not get going")
+        _wait(lambda: os.path.exists(_mcap(bag)) and os.path.getsize(_mcap(bag)) > 100_000, 60,
+              "the run did not get going")
         os.kill(pid, signal.SIGSTOP)
         time.sleep(1.0)                               # the stall itself (the stimulus, not a wait)
         os.kill(pid, signal.SIGCONT)

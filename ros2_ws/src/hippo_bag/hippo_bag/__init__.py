@@ -1,3 +1,4 @@
-"""hippo_bag: MCAP recording (recorder_node, the only module that imports rclpy) and analysis
-from the bag (schemas, writer, reader, analysis, report: mcap + mcap-ros2-support only)."""
+"""hippo_bag: recording into bag directories in rosbag2's layout (recorder_node, the only module that
+imports rclpy; writer, rosbag2: metadata.yaml and rosbag2's records) and analysis from the bag (schemas,
+reader, analysis, report: mcap + mcap-ros2-support + PyYAML only)."""
 __version__ = "0.1.0"

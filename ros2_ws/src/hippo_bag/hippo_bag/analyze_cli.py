@@ -9,6 +9,7 @@ import tempfile
 
 from .analysis import load_run
 from .reader import BagError
+from .rosbag2 import is_bag_directory
 from .report import table, write_csv, write_report
 
 EXIT_BAG_ERROR, EXIT_USAGE, EXIT_INCOMPLETE = 1, 2, 3
@@ -72,13 +73,17 @@ def _remove_empty(dirs: list) -> None:
 
 
 def _expand(paths: list) -> list:
-    """Bags from the arguments: a file as given, a directory as the .mcap files directly inside it."""
+    """Bags from the arguments: an .mcap file or a bag directory (metadata.yaml + <name>_0.mcap, as the
+    recorder and rosbag2 write it) as given; any other directory as the bags directly inside it (bag
+    directories and .mcap files, in name order)."""
     out = []
     for p in paths:
-        if os.path.isdir(p):
+        if os.path.isdir(p) and not is_bag_directory(p):
             bags = sorted(os.path.join(p, f) for f in os.listdir(p)
-                          if f.endswith(".mcap") and os.path.isfile(os.path.join(p, f)))
-            out.append(bags if bags else [(p, f"{p}: is a directory with no .mcap files in it")])
+                          if (f.endswith(".mcap") and os.path.isfile(os.path.join(p, f)))
+                          or is_bag_directory(os.path.join(p, f)))
+            out.append(bags if bags else [(p, f"{p}: is a directory with no bags in it (no bag directory, "
+                                              "no .mcap file)")])
         else:
             out.append([p])
     return [b for group in out for b in group]
@@ -92,14 +97,16 @@ def main(argv=None) -> int:
         "holds per topic (odometry/setpoint/motor_commands/controller_state/motor_torques); a difference\n"
         "is a warning. Needs no ROS environment. Damaged or truncated bags are read as far as they are\n"
         "readable."), epilog=(
-        "BAG may be a directory: every *.mcap file directly inside it, in name order (e.g. a runs/<timestamp>\n"
-        "directory of scripts/run_experiment.sh).\n"
+        "BAG is a bag directory (metadata.yaml + NAME_0.mcap, as the recorder and `ros2 bag record -s mcap`\n"
+        "write it; one whose metadata.yaml is missing because the recorder was killed is read from its .mcap),\n"
+        "an .mcap file, or a directory of bags: every bag directory and *.mcap file directly inside it, in\n"
+        "name order (e.g. a runs/<timestamp> directory of scripts/run_experiment.sh).\n"
         "Output paths are checked before any bag is read: --csv needs an existing, writable directory;\n"
         "--report creates DIR (and its parents) if needed.\n"
         "Exit status: 0 every bag analysed; 1 a bag could not be analysed (the others still are); 2 bad\n"
         "usage or an output path that cannot be written; 3 (--strict only) a bag lacks ticks of its run\n"
         "or does not say how many ticks the run had."))
-    ap.add_argument("bags", nargs="+", metavar="BAG", help="MCAP files written by the recorder, or directories of them")
+    ap.add_argument("bags", nargs="+", metavar="BAG", help="bag directories or MCAP files written by the recorder, or directories of them")
     ap.add_argument("--json", action="store_true", help="one JSON object per bag on stdout (the table goes to stderr)")
     ap.add_argument("--csv", metavar="FILE", help="also write the table as CSV")
     ap.add_argument("--report", metavar="DIR", help="write report.md and its figures into DIR")

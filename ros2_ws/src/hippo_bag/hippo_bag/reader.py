@@ -12,7 +12,13 @@ metadata. It never gives up on a file that has readable data:
 * a file without summary or footer (the writer was killed) is read from the start record by record
   (file order) up to the first unreadable record, which is reported;
 * a topic whose messages cannot be decoded (no usable schema) is reported in ``undecodable``;
-* a file that is not MCAP at all, a directory, or a missing file raises :class:`BagError` naming it.
+* a file that is not MCAP at all, a directory that is not a bag, or a missing path raises
+  :class:`BagError` naming it.
+
+A bag is a bag directory as rosbag2 writes it (``metadata.yaml`` + ``<name>_0.mcap``, see ``rosbag2``) or
+a single .mcap file. A directory is read through its metadata.yaml (``BagData.bag_metadata``; the files of
+``relative_file_paths``); without metadata.yaml (the recorder was killed before it closed the bag) or with
+an unreadable one, every ``<name>_N.mcap`` in it is read, with a warning.
 """
 from __future__ import annotations
 
@@ -23,6 +29,8 @@ import os
 import struct
 import zlib
 from typing import Dict, Iterable, List, Optional, Tuple
+
+from . import rosbag2
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 _FOOTER_OPCODE = 0x02
@@ -43,6 +51,7 @@ class BagData:
     topics_present: List[str] = dataclasses.field(default_factory=list)   # every topic with a message, wanted or not
     undecodable: Dict[str, str] = dataclasses.field(default_factory=dict)  # wanted topic → why its messages failed
     summary_intact: bool = True                          # the summary passed its CRC (or had none to check)
+    bag_metadata: Optional[dict] = None                  # a bag directory's metadata.yaml (rosbag2's BagMetadata)
 
     def _match(self, mapping, name):
         """The topic ``name`` with or without a namespace: the shortest recorded topic that is it or ends
@@ -69,7 +78,8 @@ def _decoder_factories():
 
 def _check_magic(path: str) -> None:
     if os.path.isdir(path):
-        raise BagError(f"{path}: is a directory; give the .mcap file(s)")
+        raise BagError(f"{path}: is a directory, not a bag directory (no metadata.yaml and no "
+                       f"{rosbag2.storage_file_name(path)}); give a bag directory or an .mcap file")
     if not os.path.isfile(path):
         raise BagError(f"{path}: no such file")
     with open(path, "rb") as fh:
@@ -198,7 +208,69 @@ class _Collector:
 
 
 def read_bag(path: str, topics: Optional[Iterable[str]] = None) -> BagData:
-    """Decode the messages of ``topics`` (names with or without namespace; None: all) and the metadata."""
+    """Decode the messages of ``topics`` (names with or without namespace; None: all) and the metadata of
+    a bag directory or an .mcap file."""
+    if os.path.isdir(path) and rosbag2.is_bag_directory(path):
+        return _read_directory(path, topics)
+    return _read_file(path, topics)
+
+
+def _read_directory(path: str, topics) -> BagData:
+    warnings: List[str] = []
+    meta, files = None, None
+    own = sorted((f for f in os.listdir(path) if f.endswith(".mcap")
+                  and f.startswith(os.path.basename(os.path.abspath(path)) + "_")),
+                 key=lambda f: (len(f), f))
+    if os.path.isfile(os.path.join(path, rosbag2.METADATA_FILE)):
+        try:
+            meta = rosbag2.read_metadata_file(path)
+            problems = rosbag2.schema_problems(meta)
+            if problems:
+                warnings.append(f"{path}: metadata.yaml does not follow rosbag2's schema ({problems[0]}"
+                                f"{f'; {len(problems) - 1} more' if len(problems) > 1 else ''})")
+            files = [os.path.basename(str(f)) for f in meta.get("relative_file_paths") or []]
+        except (OSError, ValueError, AttributeError, TypeError) as exc:
+            warnings.append(f"{path}: metadata.yaml cannot be read ({exc}); read the .mcap files in the directory")
+            meta = None
+    else:
+        warnings.append(f"{path}: no metadata.yaml (the recorder did not close the bag, e.g. it was killed); "
+                        f"read {', '.join(own) or 'no .mcap file'} directly")
+    if not files:
+        files = own
+    if not files:
+        raise BagError(f"{path}: a bag directory without any .mcap file")
+    parts = []
+    for f in files:
+        fp = os.path.join(path, f)
+        if not os.path.isfile(fp):
+            warnings.append(f"{path}: {f}, listed in metadata.yaml, is missing")
+            continue
+        parts.append(_read_file(fp, topics))
+    if not parts:
+        raise BagError(f"{path}: none of its .mcap files ({', '.join(files)}) exists")
+    first = parts[0]
+    if len(parts) == 1:
+        out = first
+    else:
+        out = BagData(path, {}, {}, [], all(p.complete for p in parts), [], {}, all(p.summary_intact for p in parts))
+        for p in parts:
+            for t, m in p.messages.items():
+                out.messages.setdefault(t, []).extend(m)
+            out.metadata.update(p.metadata)
+            out.warnings.extend(p.warnings)
+            out.undecodable.update(p.undecodable)
+        out.topics_present = sorted({t for p in parts for t in p.topics_present})
+        for m in out.messages.values():
+            m.sort(key=lambda x: x[0])
+    out.path = path
+    out.warnings = warnings + out.warnings
+    out.bag_metadata = meta
+    if meta is None or len(parts) < len(files):
+        out.complete = False
+    return out
+
+
+def _read_file(path: str, topics: Optional[Iterable[str]] = None) -> BagData:
     from mcap.reader import make_reader
     from mcap.records import Channel, Chunk, DataEnd, Footer, Message, Metadata, Schema
     from mcap.stream_reader import StreamReader, breakup_chunk

@@ -1,4 +1,12 @@
-"""Recorder node: every topic of a run into one MCAP file (rosbag2 layout), see ``writer``.
+"""Recorder node: every topic of a run into one bag directory (rosbag2's layout: ``metadata.yaml`` +
+``<name>_0.mcap``, as ``ros2 bag record -s mcap`` writes it), see ``writer`` and ``rosbag2``.
+
+The parameter ``path`` names the bag directory (``x.mcap`` names the directory ``x``; an existing bag
+directory is replaced, an existing other directory or file is an error). Each topic's channel is made
+as soon as the topic's publishers are known (with their offered QoS and type hash from
+``get_publishers_info_by_topic``, as rosbag2 records them), at its first message at the latest, and at the
+end for a topic that never had a publisher (QoS []): every subscribed topic has its channel and its
+entry in metadata.yaml, with or without messages.
 
 Subscriptions are raw (the CDR bytes rosbag2 stores). Log and publish times are sim time: the
 stamp that leads every message of the suite (header.stamp, or Clock.clock); parameter events get
@@ -19,8 +27,9 @@ Loss accounting (any mode): per topic, the ticks missing between the first and t
 written (at the period of /clock) go into the metadata ``hippo_recording`` at the end and into
 ``summary_file``; in realtime mode, where the run cannot wait, that is where a loss shows.
 
-SIGINT and SIGTERM finalize the file (summary, index, footer); the file is flushed every
-``flush_period`` s, so after a SIGKILL at most about that much is lost.
+SIGINT and SIGTERM finalize the bag (the .mcap's summary, index, footer, then metadata.yaml); the file
+is flushed every ``flush_period`` s, so after a SIGKILL at most about that much is lost (and metadata.yaml
+is missing: ``hippo_bag.reader`` then reads the directory's .mcap directly).
 """
 from __future__ import annotations
 
@@ -29,6 +38,7 @@ import os
 import time
 
 import rclpy
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import ParameterEvent
 from rclpy.clock import Clock, ClockType
@@ -36,26 +46,43 @@ from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
+from tf2_msgs.msg import TFMessage
+from visualization_msgs.msg import Marker, MarkerArray
 
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
 from hippo_ros.common import LATCHED, RELIABLE, ParameterSpec, declare_parameters, parameter_value
 
 
 from . import __version__
+from . import rosbag2
 from .writer import BagWriter, stamp_ns_from_cdr
 
-# topic (relative unless absolute) → (type, type name, latched)
+# topic (relative unless absolute) → (type, type name, the subscription's QoS: "deep" (reliable, transient
+# local: the suite's per-tick publishers keep their last 100 messages for a reader that matches late),
+# "latched" (reliable, transient local, depth 1) or "volatile" (reliable, volatile: compatible with a
+# reliable publisher of either durability))
 TOPICS = {
-    "odometry": (Odometry, "nav_msgs/msg/Odometry", False),
-    "ground_truth/odometry": (Odometry, "nav_msgs/msg/Odometry", False),
-    "setpoint": (TrajectorySetpoint, "hippo_msgs/msg/TrajectorySetpoint", False),
-    "motor_commands": (MotorCommands, "hippo_msgs/msg/MotorCommands", False),
-    "motor_torques": (MotorCommands, "hippo_msgs/msg/MotorCommands", False),
-    "controller_state": (ControllerState, "hippo_msgs/msg/ControllerState", False),
-    "reference_path": (Path, "nav_msgs/msg/Path", True),
-    "/clock": (ClockMsg, "rosgraph_msgs/msg/Clock", False),
-    "/parameter_events": (ParameterEvent, "rcl_interfaces/msg/ParameterEvent", False),
+    "odometry": (Odometry, "nav_msgs/msg/Odometry", "deep"),
+    "ground_truth/odometry": (Odometry, "nav_msgs/msg/Odometry", "deep"),
+    "setpoint": (TrajectorySetpoint, "hippo_msgs/msg/TrajectorySetpoint", "deep"),
+    "motor_commands": (MotorCommands, "hippo_msgs/msg/MotorCommands", "deep"),
+    "motor_torques": (MotorCommands, "hippo_msgs/msg/MotorCommands", "deep"),
+    "controller_state": (ControllerState, "hippo_msgs/msg/ControllerState", "deep"),
+    "reference_path": (Path, "nav_msgs/msg/Path", "latched"),
+    "/clock": (ClockMsg, "rosgraph_msgs/msg/Clock", "deep"),
+    "/parameter_events": (ParameterEvent, "rcl_interfaces/msg/ParameterEvent", "volatile"),
+    # for viewers (Foxglove's 3D panel) and a vehicle's own mixer
+    "pose": (PoseStamped, "geometry_msgs/msg/PoseStamped", "volatile"),
+    "/tf": (TFMessage, "tf2_msgs/msg/TFMessage", "volatile"),
+    "/tf_static": (TFMessage, "tf2_msgs/msg/TFMessage", "latched"),
+    "markers": (MarkerArray, "visualization_msgs/msg/MarkerArray", "volatile"),
+    "reference_marker": (Marker, "visualization_msgs/msg/Marker", "volatile"),
+    "wrench_setpoint": (WrenchStamped, "geometry_msgs/msg/WrenchStamped", "volatile"),
 }
+# topics whose messages are a sequence of stamped messages: logged at the stamp of the first one
+SEQUENCES = ("/tf", "/tf_static", "markers")
+# (and /parameter_events, or a sequence without elements, at the sim time of the last /clock)
+CHANNEL_CHECK_S = 0.25       # how often the housekeeping looks for the publishers of topics without a channel
 HANDSHAKE_TOPIC = "motor_torques"
 # topics with one message per tick: their stamps make the progress report and the loss count
 PROGRESS_TOPICS = ("odometry", "motor_commands", "motor_torques", "controller_state", "/clock")
@@ -64,7 +91,7 @@ _NOOP = os.environ.get("HIPPO_RECORDER_NOOP") == "1"    # benchmarking only: rec
 # and transient local: the suite's publishers keep their last 100 messages for a reader that matches late
 DEEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20000, reliability=ReliabilityPolicy.RELIABLE,
                   durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# /parameter_events is published volatile by rclpy: ask for volatile there
+# /parameter_events is published volatile by rclpy (and the visualisation topics may be): ask for volatile there
 DEEP_VOLATILE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20000, reliability=ReliabilityPolicy.RELIABLE)
 PEERS = ("simulator", "controller", "reference")
 
@@ -73,8 +100,8 @@ class RecorderNode(Node):
     def __init__(self, **kwargs):
         super().__init__("recorder", **kwargs)
         p = declare_parameters(self, [
-            ParameterSpec("path", "", "output MCAP file (required)", read_only=True,
-                          validate=lambda v: None if v else "'path' must name the output .mcap file"),
+            ParameterSpec("path", "", "output bag directory (required; 'x.mcap' names the directory 'x')",
+                          read_only=True, validate=lambda v: None if v else "'path' must name the bag directory"),
             ParameterSpec("flush_period", 0.25, "flush the file this often (bounds the loss after a crash)",
                           low=0.01, high=60.0, unit="s (wall)", read_only=True),
             ParameterSpec("run_info", "{}", "JSON object with the run's settings, stored as MCAP metadata 'hippo_run'",
@@ -86,14 +113,14 @@ class RecorderNode(Node):
             ParameterSpec("handshake_timeout", 10.0, "subscribe to motor_torques after this long even if a "
                           "publisher is still missing", low=0.0, high=600.0, unit="s (wall)", read_only=True),
         ])
-        path = p["path"]
-        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-        self.writer = BagWriter(path, flush_period=p["flush_period"])
+        path = rosbag2.bag_directory(p["path"])
+        self.writer = BagWriter(path, flush_period=p["flush_period"], library=f"hippo_bag {__version__}")
         info = json.loads(p["run_info"])
         info.update({"software": f"hippo {__version__}", "recorder_started_unix": time.time(),
                      "namespace": self.get_namespace()})
         self.writer.metadata("hippo_run", info)
         self._subs = {}
+        self._next_channel_check = 0.0
         self._last_clock_ns = 0
         self._summary_file = p["summary_file"]
         self._progress_every = int(p["progress_every"])
@@ -103,22 +130,38 @@ class RecorderNode(Node):
         self._progress_sent = -1
         self._pub_progress = self.create_publisher(ClockMsg, "recorder_progress", RELIABLE)
         self._resolved_topics = {t: self._resolved(t) for t in TOPICS}
-        for topic, (typ, name, latched) in TOPICS.items():
+        for topic, (typ, name, kind) in TOPICS.items():
             if topic != HANDSHAKE_TOPIC:
-                self._subscribe(topic, typ, name, latched)
+                self._subscribe(topic, typ, name, kind)
         self._handshake_deadline = time.monotonic() + p["handshake_timeout"]
         self._param_clients = {n: AsyncParameterClient(self, n) for n in PEERS}
         self._param_pending = {}
         self._param_names = {}
         self._params_done = set()
         self.create_timer(0.02, self._housekeeping, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.get_logger().info(f"recording to {path}")
+        self.get_logger().info(f"recording to {self.writer.directory}")
 
-    def _subscribe(self, topic, typ, type_name, latched):
+    def _subscribe(self, topic, typ, type_name, kind):
         def cb(data, topic=topic, type_name=type_name):
             self._on_message(topic, type_name, data)
-        qos = LATCHED if latched else (DEEP_VOLATILE if topic == "/parameter_events" else DEEP)
+        qos = {"latched": LATCHED, "volatile": DEEP_VOLATILE, "deep": DEEP}[kind]
         self._subs[topic] = self.create_subscription(typ, topic, cb, qos, raw=True)
+        self._add_channel(topic, only_if_published=True)
+
+    def _add_channel(self, topic, only_if_published):
+        """The topic's channel, with its publishers' offered QoS and type hash (rosbag2's topic metadata);
+        with ``only_if_published``, only once a publisher is known. True if the channel exists."""
+        resolved = self._resolved_topics[topic]
+        if self.writer.has_topic(resolved):
+            return True
+        infos = self.get_publishers_info_by_topic(resolved)
+        if not infos and only_if_published:
+            return False
+        type_name = TOPICS[topic][1]
+        hashes = [str(i.topic_type_hash) for i in infos if str(i.topic_type_hash).startswith("RIHS01_")]
+        self.writer.add_topic(resolved, type_name, [offered_qos(i.qos_profile) for i in infos],
+                              hashes[0] if hashes else None)
+        return True
 
     def _resolved(self, topic):
         if topic.startswith("/"):
@@ -129,9 +172,16 @@ class RecorderNode(Node):
     def _on_message(self, topic, type_name, data):
         if self.writer.closed:
             return
-        stamp = None if topic == "/parameter_events" else stamp_ns_from_cdr(data)
+        if not self.writer.has_topic(self._resolved_topics[topic]):
+            self._add_channel(topic, only_if_published=False)
+        if topic == "/parameter_events":
+            stamp = None
+        elif topic in SEQUENCES:
+            stamp = stamp_ns_from_cdr(data, offset=8) if len(data) >= 8 and any(data[4:8]) else None
+        else:
+            stamp = stamp_ns_from_cdr(data)
         if stamp is None:
-            stamp = self._last_clock_ns      # parameter events carry their node's clock: use the sim time
+            stamp = self._last_clock_ns      # parameter events, transforms: use the sim time of the last /clock
         elif topic == "/clock":
             self._last_clock_ns = stamp
         if not _NOOP:
@@ -170,6 +220,8 @@ class RecorderNode(Node):
                 missing = int(span - len(stamps))
             out["topics"][self._resolved_topics[topic]] = {"ticks": len(stamps), "missing_ticks": missing}
         out["missing_ticks"] = sum(v["missing_ticks"] or 0 for v in out["topics"].values())
+        out["messages"] = self.writer.message_counts()       # every topic with a channel: messages written
+        out["bag"] = self.writer.directory
         return out
 
     def _housekeeping(self):
@@ -185,8 +237,12 @@ class RecorderNode(Node):
             if not missing or time.monotonic() > self._handshake_deadline:
                 if missing:
                     self.get_logger().warning(f"no publisher yet on {', '.join(missing)}; recording anyway")
-                typ, name, latched = TOPICS[HANDSHAKE_TOPIC]
-                self._subscribe(HANDSHAKE_TOPIC, typ, name, latched)
+                typ, name, kind = TOPICS[HANDSHAKE_TOPIC]
+                self._subscribe(HANDSHAKE_TOPIC, typ, name, kind)
+        if time.monotonic() >= self._next_channel_check:
+            self._next_channel_check = time.monotonic() + CHANNEL_CHECK_S
+            for topic in self._subs:
+                self._add_channel(topic, only_if_published=True)
         for node, client in self._param_clients.items():
             if node in self._params_done or node in self._param_pending:
                 continue
@@ -209,16 +265,25 @@ class RecorderNode(Node):
 
     def destroy_node(self):
         if not self.writer.closed:
+            for topic in self._subs:                          # a topic that never had a publisher: QoS []
+                self._add_channel(topic, only_if_published=False)
             summary = self.recording_summary()
             self.writer.metadata("hippo_recording", {"missing_ticks": summary["missing_ticks"],
-                                                     "topics": summary["topics"]})
+                                                     "topics": summary["topics"], "messages": summary["messages"]})
             self.writer.close()
-            self.get_logger().info(f"closed {self.writer.path} ({self.writer.count} messages, "
+            self.get_logger().info(f"closed {self.writer.directory} ({self.writer.count} messages, "
                                    f"{summary['missing_ticks']} ticks missing)")
             if self._summary_file:
                 with open(self._summary_file, "w") as fh:
                     json.dump(summary, fh)
         super().destroy_node()
+
+
+def offered_qos(q) -> dict:
+    """An rclpy QoSProfile (a publisher's, from get_publishers_info_by_topic) as rosbag2 stores it."""
+    return rosbag2.qos_profile(int(q.history), q.depth, int(q.reliability), int(q.durability),
+                               q.deadline.nanoseconds, q.lifespan.nanoseconds, int(q.liveliness),
+                               q.liveliness_lease_duration.nanoseconds, q.avoid_ros_namespace_conventions)
 
 
 def _check_json(text):

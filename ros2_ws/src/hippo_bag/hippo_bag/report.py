@@ -79,7 +79,8 @@ def write_report(runs: Sequence[RunData], out_dir: str, title: str = "hippo runs
     lines += ["## Runs", ""]
     for r in runs:
         lines.append(f"### {r.label}")
-        lines.append(f"- bag: `{r.path}`")
+        lines.append(f"- bag directory: `{r.path}` (rosbag2 layout: metadata.yaml + .mcap)" if os.path.isdir(r.path)
+                     else f"- bag: `{r.path}`")
         for k, v in sorted(r.run_info.items()):
             lines.append(f"- {k}: {v}")
         ctl = r.metadata.get("parameters:/controller") or next(

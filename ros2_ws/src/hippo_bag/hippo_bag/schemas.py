@@ -86,3 +86,24 @@ def schema_text(type_name: str) -> str:
 
     visit(pkg, name, root)
     return "\n".join(p.rstrip("\n") for p in parts) + "\n"
+
+
+@lru_cache(maxsize=None)
+def type_hash(type_name: str) -> str:
+    """The REP-2011 type hash ('RIHS01_...') of ``type_name`` from the ``share/<pkg>/msg/<Type>.json`` that
+    rosidl installs beside the .msg (the hash rclpy reports for a publisher of that type); '' if there is
+    no such file (a package built without type descriptions)."""
+    import json
+
+    pkg, name = split_type(type_name)
+    full = f"{pkg}/msg/{name}"
+    for prefix in _prefixes():
+        path = os.path.join(prefix, "share", pkg, "msg", name + ".json")
+        if os.path.isfile(path):
+            try:
+                with open(path, "r", encoding="utf-8") as fh:
+                    doc = json.load(fh)
+                return next((h["hash_string"] for h in doc.get("type_hashes", []) if h.get("type_name") == full), "")
+            except (OSError, ValueError, KeyError, TypeError):
+                return ""
+    return ""

@@ -87,8 +87,8 @@ environment:
 
 examples:
   scripts/launch.sh --law concave_passive --disturbance on --duration 100
-  scripts/launch.sh --law passive --record runs/          # runs/passive_dist-off_100Hz_<date>.mcap
-  scripts/launch.sh --law pd --record /tmp/pd.mcap --quiet | tail -n 1
+  scripts/launch.sh --law passive --record runs/          # bag directory runs/passive_dist-off_100Hz_<date>/
+  scripts/launch.sh --law pd --record /tmp/pd --quiet | tail -n 1     # /tmp/pd/{metadata.yaml,pd_0.mcap}
   scripts/launch.sh --mode realtime --rtf 1 --duration 600 --domain 42
       # and in another shell: ROS_DOMAIN_ID=42 scripts/param.sh set /controller control_law pd
   scripts/launch.sh --law concave_passive --disturbance on --delay 1 --predict
@@ -158,9 +158,12 @@ def build_parser() -> argparse.ArgumentParser:
                      help=f"ROS_DOMAIN_ID of the run, 0..{MAX_DOMAIN_ID} (default: the environment's)")
     ros.add_argument("--namespace", metavar="NS", default="", help="run every node in namespace NS (e.g. /hippo1)")
     ros.add_argument("--record", metavar="PATH", default="",
-                     help="record every topic of the run to one MCAP file with the hippo_bag recorder node: PATH, "
-                          "or a file named after the run (LAW_dist-on|off_RATEHz_DATE.mcap) inside PATH when PATH "
-                          "is a directory or ends with /")
+                     help="record every topic of the run with the hippo_bag recorder node into a bag directory in "
+                          "rosbag2's layout (DIR/metadata.yaml + DIR/NAME_0.mcap, as `ros2 bag record -s mcap` writes "
+                          "it): DIR = PATH (PATH.mcap: DIR = PATH without .mcap; an existing bag directory there is "
+                          "replaced, any other file or non-empty directory there is an error), or a bag directory "
+                          "named after the run (LAW_dist-on|off_RATEHz_DATE) inside PATH when PATH ends with / or is "
+                          "an existing directory that is not a bag")
     ros.add_argument("--quiet", action="store_true",
                      help="no progress and no node output on stderr (the nodes' output still goes to RUN_DIR/NAME.log)")
     tools = p.add_argument_group("for scripts")
@@ -325,17 +328,26 @@ def yaml_string(text: str) -> str:
 
 
 def bag_path(record: str, s: Settings) -> Optional[str]:
-    """The bag file of ``--record`` (its directory is made), or None without recording."""
+    """The bag directory of ``--record`` (its parent is made; the recorder makes the directory), or None
+    without recording. LaunchError if something other than a bag directory is in the way."""
+    from hippo_bag.rosbag2 import bag_directory, is_bag_directory
+
     if not record:
         return None
-    if os.path.isdir(record) or record.endswith("/"):
+    if record.endswith("/") or (os.path.isdir(record) and not is_bag_directory(record)
+                                and not record.endswith(".mcap")):
         os.makedirs(record, exist_ok=True)
         rate = s.rate[:-2] if s.rate.endswith(".0") else s.rate
         return os.path.join(os.path.abspath(record),
-                            f"{s.law}_dist-{s.disturbance}_{rate}Hz_{time.strftime('%Y%m%d-%H%M%S')}.mcap")
-    parent = os.path.dirname(record) or "."
-    os.makedirs(parent, exist_ok=True)
-    return os.path.join(os.path.abspath(parent), os.path.basename(record))
+                            f"{s.law}_dist-{s.disturbance}_{rate}Hz_{time.strftime('%Y%m%d-%H%M%S')}")
+    bag = os.path.abspath(bag_directory(record))
+    if os.path.lexists(bag) and not os.path.isdir(bag):
+        raise LaunchError(f"--record {record}: {bag} exists and is not a directory (a recording is a bag "
+                          "directory now); remove it or record elsewhere")
+    if os.path.isdir(bag) and os.listdir(bag) and not is_bag_directory(bag):
+        raise LaunchError(f"--record {record}: {bag} exists and is not a bag directory; not overwriting it")
+    os.makedirs(os.path.dirname(bag), exist_ok=True)
+    return bag
 
 
 @dataclasses.dataclass
@@ -520,7 +532,11 @@ class Launch:
         except LaunchError as exc:
             print(f"{PROG}: {exc}", file=sys.stderr)
             return 1
-        self.bag = bag_path(s.record, s)
+        try:
+            self.bag = bag_path(s.record, s)
+        except (LaunchError, OSError) as exc:
+            print(f"{PROG}: {exc}", file=sys.stderr)
+            return 1
         self.run_dir = tempfile.mkdtemp(prefix="hippo-run.", dir=os.environ.get("TMPDIR") or "/tmp")
         os.environ["ROS_LOG_DIR"] = os.path.join(self.run_dir, "ros_log")
         self.say(f"ROS_DOMAIN_ID={domain}  logs: {self.run_dir}  "
