@@ -1,13 +1,56 @@
 """Controller node: runs one of the laws of ``hippo_core.laws`` on every tick.
 
 Subscribes ``odometry`` (nav_msgs/Odometry) and ``setpoint`` (hippo_msgs/TrajectorySetpoint);
-publishes ``motor_commands`` (the requested motor torques L⁻¹U, before saturation) and
-``controller_state`` (diagnostics). A tick is the odometry of one stamp: the law is evaluated once
+publishes ``motor_commands`` (the requested motor torques T = L⁻¹U, before saturation),
+``wrench_setpoint`` (geometry_msgs/WrenchStamped: the requested wrench U itself, also before
+saturation, in the body frame: force.x = the thrust f, force.y = force.z = 0, torque = the roll,
+pitch and yaw torques; frame ``<ns>/base_link_frd``, or ``<ns>/base_link_flu`` with
+``frame_convention`` enu_flu, ns = the node's namespace without the leading slash) for a vehicle
+whose own mixer allocates and saturates, and ``controller_state`` (diagnostics, in the core's
+NED/FRD whatever the convention; its ``saturated`` holds the core's saturated torques). The wrench
+is the one before saturation, like the motor commands (which are L⁻¹ of it): a vehicle's mixer
+saturates with its own allocation and limits, which need not be the core's L and motor limits, so
+the core's clipped wrench L·T_sat would hand it a second, foreign saturation. A zero-torque answer
+publishes a zero wrench. A tick is the odometry of one stamp.
+
+``sync`` = lockstep (default, the suite's simulator and reference node): the law is evaluated once
 the setpoint with the same stamp is there too, at t = the stamp (sim time), so the result does not
 depend on the order in which the two arrive. A repeated odometry stamp (a lockstep retransmission)
 is answered with the command already computed for it.
 
-Parameters: ``control_law`` ∈ {pd, passive, concave_passive, concave_pd}, switchable at run time;
+``sync`` = any_source (any odometry source: a Gazebo simulation, a vehicle's state estimator, at
+any rate, with jittered stamps): the law is evaluated on every odometry message, with the reference
+evaluated at that message's stamp from the analytic curve of ``hippo_core.reference`` with the
+controller's own ``ax``, ``ay``, ``z_rate``, ``period`` (the reference node's parameters of the same
+names, so one YAML section ``/**`` sets both). Why analytic and not the setpoint nearest in time:
+the reference is a pure function of time, so the controller's sample at the stamp is exact
+(identical to the reference node's setpoint for that stamp, bit for bit: the same kernel, the same
+t = ns/1e9), needs no setpoint stream (the reference node publishes only on /clock, which a vehicle
+on wall time does not have), adds no latency and no tolerance to tune (a nearest setpoint 10 ms off
+is about 1 cm off on this curve), and a missing setpoint cannot stall a tick. Setpoints that still
+arrive are compared with the controller's own curve and a mismatch is warned about once.
+``reference_time_origin`` = first_odometry puts the curve's t = 0 at the first valid odometry (a
+source stamped with wall-clock time; default ``stamp``: t = the stamp, as the reference node on sim
+time).
+
+Jittered stamps (any_source): the backward differences of the law's derivative blocks divide by the
+*measured* stamp difference t_k − t_(k−1) (the core's Derivative-block semantics, unchanged: the
+stamp is the time the state is valid, so the measured difference is the true one; dividing by the
+nominal Ts would misstate every feed-forward derivative by (Δt − Ts)/Ts, up to ±20 % with ±2 ms on
+50 Hz), while the sampled-data design (the discretely exact loop rates, the roll-rate cap, the
+governor's steps, the derivative filter and the estimator's prediction) stays made for the nominal
+``control_period``: those are gains designed for a rate, and recomputing them from each jittered
+interval would make the gains jitter too. (On the paper's curve the choice hardly shows in the
+tracking: C-Passive at 50 Hz, ±2 ms, mean error after 20 s 0.0177 m either way, as in lockstep;
+what shows is where the reference is sampled: at the nominal grid instead of the stamp, 0.051 m.)
+Set ``control_period`` to the source's nominal period. Odometry that comes less than
+``min_interval``·control_period after the last evaluated tick is not evaluated (a difference over a
+very short interval amplifies noise; a faster source is decimated to the design rate): it is
+answered with the last command, restamped. A source slower than 1.5 control periods is warned about
+once.
+
+Parameters: ``sync`` ∈ {lockstep, any_source}, ``frame_convention`` ∈ {ned_frd, enu_flu} (both
+read-only); ``control_law`` ∈ {pd, passive, concave_passive, concave_pd}, switchable at run time;
 the gains of every law as ``<law>.<gain>`` double arrays, settable at run time and validated
 (defaults from ``gains_file``, else ``gains.yaml``: the paper's; a constant gain is one value per
 channel, a concave factor four: k_min, k_max, beta, eta).
@@ -22,7 +65,15 @@ within ``setpoint_timeout`` (wall) gets zero torque with one warning; when odome
 than ``odometry_timeout`` the node commands zero torque once and warns once. Every tick answered,
 by the law or with zero torque, is remembered (``answer_memory`` ticks), so a repeated stamp gets
 the same answer again whatever path produced it; a stamp older than the last one the law ran for
-gets zero torque (its derivatives would go back in time).
+gets zero torque (its derivatives would go back in time). The same holds in any_source mode (there
+is no setpoint to wait for, so no setpoint timeout); the zero answer carries the stale stamp, so a
+consumer that holds the newest command ignores it.
+
+Frames: ``frame_convention`` = ned_frd (default: the core's world NED, body FRD) or enu_flu (REP-103:
+world ENU, body FLU, as the HippoCampus stack's ``map`` and ``base_link``): the odometry's pose and
+body twist and the setpoints are converted to NED/FRD on arrival and the wrench back to FLU on the way
+out (``hippo_core.frames``); the motor commands are in motor space and need no conversion. The
+analytic reference of any_source mode is the reference node's curve, in NED, in both conventions.
 
 Parameters follow the ros2/demos pattern: the on-set callback validates (ranges, every law's gain
 table, active or not, entry by entry), the post-set callback applies; a switch or a new design
@@ -32,22 +83,27 @@ and time.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections import OrderedDict
 
 import numpy as np
+from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from hippo_controller.reference_node import PARAMS as REFERENCE_PARAMS
+from hippo_core import frames
 from hippo_core.controller import Controller, StaleTick
-from hippo_core.conventions import YawUnwrapper, odometry_problem, odometry_values, state_from_odometry
+from hippo_core.conventions import YawUnwrapper, odometry_problem, odometry_values, state_from_values
 from hippo_core.design import SampledDesign, design_for, noise_sigmas
 from hippo_core.gains import (CHANNELS, GainError, channel_spec, channel_values, default_gain_table, gain_table,
                               is_concave_channel, load_gains)
 from hippo_core.laws import LAW_IDS
 from hippo_core.params import load_vehicle, vehicle_file_problem
+from hippo_core.reference import InfinityReference, infinity_reference
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
 from hippo_ros.common import (PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp,
                               run_node, stamp_from_ns)
@@ -114,6 +170,24 @@ def _check_noise(text):
     return None
 
 
+SYNC_MODES = ("lockstep", "any_source")
+TIME_ORIGINS = ("stamp", "first_odometry")
+REFERENCE_NAMES = ("ax", "ay", "z_rate", "period")
+
+
+def reference_parameters():
+    """The reference node's ax, ay, z_rate, period (the same names, defaults and ranges), which the
+    controller's any_source mode evaluates the curve with."""
+    specs = {sp.name: sp for sp in REFERENCE_PARAMS}
+    return [dataclasses.replace(specs[n], description="any_source: " + specs[n].description
+                                + " (the reference node's parameter of this name: give both the same value)")
+            for n in REFERENCE_NAMES]
+
+
+def _reference(values) -> InfinityReference:
+    return InfinityReference(*(float(values[n]) for n in REFERENCE_NAMES))
+
+
 DESIGN_PARAMETERS = ("sampled_design", "control_period", "saturation_governor", "governor_tau_down", "governor_tau_up",
                      "roll_rate_cap", "guidance", "guidance_gain", "derivative_filter", "estimator_noise")
 
@@ -164,13 +238,37 @@ class ControllerNode(Node):
             ParameterSpec("setpoint_buffer", 100, "setpoints kept for ticks still to come (lockstep: the reference "
                           "publishes ahead)", low=2, high=100000),
             ParameterSpec("answer_memory", 100, "ticks whose answer is kept for a repeated stamp", low=1, high=100000),
-        ] + gain_parameters(gf)
+            ParameterSpec("sync", "lockstep", "when the law runs: lockstep: for the odometry of a stamp once the "
+                          "setpoint of that stamp is there (the suite's simulator and reference node); any_source: on "
+                          "every odometry message, the reference evaluated at its stamp from ax, ay, z_rate, period "
+                          "(any odometry source, any rate, jittered stamps)", choices=SYNC_MODES, read_only=True),
+            ParameterSpec("frame_convention", "ned_frd", "frames of odometry, setpoint and wrench_setpoint: ned_frd "
+                          "(world NED, body FRD, the core's) or enu_flu (REP-103: world ENU, body FLU, converted)",
+                          choices=frames.CONVENTIONS, read_only=True),
+            ParameterSpec("reference_time_origin", "stamp", "any_source: reference time of an odometry stamp: stamp "
+                          "(t = the stamp, as the reference node on sim time) or first_odometry (t = 0 at the first "
+                          "valid odometry, for a source stamped with wall-clock time)", choices=TIME_ORIGINS,
+                          read_only=True),
+            ParameterSpec("min_interval", 0.5, "any_source: odometry less than this many control periods after the "
+                          "last evaluated tick is answered with the last command instead of evaluated (a difference "
+                          "over a short interval amplifies noise; a faster source is decimated)", low=0.0, high=1.0),
+        ] + reference_parameters() + gain_parameters(gf)
         p = declare_parameters(self, specs, validate=self._validate, apply=self._apply)
         self._values = dict(p)
         self._ctrl = Controller(p["control_law"], gains=table_from_params(p["control_law"], p),
                                 vehicle=load_vehicle(p["vehicle_file"] or None),
                                 sample_period=p["control_period"], design=_design(p),
                                 predict_ticks=int(p["predict_ticks"]))
+        self._any_source = p["sync"] == "any_source"
+        self._convention = p["frame_convention"]
+        self._converts = self._convention != "ned_frd"
+        self._body_frame = frames.body_frame_id(self.get_namespace(), self._convention)
+        self._reference = _reference(p)
+        self._ref_buf = np.empty(9)
+        self._origin_ns = 0 if p["reference_time_origin"] == "stamp" else None
+        self._last_eval = None          # any_source: (torque, wrench, state) of the last evaluated tick
+        self._reference_warned = False
+        self._frames_warned = False
         self._pending_switch = None
         self._pending_design = None
         self._period_warned = False
@@ -186,13 +284,16 @@ class ControllerNode(Node):
         self.invalid_inputs = 0
         self.compute_times = []
         self._pub_cmd = self.create_publisher(MotorCommands, "motor_commands", PUBLISHED)
+        self._pub_wrench = self.create_publisher(WrenchStamped, "wrench_setpoint", PUBLISHED)
         self._pub_state = self.create_publisher(ControllerState, "controller_state", PUBLISHED)
         self.create_subscription(Odometry, "odometry", self._on_odometry, RELIABLE)
         self.create_subscription(TrajectorySetpoint, "setpoint", self._on_setpoint, RELIABLE)
         self.create_timer(0.05, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"control law: {self._ctrl.law}"
                                + (f" (sampled-data design, Ts = {p['control_period']:g} s)" if self._ctrl.sampled_design
-                                  else " (as published)"))
+                                  else " (as published)")
+                               + (f"; sync {p['sync']}" if self._any_source else "")
+                               + (f"; frames {self._convention}" if self._converts else ""))
 
     @property
     def law(self) -> str:
@@ -207,6 +308,7 @@ class ControllerNode(Node):
         """Cross-parameter checks of a change (each gain is already checked entry by entry)."""
         try:
             _design(values).validate()
+            _reference(values)
         except ValueError as exc:
             return str(exc)
         return None
@@ -218,6 +320,9 @@ class ControllerNode(Node):
         law = v["control_law"]
         if any(k in changes for k in DESIGN_PARAMETERS):
             self._pending_design = (float(v["control_period"]), _design(v))
+        if any(k in changes for k in REFERENCE_NAMES):
+            self._reference = _reference(v)        # any_source: the next tick samples the new curve
+            self._reference_warned = False
         if "control_law" in changes or any(k.startswith(law + ".") for k in changes):
             self._pending_switch = (law, table_from_params(law, v), "control_law" in changes and law != self._ctrl.law)
 
@@ -227,19 +332,44 @@ class ControllerNode(Node):
         self._last_odom_wall = time.monotonic()
         self._odom_stale_sent = False
         if ns in self._answers:
-            self._pub_cmd.publish(self._answers[ns])        # a repeated tick: the same answer
+            cmd, wrench = self._answers[ns]                 # a repeated tick: the same answer
+            self._pub_cmd.publish(cmd)
+            self._pub_wrench.publish(wrench)
             return
-        problem = odometry_problem(odometry_values(msg))
+        values = odometry_values(msg)
+        problem = odometry_problem(values)
         if problem:
             self.invalid_inputs += 1
             self.get_logger().warning(f"odometry at t = {ns / 1e9:.4f} s is {problem}; it does not reach the "
                                       "control law, commanding zero torque", throttle_duration_sec=1.0)
             self._command(ns, None)
             return
-        x = state_from_odometry(msg, self._yaw)
+        if not self._frames_warned:
+            self._check_frames(msg)
+        if self._converts:
+            values = frames.to_core_odometry(values, self._convention)
+        x = state_from_values(values, self._yaw)
+        if self._any_source:
+            self._tick_any_source(ns, x)
+            return
         if ns not in self._odom:          # a retransmission keeps the first arrival time
             self._odom[ns] = (x, time.monotonic())
         self._try(ns)
+
+    def _check_frames(self, msg):
+        """Warn once when the odometry's frame ids name the other convention: 'ned'/'frd' with enu_flu;
+        'enu'/'flu', or REP-103's plain 'map' / 'base_link', with ned_frd."""
+        world, body = msg.header.frame_id.lower(), msg.child_frame_id.lower()
+        ids = f"{world} {body}"
+        if self._convention == "enu_flu":
+            other, seen = "ned_frd", "ned" in ids or "frd" in ids
+        else:
+            other = "enu_flu"
+            seen = "enu" in ids or "flu" in ids or world.split("/")[-1] == "map" or body.split("/")[-1] == "base_link"
+        if seen:
+            self._frames_warned = True
+            self.get_logger().warning(f"odometry frames '{msg.header.frame_id}' -> '{msg.child_frame_id}' look like "
+                                      f"{other}, but frame_convention is {self._convention}")
 
     def _on_setpoint(self, msg):
         ns = ns_from_stamp(msg.header.stamp)
@@ -249,6 +379,11 @@ class ControllerNode(Node):
             self.invalid_inputs += 1
             self.get_logger().warning(f"setpoint at t = {ns / 1e9:.4f} s is not finite; ignored",
                                       throttle_duration_sec=1.0)
+            return
+        if self._converts:
+            pos = np.array(frames.to_core_setpoint(pos, self._convention))
+        if self._any_source:
+            self._compare_setpoint(ns, pos)
             return
         self._setpoints[ns] = pos
         cap = int(self._values["setpoint_buffer"])
@@ -268,6 +403,39 @@ class ControllerNode(Node):
                 for old in [j for j in self._odom if j < k]:
                     del self._odom[old]
 
+    # ---- any_source -------------------------------------------------------------------------
+    def _sample_reference(self, t_ns):
+        """[X_ref, Ẋ_ref, Ẍ_ref] (9,) at reference time t_ns (the reference node's kernel and float time)."""
+        r = self._reference
+        infinity_reference(t_ns / 1e9, r.ax, r.ay, r.z_rate, r.period, self._ref_buf)
+        return self._ref_buf.copy()
+
+    def _compare_setpoint(self, ns, pos):
+        """any_source: a setpoint that arrives anyway must be the controller's own curve (warned once)."""
+        if self._reference_warned or self._origin_ns is None:
+            return
+        own = self._sample_reference(ns - self._origin_ns)
+        if np.max(np.abs(own[0:3] - pos[0:3])) > 1e-6:
+            self._reference_warned = True
+            self.get_logger().warning(
+                f"setpoint at t = {ns / 1e9:.4f} s is {pos[0:3].round(4).tolist()}, the controller's own reference "
+                f"(ax, ay, z_rate, period) gives {own[0:3].round(4).tolist()}: give both nodes the same parameters")
+
+    def _tick_any_source(self, ns, x):
+        """Evaluate the law for the odometry of stamp ns with the reference at that stamp (or at
+        stamp + predict_ticks·Ts); hold the last command for a tick too close to the last one."""
+        if self._origin_ns is None:
+            self._origin_ns = ns                    # reference_time_origin = first_odometry
+            self.get_logger().info(f"reference time 0 = odometry stamp {ns / 1e9:.6f} s")
+        t_ns = ns - self._origin_ns
+        last = self._ctrl.last_tick_ns
+        if (last is not None and self._last_eval is not None and t_ns > last
+                and t_ns - last < float(self._values["min_interval"]) * self._ctrl.period_ns):
+            self._command(ns, None, hold=True)
+            return
+        x_ref = self._sample_reference(t_ns + self._ctrl.predict_ticks * self._ctrl.period_ns)
+        self._command(ns, x, x_ref, t_ns=t_ns)
+
     # ---- the tick --------------------------------------------------------------------------
     def _apply_switch(self):
         law, table, changed_law = self._pending_switch
@@ -276,9 +444,14 @@ class ControllerNode(Node):
         self.get_logger().info(f"control law {'switched to' if changed_law else 'gains updated for'} {law}"
                                + (" (derivative memory reset)" if changed_law else ""))
 
-    def _command(self, ns, x, x_ref=None):
-        """Evaluate the law for the tick ``ns`` (or command zero torque when x is None), publish the
-        command first (it is on the lockstep's critical path), then the diagnostics."""
+    def _command(self, ns, x, x_ref=None, t_ns=None, hold=False):
+        """Evaluate the law for the tick ``ns`` (or command zero torque when x is None; or, with ``hold``,
+        repeat the last evaluated answer), publish the command first (it is on the lockstep's critical
+        path), then the wrench and the diagnostics. ``t_ns``: the law's time of the tick (any_source:
+        the stamp less the reference time origin; default the stamp)."""
+        if hold:
+            self._publish(ns, *self._last_eval, held=True)
+            return
         if self._pending_switch is not None:
             self._apply_switch()
         if self._pending_design is not None:
@@ -286,23 +459,15 @@ class ControllerNode(Node):
             self._pending_design = None
             self._ctrl.configure(ts, design, self._ctrl.predict_ticks)
             self.get_logger().info(f"sampled-data design {design.describe()}, Ts = {ts:g} s")
-        stamp = stamp_from_ns(ns)
-        cmd = MotorCommands()
-        cmd.header.stamp = stamp
         out = None
         dt = 0.0
         torque = np.zeros(4)
         if x is not None:
-            last = self._ctrl.last_tick_ns
-            if (self._ctrl.sampled_design and last is not None and not self._period_warned
-                    and ns > last and abs((ns - last) / 1e9 - self._values["control_period"]) > 1e-6):
-                self._period_warned = True
-                self.get_logger().warning(
-                    f"ticks come every {(ns - last) / 1e9:g} s but the sampled-data design is made for "
-                    f"control_period = {self._values['control_period']:g} s: set control_period to the simulator's")
+            t_law = ns if t_ns is None else t_ns
+            self._check_period(t_law)
             t0 = time.perf_counter()
             try:
-                out = self._ctrl.step(ns, x, x_ref)
+                out = self._ctrl.step(t_law, x, x_ref)
             except StaleTick as exc:
                 self.invalid_inputs += 1
                 self.get_logger().warning(f"{exc}: commanding zero torque", throttle_duration_sec=1.0)
@@ -310,10 +475,47 @@ class ControllerNode(Node):
             if out is not None:
                 torque = out.torque
                 self.compute_times.append(dt)
+        state = self._publish(ns, torque, None if out is None else out.wrench, out, dt)
+        if out is not None and self._any_source:
+            self._last_eval = (torque, out.wrench, state)
+
+    def _check_period(self, t_law):
+        """Warn once when the ticks do not come at the period the sampled-data design is made for
+        (lockstep: any difference; any_source: slower than 1.5 periods, jitter being expected)."""
+        last = self._ctrl.last_tick_ns
+        if not self._ctrl.sampled_design or last is None or self._period_warned or t_law <= last:
+            return
+        gap = (t_law - last) / 1e9
+        period = self._values["control_period"]
+        if self._any_source:
+            if gap > 1.5 * period:
+                self._period_warned = True
+                self.get_logger().warning(
+                    f"odometry came {gap:g} s after the last tick but the sampled-data design is made for "
+                    f"control_period = {period:g} s: set control_period to the source's period (or odometry was lost)")
+        elif abs(gap - period) > 1e-6:
+            self._period_warned = True
+            self.get_logger().warning(
+                f"ticks come every {gap:g} s but the sampled-data design is made for "
+                f"control_period = {period:g} s: set control_period to the simulator's")
+
+    def _publish(self, ns, torque, wrench, out=None, dt=0.0, held=False):
+        """Publish (and remember) the answer to tick ns: the command, the wrench (zero when None), the
+        diagnostics (with ``held``: ``out`` is the ControllerState of the last evaluated tick, restamped)."""
+        stamp = stamp_from_ns(ns)
+        cmd = MotorCommands()
+        cmd.header.stamp = stamp
         cmd.torque = f64_sequence(torque)
         self._pub_cmd.publish(cmd)
-        self._remember(ns, cmd)
+        w = self._wrench_message(stamp, wrench)
+        self._pub_wrench.publish(w)
+        self._remember(ns, cmd, w)
         self.ticks += 1
+        if held:
+            out.header.stamp = stamp
+            out.compute_time = 0.0
+            self._pub_state.publish(out)
+            return out
 
         state = ControllerState()
         state.header.stamp = stamp
@@ -334,10 +536,23 @@ class ControllerNode(Node):
         state.saturated = np.zeros(4) if out is None else out.torque_sat
         state.compute_time = dt
         self._pub_state.publish(state)
+        return state
 
-    def _remember(self, ns, cmd):
+    def _wrench_message(self, stamp, wrench):
+        """The requested wrench U = [f, τ_roll, τ_pitch, τ_yaw] (before saturation; zero when None) as a
+        body-frame WrenchStamped in the frame convention."""
+        w = WrenchStamped()
+        w.header.stamp = stamp
+        w.header.frame_id = self._body_frame
+        if wrench is not None:
+            force, torque = frames.wrench_from_core(wrench, self._convention)
+            w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = force
+            w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = torque
+        return w
+
+    def _remember(self, ns, cmd, wrench):
         """The one record of answered ticks: a repeated stamp gets this answer, whatever path made it."""
-        self._answers[ns] = cmd
+        self._answers[ns] = (cmd, wrench)
         self._answers.move_to_end(ns)
         while len(self._answers) > int(self._values["answer_memory"]):
             self._answers.popitem(last=False)
@@ -365,6 +580,7 @@ class ControllerNode(Node):
             cmd.header.stamp = stamp_from_ns(next(reversed(self._answers), 0))
             cmd.torque = f64_sequence(np.zeros(4))
             self._pub_cmd.publish(cmd)
+            self._pub_wrench.publish(self._wrench_message(cmd.header.stamp, None))
 
 
 def main(args=None):

@@ -10,6 +10,8 @@ node's rclpy message and a message decoded from a bag without ROS (``hippo_bag``
   (u, v, w, p, q, r), as REP-103/REP-105 prescribe for the child frame.
 * The model integrates ψ unwrapped; a quaternion only knows ψ mod 2π. ``YawUnwrapper`` restores the
   continuous angle on the receiving side from consecutive samples (valid while |Δψ| < π per sample).
+* A source in REP-103's ENU world and FLU body frames (the HippoCampus stack's ``map`` and
+  ``base_link``) is converted to these by ``hippo_core.frames`` (the controller's ``frame_convention``).
 """
 import math
 
@@ -87,9 +89,21 @@ def odometry_problem(values):
     return None
 
 
+def state_from_values(v, yaw: YawUnwrapper) -> np.ndarray:
+    """The model state x (12,) of the 13 odometry values (``odometry_values``, NED/FRD; other
+    conventions: ``hippo_core.frames``), ψ unwrapped by ``yaw`` from consecutive samples."""
+    phi, theta, psi = euler_from_quaternion(*v[3:7])
+    return np.array([v[0], v[1], v[2], phi, theta, yaw(psi), *v[7:13]], dtype=float)
+
+
 def state_from_odometry(msg, yaw: YawUnwrapper) -> np.ndarray:
     """The model state x (12,) of a nav_msgs/Odometry (pose in the world frame, twist in the body
     frame), ψ unwrapped by ``yaw`` from consecutive messages. Check ``odometry_problem`` first."""
-    v = odometry_values(msg)
-    phi, theta, psi = euler_from_quaternion(*v[3:7])
-    return np.array([v[0], v[1], v[2], phi, theta, yaw(psi), *v[7:13]], dtype=float)
+    return state_from_values(odometry_values(msg), yaw)
+
+
+def values_from_state(x):
+    """The 13 odometry values (NED/FRD) of a model state x (12,): the inverse of ``state_from_values``
+    (ψ wrapped by the quaternion)."""
+    q = quaternion_from_euler(float(x[3]), float(x[4]), float(x[5]))
+    return (float(x[0]), float(x[1]), float(x[2])) + tuple(q) + tuple(float(v) for v in x[6:12])
