@@ -239,7 +239,7 @@ def test_reference_path_is_latched_for_late_subscribers(suite_factory):
     assert late[0] == first[0]
     assert len(first) == 1           # the newcomer got the stored copy: a new publication would reach both
     poses = late[0].poses
-    assert len(poses) == 121 and late[0].header.frame_id == "world_ned"
+    assert len(poses) == 121 and late[0].header.frame_id == "map_ned"
     p = poses[15].pose.position                       # t = 7.5 s: x at its peak a_x = 4
     assert abs(p.x - 4.0) < 1e-9 and abs(p.z - 0.75) < 1e-9
 

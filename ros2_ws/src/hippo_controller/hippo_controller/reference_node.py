@@ -6,7 +6,10 @@ clock time: position, analytic velocity and acceleration, world frame NED). With
 the last two clock messages; each stamp is published once), so in lockstep the controller finds
 it waiting and the tick's critical path is odometry → controller → simulator only. The whole curve is
 published once as ``reference_path`` (nav_msgs/Path, transient local, so RViz and Foxglove get it
-whenever they connect) and again after a parameter change. Parameters: ax, ay, z_rate, period
+whenever they connect) and again after a parameter change. ``reference_marker``
+(visualization_msgs/Marker, a sphere at the reference point of the clock's time) goes out at
+``visualization_rate`` Hz of sim time (0: off). Frames: ``map_ned`` (``hippo_core.frames_viz``;
+the simulator publishes ``map`` (ENU) → ``map_ned`` on /tf_static). Parameters: ax, ay, z_rate, period
 (paper: 4 m, 8 m, 0.1 m/s, 60 s), path_duration and path_step for the published curve.
 """
 from __future__ import annotations
@@ -16,9 +19,11 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
+from visualization_msgs.msg import Marker
 
 from hippo_msgs.msg import TrajectorySetpoint
-from hippo_core.conventions import WORLD_FRAME
+from hippo_core import frames_viz as fv
+from hippo_core.frames_viz import WORLD_NED as WORLD_FRAME
 from hippo_ros.common import (LATCHED, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp, run_node,
                                   seconds_from_ns, stamp_from_ns)
 
@@ -37,6 +42,9 @@ PARAMS = [
     ParameterSpec("lookahead_ticks", 1, "also publish the setpoints of the next N ticks (clock period inferred "
                   "from the last two clock messages), so the controller never waits for them; a predicting "
                   "controller (predict_ticks) needs N >= its predict_ticks", low=0, high=100),
+    ParameterSpec("visualization_rate", 20.0, "rate of reference_marker (on the clock messages whose time passes a "
+                  "multiple of 1/rate, the first one included; 0: off)", low=0.0, high=1e4, unit="Hz of sim time"),
+    ParameterSpec("marker_diameter", 0.1, "diameter of the reference_marker sphere", low=1e-3, high=100.0, unit="m"),
 ]
 
 
@@ -52,6 +60,16 @@ class ReferenceNode(Node):
         self._ahead_ns = -1            # latest stamp already published
         self._pub_sp = self.create_publisher(TrajectorySetpoint, "setpoint", PUBLISHED)
         self._pub_path = self.create_publisher(Path, "reference_path", LATCHED)
+        self._pub_marker = self.create_publisher(Marker, "reference_marker", PUBLISHED)
+        self._vis_ns = fv.visualization_period_ns(float(p["visualization_rate"]))
+        self._vis_last_ns = None       # clock time of the last reference_marker
+        self.markers = 0
+        self._marker = Marker()
+        self._marker.header.frame_id = WORLD_FRAME
+        self._marker.ns, self._marker.id, self._marker.type = "reference", 0, Marker.SPHERE
+        self._marker.action = Marker.ADD
+        self._marker.pose.orientation.w = 1.0
+        self._marker.color.r, self._marker.color.g, self._marker.color.b, self._marker.color.a = 0.1, 0.9, 0.2, 0.9
         self.create_subscription(ClockMsg, "/clock", self._on_clock, RELIABLE)
         self._publish_path()
 
@@ -67,7 +85,10 @@ class ReferenceNode(Node):
         self._p.update(changes)
         p = self._p
         self._ref = InfinityReference(p["ax"], p["ay"], p["z_rate"], p["period"])
-        self._publish_path()
+        if "visualization_rate" in changes:
+            self._vis_ns = fv.visualization_period_ns(float(p["visualization_rate"]))
+        if changes.keys() - {"visualization_rate", "marker_diameter"}:
+            self._publish_path()
 
     def _publish_path(self):
         path = Path()
@@ -100,6 +121,22 @@ class ReferenceNode(Node):
                     self._publish_setpoint(nxt)
                     self._ahead_ns = nxt
         self._last_clock_ns = ns
+        self._maybe_publish_marker(ns)
+
+    def _maybe_publish_marker(self, ns):
+        """reference_marker at the clock's time ns: the first clock, then whenever ns passes a multiple
+        of the visualisation period (a clock that goes back: start over)."""
+        if not fv.passes_multiple(self._vis_last_ns, ns, self._vis_ns):
+            return                               # (a repeated clock, as a retransmitted tick's, too)
+        self._vis_last_ns = ns
+        pos, _, _ = self._ref.sample(seconds_from_ns(ns))
+        m = self._marker
+        m.header.stamp = stamp_from_ns(ns)
+        m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(v) for v in pos)
+        d = float(self._p["marker_diameter"])
+        m.scale.x = m.scale.y = m.scale.z = d
+        self._pub_marker.publish(m)
+        self.markers += 1
 
     def _publish_setpoint(self, ns):
         """The setpoint for stamp ``ns``: a pure function of the stamp, so publishing it ahead is exact."""

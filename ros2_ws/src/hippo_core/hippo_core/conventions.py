@@ -3,8 +3,8 @@
 The conversions here read messages by attribute only (duck typing), so the same function serves a
 node's rclpy message and a message decoded from a bag without ROS (``hippo_bag``).
 
-* World frame ``world_ned``: x north, y east, z down. Body frame ``base_link_frd``: x forward,
-  y right, z down.
+* World frame ``map_ned``: x north, y east, z down. Body frame ``<ns>/base_link_frd``: x forward,
+  y right, z down (names and the static ``map`` (ENU) → ``map_ned`` transform: ``hippo_core.frames_viz``).
 * nav_msgs/Odometry carries the pose as the quaternion of the ZYX Euler angles (φ, θ, ψ),
   q = q_z(ψ) ⊗ q_y(θ) ⊗ q_x(φ) (body → world), and the twist in the body frame
   (u, v, w, p, q, r), as REP-103/REP-105 prescribe for the child frame.
@@ -16,10 +16,6 @@ node's rclpy message and a message decoded from a bag without ROS (``hippo_bag``
 import math
 
 import numpy as np
-
-WORLD_FRAME = "world_ned"
-BODY_FRAME = "base_link_frd"
-
 
 def quaternion_from_euler(phi: float, theta: float, psi: float):
     """(x, y, z, w) of q = q_z(ψ) q_y(θ) q_x(φ)."""

@@ -2,10 +2,18 @@
 
 Topics (relative names, so a namespace works): subscribes ``motor_commands``
 (hippo_msgs/MotorCommands, requested motor torques); publishes ``odometry`` (nav_msgs/Odometry:
-pose in ``world_ned``, twist in ``base_link_frd``, see ``hippo_core.conventions``; with
+pose in ``map_ned``, twist in ``<prefix>/base_link_frd``, see ``hippo_core.conventions`` and
+``hippo_core.frames_viz``; with
 ``odometry_noise`` the measured state, its covariance the diagonal σ², zero meaning ground truth),
 ``ground_truth/odometry`` (the true state, when noisy or subscribed), ``motor_torques``
 (the applied torques after per-motor saturation, stamped with the tick they act from) and ``/clock``.
+
+Visualisation (issue 13), at ``visualization_rate`` Hz of sim time (0: off), of the true state:
+``pose`` (geometry_msgs/PoseStamped in ``map_ned``), its transform ``map_ned`` →
+``<prefix>/base_link_frd`` on ``/tf`` and ``markers`` (visualization_msgs/MarkerArray: the hull, a
+cylinder along body x, and an arrow at its nose, in the body frame, frame-locked). Once, on
+``/tf_static`` (transient local, depth 1): ``map`` (ENU, REP-103) → ``map_ned``, so viewers draw
+z up. ``<prefix>`` is the namespace without its leading slash (none in ``/``), or ``frame_prefix``.
 
 Modes (parameter ``mode``):
 
@@ -29,34 +37,42 @@ import math
 import time
 
 import numpy as np
+from geometry_msgs.msg import PoseStamped, TransformStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
+from tf2_msgs.msg import TFMessage
+from visualization_msgs.msg import Marker, MarkerArray
 
 from hippo_msgs.msg import MotorCommands
 
 from hippo_core.actuators import SATURATION_MODES
-from hippo_core.conventions import BODY_FRAME, WORLD_FRAME, quaternion_from_euler
+from hippo_core.conventions import quaternion_from_euler
+from hippo_core import frames_viz as fv
 from hippo_core.disturbance import INJECTIONS
 from hippo_core.integrators import sample_time
 from hippo_core.design import noise_sigmas
 from hippo_core.params import load_vehicle, mismatched, vehicle_file_problem
 from hippo_core.plant import Plant
-from hippo_ros.common import PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp, run_node, stamp_from_ns
+from hippo_ros.common import LATCHED, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp, run_node, stamp_from_ns
 
 
-def _odometry(stamp, x, pose_cov=None, twist_cov=None) -> Odometry:
-    """nav_msgs/Odometry of the state x: pose in the world frame, twist in the body frame; the
-    covariances are the diagonal σ² of the noise (all zero: ground truth)."""
-    msg = Odometry()
-    msg.header.stamp = stamp
-    msg.header.frame_id = WORLD_FRAME
-    msg.child_frame_id = BODY_FRAME
-    pose = msg.pose.pose
+def _set_pose(pose, x):
+    """geometry_msgs/Pose of the state x: position (NED) and the quaternion of (φ, θ, ψ)."""
     pose.position.x, pose.position.y, pose.position.z = float(x[0]), float(x[1]), float(x[2])
     qx, qy, qz, qw = quaternion_from_euler(x[3], x[4], x[5])
     pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = qx, qy, qz, qw
+
+
+def _odometry(stamp, x, pose_cov=None, twist_cov=None, body=fv.BODY_FRD) -> Odometry:
+    """nav_msgs/Odometry of the state x: pose in the world frame, twist in the body frame ``body``;
+    the covariances are the diagonal σ² of the noise (all zero: ground truth)."""
+    msg = Odometry()
+    msg.header.stamp = stamp
+    msg.header.frame_id = fv.WORLD_NED
+    msg.child_frame_id = body
+    _set_pose(msg.pose.pose, x)
     tw = msg.twist.twist
     tw.linear.x, tw.linear.y, tw.linear.z = float(x[6]), float(x[7]), float(x[8])
     tw.angular.x, tw.angular.y, tw.angular.z = float(x[9]), float(x[10]), float(x[11])
@@ -137,7 +153,44 @@ PARAMS = [
                   "recorder to report the last tick before giving up (the bag may then miss the end)",
                   low=0.0, high=3600.0, unit="s (wall)", read_only=True),
     ParameterSpec("summary_file", "", "write the run summary (JSON) here at the end ('' = log only)", read_only=True),
+    ParameterSpec("visualization_rate", 20.0, "rate of pose, /tf and markers (the true state; ticks at t_k "
+                  "passing a multiple of 1/rate, tick 0 included; 0: off)", low=0.0, high=1e4, unit="Hz of sim time"),
+    ParameterSpec("frame_prefix", "", "prefix of the body frame <prefix>/base_link_frd ('': the node's namespace "
+                  "without its leading slash, none in '/'; '/': no prefix)", read_only=True,
+                  validate=fv.frame_prefix_problem),
 ]
+
+
+def _static_world_transform() -> TFMessage:
+    """/tf_static: map (ENU) → map_ned, a pure rotation (``hippo_core.frames_viz.Q_ENU_NED``)."""
+    t = TransformStamped()
+    t.header.frame_id = fv.MAP_ENU
+    t.child_frame_id = fv.WORLD_NED
+    r = t.transform.rotation
+    r.x, r.y, r.z, r.w = fv.Q_ENU_NED
+    return TFMessage(transforms=[t])
+
+
+def _hull_markers(body: str) -> MarkerArray:
+    """The hull (a cylinder along body x, ``frames_viz.hull_scale``) and an arrow at its nose, in the
+    body frame, frame-locked (they move with the transform); the stamp is set per publication."""
+    hull = Marker()
+    hull.header.frame_id = body
+    hull.ns, hull.id, hull.type, hull.action = "hull", 0, Marker.CYLINDER, Marker.ADD
+    hull.pose.orientation.x, hull.pose.orientation.y, hull.pose.orientation.z, hull.pose.orientation.w = \
+        fv.Q_HULL_IN_BODY
+    hull.scale.x, hull.scale.y, hull.scale.z = fv.hull_scale()
+    hull.color.r, hull.color.g, hull.color.b, hull.color.a = 1.0, 0.85, 0.0, 0.9
+    hull.frame_locked = True
+    nose = Marker()
+    nose.header.frame_id = body
+    nose.ns, nose.id, nose.type, nose.action = "hull", 1, Marker.ARROW, Marker.ADD
+    nose.pose.position.x = 0.5 * fv.HULL_LENGTH
+    nose.pose.orientation.w = 1.0
+    nose.scale.x, nose.scale.y, nose.scale.z = 0.15, 0.02, 0.02      # length, shaft and head diameter
+    nose.color.r, nose.color.g, nose.color.b, nose.color.a = 1.0, 0.2, 0.1, 1.0
+    nose.frame_locked = True
+    return MarkerArray(markers=[hull, nose])
 
 
 class SimulatorNode(Node):
@@ -174,6 +227,12 @@ class SimulatorNode(Node):
         self._ending_since = None       # the last tick went out; waiting for the recorder to have it
         self.recorder_waits = 0
 
+        self._prefix = fv.frame_prefix(self.get_namespace(), p["frame_prefix"])
+        self.body_frame = fv.body_frame(self._prefix)
+        self._vis_ns = fv.visualization_period_ns(float(p["visualization_rate"]))
+        self._vis_k = -1                 # the last tick whose visualisation went out (once per tick)
+        self.visualizations = 0
+
         self.k = 0
         self.done = False
         self.exit_code = 0
@@ -194,6 +253,17 @@ class SimulatorNode(Node):
         self._pub_truth = self.create_publisher(Odometry, "ground_truth/odometry", PUBLISHED)
         self._pub_torque = self.create_publisher(MotorCommands, "motor_torques", PUBLISHED)
         self._pub_clock = self.create_publisher(ClockMsg, "/clock", PUBLISHED)
+        self._pub_pose = self.create_publisher(PoseStamped, "pose", PUBLISHED)
+        self._pub_tf = self.create_publisher(TFMessage, "/tf", PUBLISHED)
+        self._pub_markers = self.create_publisher(MarkerArray, "markers", PUBLISHED)
+        self._pub_tf_static = self.create_publisher(TFMessage, "/tf_static", LATCHED)
+        self._pub_tf_static.publish(_static_world_transform())
+        self._pose_msg = PoseStamped()
+        self._pose_msg.header.frame_id = fv.WORLD_NED
+        self._tf_msg = TFMessage(transforms=[TransformStamped()])
+        self._tf_msg.transforms[0].header.frame_id = fv.WORLD_NED
+        self._tf_msg.transforms[0].child_frame_id = self.body_frame
+        self._markers = _hull_markers(self.body_frame)
         self._sub_cmd = self.create_subscription(MotorCommands, "motor_commands", self._on_command, RELIABLE)
         if self._wait_for_recorder:
             self.create_subscription(ClockMsg, "recorder_progress", self._on_recorder_progress, RELIABLE)
@@ -218,6 +288,8 @@ class SimulatorNode(Node):
             self._cmd_timeout = float(changes["command_timeout"])
         if "retransmit_timeout" in changes:
             self._retransmit = float(changes["retransmit_timeout"])
+        if "visualization_rate" in changes:
+            self._vis_ns = fv.visualization_period_ns(float(changes["visualization_rate"]))
 
     # ---- publishing ------------------------------------------------------------------------
     @property
@@ -238,11 +310,32 @@ class SimulatorNode(Node):
             self._pub_clock.publish(ClockMsg(clock=stamp))
         if self._measured[0] != self.k:
             self._measured = (self.k, self.plant.measure(ns))
-        self._pub_odom.publish(_odometry(stamp, self._measured[1], self._pose_cov, self._twist_cov))
+        self._pub_odom.publish(_odometry(stamp, self._measured[1], self._pose_cov, self._twist_cov, self.body_frame))
         self._wait_since = time.monotonic()
         if self._noisy or self._pub_truth.get_subscription_count():
-            self._pub_truth.publish(_odometry(stamp, self.x))
+            self._pub_truth.publish(_odometry(stamp, self.x, body=self.body_frame))
         self._publish_applied()
+        if self._vis_k != self.k and fv.visualization_due(self.k, self._period_ns, self._vis_ns):
+            self._vis_k = self.k            # once per tick: a retransmitted tick does not repeat it
+            self._publish_visualization(stamp)
+
+    def _publish_visualization(self, stamp):
+        """pose, /tf and markers of the true state x(t_k) (after the odometry: off the critical path)."""
+        pose = self._pose_msg
+        pose.header.stamp = stamp
+        _set_pose(pose.pose, self.x)
+        self._pub_pose.publish(pose)
+        tf = self._tf_msg.transforms[0]
+        tf.header.stamp = stamp
+        p, q = pose.pose.position, pose.pose.orientation
+        tr, rot = tf.transform.translation, tf.transform.rotation
+        tr.x, tr.y, tr.z = p.x, p.y, p.z
+        rot.x, rot.y, rot.z, rot.w = q.x, q.y, q.z, q.w
+        self._pub_tf.publish(self._tf_msg)
+        for m in self._markers.markers:
+            m.header.stamp = stamp
+        self._pub_markers.publish(self._markers)
+        self.visualizations += 1
 
     def _publish_applied(self):
         """The applied (saturated) torques of the tick just integrated, stamped with that tick."""
@@ -446,7 +539,8 @@ class SimulatorNode(Node):
         from rclpy.duration import Duration
 
         deadline = time.monotonic() + 1.0
-        for pub in (self._pub_odom, self._pub_truth, self._pub_clock, self._pub_torque):
+        for pub in (self._pub_odom, self._pub_truth, self._pub_clock, self._pub_torque, self._pub_pose, self._pub_tf,
+                    self._pub_markers, self._pub_tf_static):
             left = deadline - time.monotonic()
             if left <= 0:
                 break
