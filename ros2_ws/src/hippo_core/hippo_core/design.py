@@ -52,10 +52,14 @@ CONTROLLER_OPTIONS = np.dtype([
     ("saturation", "i8"), ("predict_ticks", "i8"), ("predict_substeps", "i8"),
     ("guidance", "u1"), ("guidance_gain", "f8"), ("filter_tau", "f8"),
     ("estimator_gain", "f8", (2,)),
+    ("estimator_model", "u1"), ("velocity_gain", "f8", (2, 2)),
+    ("model_tau_up", "f8"), ("model_tau_down", "f8"), ("attitude_cap", "f8"), ("approach_speed", "f8"),
+    ("disturbance_ff", "u1"),
 ])
 CONTROLLER_STATE = np.dtype([
     ("mem", "f8", (MEM_SIZE,)), ("t_mem", "f8"), ("has_mem", "u1"), ("lam", "f8"),
-    ("last_ns", "i8"), ("head", "i8"), ("x_hat", "f8", (6,)), ("has_estimate", "u1"),
+    ("last_ns", "i8"), ("head", "i8"), ("x_hat", "f8", (12,)), ("has_estimate", "u1"),
+    ("d_hat", "f8", (6,)), ("motor", "f8", (4,)),
 ])
 PLANT_OPTIONS = np.dtype([
     ("period_ns", "i8"), ("n_sub", "i8"), ("dist_scale", "f8"), ("injection", "i8"), ("saturation", "i8"),
@@ -132,6 +136,7 @@ class SampledDesign:
     """
 
     enabled: bool = True
+    preset: str = "sampled"              # the name it was made as (``DESIGN_PRESETS``): reported, not used
     loops: Tuple[str, ...] = ("rate",)
     rate_cap: float = 1.5
     capped_axes: Tuple[str, ...] = ("roll",)
@@ -145,6 +150,15 @@ class SampledDesign:
     estimator_noise: Tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)   # σ the controller assumes
     # (position m, attitude rad, velocity m/s, rate rad/s): > 0 turns on the kinematic Kalman filter of
     # position and attitude (``estimator_gains``)
+    velocity_estimator: bool = False     # with estimator_noise: also filter ν and ω with the model and the
+    # applied torques, each with a disturbance-acceleration state (``velocity_gains``; robust design, issue 10)
+    estimator_process: Tuple[float, float, float, float] = (0.5, 2.0, 5.0, 20.0)   # that filter's process noise:
+    # σ of the model's linear acceleration error [m/s²] and of its drift [m/s³], same for the angular [rad/s², rad/s³]
+    model_motor_lag: Tuple[float, float] = (0.0, 0.0)   # the motors' lag the controller assumes (τ_up, τ_down) [s]
+    bandwidth_ratio: float = 0.0         # cap of Σ3's rates: Q3 ≤ ratio/(Ts + τ_motor) (0: none)
+    approach_speed: float = 0.0          # velocity guidance: bound of |Q1 X_e| in D [m/s] (0: none)
+    disturbance_feedforward: bool = False   # the passive laws add M d̂ (the velocity estimator's
+    # disturbance accelerations) to their model terms H and O
 
     def validate(self) -> None:
         for name, got, valid in (("loops", self.loops, SIGMA_LOOPS), ("capped_axes", self.capped_axes, RATE_AXES),
@@ -154,6 +168,17 @@ class SampledDesign:
                 raise ValueError(f"design {name}: unknown {', '.join(map(repr, bad))}; valid: {', '.join(valid)}")
         if not (self.rate_cap >= 0.0 and np.isfinite(self.rate_cap)):
             raise ValueError(f"design rate_cap must be a finite number >= 0 (a·Ts), got {self.rate_cap!r}")
+        for name in ("guidance_gain", "derivative_filter", "approach_speed"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0.0):
+                raise ValueError(f"design {name} must be a finite number >= 0, got {v!r}")
+        if not (np.isfinite(self.bandwidth_ratio) and self.bandwidth_ratio >= 0.0):
+            raise ValueError(f"design bandwidth_ratio must be a finite number >= 0, got {self.bandwidth_ratio!r}")
+        motor_lag(self.model_motor_lag)
+        if len(self.estimator_process) != 4 or not all(np.isfinite(v) and v > 0.0 for v in self.estimator_process):
+            raise ValueError(f"design estimator_process needs 4 positive numbers, got {self.estimator_process!r}")
+        if self.velocity_estimator and not any(v > 0.0 for v in self.estimator_noise):
+            raise ValueError("design velocity_estimator needs estimator_noise (the σ the controller assumes)")
         for name in ("governor_tau_down", "governor_tau_up"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v > 0.0):
@@ -162,10 +187,57 @@ class SampledDesign:
     def describe(self) -> str:
         if not self.enabled:
             return "published"
-        return "sampled-data" + ("" if self.governor else " (no governor)")
+        name = "robust" if self.preset == "robust" else "sampled-data"
+        return name + ("" if self.governor else " (no governor)")
 
 
-PUBLISHED = SampledDesign(enabled=False)
+PUBLISHED = SampledDesign(enabled=False, preset="published")
+
+# The robust design (docs/sampled-data-design.md §10, issue 10): what ``robust_design`` adds to the
+# sampled-data design, with the measured reason for each value in the docs
+ROBUST = dict(
+    guidance="velocity",            # Θ_d from the velocity command D = Ẋ_ref + c, well conditioned at small errors
+    guidance_gain=10.0,             # Q1 ≤ 10 1/s in D: position noise × Q1 stays within the motors
+    approach_speed=1.0,             # |c| ≤ 1 m/s: a large error does not ask for an infeasible speed
+    derivative_filter=0.1,          # command filters (τ = 0.1 s) instead of differences of measured signals
+    velocity_estimator=True,        # model-based filter of ν, ω with disturbance states, fed the applied torques
+    estimator_process=(0.1, 0.5, 0.5, 2.0),
+    disturbance_feedforward=True,   # the passive laws cancel the estimated disturbance M d̂
+    bandwidth_ratio=0.4,            # Q3 ≤ 0.4/(Ts + τ_motor): Σ3 stays slower than Σ4 and the motors
+    governed_gains=("Q3.pitch", "Q3.yaw"),
+)
+DESIGN_PRESETS = ("sampled", "robust")
+
+
+def robust_design(noise="tank", model_motor_lag=0.0, **overrides) -> SampledDesign:
+    """The robust design for odometry noise ``noise`` (the σ the controller assumes: a profile name or
+    four numbers, ``noise_sigmas``; 'none' turns the estimator off) and the motors' lag it assumes
+    (``motor_lag``: one time constant or (up, down), s). ``overrides``: any other SampledDesign field."""
+    sig = noise_sigmas(noise) if isinstance(noise, str) else tuple(float(v) for v in noise)
+    kw = dict(ROBUST, preset="robust", estimator_noise=sig, model_motor_lag=motor_lag(model_motor_lag))
+    if not any(v > 0.0 for v in sig):
+        kw["velocity_estimator"] = False
+        kw["disturbance_feedforward"] = False
+    kw.update(overrides)
+    return SampledDesign(**kw)
+
+
+def make_design(preset: str = "sampled", published: bool = False, governor: bool = True, estimator_noise=None,
+                model_motor_lag=0.0, **overrides) -> SampledDesign:
+    """The design a command line or the controller node's parameters select (one builder for both):
+    ``published`` wins; else the preset ("sampled": §3–§9, "robust": §10) with the assumed noise
+    (None: the preset's, none for "sampled", tank for "robust"), motor lag and overrides."""
+    if published:
+        return PUBLISHED
+    if preset not in DESIGN_PRESETS:
+        raise ValueError(f"unknown design '{preset}'; valid: {', '.join(DESIGN_PRESETS)}")
+    overrides = {k: v for k, v in overrides.items() if v is not None}
+    if preset == "robust":
+        return robust_design("tank" if estimator_noise in (None, "") else estimator_noise, model_motor_lag,
+                             governor=governor, **overrides)
+    sig = noise_sigmas("none" if estimator_noise in (None, "") else estimator_noise) \
+        if not isinstance(estimator_noise, (tuple, list)) else tuple(estimator_noise)
+    return SampledDesign(governor=governor, estimator_noise=sig, model_motor_lag=motor_lag(model_motor_lag), **overrides)
 
 
 def design_for(published: bool = False, governor: bool = True) -> SampledDesign:
@@ -188,6 +260,27 @@ def estimator_gains(sigma, ts: float):
         q, r = max(s_rate * ts, 1e-12) ** 2, s_meas ** 2
         P = float(solve_discrete_are(np.array([[1.0]]), np.array([[1.0]]), np.array([[q]]), np.array([[r]]))[0, 0])
         out.append(P / (P + r))
+    return out
+
+
+def velocity_gains(sigma, process, ts: float):
+    """Steady-state Kalman gains [[L_ν, L_d], [L_ω, L_dω]] of the model-based filter of one velocity
+    component and its disturbance acceleration: ν⁺ = ν + Ts (a_model + d), d⁺ = d, measured ν with
+    noise σ; process noise (σ_a Ts)² on ν and (σ_j Ts)² on d (``estimator_process``). The 2×2 discrete
+    algebraic Riccati equation of the filter (the dual of the regulator's), solved with scipy."""
+    from scipy.linalg import solve_discrete_are
+
+    out = np.zeros((2, 2))
+    for g, (s_meas, s_a, s_j) in enumerate(((sigma[2], process[0], process[1]), (sigma[3], process[2], process[3]))):
+        if s_meas <= 0.0:
+            continue
+        A = np.array([[1.0, ts], [0.0, 1.0]])
+        C = np.array([[1.0, 0.0]])
+        Q = np.diag([(s_a * ts) ** 2, (s_j * ts) ** 2])
+        R = np.array([[s_meas ** 2]])
+        Pp = solve_discrete_are(A.T, C.T, Q, R)            # prior covariance
+        K = Pp @ C.T @ np.linalg.inv(C @ Pp @ C.T + R)
+        out[g] = K[:, 0]
     return out
 
 
@@ -224,9 +317,17 @@ def controller_options(sample_period: float = 0.0, design: SampledDesign = Sampl
             for i, row in enumerate(GAIN_ROWS):
                 r["governed"][i] = row in design.governed_gains
         r["estimator_gain"][:] = estimator_gains(design.estimator_noise, period_ns / 1e9)
+        if design.velocity_estimator:
+            r["estimator_model"] = 1
+            r["velocity_gain"][:] = velocity_gains(design.estimator_noise, design.estimator_process, period_ns / 1e9)
+        r["model_tau_up"], r["model_tau_down"] = motor_lag(design.model_motor_lag)
+        if design.bandwidth_ratio > 0.0:
+            r["attitude_cap"] = design.bandwidth_ratio / (period_ns / 1e9 + max(r["model_tau_up"], r["model_tau_down"]))
         r["guidance"] = 1 if design.guidance == "velocity" else 0
         r["guidance_gain"] = design.guidance_gain
         r["filter_tau"] = design.derivative_filter
+        r["approach_speed"] = design.approach_speed
+        r["disturbance_ff"] = 1 if (design.disturbance_feedforward and design.velocity_estimator) else 0
     return o
 
 
@@ -283,5 +384,5 @@ def step_output() -> np.ndarray:
 
 
 __all__ = ["CONTROLLER_OPTIONS", "CONTROLLER_STATE", "PLANT_OPTIONS", "PLANT_STATE", "STEP_OUTPUT", "SampledDesign",
-           "PUBLISHED", "design_for", "controller_options", "NOISE_PROFILES", "noise_sigmas", "motor_lag", "controller_state", "plant_options", "plant_state", "step_output",
+           "PUBLISHED", "design_for", "robust_design", "make_design", "DESIGN_PRESETS", "ROBUST", "controller_options", "velocity_gains", "estimator_gains", "NOISE_PROFILES", "noise_sigmas", "motor_lag", "controller_state", "plant_options", "plant_state", "step_output",
            "SIGMA_LOOPS", "RATE_AXES", "GAIN_ROWS"]

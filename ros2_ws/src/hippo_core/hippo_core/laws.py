@@ -173,7 +173,15 @@ def passive_law(t, x, xref, G, concave, P, o, s, dnew, U, diag):
         # (its component along Γ1) and the attitude (its direction), so Θ_d stays well conditioned at small
         # errors; Θ̇_d is analytic, from Ḋ = Ẍ_ref − Q1 (R ν − Ẋ_ref) (Q̇1 neglected), not a difference
         kq = Q1 if o.guidance_gain <= 0.0 or Q1 < o.guidance_gain else o.guidance_gain
-        D0, D1, D2 = xref[3] - kq * xe0, xref[4] - kq * xe1, xref[5] - kq * xe2
+        # the correction c = −kq X_e, its norm bounded by the approach speed (a sector nonlinearity:
+        # X_eᵀ c ≤ 0 still, so Σ1 stays passive); its rate below is that of the bounded vector
+        c0, c1, c2 = -kq * xe0, -kq * xe1, -kq * xe2
+        cn = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+        bounded = o.approach_speed > 0.0 and cn > o.approach_speed
+        if bounded:
+            sc = o.approach_speed / cn
+            c0, c1, c2 = c0 * sc, c1 * sc, c2 * sc
+        D0, D1, D2 = xref[3] + c0, xref[4] + c1, xref[5] + c2
         nu_star = g10 * (R[0, 0] * D0 + R[1, 0] * D1 + R[2, 0] * D2) + g11 * (R[0, 1] * D0 + R[1, 1] * D1 + R[2, 1] * D2) \
             + g12 * (R[0, 2] * D0 + R[1, 2] * D1 + R[2, 2] * D2)
         h = math.sqrt(D0 * D0 + D1 * D1)
@@ -182,9 +190,19 @@ def passive_law(t, x, xref, G, concave, P, o, s, dnew, U, diag):
         vw0 = R[0, 0] * u + R[0, 1] * v + R[0, 2] * w                # Ẋ = R ν
         vw1 = R[1, 0] * u + R[1, 1] * v + R[1, 2] * w
         vw2 = R[2, 0] * u + R[2, 1] * v + R[2, 2] * w
-        Dd0 = xref[6] - kq * (vw0 - xref[3])
-        Dd1 = xref[7] - kq * (vw1 - xref[4])
-        Dd2 = xref[8] - kq * (vw2 - xref[5])
+        ed0, ed1, ed2 = vw0 - xref[3], vw1 - xref[4], vw2 - xref[5]     # Ẋ_e
+        if bounded:                       # ċ = −(v̄/|X_e|)(I − n nᵀ) Ẋ_e, n = X_e/|X_e|
+            xn = math.sqrt(xe0 * xe0 + xe1 * xe1 + xe2 * xe2)
+            nx0, nx1, nx2 = xe0 / xn, xe1 / xn, xe2 / xn
+            nd = nx0 * ed0 + nx1 * ed1 + nx2 * ed2
+            gq = o.approach_speed / xn
+            Dd0 = xref[6] - gq * (ed0 - nd * nx0)
+            Dd1 = xref[7] - gq * (ed1 - nd * nx1)
+            Dd2 = xref[8] - gq * (ed2 - nd * nx2)
+        else:
+            Dd0 = xref[6] - kq * ed0
+            Dd1 = xref[7] - kq * ed1
+            Dd2 = xref[8] - kq * ed2
         hh = D0 * D0 + D1 * D1 + EPS
         hd = (D0 * Dd0 + D1 * Dd1) / (h + EPS)
         psi_rate = (D0 * Dd1 - D1 * Dd0) / hh
@@ -217,6 +235,9 @@ def passive_law(t, x, xref, G, concave, P, o, s, dnew, U, diag):
     y2 = u / gam1
     yh2 = y2 - nu_star
     n0, n1, n2, o0, o1, o2 = body_forces(x, P, 0.0, 0.0, 0.0, 0.0)   # the model's n(x) (spec §3)
+    if o.disturbance_ff != 0:                                 # + M d̂: the estimator's disturbance (docs §10)
+        n0, n1, n2 = n0 + m1 * s.d_hat[0], n1 + m2 * s.d_hat[1], n2 + m3 * s.d_hat[2]
+        o0, o1, o2 = o0 + j1 * s.d_hat[3], o1 + j2 * s.d_hat[4], o2 + j3 * s.d_hat[5]
     h0 = n0 - m1 * nfd0                                       # H = (M1ν)×ω − D1ν − M1 ν̇_f2
     h1 = n1 - m2 * nfd1
     h2 = n2 - m3 * nfd2
@@ -240,6 +261,9 @@ def passive_law(t, x, xref, G, concave, P, o, s, dnew, U, diag):
     Q30 = governed(gain(G, G_Q3, V3, concave), G, G_Q3, gov, o, lam)
     Q31 = governed(gain(G, G_Q3 + 1, V3, concave), G, G_Q3 + 1, gov, o, lam)
     Q32 = governed(gain(G, G_Q3 + 2, V3, concave), G, G_Q3 + 2, gov, o, lam)
+    if o.attitude_cap > 0.0:                                      # time-scale separation from Σ4 (docs §10)
+        Q31 = o.attitude_cap if Q31 > o.attitude_cap else Q31
+        Q32 = o.attitude_cap if Q32 > o.attitude_cap else Q32
     if ts > 0.0 and o.map_attitude:                                # loop rates a3 = Q3
         Q30, Q31, Q32 = discrete_rate(Q30, ts), discrete_rate(Q31, ts), discrete_rate(Q32, ts)
     c0, c1, c2 = -Q30 * e0 + thd0, -Q31 * e1 + thd1, -Q32 * e2 + thd2

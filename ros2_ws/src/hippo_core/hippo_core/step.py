@@ -95,22 +95,57 @@ def _all_finite(x):
 
 
 @njit
+def motor_response(target, motor, tau_up, tau_down, h, mean):
+    """The motors' first-order lag over h with the command ``target`` held: each torque moves exactly
+    toward it, T(t+h) = T_c + (T − T_c) e^(−h/τ) (τ_up when |T_c| > |T|, else τ_down; 0: at once);
+    ``mean`` receives the mean over h, T_c + (T − T_c)(τ/h)(1 − e^(−h/τ)), ``motor`` the new torques."""
+    for i in range(4):
+        tau = tau_up if abs(target[i]) > abs(motor[i]) else tau_down
+        if tau <= 0.0:
+            mean[i] = target[i]
+            motor[i] = target[i]
+        else:
+            e = math.exp(-h / tau)
+            mean[i] = target[i] + (motor[i] - target[i]) * (tau / h) * (1.0 - e)
+            motor[i] = target[i] + (motor[i] - target[i]) * e
+
+
+@njit
 def estimate(x, o, s, xl):
-    """Kinematic Kalman filter (steady-state gains L = ``o.estimator_gain``): the position and attitude
-    estimates move with the measured rates, p̂⁺ = p̂ + Ts·R(Θ)ν, Θ̂⁺ = Θ̂ + Ts·T(Θ)ω (predicted from the
-    last tick), and toward the measurement by L. Velocities and rates pass through. Writes xl."""
+    """The estimator's measurement update (robust design, docs/sampled-data-design.md §10); writes xl.
+
+    Position and attitude (steady-state gains ``o.estimator_gain``): x̂ moves toward the measurement by
+    L from the prediction made at the last tick. Velocities and rates: with ``o.estimator_model`` the
+    model-based filter, ν̂ += L_ν e and d̂ += L_d e with e = ν_meas − ν̂ (``o.velocity_gain``; d̂ the
+    disturbance acceleration), else the measurement passes through. Without ``o.estimator_model`` the
+    prediction to the next tick is made here, kinematically with the measured rates:
+    p̂⁺ = p̂ + Ts·R(Θ)ν, Θ̂⁺ = Θ̂ + Ts·T(Θ)ω; with it ``estimate_predict`` makes it after the command."""
     ts = o.period_ns / 1e9
+    model = o.estimator_model != 0
     if not s.has_estimate:
-        for i in range(6):
+        for i in range(12):
             s.x_hat[i] = x[i]
+        for i in range(6):
+            s.d_hat[i] = 0.0
         s.has_estimate = 1
     else:
         for g in range(2):
             L = o.estimator_gain[g]
             for i in range(3 * g, 3 * g + 3):
                 s.x_hat[i] = s.x_hat[i] + L * (x[i] - s.x_hat[i]) if L > 0.0 else x[i]
+        if model:
+            for g in range(2):
+                L1, L2 = o.velocity_gain[g, 0], o.velocity_gain[g, 1]
+                for i in range(6 + 3 * g, 9 + 3 * g):
+                    e = x[i] - s.x_hat[i]
+                    s.x_hat[i] += L1 * e
+                    s.d_hat[i - 6] += L2 * e
     for i in range(6):
         xl[i] = s.x_hat[i]
+    if model:
+        for i in range(6, 12):
+            xl[i] = s.x_hat[i]
+        return
     # predict to the next tick with the measured rates (the model's kinematics)
     phi, theta, psi = s.x_hat[3], s.x_hat[4], s.x_hat[5]
     R = rotation_matrix(phi, theta, psi)
@@ -118,6 +153,25 @@ def estimate(x, o, s, xl):
     for i in range(3):
         s.x_hat[i] += ts * (R[i, 0] * x[6] + R[i, 1] * x[7] + R[i, 2] * x[8])
         s.x_hat[3 + i] += ts * (T[i, 0] * x[9] + T[i, 1] * x[10] + T[i, 2] * x[11])
+
+
+@njit
+def estimate_predict(t, acting, P, o, s):
+    """The model-based estimator's time update over one tick from t: x̂ through the model (one RK4 step,
+    no disturbance) under the torques that act over the tick (``acting``, through the motors' lag the
+    controller assumes, ``o.model_tau_up/down``, whose state is ``s.motor``), plus Ts·d̂ on ν and ω."""
+    ts = o.period_ns / 1e9
+    mean = np.empty(4)
+    motor_response(acting, s.motor, o.model_tau_up, o.model_tau_down, ts, mean)
+    f, tr, tp, ty = wrench_from_motors(mean, P)
+    k1 = np.empty(12)
+    k2 = np.empty(12)
+    k3 = np.empty(12)
+    k4 = np.empty(12)
+    xs = np.empty(12)
+    advance_plant(t, s.x_hat, ts, 1, f, tr, tp, ty, P, 0.0, 0, k1, k2, k3, k4, xs)
+    for i in range(6):
+        s.x_hat[6 + i] += ts * s.d_hat[i]
 
 
 @njit
@@ -148,7 +202,7 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
     xl = r.x_law
     for i in range(12):
         xl[i] = x[i]
-    if o.estimator_gain[0] > 0.0 or o.estimator_gain[1] > 0.0:
+    if o.estimator_gain[0] > 0.0 or o.estimator_gain[1] > 0.0 or o.estimator_model != 0:
         estimate(x, o, s, xl)
     t_law_ns = t_ns
     if n > 0:
@@ -158,9 +212,16 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
         k3 = np.empty(12)
         k4 = np.empty(12)
         xs = np.empty(12)
+        lagged = o.model_tau_up > 0.0 or o.model_tau_down > 0.0
+        motor = s.motor.copy()
+        mean = np.empty(4)
         for j in range(n):
             q = queue[(s.head + j) % n]
-            f, tr, tp, ty = wrench_from_motors(q, P)
+            if lagged:
+                motor_response(q, motor, o.model_tau_up, o.model_tau_down, ts, mean)
+                f, tr, tp, ty = wrench_from_motors(mean, P)
+            else:
+                f, tr, tp, ty = wrench_from_motors(q, P)
             advance_plant(((t_ns + j * o.period_ns) / 1e9), xl, ts, o.predict_substeps, f, tr, tp, ty, P, 0.0, 0,
                           k1, k2, k3, k4, xs)
         t_law_ns = t_ns + n * o.period_ns
@@ -177,10 +238,14 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
     U = r.wrench
     motors_from_wrench(U[0], U[1], U[2], U[3], P, r.torque)
     r.saturated = saturate(r.torque, P, o.saturation, r.torque_sat)
+    acting = r.torque_sat.copy()
     if n > 0:
         for i in range(4):
+            acting[i] = queue[s.head, i]                 # the command sent n ticks ago acts now
             queue[s.head, i] = r.torque_sat[i]
         s.head = (s.head + 1) % n
+    if o.estimator_model != 0:
+        estimate_predict(t_ns / 1e9, acting, P, o, s)
     return STEP_EVALUATED
 
 
@@ -223,15 +288,8 @@ def plant_step(t_ns, x, command, P, opts, state, queue, k1, k2, k3, k4, xs):
     for i in range(4):
         target[i] = s.applied[i]
     for j in range(o.n_sub):
+        motor_response(target, s.motor, o.motor_tau_up, o.motor_tau_down, h, mean)
         for i in range(4):
-            tau = o.motor_tau_up if abs(target[i]) > abs(s.motor[i]) else o.motor_tau_down
-            if tau <= 0.0:
-                mean[i] = target[i]
-                s.motor[i] = target[i]
-            else:
-                e = math.exp(-h / tau)
-                mean[i] = target[i] + (s.motor[i] - target[i]) * (tau / h) * (1.0 - e)
-                s.motor[i] = target[i] + (s.motor[i] - target[i]) * e
             acted[i] += mean[i] / o.n_sub
         f, tr, tp, ty = wrench_from_motors(mean, P)
         rk4_plant_step(t_ns / 1e9 + j * h, x, h, f, tr, tp, ty, P, o.dist_scale, o.injection, k1, k2, k3, k4, xs)
