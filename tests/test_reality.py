@@ -105,9 +105,9 @@ def test_headless_summary_names_every_imperfection():
         Scenario(mode="paper", odom_noise="good").validate()
 
 
-def _lockstep(seed, **sim):
+def _lockstep(seed, ctl=None, **sim):
     s = Suite(sim={"duration": 5.0, "disturbance": True, "odometry_noise": "tank", "motor_lag": [0.05, 0.03],
-                   "mismatch": 0.2, "seed": seed, **sim}, ctl={"control_law": "concave_passive"})
+                   "mismatch": 0.2, "seed": seed, **sim}, ctl={"control_law": "concave_passive", **(ctl or {})})
     truth, cov = [], []
     s.probe.node.create_subscription(Odometry, "ground_truth/odometry",
                                      lambda m: truth.append((ns_from_stamp(m.header.stamp), m)), RELIABLE)
@@ -210,3 +210,17 @@ def test_headless_bias_walk_reaches_the_plant():
     assert a.summary()["bias_walk"] == [0.05, 0.0, 0.0, 0.0] and not np.allclose(a.state, b.state)
     with pytest.raises(ScenarioError, match="bias_walk"):
         Scenario(mode="sampled", bias_walk=(0.1, -1.0, 0.0, 0.0)).validate()
+
+
+@pytest.mark.ros
+def test_lockstep_with_the_robust_design_equals_headless():
+    """The robust design (estimator, disturbance states, the controller's motor-lag model) through the ROS
+    lockstep equals the headless run of the same seed, with noise, lag and mismatch, to 1e-9 m."""
+    from hippo_core.design import make_design
+
+    X1, T1, _, _ = _lockstep(7, ctl={"design": "robust", "model_motor_lag": [0.05, 0.03]})
+    r = run(Scenario(law="concave_passive", mode="sampled", duration=5.0, disturbance=True, odom_noise="tank",
+                     motor_lag="0.05,0.03", mismatch=0.2, seed=7,
+                     design=make_design("robust", model_motor_lag=(0.05, 0.03))))
+    assert T1.shape == r.state.shape
+    assert np.max(np.abs(T1[:, :3] - r.state[:, :3])) < 1e-9

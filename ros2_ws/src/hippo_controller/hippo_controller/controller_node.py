@@ -98,7 +98,7 @@ from hippo_controller.reference_node import PARAMS as REFERENCE_PARAMS
 from hippo_core import frames
 from hippo_core.controller import Controller, StaleTick
 from hippo_core.conventions import YawUnwrapper, odometry_problem, odometry_values, state_from_values
-from hippo_core.design import SampledDesign, design_for, noise_sigmas
+from hippo_core.design import DESIGN_PRESETS, SampledDesign, make_design, noise_sigmas
 from hippo_core.gains import (CHANNELS, GainError, channel_spec, channel_values, default_gain_table, gain_table,
                               is_concave_channel, load_gains)
 from hippo_core.laws import LAW_IDS
@@ -152,14 +152,19 @@ def table_from_params(law, values):
 
 
 def _design(values) -> SampledDesign:
-    d = design_for(not values["sampled_design"], values["saturation_governor"])
-    if not d.enabled:
-        return d
-    return SampledDesign(rate_cap=values["roll_rate_cap"], governor=d.governor,
-                         governor_tau_down=values["governor_tau_down"], governor_tau_up=values["governor_tau_up"],
-                         guidance=values["guidance"], guidance_gain=values["guidance_gain"],
-                         derivative_filter=values["derivative_filter"],
-                         estimator_noise=noise_sigmas(values["estimator_noise"]))
+    """The design of the parameters, through ``hippo_core.design.make_design`` (the builder the headless
+    command line uses too): ``sampled_design`` false is the law as published; else the preset ``design``
+    with the governor settings, the noise and motor lag the controller assumes, and the overrides
+    (-1 / '': the preset's value)."""
+    if not values["sampled_design"]:
+        return make_design(published=True)
+    d = make_design(values["design"], False, values["saturation_governor"], values["estimator_noise"] or None,
+                    tuple(values["model_motor_lag"]),
+                    guidance=values["guidance"] or None,
+                    guidance_gain=values["guidance_gain"] if values["guidance_gain"] >= 0.0 else None,
+                    derivative_filter=values["derivative_filter"] if values["derivative_filter"] >= 0.0 else None)
+    return dataclasses.replace(d, rate_cap=values["roll_rate_cap"], governor_tau_down=values["governor_tau_down"],
+                               governor_tau_up=values["governor_tau_up"])
 
 
 def _check_noise(text):
@@ -189,7 +194,8 @@ def _reference(values) -> InfinityReference:
 
 
 DESIGN_PARAMETERS = ("sampled_design", "control_period", "saturation_governor", "governor_tau_down", "governor_tau_up",
-                     "roll_rate_cap", "guidance", "guidance_gain", "derivative_filter", "estimator_noise")
+                     "roll_rate_cap", "guidance", "guidance_gain", "derivative_filter", "estimator_noise", "design",
+                     "model_motor_lag")
 
 
 class ControllerNode(Node):
@@ -218,17 +224,23 @@ class ControllerNode(Node):
                           "tick with room", low=1e-3, high=100.0, unit="s"),
             ParameterSpec("roll_rate_cap", _DESIGN.rate_cap, "sampled-data design: cap of a·Ts of the roll-rate loop "
                           "(docs §8; 0: none)", low=0.0, high=100.0),
-            ParameterSpec("guidance", _DESIGN.guidance, "sampled-data design, experimental (docs §10): attitude from the "
-                          "line of sight, or from the velocity command Xdot_ref - k X_e with an analytic rate",
-                          choices=("line_of_sight", "velocity")),
-            ParameterSpec("guidance_gain", _DESIGN.guidance_gain, "velocity guidance: cap of Q1 in the velocity command "
-                          "(0: none)", low=0.0, high=1000.0, unit="1/s"),
-            ParameterSpec("derivative_filter", _DESIGN.derivative_filter, "sampled-data design, experimental: time "
-                          "constant of the command filters of the feed-forward derivatives (0: backward differences)",
-                          low=0.0, high=10.0, unit="s"),
-            ParameterSpec("estimator_noise", "none", "sampled-data design, experimental: the odometry noise the "
-                          "controller assumes (none, good, tank, harsh or 'sp,sa_deg,sv,sr_deg'); not none: the "
-                          "kinematic Kalman filter of position and attitude", validate=_check_noise),
+            ParameterSpec("design", "sampled", "sampled_design: sampled (docs/sampled-data-design.md §3-§9, for the "
+                          "paper's ideal scenario) or robust (§10: odometry noise, slow motors, a plant that is not "
+                          "the model; what a vehicle needs)", choices=DESIGN_PRESETS),
+            ParameterSpec("estimator_noise", "", "the odometry noise the controller assumes (none, good, tank, harsh or "
+                          "'sp,sa_deg,sv,sr_deg'; '' = the design's: none for sampled, tank for robust); not none: "
+                          "the estimator", validate=lambda v: None if v == "" else _check_noise(v)),
+            ParameterSpec("model_motor_lag", [0.0, 0.0], "the motors' lag the controller assumes: spin-up and "
+                          "spin-down time constants (the simulator's motor_lag, if known; robust design and "
+                          "predict_ticks use it)", length=2, low=0.0, high=10.0, unit="s"),
+            ParameterSpec("guidance", "", "override of the design: attitude from the line of sight (sampled) or from "
+                          "the velocity command Xdot_ref - k X_e with an analytic rate (robust); '' = the design's",
+                          choices=("", "line_of_sight", "velocity")),
+            ParameterSpec("guidance_gain", -1.0, "override of the design: velocity guidance's cap of Q1 (0: none; "
+                          "-1 = the design's: 10 for robust)", low=-1.0, high=1000.0, unit="1/s"),
+            ParameterSpec("derivative_filter", -1.0, "override of the design: time constant of the command filters "
+                          "of the feed-forward derivatives (0: backward differences; -1 = the design's: 0.1 s for "
+                          "robust)", low=-1.0, high=10.0, unit="s"),
             ParameterSpec("predict_ticks", 0, "latency compensation: evaluate the law on the state predicted this "
                           "many periods ahead through the commands already queued (set it to the simulator's "
                           "command_delay_ticks; the reference's lookahead_ticks must be at least as large)",

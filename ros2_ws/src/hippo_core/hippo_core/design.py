@@ -219,7 +219,9 @@ def robust_design(noise="tank", model_motor_lag=0.0, **overrides) -> SampledDesi
         kw["velocity_estimator"] = False
         kw["disturbance_feedforward"] = False
     kw.update(overrides)
-    return SampledDesign(**kw)
+    d = SampledDesign(**kw)
+    d.validate()
+    return d
 
 
 def make_design(preset: str = "sampled", published: bool = False, governor: bool = True, estimator_noise=None,
@@ -237,7 +239,9 @@ def make_design(preset: str = "sampled", published: bool = False, governor: bool
                              governor=governor, **overrides)
     sig = noise_sigmas("none" if estimator_noise in (None, "") else estimator_noise) \
         if not isinstance(estimator_noise, (tuple, list)) else tuple(estimator_noise)
-    return SampledDesign(governor=governor, estimator_noise=sig, model_motor_lag=motor_lag(model_motor_lag), **overrides)
+    d = SampledDesign(governor=governor, estimator_noise=sig, model_motor_lag=motor_lag(model_motor_lag), **overrides)
+    d.validate()
+    return d
 
 
 def design_for(published: bool = False, governor: bool = True) -> SampledDesign:

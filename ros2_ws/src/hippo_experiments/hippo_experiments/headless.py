@@ -125,8 +125,11 @@ class Scenario:
 
     @property
     def uses_design(self) -> bool:
-        """Whether the sampled-data design changes this run's law (sampled mode, a passive law)."""
-        return self.mode == "sampled" and self.design.enabled and self.law in ("passive", "concave_passive")
+        """Whether the sampled-data design changes this run's controller (sampled mode; a passive law, or
+        any law with the design's estimator, which the controller step runs for every law)."""
+        d = self.design
+        return self.mode == "sampled" and d.enabled and (self.law in ("passive", "concave_passive")
+                                                         or any(v > 0.0 for v in d.estimator_noise))
 
     @property
     def period_ns(self) -> int:
@@ -208,6 +211,8 @@ class RunResult:
                                    else f"ZOH + RK4 substeps h<={s.max_substep:g} s"),
                     "design": ("published (continuous time)" if s.mode == "paper" else
                                s.design.describe() if s.uses_design else "published"),
+                    "model_motor_lag": list(s.design.model_motor_lag) if s.uses_design else [0.0, 0.0],
+                    "estimator_noise": list(s.design.estimator_noise) if s.uses_design else [0.0] * 4,
                     "delay_ticks": s.delay_ticks, "predict": bool(s.predict),
                     "odom_noise": s.odom_noise, "bias_walk": list(s.bias_walk), "motor_lag": s.motor_lag, "plant_vehicle": s.plant_vehicle_file,
                     "mismatch": s.mismatch, "seed": s.seed,

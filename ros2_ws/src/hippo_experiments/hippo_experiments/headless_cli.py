@@ -8,7 +8,7 @@ import os
 import sys
 import time
 
-from hippo_core.design import SampledDesign, design_for, noise_sigmas
+from hippo_core.design import DESIGN_PRESETS, SampledDesign, make_design, motor_lag, noise_sigmas
 from hippo_core.laws import LAW_IDS, LAW_LABELS
 
 from .headless import MODES, Scenario, ScenarioError, paper_comparison, run, run_many, warm_up
@@ -66,6 +66,17 @@ def _bias_walk(text):
     return vals
 
 
+def design_from_args(ns) -> SampledDesign:
+    """The design of the command line's design options (``make_design``: the one builder the controller
+    node uses too): --published, --design, --no-governor, --estimator-noise, --model-motor-lag and the
+    overrides. Options missing from ``ns`` take their defaults (other command lines share these)."""
+    return make_design(getattr(ns, "preset", "sampled") or "sampled", bool(getattr(ns, "published", False)),
+                       not getattr(ns, "no_governor", False), getattr(ns, "estimator_noise", None),
+                       motor_lag(getattr(ns, "model_motor_lag", None) or 0.0),
+                       guidance=getattr(ns, "guidance", None), guidance_gain=getattr(ns, "guidance_gain", None),
+                       derivative_filter=getattr(ns, "derivative_filter", None))
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="headless.sh",
@@ -90,6 +101,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="disturbance as an acceleration on v (the authors' model) or as a generalised force (default: acceleration)")
     p.add_argument("--saturation", choices=["clip", "scale"], default="clip",
                    help="per-motor clipping (paper) or direction-preserving scaling (default: clip)")
+    p.add_argument("--design", dest="preset", choices=DESIGN_PRESETS, default="sampled",
+                   help="sampled mode: the design of the laws: sampled (the sampled-data design of "
+                        "docs/sampled-data-design.md §3-§9, the default for reproducing the paper's scenario) or "
+                        "robust (§10: for odometry noise, slow motors and a plant that is not the model; "
+                        "what a vehicle needs)")
     p.add_argument("--published", action="store_true",
                    help="sampled mode: run Passive/C-Passive as published instead of the sampled-data design")
     p.add_argument("--no-governor", action="store_true",
@@ -114,16 +130,19 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--mismatch", type=number("--mismatch"), default=0.0, metavar="F",
                       help="seeded random factors on the plant: mass, inertia, added mass ×U(1−F,1+F), damping "
                            "×U(1−1.5F,1+1.5F), restoring moment ×U(1−F,1+F) (default: 0)")
-    real.add_argument("--guidance", choices=["line_of_sight", "velocity"], default="line_of_sight",
-                      help="sampled-data design, experimental: Θ_d from the line of sight (default) or from the "
-                           "velocity command Ẋ_ref − Q1 X_e with an analytic Θ̇_d")
-    real.add_argument("--derivative-filter", type=number("--derivative-filter"), default=0.0, metavar="S",
-                      help="sampled-data design, experimental: τ of command filters for ν̇_f2 and ω̇_f (0: differences)")
-    real.add_argument("--guidance-gain", type=number("--guidance-gain"), default=0.0, metavar="K",
-                      help="cap of Q1 in the velocity command (0: none)")
-    real.add_argument("--estimator-noise", default="none", metavar="PROFILE",
-                      help="sampled-data design, experimental: the odometry noise the controller assumes (a profile as "
-                           "for --odom-noise); not none: a kinematic Kalman filter of position and attitude")
+    real.add_argument("--model-motor-lag", default="0", metavar="S",
+                      help="the motors' lag the controller assumes (as --motor-lag; default: 0, none): the robust "
+                           "design's estimator and its attitude-rate cap use it, and so does --predict")
+    real.add_argument("--estimator-noise", default=None, metavar="PROFILE",
+                      help="the odometry noise the controller assumes (a profile as for --odom-noise; default: the "
+                           "design's, tank for --design robust, none for sampled); not none: the estimator")
+    real.add_argument("--guidance", choices=["line_of_sight", "velocity"], default=None,
+                      help="override of the design: Θ_d from the line of sight (sampled) or from the velocity "
+                           "command Ẋ_ref − Q1 X_e with an analytic Θ̇_d (robust)")
+    real.add_argument("--derivative-filter", type=number("--derivative-filter"), default=None, metavar="S",
+                      help="override of the design: τ of command filters for ν̇_f2 and ω̇_f (0: differences; robust: 0.1)")
+    real.add_argument("--guidance-gain", type=number("--guidance-gain"), default=None, metavar="K",
+                      help="override of the design: cap of Q1 in the velocity command (0: none; robust: 10)")
     real.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the noise and the mismatch (default: 0)")
     p.add_argument("--gains", metavar="FILE", help="gain YAML (default: the authors' gains)")
     p.add_argument("--compare", action="store_true",
@@ -192,10 +211,7 @@ def main(argv=None) -> int:
             gains = load_gains(args.gains)
         common = dict(duration=args.duration, rate_hz=args.rate, step=args.step, max_substep=args.substep,
                       ax=args.ax, ay=args.ay, z_rate=args.z_rate, period=args.period, injection=args.injection,
-                      saturation=args.saturation, log_rate_hz=args.log_rate, design=(design_for(args.published, not args.no_governor) if args.published else
-                              SampledDesign(governor=not args.no_governor, guidance=args.guidance,
-                                            guidance_gain=args.guidance_gain, derivative_filter=args.derivative_filter,
-                                            estimator_noise=noise_sigmas(args.estimator_noise))),
+                      saturation=args.saturation, log_rate_hz=args.log_rate, design=design_from_args(args),
                       delay_ticks=args.delay, predict=args.predict, odom_noise=args.odom_noise, bias_walk=_bias_walk(args.bias_walk),
                       motor_lag=args.motor_lag, plant_vehicle_file=args.plant_vehicle, mismatch=args.mismatch,
                       seed=args.seed)
