@@ -108,7 +108,8 @@ def test_switch_law_from_a_shell(root):
 
 OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", "--ax", "--ay", "--domain",
            "--namespace", "--record", "--published", "--no-governor", "--delay", "--predict", "--quiet",
-           "--odom-noise", "--motor-lag", "--plant-vehicle", "--mismatch", "--seed")
+           "--odom-noise", "--motor-lag", "--plant-vehicle", "--mismatch", "--seed", "--design", "--estimator-noise",
+           "--model-motor-lag")
 BAD = [
     (("--law", "lqr"), "--law: unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd"),
     (("--delay", "1.5"), "--delay must be a whole number of periods in 0..100, got '1.5'"),
@@ -116,6 +117,9 @@ BAD = [
                                "numbers 'σp,σa_deg,σv,σr_deg' >= 0 (m, deg, m/s, deg/s)"),
     (("--motor-lag", "-1"), "--motor-lag: motor lag '-1': give one time constant or 'UP,DOWN' in seconds, each in [0, 10]"),
     (("--mismatch", "0.7"), "--mismatch must be in [0, 0.6), got '0.7'"),
+    (("--design", "fast"), "--design must be sampled or robust, got 'fast'"),
+    (("--model-motor-lag", "x"), "--model-motor-lag: motor lag 'x': give one time constant or 'UP,DOWN' in seconds, "
+                                 "each in [0, 10]"),
     (("--delay", "101"), "--delay must be a whole number of periods in 0..100, got '101'"),
     (("--delay", "-1"), "--delay must be a whole number of periods in 0..100, got '-1'"),
     (("--rate", "0"), "--rate must be a positive number, got '0'"),
@@ -154,6 +158,19 @@ def test_bad_option_starts_no_process(monkeypatch, capsys, args, message):
     monkeypatch.setattr(launcher.tempfile, "mkdtemp", no_popen)
     assert launcher.main(list(args)) == 2
     assert capsys.readouterr().err.strip() == f"launch.sh: {message}"
+
+
+def test_design_options_reach_the_controller():
+    """--design, --estimator-noise and --model-motor-lag become the controller's parameters and the run's
+    metadata (what the node builds from them is tested in test_robust_design.py)."""
+    from hippo_bringup import launch as launcher
+
+    s = launcher.settings_from(launcher.build_parser().parse_args(
+        ["--design", "robust", "--estimator-noise", "good", "--model-motor-lag", "0.05,0.03"]))
+    ctl = dict(next(n for n in launcher.plan(s, "/tmp/x", None, "7") if n.name == "controller").params)
+    assert (ctl["design"], ctl["estimator_noise"], ctl["model_motor_lag"]) == ("robust", "'good'", "[0.05, 0.03]")
+    info = json.loads(launcher.run_info(s, "7"))
+    assert (info["design"], info["estimator_noise"], info["model_motor_lag"]) == ("robust", "good", "0.05,0.03")
 
 
 def test_check_law(root):

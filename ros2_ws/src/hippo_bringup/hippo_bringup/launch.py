@@ -33,7 +33,7 @@ import threading
 import time
 from typing import Dict, List, Optional, Sequence, Tuple
 
-from hippo_core.design import design_for, motor_lag, noise_sigmas
+from hippo_core.design import DESIGN_PRESETS, design_for, motor_lag, noise_sigmas
 from hippo_core.laws import LAW_IDS
 
 PROG = "launch.sh"
@@ -93,6 +93,7 @@ examples:
       # and in another shell: ROS_DOMAIN_ID=42 scripts/param.sh set /controller control_law pd
   scripts/launch.sh --law concave_passive --disturbance on --delay 1 --predict
   scripts/launch.sh --law passive --published --rate 200
+  scripts/launch.sh --law concave_passive --design robust --odom-noise tank --motor-lag 0.05 --model-motor-lag 0.05
   scripts/launch.sh --namespace /hippo1 --domain 12"""
 
 
@@ -116,6 +117,7 @@ def build_parser() -> argparse.ArgumentParser:
                 usage="%(prog)s [--law L] [--disturbance on|off] [--duration S] [--rate HZ]\n"
                       "                 [--mode lockstep|realtime] [--rtf X] [--ax M --ay M] [--domain N]\n"
                       "                 [--namespace NS] [--record PATH] [--published] [--no-governor]\n"
+                      "                 [--design sampled|robust] [--estimator-noise P] [--model-motor-lag S]\n"
                       "                 [--delay N [--predict]] [--quiet]")
     run = p.add_argument_group("the run")
     run.add_argument("--law", metavar="L", default="passive", help=f"control law: {laws} (default: passive)")
@@ -137,6 +139,15 @@ def build_parser() -> argparse.ArgumentParser:
                           "sampled-data design (docs/sampled-data-design.md)")
     law.add_argument("--no-governor", action="store_true",
                      help="the sampled-data design without C-Passive's saturation governor (docs §9)")
+    law.add_argument("--design", metavar="NAME", default="sampled",
+                     help=f"the design of the laws, one of {', '.join(DESIGN_PRESETS)}: sampled (docs §3-§9, the "
+                          "paper's ideal scenario) or robust (§10: noisy odometry, slow motors, a plant that is "
+                          "not the model) (default: sampled)")
+    law.add_argument("--estimator-noise", metavar="PROFILE", default="",
+                     help="the odometry noise the controller assumes, as for --odom-noise (default: the design's, "
+                          "tank for robust)")
+    law.add_argument("--model-motor-lag", metavar="S", default="0",
+                     help="the motors' lag the controller assumes, as for --motor-lag (default: 0)")
     law.add_argument("--delay", metavar="N", default="0",
                      help=f"every command acts N control periods late, N in 0..{MAX_DELAY_TICKS} "
                           "(simulator command_delay_ticks; default: 0)")
@@ -248,6 +259,9 @@ class Settings:
     quiet: bool
     recorder_nice: int = 19
     odom_noise: str = "none"
+    design: str = "sampled"
+    estimator_noise: str = ""
+    model_motor_lag: Tuple[float, float] = (0.0, 0.0)
     motor_lag: Tuple[float, float] = (0.0, 0.0)
     plant_vehicle: str = ""
     mismatch: str = "0.0"
@@ -279,7 +293,10 @@ def settings_from(args: argparse.Namespace) -> Settings:
     ay = check_number("--ay", args.ay, positive=False)
     delay = check_whole("--delay", args.delay, MAX_DELAY_TICKS, "a whole number of periods")
     domain = str(check_whole("--domain", args.domain, MAX_DOMAIN_ID)) if args.domain else None
-    for option, parse, value in (("--odom-noise", noise_sigmas, args.odom_noise), ("--motor-lag", motor_lag, args.motor_lag)):
+    design = check_choice("--design", args.design, DESIGN_PRESETS)
+    for option, parse, value in (("--odom-noise", noise_sigmas, args.odom_noise), ("--motor-lag", motor_lag, args.motor_lag),
+                                 ("--estimator-noise", noise_sigmas, args.estimator_noise or "none"),
+                                 ("--model-motor-lag", motor_lag, args.model_motor_lag)):
         try:
             parse(value)
         except ValueError as exc:
@@ -299,7 +316,8 @@ def settings_from(args: argparse.Namespace) -> Settings:
                     governor=not args.no_governor, delay=delay, predict=args.predict, quiet=args.quiet,
                     recorder_nice=int(nice), odom_noise=args.odom_noise, motor_lag=lag,
                     plant_vehicle=os.path.abspath(args.plant_vehicle) if args.plant_vehicle else "",
-                    mismatch=mismatch, seed=seed)
+                    mismatch=mismatch, seed=seed, design=design, estimator_noise=args.estimator_noise,
+                    model_motor_lag=motor_lag(args.model_motor_lag))
 
 
 # ---- starting nodes ----
@@ -377,7 +395,9 @@ def run_info(s: Settings, domain: str) -> str:
     """The run's settings for the bag's ``hippo_run`` metadata (every value a string, as before)."""
     return json.dumps({
         "law": s.law, "disturbance": s.disturbance, "mode": s.mode, "rate_hz": s.rate, "duration_s": s.duration,
-        "ax": s.ax, "ay": s.ay, "design": "sampled-data" if s.sampled_design else "published",
+        "ax": s.ax, "ay": s.ay, "design": (("robust" if s.design == "robust" else "sampled-data") if s.sampled_design else "published"),
+        "estimator_noise": s.estimator_noise or "(the design's)",
+        "model_motor_lag": ",".join(map(repr, s.model_motor_lag)),
         "saturation_governor": _ros_literal(s.governor), "delay_ticks": str(s.delay),
         "predict_ticks": str(s.predict_ticks), "real_time_factor": s.rtf, "domain": domain,
         "namespace": s.namespace or "/", "odom_noise": s.odom_noise, "motor_lag": ",".join(map(repr, s.motor_lag)),
@@ -402,7 +422,8 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
     nodes.append(Node("controller", "hippo_controller", "controller", [
         ("control_law", s.law), ("use_sim_time", sim_time), ("control_period", s.period),
         ("sampled_design", s.sampled_design), ("saturation_governor", s.governor),
-        ("predict_ticks", s.predict_ticks)]))
+        ("predict_ticks", s.predict_ticks), ("design", s.design), ("estimator_noise", yaml_string(s.estimator_noise)),
+        ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]")]))
     nodes.append(Node("reference", "hippo_controller", "reference", [
         ("ax", s.ax), ("ay", s.ay), ("use_sim_time", sim_time), ("lookahead_ticks", max(s.delay, 1)),
         ("tick_period", s.period)]))
@@ -518,6 +539,10 @@ class Launch:
                     "rate_hz": float(self.s.rate), "interrupted": self.interrupted, "run_dir": self.run_dir,
                     "pids": [self.procs[n].pid for n in names if n in self.procs], "bag": self.bag,
                     "exit_codes": {n: self.codes.get(n) for n in names}})
+        info = json.loads(run_info(self.s, ""))      # every design and reality setting of the run
+        for k in ("design", "estimator_noise", "model_motor_lag", "odom_noise", "motor_lag", "plant_vehicle",
+                  "mismatch", "seed", "delay_ticks", "predict_ticks"):
+            out.setdefault(k, info[k])
         print(json.dumps(out), flush=True)
 
     def run(self) -> int:
