@@ -4,17 +4,19 @@
 #   scripts/run_experiment.sh [--law L ...] [--disturbance off|on|both] [--duration S] [--rate HZ]
 #                             [--ax M --ay M] [--out DIR] [--published | --no-governor]
 #                             [--odom-noise P] [--motor-lag S] [--plant-vehicle FILE] [--mismatch F] [--seed N]
+#                             [--design sampled|robust] [--estimator-noise P] [--model-motor-lag S]
 #
 # With no arguments: PD, Passive and C-Passive, each without and with disturbance, 100 s of sim time
 # at 100 Hz in lockstep, six bag directories in runs/<timestamp>/, the metrics table on stdout, and
 # runs/<timestamp>/report.md (+ figures), metrics.csv and metrics.json. --law may be repeated or
 # comma-separated (pd, passive, concave_passive, concave_pd). Passive and C-Passive run the
 # sampled-data design (--published: as published; --no-governor: without C-Passive's saturation
-# governor). The reality options go to every run's simulator (see scripts/launch.sh --help). Exit
-# status non-zero if a run failed.
+# governor; --design robust: the robust design of docs §10). The reality options go to every run's
+# simulator, the design options to its controller (see scripts/launch.sh --help). Exit status non-zero
+# if a run failed.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-usage() { sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
 LAWS=() DIST=both DURATION=100 RATE=100 AX=4 AY=8 OUT="" EXTRA=()
 source "$ROOT/scripts/_common.sh"
 while [ $# -gt 0 ]; do
@@ -28,7 +30,8 @@ while [ $# -gt 0 ]; do
     --out) need "$@"; OUT="$2"; shift 2 ;;
     --published) EXTRA+=(--published); shift ;;
     --no-governor) EXTRA+=(--no-governor); shift ;;
-    --odom-noise|--motor-lag|--plant-vehicle|--mismatch|--seed) need "$@"; EXTRA+=("$1" "$2"); shift 2 ;;
+    --odom-noise|--motor-lag|--plant-vehicle|--mismatch|--seed|--design|--estimator-noise|--model-motor-lag)
+      need "$@"; EXTRA+=("$1" "$2"); shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;
   esac
