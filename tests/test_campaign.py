@@ -120,6 +120,7 @@ def test_killed_worker_loses_nothing(cluster, tmp_path, batch):
     res = run_campaign(sc, str(tmp_path), scheduler=cluster.scheduler_address, progress=progress, batch=batch)
     assert killed
     assert res.summary["failed"] == 0 and res.summary["done"] == len(sc)
+    assert res.summary["retried"] >= 1     # the killed worker's running batch ran again elsewhere
     assert all(r is not None for r in res.results)
     keys = [r["key"] for r in _lines(tmp_path)]
     assert sorted(keys) == sorted(res.keys) and len(keys) == len(set(keys))
@@ -142,3 +143,163 @@ def test_sweep_cli_store_resume_and_report_only(tmp_path):
     assert rep.returncode == 0, rep.stderr
     assert "2 of 2 runs" in rep.stderr and (tmp_path / "sweep.csv").exists() and (tmp_path / "cells.json").exists()
     assert len(_lines(tmp_path / "store")) == 2
+
+
+# ---- issue 12 remainder: Ctrl-C, retrying stored failures, an external scheduler ------------------
+
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+
+
+def _wait_for(pred, timeout, what, proc=None):
+    """Poll ``pred`` until it is true (no fixed sleeps: short polls up to a deadline)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        v = pred()
+        if v:
+            return v
+        if proc is not None and proc.poll() is not None:
+            raise AssertionError(f"{what}: the process ended early (rc {proc.returncode}): "
+                                 f"{proc.stderr.read() if proc.stderr else ''}")
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+def _n_lines(path):
+    try:
+        with open(path) as fh:
+            return sum(1 for l in fh if l.strip())
+    except FileNotFoundError:
+        return 0
+
+
+def _slow_sweep(out):
+    # 12 jobs of 60 s at 1 kHz (about 0.3 s each): long enough to be interrupted mid-campaign
+    return [sys.executable, "-m", "hippo_experiments.sweep", "--ax", "2,3", "--ay", "4,6", "--disturbance", "off",
+            "--rate", "1000", "--duration", "60", "--out", str(out)]
+
+
+@pytest.mark.parametrize("engine", [[], ["--workers", "2"]], ids=["pool", "dask"])
+def test_ctrl_c_keeps_the_finished_runs_and_a_rerun_computes_the_rest(tmp_path, engine):
+    cmd = _slow_sweep(tmp_path) + engine
+    store = tmp_path / "store" / STORE_FILE
+    # a new session: SIGINT goes to the whole process group as a terminal's Ctrl-C does (pool workers too)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        _wait_for(lambda: _n_lines(store) >= 2, 180, "two finished runs in the store", proc)
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=30)
+    assert proc.returncode == 130, err
+    assert "interrupted (Ctrl-C)" in err and "Traceback" not in err
+    recs = _lines(tmp_path / "store")
+    n = len(recs)
+    assert 2 <= n < 12, err                                   # mid-campaign
+    assert len({r["key"] for r in recs}) == n and all("result" in r for r in recs)
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert f"{12 - n} done, 0 failed, 0 retried, {n} skipped" in again.stderr
+    keys = [r["key"] for r in _lines(tmp_path / "store")]
+    assert len(keys) == 12 == len(set(keys))
+
+
+def test_stored_failures_are_kept_unless_retry_failed(tmp_path, monkeypatch):
+    import hippo_experiments.sweep as sweep_mod
+
+    flag = tmp_path / "fail-now"
+    flag.write_text("")
+    real = sweep_mod._job
+
+    def flaky(s):  # a transient fault of the passive runs while the flag file exists (forked workers see it)
+        if s.law == "passive" and os.path.exists(flag):
+            raise RuntimeError("transient fault")
+        return real(s)
+
+    monkeypatch.setattr(sweep_mod, "_job", flaky)
+    sc = _scen(2)                                            # 2 pd + 2 passive
+    store = str(tmp_path / "store")
+    first = run_campaign(sc, store, progress=False)
+    assert first.summary["failed"] == 2 and first.summary["done"] == 2
+    flag.unlink()
+    kept = run_campaign(sc, store, progress=False)           # default: a stored failure is not run again
+    assert kept.summary["skipped"] == 4 and kept.summary["skipped_failed"] == 2 and kept.summary["done"] == 0
+    assert len(kept.errors) == 2
+    retried = run_campaign(sc, store, progress=False, retry_failed=True)
+    sm = retried.summary
+    assert sm["retried_failed"] == 2 and sm["done"] == 2 and sm["failed"] == 0 and sm["skipped"] == 2
+    assert not retried.errors and all(r is not None for r in retried.results)
+    recs = _lines(store)
+    assert len(recs) == 4 and len({r["key"] for r in recs}) == 4   # still each key once
+    again = [r for r in recs if "previous_error" in r]
+    assert len(again) == 2 and all("transient fault" in r["previous_error"] and "result" in r for r in again)
+    serial = [real(s) for s in sc]
+    assert _strip(retried.results) == _strip(serial)
+
+
+def test_summary_line_counts_done_failed_retried(tmp_path):
+    bad = tmp_path / "missing.yaml"
+    base = [sys.executable, "-m", "hippo_experiments.sweep", "--ax", "2", "--ay", "4", "--disturbance", "off",
+            "--law", "pd", "--duration", "1", "--out", str(tmp_path)]
+    ok = subprocess.run(base, capture_output=True, text=True, timeout=120)
+    assert ok.returncode == 0 and "1 done, 0 failed, 0 retried, 0 skipped" in ok.stderr
+    from hippo_experiments.campaign import Store, from_store
+
+    sc = _scen(1)[:1]
+    bad_s = dataclasses.replace(sc[0], plant_vehicle_file=str(bad))
+    res = run_campaign(sc + [bad_s], str(tmp_path / "s2"), progress=False)
+    assert res.summary["done"] == 1 and res.summary["failed"] == 1
+    rep = from_store(sc + [bad_s, dataclasses.replace(sc[0], seed=7)], str(tmp_path / "s2"))
+    assert rep.summary["missing"] == 1 and rep.summary["skipped_failed"] == 1 and rep.results[0] is not None
+    assert len(Store(str(tmp_path / "s2")).records) == 2
+
+
+@pytest.fixture
+def external_cluster(tmp_path):
+    """A scheduler and two workers started as separate processes (as on a cluster's nodes), TCP on localhost."""
+    sched_file = tmp_path / "scheduler.json"
+    procs = []
+    log = open(tmp_path / "dask.log", "w")
+    try:
+        procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                                       "--port", "0", "--no-dashboard", "--scheduler-file", str(sched_file),
+                                       "--idle-timeout", "300"], stdout=log, stderr=log))
+        _wait_for(lambda: sched_file.exists() and sched_file.stat().st_size > 0, 60, "the scheduler file", procs[0])
+        addr = _wait_for(lambda: json.loads(sched_file.read_text()).get("address"), 10, "the scheduler address")
+        assert addr.startswith("tcp://127.0.0.1:")
+        for _ in range(2):
+            procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", addr, "--nthreads", "1",
+                                           "--no-dashboard", "--death-timeout", "60", "--host", "127.0.0.1"],
+                                          stdout=log, stderr=log))
+        with distributed.Client(addr, timeout=30) as client:
+            client.wait_for_workers(2, timeout=90)
+        yield addr
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(timeout=10)
+        log.close()
+
+
+def test_external_scheduler_and_workers_equal_the_local_pool(external_cluster, tmp_path):
+    cmd = [sys.executable, "-m", "hippo_experiments.sweep", "--ax", "2,3", "--ay", "4", "--disturbance", "both",
+           "--duration", "2", "--json", "--out", str(tmp_path)]
+    out = subprocess.run(cmd + ["--scheduler", external_cluster], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    got = [json.loads(l) for l in out.stdout.splitlines() if l.strip()]
+    from hippo_experiments.sweep import grid as g
+
+    sc = g([2.0, 3.0], [4.0], [False, True], [100.0], ["pd", "passive", "concave_passive"], duration=2.0,
+           log_rate_hz=1.0)
+    pool = run_campaign(sc, None, progress=False)
+    assert len(got) == len(sc) == 12
+    assert _strip(got) == _strip(pool.results)
+    assert len(_lines(tmp_path / "store")) == 12

@@ -183,10 +183,12 @@ def test_topics_without_messages_have_channels_with_their_publishers_qos(tmp_pat
 
     from hippo_bag.recorder_node import TOPICS, RecorderNode
     from hippo_ros.common import make_executor
-    from ros_harness import domain_id, params
+    from ros_harness import fresh_domain_id, params
 
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=domain_id())
+    # a domain of its own: the exact publisher counts and QoS below must not see another test's lingering
+    # participants (the suite's other in-process tests publish these topics too)
+    rclpy.init(context=ctx, domain_id=fresh_domain_id())
     bag = str(tmp_path / "quiet")
     rec = other = None
     try:

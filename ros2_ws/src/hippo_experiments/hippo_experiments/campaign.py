@@ -20,7 +20,13 @@
   inside a batch (the batch's other scenarios are unaffected); with Dask a worker that dies costs only
   its running batches, which Dask reruns elsewhere (``retries=2``). A job
   lost to the engine itself (a worker killed too often, a broken pool) is counted as failed but not
-  stored, so the next run tries it again. Ctrl-C stops cleanly and keeps everything finished.
+  stored, so the next run tries it again. A job stored as failed is not run again unless
+  ``retry_failed=True`` (``--retry-failed``); Ctrl-C stops cleanly and keeps everything finished
+  (the command lines exit with 130, ``INTERRUPTED_EXIT``);
+* report only: ``from_store(scenarios, store_dir)`` gives the same ``CampaignResult`` from the store
+  without running anything (``--report-only``);
+* command lines: ``add_engine_options`` and ``run_or_report`` are the engine options and the run /
+  report step that ``sweep`` and ``robustness`` share.
 """
 from __future__ import annotations
 
@@ -37,6 +43,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Union
 from .headless import Scenario
 
 STORE_FILE = "results.jsonl"
+INTERRUPTED_EXIT = 130           # exit code of the command lines after Ctrl-C (128 + SIGINT)
 RETRIES = 2
 BATCH_TARGET_S = 0.5             # estimated work per Dask task, automatic batch size
 BATCH_MIN_TASKS_PER_WORKER = 4   # ... but at least this many tasks per worker thread
@@ -203,6 +210,24 @@ class Store:
         self.records[rec["key"]] = rec
         return True
 
+    def drop(self, keys) -> int:
+        """Remove the records of ``keys`` (``--retry-failed``): the file is rewritten without them
+        (a temporary file, fsync'd, then renamed over the store), so it still holds every key once."""
+        keys = set(keys) & set(self.records)
+        if not keys:
+            return 0
+        self.close()
+        for k in keys:
+            del self.records[k]
+        tmp = self.path + ".tmp"
+        with open(tmp, "w") as fh:
+            for rec in self.records.values():
+                fh.write(json.dumps(rec, sort_keys=True) + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, self.path)
+        return len(keys)
+
     def close(self) -> None:
         if self._fh is not None:
             self._fh.close()
@@ -239,7 +264,9 @@ class CampaignResult:
     results: List[Optional[dict]]      # in the order of the scenarios; None where the job failed
     errors: Dict[int, str]             # index -> error text of the failed jobs
     keys: List[str]
-    summary: dict                      # done, failed, retried, skipped, total, interrupted, elapsed_s
+    summary: dict                      # total, done, failed, retried (by Dask after a lost worker),
+    #                                    retried_failed (stored failures run again), skipped,
+    #                                    skipped_failed, missing, interrupted, elapsed_s
     dashboard_link: Optional[str] = None
 
 
@@ -249,16 +276,34 @@ def _engine_error(exc: BaseException) -> str:
 
 def run_campaign(scenarios: Sequence[Scenario], store_dir: Optional[str] = None, scheduler: Optional[str] = None,
                  workers: Optional[int] = None, progress: Union[bool, Callable[[dict], None], None] = True,
-                 fresh: bool = False, retries: int = RETRIES, batch: Optional[int] = None) -> CampaignResult:
-    """Run every scenario once (skipping keys already in ``store_dir``); see the module docstring."""
+                 fresh: bool = False, retries: int = RETRIES, batch: Optional[int] = None,
+                 retry_failed: bool = False) -> CampaignResult:
+    """Run every scenario once (skipping keys already in ``store_dir``); see the module docstring.
+
+    ``retry_failed``: jobs stored as failed are run again (their old records are dropped from the
+    store first, the new record keeps the old error as ``previous_error``); by default a stored
+    failure is reported as failed again without running (a failing scenario fails again on the same
+    code, and changed code gives new keys anyway). ``scheduler`` may also be a ``distributed``
+    cluster object (``LocalCluster``, a dask-jobqueue ``SLURMCluster``, ...): its
+    ``scheduler_address`` is used."""
     scenarios = list(scenarios)
     for s in scenarios:
         s.validate()
+    if scheduler is not None and not isinstance(scheduler, str):
+        scheduler = scheduler.scheduler_address   # a cluster object
     t0 = time.perf_counter()
     version = code_version()
     keys = [job_key(s, version) for s in scenarios]
     store = Store(store_dir, fresh=fresh) if store_dir else None
     show = stderr_progress() if progress is True else (progress or None)
+
+    previous_errors: Dict[str, str] = {}
+    if store is not None and retry_failed:
+        for k in set(keys):
+            rec = store.get(k)
+            if rec is not None and "error" in rec:
+                previous_errors[k] = rec["error"]
+        store.drop(previous_errors)
 
     todo: Dict[str, Scenario] = {}
     skipped = set()
@@ -270,12 +315,15 @@ def run_campaign(scenarios: Sequence[Scenario], store_dir: Optional[str] = None,
     recs: Dict[str, dict] = {k: store.get(k) for k in skipped}
     engine_errors: Dict[str, str] = {}
     unique_total = len(set(keys))
-    state = {"done": 0, "failed": 0, "retried": 0, "computed": 0}
+    state = {"done": 0, "failed": 0, "retried": 0, "computed": 0, "retried_failed": 0}
     interrupted = False
     link = None
 
     def finished(k: str, out: dict, attempts: int, persist: bool = True) -> None:
         rec = {"key": k, "scenario": scenario_dict(todo[k]), "attempts": attempts, "code": version}
+        if k in previous_errors:
+            rec["previous_error"] = previous_errors[k]
+            state["retried_failed"] += 1
         if "result" in out:
             rec["result"] = out["result"]
         else:
@@ -321,7 +369,7 @@ def run_campaign(scenarios: Sequence[Scenario], store_dir: Optional[str] = None,
             if rec is not None or k in engine_errors:
                 errors[i] = rec["error"] if rec is not None else engine_errors[k]
     summary = {"total": unique_total, "done": state["computed"] - state["failed"], "failed": state["failed"],
-               "retried": state["retried"], "skipped": len(skipped),
+               "retried": state["retried"], "retried_failed": state["retried_failed"], "skipped": len(skipped),
                "skipped_failed": sum(1 for k in skipped if "error" in recs[k]),
                "missing": unique_total - len(skipped) - state["computed"], "interrupted": interrupted,
                "elapsed_s": time.perf_counter() - t0}
@@ -355,6 +403,28 @@ def _run_pool(todo: Dict[str, Scenario], finished) -> None:
         raise
 
 
+class _sigint_ignored:
+    """SIGINT ignored while child processes start (a Python child started with SIGINT ignored keeps
+    ignoring it), so a terminal's Ctrl-C, sent to the whole process group, reaches the campaign's
+    process alone, which then cancels the jobs and closes the cluster (no tracebacks of dying nannies)."""
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        self._old = None
+        if threading.current_thread() is threading.main_thread():
+            self._old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        return self
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+        return False
+
+
 def _run_dask(todo: Dict[str, Scenario], scheduler, workers, retries, finished,
               batch: Optional[int] = None) -> Optional[str]:
     from distributed import Client, LocalCluster, as_completed
@@ -363,7 +433,8 @@ def _run_dask(todo: Dict[str, Scenario], scheduler, workers, retries, finished,
     if scheduler:
         client = Client(scheduler)
     else:
-        cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True)
+        with _sigint_ignored():   # the nanny and worker processes inherit it: Ctrl-C reaches this process only
+            cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True)
         client = Client(cluster)
     link = None
     try:
@@ -439,3 +510,93 @@ def _run_dask(todo: Dict[str, Scenario], scheduler, workers, retries, finished,
         if cluster is not None:
             cluster.close()
     return link
+
+
+# ---- report only, and the command-line glue shared by sweep.sh and robustness.sh ---------------
+
+def from_store(scenarios: Sequence[Scenario], store_dir: str) -> CampaignResult:
+    """The ``CampaignResult`` of ``scenarios`` from the store alone (nothing runs): ``results[i]`` is
+    None where the job failed (``errors``) or is not in the store (``summary["missing"]``)."""
+    scenarios = list(scenarios)
+    version = code_version()
+    keys = [job_key(s, version) for s in scenarios]
+    store = Store(store_dir)
+    results: List[Optional[dict]] = []
+    errors: Dict[int, str] = {}
+    for i, k in enumerate(keys):
+        rec = store.get(k)
+        results.append(rec["result"] if rec is not None and "result" in rec else None)
+        if rec is not None and "error" in rec:
+            errors[i] = rec["error"]
+    uk = set(keys)
+    failed = {k for i, k in enumerate(keys) if i in errors}
+    present = {k for k in uk if k in store}
+    summary = {"total": len(uk), "done": 0, "failed": 0, "retried": 0, "retried_failed": 0,
+               "skipped": len(present), "skipped_failed": len(failed), "missing": len(uk) - len(present),
+               "interrupted": False, "elapsed_s": 0.0}
+    return CampaignResult(results, errors, keys, summary, None)
+
+
+def add_engine_options(ap) -> None:
+    """The engine and store options of a campaign command line."""
+    g = ap.add_argument_group("engine and results store (issue 12)")
+    g.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
+                   help="run the jobs on this existing Dask cluster (default: the local process pool)")
+    g.add_argument("--workers", type=int, metavar="N", default=None,
+                   help="start a local Dask cluster of N single-threaded worker processes")
+    g.add_argument("--store", metavar="DIR", default=None,
+                   help="resumable results store (default: OUT/store with --out, else none); runs already "
+                        "in it are not computed again")
+    g.add_argument("--fresh", action="store_true", help="ignore (set aside) the store and compute every run")
+    g.add_argument("--retry-failed", action="store_true",
+                   help="run the jobs stored as failed again (default: report them as failed without running)")
+    g.add_argument("--report-only", action="store_true",
+                   help="the tables, CSV/JSON and figures from the store without running anything")
+
+
+def check_engine_options(args, prog: str) -> Optional[str]:
+    """An error message for inconsistent engine options (or None); sets ``args.store``."""
+    if args.workers is not None and args.workers < 1:
+        return "--workers must be at least 1"
+    if args.scheduler and args.workers:
+        return "give --scheduler or --workers, not both"
+    args.store = args.store or (os.path.join(args.out, "store") if getattr(args, "out", None) else None)
+    if args.report_only and not args.store:
+        return "--report-only needs --store DIR or --out DIR"
+    if args.report_only and (args.fresh or args.retry_failed):
+        return "--report-only runs nothing: it does not go with --fresh or --retry-failed"
+    return None
+
+
+def run_or_report(args, scenarios: Sequence[Scenario], prefix: str, progress=True):
+    """Run the campaign (or, with ``--report-only``, read it from the store) and print its summary on
+    stderr. Returns ``(CampaignResult, exit code)``: 0, 1 if a job failed, ``INTERRUPTED_EXIT`` after
+    Ctrl-C (the finished jobs are stored; the report covers them)."""
+    scenarios = list(scenarios)
+    if args.report_only:
+        camp = from_store(scenarios, args.store)
+        sm = camp.summary
+        n_ok = sum(1 for r in camp.results if r is not None)
+        print(f"{prefix} report from {args.store}: {n_ok} of {len(scenarios)} runs"
+              + (f", {sm['skipped_failed']} failed" if sm["skipped_failed"] else "")
+              + (f", {sm['missing']} not in the store" if sm["missing"] else ""), file=sys.stderr)
+        return camp, (1 if camp.errors else 0)
+    camp = run_campaign(scenarios, args.store, scheduler=args.scheduler, workers=args.workers, progress=progress,
+                        fresh=args.fresh, retry_failed=args.retry_failed)
+    sm = camp.summary
+    print(f"{prefix} {'store ' + args.store if args.store else 'campaign'}: {sm['done']} done, {sm['failed']} failed, "
+          f"{sm['retried']} retried, {sm['skipped']} skipped (already in the store)"
+          + (f", {sm['retried_failed']} stored failures run again" if sm["retried_failed"] else "")
+          + (f", {sm['skipped_failed']} of them failed (--retry-failed runs them again)" if sm["skipped_failed"] else "")
+          + (f", {sm['missing']} not run" if sm["missing"] else "")
+          + f" in {sm['elapsed_s']:.1f} s", file=sys.stderr)
+    for i, err in sorted(camp.errors.items()):
+        s = scenarios[i]
+        print(f"{prefix} run {s.label()} (a_x {s.ax:g}, a_y {s.ay:g}) failed: {err.strip().splitlines()[-1]}",
+              file=sys.stderr)
+    if sm["interrupted"]:
+        print(f"{prefix} interrupted (Ctrl-C): {sm['done'] + sm['failed']} runs of this session are in the store, "
+              f"{sm['missing']} were not run; run the same command again to compute only those. The report "
+              f"below has the finished runs only (exit code {INTERRUPTED_EXIT})", file=sys.stderr)
+        return camp, INTERRUPTED_EXIT
+    return camp, (1 if camp.errors else 0)

@@ -151,3 +151,44 @@ def storage_gain_figure(runs: Sequence, path: str, max_points: int = 20000) -> s
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def robustness_boxplots(groups: Sequence, laws: Sequence[str], path: str, max_cols: int = 4) -> str:
+    """Box plots of the robustness campaign: one panel per condition, one box per law of the mean
+    error after 20 s over the draws (log scale; a failed or diverged run, an infinite error, is left
+    out of the box and counted in the panel's x label). ``groups``: (name, description, {law: errors})."""
+    plt = _plt()
+    n = max(1, len(groups))
+    cols = min(max_cols, n)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.2 * rows), squeeze=False)
+    for i, (name, desc, errs) in enumerate(groups):
+        ax = axes[i // cols][i % cols]
+        data, labels, colors, lost = [], [], [], []
+        for law in laws:
+            e = np.asarray(errs.get(law, []), dtype=float)
+            fin = e[np.isfinite(e)]
+            data.append(np.clip(fin, 1e-4, None) if fin.size else np.array([np.nan]))
+            labels.append(LAW_LABELS.get(law, law))
+            colors.append(COLORS.get(law, "grey"))
+            lost.append(int(e.size - fin.size))
+        bp = ax.boxplot(data, whis=(0, 100), patch_artist=True, widths=0.6)
+        for patch, c in zip(bp["boxes"], colors):
+            patch.set_facecolor(c)
+            patch.set_alpha(0.5)
+        for k, d in enumerate(data):
+            ax.plot(np.full(d.size, k + 1.0), d, ".", color="k", ms=2, alpha=0.5)
+        ax.set_xticks(range(1, len(labels) + 1),
+                      [lab + (f"\n({m} lost)" if m else "") for lab, m in zip(labels, lost)], fontsize=8)
+        ax.set_yscale("log")
+        ax.set_title(name, fontsize=9)
+        ax.grid(True, which="both", axis="y", alpha=0.3)
+        if i % cols == 0:
+            ax.set_ylabel("mean error after 20 s [m]", fontsize=8)
+    for j in range(len(groups), rows * cols):
+        axes[j // cols][j % cols].set_visible(False)
+    fig.suptitle("robustness: mean error after 20 s over the draws (whiskers: min-max)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

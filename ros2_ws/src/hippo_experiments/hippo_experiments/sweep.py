@@ -26,6 +26,7 @@ from hippo_core.gains import check_law
 from hippo_core.laws import LAW_LABELS
 from hippo_core.reference import InfinityReference
 
+from .campaign import add_engine_options, check_engine_options, run_or_report
 from .headless import Scenario, ScenarioError, run, warm_up
 from hippo_core.metrics import METRIC_KEYS
 
@@ -170,16 +171,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0, metavar="N", help="seed of noise and mismatch (default: 0)")
     ap.add_argument("--out", metavar="DIR", default=None, help="write sweep.csv, sweep.jsonl and heat maps here")
     ap.add_argument("--json", action="store_true", help="one JSON object per run on stdout (the table on stderr)")
-    ap.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
-                    help="run the jobs on this existing Dask cluster (default: the local process pool)")
-    ap.add_argument("--workers", type=int, metavar="N", default=None,
-                    help="start a local Dask cluster of N single-threaded worker processes")
-    ap.add_argument("--store", metavar="DIR", default=None,
-                    help="resumable results store (default: OUT/store with --out, else none); runs already "
-                         "in it are not computed again")
-    ap.add_argument("--fresh", action="store_true", help="ignore (set aside) the store and compute every run")
-    ap.add_argument("--report-only", action="store_true",
-                    help="recompute the table, CSV/JSON and heat maps from the store without running anything")
+    add_engine_options(ap)
     args = ap.parse_args(argv)
     laws = [l.strip() for l in args.law.split(",") if l.strip()]
     try:
@@ -191,15 +183,9 @@ def main(argv=None) -> int:
     if any(r <= 0 for r in args.rate) or not args.duration > 0:
         print("sweep.sh: error: rates and duration must be positive", file=sys.stderr)
         return 2
-    if args.workers is not None and args.workers < 1:
-        print("sweep.sh: error: --workers must be at least 1", file=sys.stderr)
-        return 2
-    if args.scheduler and args.workers:
-        print("sweep.sh: error: give --scheduler or --workers, not both", file=sys.stderr)
-        return 2
-    store = args.store or (os.path.join(args.out, "store") if args.out else None)
-    if args.report_only and not store:
-        print("sweep.sh: error: --report-only needs --store DIR or --out DIR", file=sys.stderr)
+    bad = check_engine_options(args, "sweep.sh")
+    if bad:
+        print(f"sweep.sh: error: {bad}", file=sys.stderr)
         return 2
     dists = {"off": [False], "on": [True], "both": [False, True]}[args.disturbance]
     scen = grid(args.ax, args.ay, dists, args.rate, laws, duration=args.duration,
@@ -223,34 +209,8 @@ def main(argv=None) -> int:
             extra += f", ETA {p['eta']:.0f} s" if p["eta"] is not None and p["done"] < p["total"] else ""
             print(f"[sweep] {p['done']}/{p['total']} runs ({now - t0:.1f} s{extra})", file=sys.stderr, flush=True)
 
-    from .campaign import Store, job_key, run_campaign
-
-    rc = 0
-    if args.report_only:
-        st = Store(store)
-        recs = [st.get(job_key(sc)) for sc in scen]
-        results = [r["result"] for r in recs if r is not None and "result" in r]
-        n_failed = sum(1 for r in recs if r is not None and "error" in r)
-        missing = sum(1 for r in recs if r is None)
-        print(f"[sweep] report from {store}: {len(results)} of {len(scen)} runs"
-              + (f", {n_failed} failed" if n_failed else "") + (f", {missing} not in the store" if missing else ""),
-              file=sys.stderr)
-    else:
-        camp = run_campaign(scen, store, scheduler=args.scheduler, workers=args.workers, progress=progress,
-                            fresh=args.fresh)
-        results = [r for r in camp.results if r is not None]
-        sm = camp.summary
-        if store:
-            print(f"[sweep] store {store}: {sm['done']} done, {sm['failed']} failed, {sm['retried']} retried, "
-                  f"{sm['skipped']} skipped (already in the store)", file=sys.stderr)
-        for i, err in sorted(camp.errors.items()):
-            print(f"[sweep] run {scen[i].label()} (a_x {scen[i].ax:g}, a_y {scen[i].ay:g}) failed: "
-                  f"{err.strip().splitlines()[-1]}", file=sys.stderr)
-        if sm["interrupted"]:
-            print("[sweep] interrupted: the table below has the finished runs only", file=sys.stderr)
-            rc = 130
-        elif camp.errors:
-            rc = 1
+    camp, rc = run_or_report(args, scen, "[sweep]", progress=progress)
+    results = [r for r in camp.results if r is not None]
     if not results:
         print("sweep.sh: error: no finished runs to report", file=sys.stderr)
         return rc or 1
@@ -259,7 +219,8 @@ def main(argv=None) -> int:
     lines = [head, "-" * len(head)]
     for c in cl:
         lines.append(f"{c['disturbance']:<4} {c['rate_hz']:>6g} {c['ax']:>5g} {c['ay']:>5g} {c['peak_ref_speed']:>7.3f} "
-                     + "".join(f"{c['errors'][l]:>11.4f}" for l in laws) + f"  {LAW_LABELS[c['winner']]}")
+                     + "".join(f"{c['errors'][l]:>11.4f}" if l in c["errors"] else f"{'-':>11}" for l in laws)
+                     + f"  {LAW_LABELS[c['winner']]}" + ("" if all(l in c["errors"] for l in laws) else " (of the finished)"))
     table = "\n".join(lines)
     print(table, file=sys.stderr if args.json else sys.stdout)
     if args.json:

@@ -1,0 +1,678 @@
+"""Robustness campaign (issue 10): Monte Carlo draws of a plant that is not the model, per law.
+
+A *condition* is one setting of the imperfections: odometry-noise profile, the plant's motor lag,
+the motor lag the controller assumes (``model_motor_lag``), the mismatch fraction F, the
+disturbance and the control rate. A *draw* is one seed of a condition: the seed fixes the noise
+sequence and the mismatch draw, and every law runs the same draw, so the laws are compared draw by
+draw (C-Passive's *win fraction*: the share of draws in which it has the lowest error). Conditions
+without randomness (no noise, no bias walk, no mismatch) have one draw. Every (condition, seed, law)
+is one independent job of ``campaign.run_campaign`` (local pool, ``--workers N``, ``--scheduler``;
+resumable store, ``--fresh``, ``--retry-failed``, ``--report-only``), the same runner as
+``scripts/sweep.sh``.
+
+The metric is the headless runner's ``mean_after_20s`` (mean position error over t >= 20 s; a run
+that failed or diverged before 20 s counts as an infinite error). Per law and condition the report
+gives the median, p90 and max of it over the draws, the median saturation fraction, and
+C-Passive's win fraction; ``--preset targets`` adds issue 10's targets, each with the measured
+figure and PASS/FAIL. Outputs in ``--out`` (default ``runs/robustness/PRESET``): ``robustness.csv``
+(one row per condition and law), ``draws.csv`` (one row per job), ``robustness.json`` (all of it,
+with the targets and the campaign summary), ``robustness.png`` (box plots, one panel per
+condition) and the store ``store/results.jsonl``.
+
+The controller's design options (``--design``, ``--published``, ``--no-governor``, ``--guidance``,
+``--guidance-gain``, ``--derivative-filter``, ``--estimator-noise``, and any further option of
+``headless.sh`` named like a ``SampledDesign`` field) and the scenario's reference and plant options
+are the headless runner's own argparse actions (taken from ``headless_cli.build_parser``), so they
+parse, validate and document exactly as there, and the design is built by headless_cli's own
+``design_from_args`` (per condition, with the condition's ``model_motor_lag`` as headless.sh's
+``--model-motor-lag``). The flag ``--preset`` here names the campaign's conditions; the design
+preset is headless.sh's ``--design`` (e.g. ``--design robust``).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import json
+import math
+import os
+import sys
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+from hippo_core.design import SampledDesign, design_for, motor_lag, noise_sigmas
+from hippo_core.gains import check_law
+from hippo_core.laws import LAW_LABELS
+
+from . import headless_cli
+from .campaign import add_engine_options, check_engine_options, run_or_report, stderr_progress
+from .headless import Scenario
+
+LAWS = ("pd", "passive", "concave_passive")
+CPASSIVE = "concave_passive"
+METRIC = "mean_after_20s"
+SATURATION = "saturation_fraction"
+
+# HOOK(model_motor_lag): the motor lag the controller assumes (seconds; issue 10's "--model-motor-lag")
+# is being added to hippo_core / headless: as a Scenario field ``model_motor_lag`` or as the design's
+# ``SampledDesign.model_motor_lag`` (τ_up, τ_down). ``_apply_model_lag`` sets whichever exists; until
+# one does, a condition with a non-zero value runs with a controller that assumes none, and the
+# report and the CSV/JSON say so ("model_motor_lag_applied").
+_SCENARIO_FIELDS = {f.name: f for f in dataclasses.fields(Scenario)}
+_DESIGN_FIELDS = {f.name: f for f in dataclasses.fields(SampledDesign)}
+HAS_MODEL_MOTOR_LAG = "model_motor_lag" in _SCENARIO_FIELDS or "model_motor_lag" in _DESIGN_FIELDS
+
+
+def _apply_model_lag(kw: dict, value: float) -> None:
+    """Put the controller's assumed motor lag into the Scenario kwargs ``kw`` (HOOK(model_motor_lag))."""
+    if "model_motor_lag" in _SCENARIO_FIELDS:
+        kw["model_motor_lag"] = float(value)
+    elif "model_motor_lag" in _DESIGN_FIELDS:
+        default = _DESIGN_FIELDS["model_motor_lag"].default
+        v = (float(value), float(value)) if isinstance(default, tuple) else float(value)
+        kw["design"] = dataclasses.replace(kw.get("design", SampledDesign()), model_motor_lag=v)
+
+
+# ---- conditions and presets -------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class Condition:
+    """One setting of the imperfections; ``draws`` seeds of it (one if nothing in it is random)."""
+
+    name: str
+    odom_noise: str = "none"
+    motor_lag: str = "0"
+    model_motor_lag: float = 0.0
+    mismatch: float = 0.0
+    disturbance: bool = False
+    rate_hz: float = 100.0
+    draws: int = 1
+
+    def random(self, bias_walk=(0.0, 0.0, 0.0, 0.0)) -> bool:
+        return any(noise_sigmas(self.odom_noise)) or self.mismatch > 0.0 or any(bias_walk)
+
+    def seeds(self, seed0: int = 0, bias_walk=(0.0, 0.0, 0.0, 0.0)) -> List[int]:
+        return list(range(seed0, seed0 + (max(1, self.draws) if self.random(bias_walk) else 1)))
+
+    def describe(self) -> str:
+        lag = motor_lag(self.motor_lag)
+        parts = [f"noise {self.odom_noise}"]
+        if any(lag):
+            parts.append(f"motor lag {self.motor_lag} s (controller assumes {self.model_motor_lag:g} s)")
+        if self.mismatch:
+            parts.append(f"mismatch F={self.mismatch:g}")
+        parts.append("disturbance" if self.disturbance else "no disturbance")
+        parts.append(f"{self.rate_hz:g} Hz")
+        return ", ".join(parts)
+
+
+def _pair(name: str, **kw) -> List[Condition]:
+    """The condition without and with the disturbance."""
+    return [Condition(name, disturbance=False, **kw), Condition(name + "_dist", disturbance=True, **kw)]
+
+
+ALL_AT_ONCE = dict(odom_noise="tank", motor_lag="0.05", model_motor_lag=0.025, mismatch=0.2, disturbance=True,
+                   draws=50)   # the controller's lag 50 % off (it assumes 25 ms of the plant's 50 ms)
+
+TARGET_CONDITIONS = (
+    _pair("none") + _pair("good", odom_noise="good", draws=10) + _pair("tank", odom_noise="tank", draws=10)
+    + _pair("harsh", odom_noise="harsh", draws=10)
+    + _pair("lag50_known", motor_lag="0.05", model_motor_lag=0.05)
+    + _pair("lag20_unknown", motor_lag="0.02", model_motor_lag=0.0)
+    + _pair("mismatch0.2", mismatch=0.2, draws=50)
+    + [Condition("all_dist", **ALL_AT_ONCE), Condition("all_dist_50Hz", rate_hz=50.0, **ALL_AT_ONCE)]
+)
+
+QUICK_CONDITIONS = (
+    Condition("none"),
+    Condition("tank", odom_noise="tank", draws=2),
+    Condition("tank_dist", odom_noise="tank", disturbance=True, draws=2),
+    Condition("lag50_known", motor_lag="0.05", model_motor_lag=0.05),
+    Condition("mismatch0.2_dist", mismatch=0.2, disturbance=True, draws=2),
+)
+
+PRESETS = {
+    "targets": (tuple(TARGET_CONDITIONS), 100.0, "issue 10's targets: 100 s runs, 10 seeds per noise "
+                                                 "profile, 50 mismatch draws, all at once at 100 and 50 Hz"),
+    "quick": (QUICK_CONDITIONS, 25.0, "a few draws of 25 s (for tests and a first look)"),
+}
+
+
+# ---- targets ---------------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class Target:
+    """One line of issue 10's targets on one condition. ``kind``:
+    ``median`` / ``max`` / ``sat_median``: C-Passive's figure <= ``value``;
+    ``win``: C-Passive's win fraction >= ``value``;
+    ``best_median``: C-Passive's median is the lowest of the laws;
+    ``vs_passive``: C-Passive's median <= Passive's;
+    ``within``: every law's median within ``value`` (relative) of its median in condition ``ref``."""
+
+    condition: str
+    kind: str
+    value: float = 0.0
+    ref: Optional[str] = None
+
+
+TARGETS = (
+    Target("none", "median", 0.018), Target("none_dist", "median", 0.037),
+    Target("good", "within", 0.20, "none"), Target("good_dist", "within", 0.20, "none_dist"),
+    Target("tank", "median", 0.030), Target("tank", "sat_median", 0.10), Target("tank", "win", 1.0),
+    Target("tank_dist", "median", 0.050), Target("tank_dist", "win", 1.0),
+    Target("harsh", "best_median"), Target("harsh", "median", 0.10),
+    Target("harsh_dist", "best_median"), Target("harsh_dist", "median", 0.12),
+    Target("lag50_known", "median", 0.020), Target("lag50_known_dist", "median", 0.040),
+    Target("lag20_unknown", "vs_passive"), Target("lag20_unknown_dist", "vs_passive"),
+    Target("mismatch0.2", "win", 0.95), Target("mismatch0.2", "max", 0.30),
+    Target("mismatch0.2_dist", "win", 0.95), Target("mismatch0.2_dist", "max", 0.30),
+    Target("all_dist", "win", 0.90), Target("all_dist", "median", 0.08),
+    Target("all_dist_50Hz", "win", 0.90), Target("all_dist_50Hz", "median", 0.08),
+)
+
+
+def evaluate_target(t: Target, stats: dict, win: dict) -> Optional[dict]:
+    """``{condition, target, measured, pass}`` of one target, or None if its conditions are not in the
+    report (or C-Passive is not among the laws)."""
+    st = stats.get(t.condition)
+    if st is None or CPASSIVE not in st:
+        return None
+    cp = st[CPASSIVE]
+    if t.kind in ("median", "max", "sat_median"):
+        what = {"median": "median", "max": "max", "sat_median": "saturation fraction median"}[t.kind]
+        m = cp[t.kind]
+        text, measured, ok = f"C-Passive {what} <= {t.value:g}", m, m is not None and m <= t.value
+    elif t.kind == "win":
+        w = win.get(t.condition, {}).get("fraction")
+        text, measured, ok = f"C-Passive best in >= {100 * t.value:g} % of draws", w, w is not None and w >= t.value
+    elif t.kind == "best_median":
+        others = [st[l]["median"] for l in st if l != CPASSIVE]
+        m = cp["median"]
+        best_other = min(others) if others else None
+        text = "C-Passive median the lowest of the laws (next best)"
+        measured = m
+        ok = m is not None and best_other is not None and m < best_other
+        return {"condition": t.condition, "target": text, "measured": measured, "pass": ok,
+                "compared_with": best_other}
+    elif t.kind == "vs_passive":
+        if "passive" not in st:
+            return None
+        p = st["passive"]["median"]
+        m = cp["median"]
+        return {"condition": t.condition, "target": "C-Passive median <= Passive median", "measured": m,
+                "compared_with": p, "pass": m is not None and p is not None and m <= p}
+    elif t.kind == "within":
+        ref = stats.get(t.ref)
+        if ref is None:
+            return None
+        devs = []
+        for law, s in st.items():
+            r = ref.get(law, {}).get("median")
+            if r is None or s["median"] is None or not r > 0:
+                devs.append(math.inf)
+            else:
+                devs.append(abs(s["median"] / r - 1.0))
+        m = max(devs) if devs else None
+        text = f"every law's median within {100 * t.value:g} % of '{t.ref}' (largest relative deviation)"
+        measured, ok = m, m is not None and m <= t.value
+    else:
+        raise ValueError(f"unknown target kind {t.kind!r}")
+    return {"condition": t.condition, "target": text, "measured": measured, "pass": bool(ok)}
+
+
+# ---- jobs ------------------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    condition: str
+    seed: int
+    law: str
+    scenario: Scenario
+
+
+def controller_lag_applied(c: Condition) -> bool:
+    """Whether the runs of ``c`` carry the controller's assumed motor lag (False: HOOK not yet there)."""
+    return HAS_MODEL_MOTOR_LAG or not c.model_motor_lag
+
+
+def jobs(conditions: Sequence[Condition], laws: Sequence[str] = LAWS, base: Optional[dict] = None,
+         seed0: int = 0, design_of: Optional[Callable[[float], SampledDesign]] = None) -> List[Job]:
+    """Every (condition, seed, law) as a job; ``base``: further Scenario fields (duration, design, ...);
+    ``design_of(model_motor_lag)``: the design for the condition's assumed motor lag (default: the
+    base design with that lag, ``_apply_model_lag``)."""
+    base = dict(base or {})
+    out = []
+    for c in conditions:
+        for seed in c.seeds(seed0, base.get("bias_walk", (0.0, 0.0, 0.0, 0.0))):
+            for law in laws:
+                kw = dict(base, law=law, disturbance=c.disturbance, mode="sampled", rate_hz=float(c.rate_hz),
+                          odom_noise=c.odom_noise, motor_lag=c.motor_lag, mismatch=float(c.mismatch), seed=seed)
+                kw.setdefault("log_rate_hz", 1.0)   # metrics only, as headless.sh without --out
+                if design_of is not None:
+                    kw["design"] = design_of(c.model_motor_lag)
+                    if "model_motor_lag" in _SCENARIO_FIELDS:
+                        kw["model_motor_lag"] = float(c.model_motor_lag)
+                else:
+                    _apply_model_lag(kw, c.model_motor_lag)   # HOOK(model_motor_lag)
+                out.append(Job(c.name, seed, law, Scenario(**kw)))
+    return out
+
+
+# ---- statistics ------------------------------------------------------------------------------
+
+def _err(result: Optional[dict], key: str = METRIC) -> float:
+    v = None if result is None else result.get(key)
+    return float(v) if v is not None and math.isfinite(float(v)) else math.inf
+
+
+def draw_rows(job_list: Sequence[Job], results: Sequence[Optional[dict]], failed: Sequence[bool]) -> List[dict]:
+    """One row per job that has an outcome (finished or failed; jobs not run are left out)."""
+    rows = []
+    for j, r, f in zip(job_list, results, failed):
+        if r is None and not f:
+            continue
+        rows.append({"condition": j.condition, "seed": j.seed, "law": j.law,
+                     "error": _err(r), "saturation": (None if r is None else r.get(SATURATION)),
+                     "failed": bool(f), "diverged_at_s": (None if r is None else r.get("diverged_at_s"))})
+    return rows
+
+
+def _stat(values: Sequence[float], q: float) -> Optional[float]:
+    """numpy's default (linear) percentile, also where infinite errors are involved (numpy's
+    interpolation gives NaN from inf − inf or 0·inf there): inf when it interpolates towards one."""
+    if not len(values):
+        return None
+    v = np.sort(np.asarray(values, dtype=float))
+    if np.all(np.isfinite(v)):
+        return float(np.percentile(v, q))
+    pos = q / 100.0 * (v.size - 1)
+    lo, hi = int(math.floor(pos)), int(math.ceil(pos))
+    t = pos - lo
+    if t == 0.0 or v[lo] == v[hi]:
+        return float(v[lo])
+    return math.inf if not math.isfinite(v[hi]) else float(v[lo] + t * (v[hi] - v[lo]))
+
+
+def statistics(rows: Sequence[dict], conditions: Sequence[str], laws: Sequence[str]) -> Tuple[dict, dict]:
+    """``stats[condition][law]`` = {n, failed, median, p90, max, sat_median} of the errors over the
+    draws; ``win[condition]`` = {draws, wins, fraction}: C-Passive's lowest-error draws among the
+    draws that every law finished or failed (a failed or diverged run counts as an infinite error,
+    ties are not wins)."""
+    stats: Dict[str, dict] = {}
+    win: Dict[str, dict] = {}
+    for c in conditions:
+        cr = [r for r in rows if r["condition"] == c]
+        stats[c] = {}
+        for law in laws:
+            lr = [r for r in cr if r["law"] == law]
+            errs = [r["error"] for r in lr]
+            sats = [r["saturation"] for r in lr if r["saturation"] is not None]
+            stats[c][law] = {"n": len(lr), "failed": sum(r["failed"] for r in lr),
+                             "median": _stat(errs, 50), "p90": _stat(errs, 90), "max": _stat(errs, 100),
+                             "sat_median": _stat(sats, 50)}
+        if CPASSIVE in laws and len(laws) > 1:
+            by_seed: Dict[int, dict] = {}
+            for r in cr:
+                by_seed.setdefault(r["seed"], {})[r["law"]] = r["error"]
+            complete = [d for d in by_seed.values() if all(l in d for l in laws)]
+            wins = sum(1 for d in complete if d[CPASSIVE] < min(d[l] for l in laws if l != CPASSIVE))
+            win[c] = {"draws": len(complete), "wins": wins,
+                      "fraction": (wins / len(complete)) if complete else None}
+    return stats, win
+
+
+# ---- report ----------------------------------------------------------------------------------
+
+def _f(v, w=8, d=4) -> str:
+    if v is None:
+        return "-".rjust(w)
+    if v == math.inf:
+        return "inf".rjust(w)
+    return f"{v:{w}.{d}f}"
+
+
+def report_text(conditions: Sequence[Condition], laws: Sequence[str], stats: dict, win: dict,
+                targets: Sequence[dict], note: str = "") -> str:
+    lines = [f"mean position error after 20 s [m] over the draws ({note})" if note else
+             "mean position error after 20 s [m] over the draws"]
+    head = f"{'condition':<20} {'law':<10} {'draws':>5} {'median':>8} {'p90':>8} {'max':>8} {'sat.med':>8} {'failed':>6}"
+    lines += [head, "-" * len(head)]
+    for c in conditions:
+        st = stats[c.name]
+        for i, law in enumerate(laws):
+            s = st[law]
+            lines.append(f"{(c.name if i == 0 else ''):<20} {LAW_LABELS.get(law, law):<10} {s['n']:>5d} "
+                         f"{_f(s['median'])} {_f(s['p90'])} {_f(s['max'])} {_f(s['sat_median'], 8, 3)} {s['failed']:>6d}")
+        w = win.get(c.name)
+        wtxt = "" if not w or w["fraction"] is None else f"; C-Passive best in {w['wins']}/{w['draws']} draws ({w['fraction']:.2f})"
+        hook = "" if controller_lag_applied(c) else " [controller lag NOT applied: Scenario has no model_motor_lag yet]"
+        lines.append(f"{'':<20} ({c.describe()}{wtxt}){hook}")
+    if targets:
+        lines += ["", "issue 10 targets:"]
+        for t in targets:
+            mark = "PASS" if t["pass"] else "FAIL"
+            extra = f" vs {_f(t['compared_with'], 0)}" if t.get("compared_with") is not None else ""
+            lines.append(f"  [{mark}] {t['condition']:<20} {t['target']}: measured {_f(t['measured'], 0)}{extra}")
+        n_pass = sum(t["pass"] for t in targets)
+        lines.append(f"  {n_pass} of {len(targets)} targets met")
+    return "\n".join(lines)
+
+
+def _json_num(v):
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def _clean(obj):
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    return _json_num(obj)
+
+
+def write_outputs(out_dir: str, conditions: Sequence[Condition], laws: Sequence[str], rows: Sequence[dict],
+                  stats: dict, win: dict, targets: Sequence[dict], meta: dict) -> List[str]:
+    from .figures import robustness_boxplots
+
+    os.makedirs(out_dir, exist_ok=True)
+    paths = []
+    p = os.path.join(out_dir, "robustness.csv")
+    with open(p, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["condition", "law", "draws", "median", "p90", "max", "sat_median", "failed",
+                    "cpassive_win_fraction", "odom_noise", "motor_lag", "model_motor_lag", "model_motor_lag_applied",
+                    "mismatch", "disturbance", "rate_hz"])
+        for c in conditions:
+            for law in laws:
+                s = stats[c.name][law]
+                w.writerow([c.name, law, s["n"], s["median"], s["p90"], s["max"], s["sat_median"], s["failed"],
+                            (win.get(c.name) or {}).get("fraction"), c.odom_noise, c.motor_lag, c.model_motor_lag,
+                            controller_lag_applied(c), c.mismatch, c.disturbance, c.rate_hz])
+    paths.append(p)
+    p = os.path.join(out_dir, "draws.csv")
+    with open(p, "w", newline="") as fh:
+        w = csv.writer(fh)
+        keys = ["condition", "seed", "law", "error", "saturation", "failed", "diverged_at_s"]
+        w.writerow(keys)
+        for r in rows:
+            w.writerow([r[k] for k in keys])
+    paths.append(p)
+    p = os.path.join(out_dir, "robustness.json")
+    with open(p, "w") as fh:
+        json.dump(_clean({**meta, "laws": list(laws), "metric": METRIC,
+                          "conditions": [dict(dataclasses.asdict(c), model_motor_lag_applied=controller_lag_applied(c))
+                                         for c in conditions],
+                          "stats": stats, "win": win, "targets": list(targets)}), fh, indent=1)
+    paths.append(p)
+    groups = [(c.name, c.describe(), {law: [r["error"] for r in rows if r["condition"] == c.name and r["law"] == law]
+                                      for law in laws}) for c in conditions]
+    paths.append(robustness_boxplots(groups, laws, os.path.join(out_dir, "robustness.png")))
+    return paths
+
+
+# ---- command line ----------------------------------------------------------------------------
+
+EPILOG = """\
+examples:
+  scripts/robustness.sh                                  # --preset targets: issue 10's table (~800 runs of 100 s)
+  scripts/robustness.sh --preset quick --out /tmp/rq     # 24 short runs
+  scripts/robustness.sh --preset targets --workers 2     # on a local Dask cluster
+  scripts/robustness.sh --preset targets --report-only   # the tables and plots again from the store
+  scripts/robustness.sh --preset targets --design robust --out runs/robustness/robust   # another design
+  scripts/robustness.sh --odom-noise good tank --mismatch 0 0.2 --disturbance both --draws 20 \\
+      --motor-lag 0.05 --model-motor-lag plant plant*0.5 --guidance velocity --out runs/my-grid
+
+conditions (a custom grid is the product of --odom-noise x --motor-lag x --model-motor-lag x
+--mismatch x --disturbance x --rate; each condition with noise or mismatch runs --draws seeds, the
+others one):
+  --model-motor-lag takes seconds, 'plant' (the controller knows the plant's lag) or 'plant*K'
+  (K times the plant's lag, e.g. plant*0.5: 50 % off).
+
+presets:
+  targets  none, good, tank, harsh (10 seeds each), motor lag 50 ms known and 20 ms unknown, mismatch
+           F = 0.2 (50 draws), each without and with disturbance; everything at once (tank noise, 50 ms
+           lag that the controller takes for 25 ms, F = 0.2, disturbance; 50 draws) at 100 and 50 Hz
+  quick    none, tank (2 seeds, without/with disturbance), 50 ms lag known, mismatch 0.2 with
+           disturbance (2 draws); 25 s runs
+
+report: per condition and law the median, p90 and max over the draws of the mean position error
+after 20 s (m), the median saturation fraction, failed runs, and C-Passive's win fraction (draws in
+which it has the lowest error of the laws; same seed = same noise and mismatch draw for every law).
+With the targets preset each of issue 10's targets is printed next to the measured figure, PASS or
+FAIL. Exit code: 0; 1 if runs failed; 130 after Ctrl-C (the finished runs are kept; rerun the same
+command to compute the rest).
+"""
+
+# options of headless.sh that set the scenario of every run (argparse dest -> Scenario field)
+SHARED_SCENARIO_OPTIONS = {"duration": "duration", "ax": "ax", "ay": "ay", "z_rate": "z_rate", "period": "period",
+                           "substep": "max_substep", "injection": "injection", "saturation": "saturation",
+                           "delay": "delay_ticks", "predict": "predict", "bias_walk": "bias_walk",
+                           "plant_vehicle": "plant_vehicle_file"}
+DESIGN_SWITCHES = ("preset", "published", "no_governor")   # preset: headless.sh's --design
+# this command line's own options (grid axes): a headless option of the same name is not taken over
+GRID_DESTS = ("law", "disturbance", "rate", "odom_noise", "motor_lag", "model_motor_lag", "mismatch", "seed")
+
+
+def _shared_actions():
+    """headless.sh's argparse actions for the design (``DESIGN_SWITCHES`` and every option whose dest
+    names a SampledDesign field) and for ``SHARED_SCENARIO_OPTIONS``: (design actions, scenario actions)."""
+    hp = headless_cli.build_parser()
+    design, scen = [], []
+    for a in hp._actions:
+        if a.dest in GRID_DESTS:
+            continue
+        if a.dest in DESIGN_SWITCHES or (a.dest in _DESIGN_FIELDS and a.dest != "governor"):
+            design.append(a)
+        elif a.dest in SHARED_SCENARIO_OPTIONS:
+            scen.append(a)
+    return design, scen
+
+
+def _add_shared_options(ap: argparse.ArgumentParser) -> None:
+    """headless.sh's own argparse actions (same flags, types, choices, defaults and help)."""
+    design, scen = _shared_actions()
+    gd = ap.add_argument_group("controller design (as in headless.sh)")
+    gs = ap.add_argument_group("scenario of every run (as in headless.sh)")
+    for a in design:
+        gd._add_action(a)
+    for a in scen:
+        if a.dest == "duration":
+            a.default = None
+            a.help = "simulated time per run in s (default: the preset's, 100 s; 25 s for quick)"
+        gs._add_action(a)
+
+
+def _tuple_value(name: str, v, default):
+    if name == "estimator_noise":
+        return noise_sigmas(v)            # a noise profile, as headless.sh reads --estimator-noise
+    vals = tuple(float(x) for x in str(v).split(","))
+    return vals * len(default) if len(vals) == 1 else vals
+
+
+def design_from_args(ns, model_motor_lag: float = 0.0) -> SampledDesign:
+    """The SampledDesign of the design options with the controller assuming ``model_motor_lag``:
+    headless_cli's own ``design_from_args`` (the builder headless.sh and the node use) when it has
+    one, on these options (this command line's grid axes left out, the assumed lag as headless.sh's
+    --model-motor-lag); else as headless.sh built it before: ``--published`` the law as published,
+    otherwise the sampled-data design with ``governor = not --no-governor`` and every headless design
+    option (a dest that names a SampledDesign field; strings for tuple fields read as numbers 'a,b,...',
+    --estimator-noise as a noise profile), and the lag by ``_apply_model_lag``."""
+    shared = getattr(headless_cli, "design_from_args", None)
+    if shared is not None:
+        opts = {k: v for k, v in vars(ns).items() if k not in GRID_DESTS}
+        return shared(argparse.Namespace(**opts, model_motor_lag=repr(float(model_motor_lag))))
+    if ns.published:
+        return design_for(True, not ns.no_governor)
+    kw = {"governor": not ns.no_governor}
+    for a in _shared_actions()[0]:
+        if a.dest in DESIGN_SWITCHES or not hasattr(ns, a.dest) or getattr(ns, a.dest) is None:
+            continue
+        v = getattr(ns, a.dest)
+        default = _DESIGN_FIELDS[a.dest].default
+        if isinstance(v, str) and isinstance(default, tuple):
+            v = _tuple_value(a.dest, v, default)
+        kw[a.dest] = v
+    out = {"design": SampledDesign(**kw)}
+    _apply_model_lag(out, model_motor_lag)
+    return out["design"]
+
+
+def base_from_args(ns) -> dict:
+    base = {field: getattr(ns, dest) for dest, field in SHARED_SCENARIO_OPTIONS.items() if hasattr(ns, dest)}
+    if isinstance(base.get("bias_walk"), str):
+        base["bias_walk"] = headless_cli._bias_walk(base["bias_walk"])
+    base["design"] = design_from_args(ns)
+    return base
+
+
+def design_factory(ns) -> Callable[[float], SampledDesign]:
+    """``model_motor_lag -> SampledDesign`` for the options ``ns`` (cached per lag)."""
+    cache: Dict[float, SampledDesign] = {}
+
+    def of(lag: float) -> SampledDesign:
+        if lag not in cache:
+            cache[lag] = design_from_args(ns, lag)
+        return cache[lag]
+
+    return of
+
+
+def _model_lag(spec: str, plant_lag: str) -> float:
+    text = str(spec).strip()
+    if text == "plant" or text.startswith("plant*"):
+        k = float(text[6:]) if text.startswith("plant*") else 1.0
+        return k * motor_lag(plant_lag)[0]
+    v = float(text)
+    if not (math.isfinite(v) and 0.0 <= v <= 10.0):
+        raise ValueError(f"--model-motor-lag '{spec}': seconds in [0, 10], 'plant' or 'plant*K'")
+    return v
+
+
+def custom_conditions(ns) -> List[Condition]:
+    dists = {"off": [False], "on": [True], "both": [False, True]}[ns.disturbance or "off"]
+    out = []
+    for rate in ns.rate or [100.0]:
+        for noise in ns.odom_noise or ["none"]:
+            for lag in ns.motor_lag or ["0"]:
+                for ml in ns.model_motor_lag or ["0"]:
+                    for f in ns.mismatch or [0.0]:
+                        for d in dists:
+                            m = _model_lag(ml, lag)
+                            name = f"noise-{noise}"
+                            if any(motor_lag(lag)):
+                                name += f"_lag{lag}_model{m:g}"
+                            if f:
+                                name += f"_F{f:g}"
+                            name += ("_dist" if d else "") + f"_{rate:g}Hz"
+                            out.append(Condition(name, odom_noise=noise, motor_lag=lag, model_motor_lag=m,
+                                                 mismatch=f, disturbance=d, rate_hz=rate, draws=ns.draws or 10))
+    return out
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="robustness.sh", formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG,
+        description="Monte Carlo robustness campaign (issue 10): seeds x odometry noise x motor lag x the "
+                    "controller's assumed motor lag x mismatch x disturbance x law, each draw an independent job "
+                    "on the campaign runner (local pool, Dask); per law and condition the median, p90 and max "
+                    "of the mean error after 20 s, C-Passive's win fraction, CSV/JSON and box plots.")
+    ap.add_argument("--preset", dest="campaign", choices=sorted(PRESETS), default=None,
+                    help="named conditions (default: targets, unless a grid option below is given)")
+    g = ap.add_argument_group("custom grid (instead of a preset)")
+    g.add_argument("--odom-noise", nargs="+", metavar="PROFILE",
+                   help="noise profiles: none, good, tank, harsh or 'sp,sa_deg,sv,sr_deg' (default: none)")
+    g.add_argument("--motor-lag", nargs="+", metavar="S", help="plant motor lags, s or 'UP,DOWN' (default: 0)")
+    g.add_argument("--model-motor-lag", nargs="+", metavar="S",
+                   help="the motor lag the controller assumes: s, 'plant' or 'plant*K' (default: 0)")
+    g.add_argument("--mismatch", nargs="+", type=headless_cli.number("--mismatch"), metavar="F",
+                   help="mismatch fractions (default: 0)")
+    g.add_argument("--disturbance", choices=["off", "on", "both"], default=None, help="(default: off)")
+    g.add_argument("--rate", nargs="+", type=headless_cli.positive_float("--rate"), metavar="HZ",
+                   help="control rates (default: 100)")
+    ap.add_argument("--draws", type=int, metavar="N", default=None,
+                    help="seeds per random condition (default: the preset's; 10 for a custom grid)")
+    ap.add_argument("--seed0", type=int, default=0, metavar="S", help="first seed (draws use S, S+1, ...; default 0)")
+    ap.add_argument("--law", default=",".join(LAWS), help="comma-separated laws (default: pd,passive,concave_passive)")
+    ap.add_argument("--out", metavar="DIR", default=None,
+                    help="campaign directory: store, CSV, JSON, box plots (default: runs/robustness/PRESET)")
+    _add_shared_options(ap)
+    add_engine_options(ap)
+    return ap
+
+
+def main(argv=None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    grid_given = any(getattr(args, k) is not None for k in
+                     ("odom_noise", "motor_lag", "model_motor_lag", "mismatch", "disturbance", "rate"))
+    if args.campaign and grid_given:
+        print("robustness.sh: error: give --preset or grid options (--odom-noise, --motor-lag, ...), not both",
+              file=sys.stderr)
+        return 2
+    laws = [l.strip() for l in args.law.split(",") if l.strip()]
+    try:
+        for law in laws:
+            check_law(law)
+        if args.draws is not None and args.draws < 1:
+            raise ValueError("--draws must be at least 1")
+        if grid_given:
+            conditions = custom_conditions(args)
+            duration, preset = 100.0, "custom"
+        else:
+            preset = args.campaign or "targets"
+            conditions, duration, _ = PRESETS[preset]
+            if args.draws is not None:
+                conditions = [dataclasses.replace(c, draws=args.draws) for c in conditions]
+        if args.duration is not None:
+            duration = args.duration
+        args.out = args.out or os.path.join("runs", "robustness", preset)
+        bad = check_engine_options(args, "robustness.sh")
+        if bad:
+            raise ValueError(bad)
+        base = base_from_args(args)
+        base["duration"] = duration
+        job_list = jobs(conditions, laws, base, args.seed0, design_of=design_factory(args))
+        for j in job_list:
+            j.scenario.validate()
+            _ = j.scenario.n_steps
+    except (ValueError, OSError) as exc:   # ScenarioError is a ValueError
+        print(f"robustness.sh: error: {exc}", file=sys.stderr)
+        return 2
+    if duration <= 20.0:
+        print("robustness.sh: warning: runs of 20 s or less have no error after 20 s", file=sys.stderr)
+    print(f"[robustness] {preset}: {len(conditions)} conditions, {len(job_list)} runs of {duration:g} s "
+          f"({len(laws)} laws){'' if HAS_MODEL_MOTOR_LAG else '; the Scenario has no model_motor_lag yet'}",
+          file=sys.stderr, flush=True)
+    camp, rc = run_or_report(args, [j.scenario for j in job_list], "[robustness]",
+                             progress=stderr_progress("[robustness]"))
+    failed = [i in camp.errors for i in range(len(job_list))]
+    rows = draw_rows(job_list, camp.results, failed)
+    if not rows:
+        print("robustness.sh: error: no finished runs to report", file=sys.stderr)
+        return rc or 1
+    names = [c.name for c in conditions]
+    stats, win = statistics(rows, names, laws)
+    targets = [t for t in (evaluate_target(tg, stats, win) for tg in TARGETS if tg.condition in names) if t]
+    note = f"preset {preset}, {duration:g} s runs"
+    if preset != "targets" and targets:
+        note += "; targets are issue 10's, for 100 s and the targets' draws"
+    text = report_text(conditions, laws, stats, win, targets, note)
+    print(text, flush=True)
+    missing = camp.summary["missing"]
+    meta = {"preset": preset, "duration_s": duration, "seed0": args.seed0, "n_runs": len(job_list),
+            "n_reported": len(rows), "n_missing": missing, "model_motor_lag_supported": HAS_MODEL_MOTOR_LAG,
+            "design": dataclasses.asdict(base["design"]),
+            "campaign": {k: v for k, v in camp.summary.items() if k != "elapsed_s"}}
+    for p in write_outputs(args.out, conditions, laws, rows, stats, win, targets, meta):
+        print(f"[robustness] wrote {p}", file=sys.stderr)
+    if missing:
+        print(f"[robustness] {missing} runs are not in the store yet: the report covers the others",
+              file=sys.stderr)
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,173 @@
+"""scripts/robustness.sh (issue 10's campaign): the quick preset end to end, the statistics, the targets."""
+import csv
+import dataclasses
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from hippo_core.design import SampledDesign, noise_sigmas
+from hippo_experiments import robustness as rb
+from hippo_experiments.campaign import STORE_FILE
+
+QUICK = [c.name for c in rb.QUICK_CONDITIONS]
+LABELS = ("PD", "Passive", "C-Passive")
+
+
+def _run(out, *extra, timeout=600):
+    return subprocess.run([sys.executable, "-m", "hippo_experiments.robustness", "--preset", "quick", "--out",
+                           str(out), *extra], capture_output=True, text=True, timeout=timeout)
+
+
+def _store_lines(out):
+    with open(os.path.join(out, "store", STORE_FILE)) as fh:
+        return [json.loads(l) for l in fh if l.strip()]
+
+
+def test_quick_preset_end_to_end_report_only_and_changes(tmp_path):
+    first = _run(tmp_path)
+    assert first.returncode == 0, first.stderr
+    n_jobs = 3 * sum(len(c.seeds()) for c in rb.QUICK_CONDITIONS)
+    assert n_jobs == 24 and f"{n_jobs} done, 0 failed" in first.stderr
+    table = first.stdout
+    blocks = table.split("issue 10 targets:")[0]
+    for name in QUICK:                                         # every condition, every law
+        assert f"\n{name} " in blocks
+    law_col = [l[21:31].strip() for l in blocks.splitlines() if len(l) > 31]
+    for lab in LABELS:
+        assert law_col.count(lab) == len(QUICK)
+    assert "[PASS]" in table or "[FAIL]" in table
+
+    rows = list(csv.DictReader(open(tmp_path / "robustness.csv")))
+    assert {(r["condition"], r["law"]) for r in rows} == {(c, l) for c in QUICK for l in rb.LAWS}
+    draws = list(csv.DictReader(open(tmp_path / "draws.csv")))
+    assert len(draws) == n_jobs
+    rep = json.load(open(tmp_path / "robustness.json"))
+    assert rep["preset"] == "quick" and rep["laws"] == list(rb.LAWS) and rep["n_runs"] == n_jobs
+    assert (tmp_path / "robustness.png").read_bytes()[:4] == b"\x89PNG"
+
+    # the statistics and the win fraction follow from the per-draw errors
+    for c in QUICK:
+        errs = {l: {int(d["seed"]): float(d["error"]) for d in draws if d["condition"] == c and d["law"] == l}
+                for l in rb.LAWS}
+        seeds = sorted(errs["concave_passive"])
+        wins = sum(errs["concave_passive"][s] < min(errs["pd"][s], errs["passive"][s]) for s in seeds)
+        w = rep["win"][c]
+        assert 0.0 <= w["fraction"] <= 1.0 and w["draws"] == len(seeds) and w["wins"] == wins
+        assert w["fraction"] == pytest.approx(wins / len(seeds))
+        for l in rb.LAWS:
+            v = np.array(list(errs[l].values()))
+            st = rep["stats"][c][l]
+            assert st["n"] == len(v)
+            assert st["median"] == pytest.approx(float(np.median(v)), rel=1e-9)
+            assert st["max"] == pytest.approx(float(v.max()), rel=1e-9)
+            assert st["p90"] == pytest.approx(float(np.percentile(v, 90)), rel=1e-9)
+            row = next(r for r in rows if r["condition"] == c and r["law"] == l)
+            assert float(row["median"]) == pytest.approx(st["median"], rel=1e-9)
+    for t in rep["targets"]:
+        assert t["condition"] in QUICK and isinstance(t["pass"], bool)
+
+    # --report-only: the same tables from the store, nothing runs
+    before = _store_lines(tmp_path)
+    again = _run(tmp_path, "--report-only")
+    assert again.returncode == 0, again.stderr
+    assert again.stdout == table
+    assert f"report from {tmp_path / 'store'}: {n_jobs} of {n_jobs} runs" in again.stderr
+    assert "done" not in again.stderr and _store_lines(tmp_path) == before
+
+    # more draws: only the new seeds run; a changed design option recomputes every run
+    more = _run(tmp_path, "--draws", "3")
+    assert more.returncode == 0, more.stderr
+    assert "9 done, 0 failed, 0 retried, 24 skipped" in more.stderr     # 3 random conditions x 1 seed x 3 laws
+    changed = _run(tmp_path, "--guidance", "velocity")
+    assert changed.returncode == 0, changed.stderr
+    assert "24 done, 0 failed, 0 retried, 0 skipped" in changed.stderr
+    recs = _store_lines(tmp_path)
+    assert len(recs) == 24 + 9 + 24 and len({r["key"] for r in recs}) == len(recs)
+
+
+def test_statistics_and_win_fraction():
+    rows = []
+    errs = {0: (0.3, 0.2, 0.1), 1: (0.3, 0.05, 0.1), 2: (0.3, 0.1, 0.1), 3: (math.inf, 0.2, 0.15)}  # pd, passive, cp
+    for seed, e in errs.items():
+        for law, v in zip(rb.LAWS, e):
+            rows.append({"condition": "c", "seed": seed, "law": law, "error": v, "saturation": 0.5,
+                         "failed": v == math.inf})
+    rows.append({"condition": "c", "seed": 4, "law": "pd", "error": 0.1, "saturation": 0.1, "failed": False})
+    stats, win = rb.statistics(rows, ["c"], rb.LAWS)
+    assert win["c"] == {"draws": 4, "wins": 2, "fraction": 0.5}     # seed 2 is a tie: not a win; seed 4 incomplete
+    assert stats["c"]["concave_passive"]["median"] == pytest.approx(0.1)
+    assert stats["c"]["pd"]["max"] == math.inf and stats["c"]["pd"]["failed"] == 1 and stats["c"]["pd"]["n"] == 5
+    assert stats["c"]["passive"]["p90"] == pytest.approx(np.percentile([0.2, 0.05, 0.1, 0.2], 90))
+    assert stats["c"]["pd"]["median"] == pytest.approx(0.3)           # [0.1, 0.3, 0.3, 0.3, inf]
+    assert stats["c"]["pd"]["p90"] == math.inf
+    assert rb._stat([0.1, 0.2, math.inf], 50) == 0.2 and rb._stat([0.1, math.inf], 50) == math.inf
+
+
+def test_targets_pass_and_fail():
+    def st(pd, p, cp, sat=0.05):
+        return {l: {"median": m, "max": 2 * m, "p90": m, "sat_median": sat, "n": 1, "failed": 0}
+                for l, m in zip(rb.LAWS, (pd, p, cp))}
+
+    stats = {"none": st(0.17, 0.1, 0.017), "good": st(0.18, 0.11, 0.0215), "tank": st(0.2, 0.1, 0.02, sat=0.2)}
+    win = {"tank": {"fraction": 0.9}}
+    ev = {(t.condition, t.kind): rb.evaluate_target(t, stats, win) for t in rb.TARGETS if t.condition in stats}
+    assert ev[("none", "median")]["pass"]
+    assert not ev[("good", "within")]["pass"]                       # C-Passive 26 % above its noise-free figure
+    assert ev[("good", "within")]["measured"] == pytest.approx(0.0215 / 0.017 - 1)
+    assert ev[("tank", "median")]["pass"] and not ev[("tank", "sat_median")]["pass"]
+    assert not ev[("tank", "win")]["pass"] and ev[("tank", "win")]["measured"] == 0.9
+
+
+def test_design_options_are_headless_options():
+    from hippo_experiments import headless_cli
+
+    argv = ["--guidance", "velocity", "--guidance-gain", "2", "--derivative-filter", "0.02",
+            "--estimator-noise", "tank", "--no-governor"]
+    ns = rb.build_parser().parse_args(argv)
+    d = rb.design_from_args(ns)
+    assert d.guidance == "velocity" and d.guidance_gain == 2.0 and d.derivative_filter == 0.02
+    assert d.estimator_noise == noise_sigmas("tank") and d.governor is False
+    if hasattr(headless_cli, "design_from_args"):              # the very design headless.sh builds
+        hp = headless_cli.build_parser()
+        assert d == headless_cli.design_from_args(hp.parse_args(argv))
+        lagged = rb.design_from_args(ns, 0.05)
+        assert lagged == headless_cli.design_from_args(hp.parse_args(argv + ["--model-motor-lag", "0.05"]))
+        if "--design" in hp._option_string_actions:
+            robust = rb.design_from_args(rb.build_parser().parse_args(["--design", "robust"]))
+            assert robust == headless_cli.design_from_args(hp.parse_args(["--design", "robust"]))
+    assert rb.design_from_args(rb.build_parser().parse_args([])) == SampledDesign()
+    assert not rb.design_from_args(rb.build_parser().parse_args(["--published"])).enabled
+    bad = subprocess.run([sys.executable, "-m", "hippo_experiments.robustness", "--guidance", "nope"],
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "--guidance" in bad.stderr      # headless.sh's own choices
+
+
+def test_conditions_jobs_and_the_model_lag_hook():
+    c = rb.Condition("x", odom_noise="tank", motor_lag="0.05", model_motor_lag=0.025, draws=3)
+    js = rb.jobs([c, rb.Condition("y")], rb.LAWS, {"duration": 25.0},
+                 design_of=rb.design_factory(rb.build_parser().parse_args([])))
+    assert len(js) == 3 * 3 + 3                                     # a condition without randomness: one draw
+    by = {(j.condition, j.seed, j.law): j.scenario for j in js}
+    s = by[("x", 2, "concave_passive")]
+    assert s.seed == 2 and s.odom_noise == "tank" and s.motor_lag == "0.05" and s.mode == "sampled"
+    fields = {f.name for f in dataclasses.fields(type(s))}
+    if "model_motor_lag" in fields:                                 # HOOK(model_motor_lag): wherever it lives
+        assert s.model_motor_lag == 0.025
+    elif "model_motor_lag" in {f.name for f in dataclasses.fields(SampledDesign)}:
+        assert s.design.model_motor_lag in (0.025, (0.025, 0.025))
+    else:
+        assert not rb.controller_lag_applied(c)
+    assert rb.controller_lag_applied(rb.Condition("z"))
+    ns = rb.build_parser().parse_args(["--motor-lag", "0.05", "--model-motor-lag", "plant", "plant*0.5", "0",
+                                       "--odom-noise", "none", "tank", "--disturbance", "both"])
+    conds = rb.custom_conditions(ns)
+    assert len(conds) == 3 * 2 * 2 and len({c.name for c in conds}) == len(conds)
+    assert sorted({c.model_motor_lag for c in conds}) == [0.0, 0.025, 0.05]
+    targets = {c.name: c for c in rb.TARGET_CONDITIONS}
+    assert targets["all_dist"].model_motor_lag == 0.025 and targets["all_dist_50Hz"].rate_hz == 50.0
+    assert sum(3 * len(c.seeds()) for c in rb.TARGET_CONDITIONS) == 798
