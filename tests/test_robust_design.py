@@ -132,6 +132,25 @@ def test_mismatch_without_disturbance_c_passive_best_and_bounded():
 
 
 @pytest.mark.closed_loop
+def test_mismatch_with_disturbance_c_passive_best_and_actuator_limited_where_it_is_large():
+    """A plant 20 % off the model with the disturbance (8 draws): C-Passive is the best law in each. The
+    draw with the largest error (seed 0, 0.31 m; Passive 0.32 m) is limited by the motors: with 25 %
+    more torque on plant and model, it falls below 0.1 m."""
+    import dataclasses
+
+    d = robust_design("tank")
+    for seed in range(8):
+        e = _errors(d, mismatch=0.2, seed=seed, disturbance=True)
+        assert e["concave_passive"][0] < min(e["pd"][0], e["passive"][0]), (seed, e)
+    v = load_vehicle()
+    strong = dataclasses.replace(v, motor_limit=1.25 * v.motor_limit)
+    weak = run(Scenario(law="concave_passive", mode="sampled", design=d, mismatch=0.2, seed=0, disturbance=True))
+    more = run(Scenario(law="concave_passive", mode="sampled", design=d, mismatch=0.2, seed=0, disturbance=True),
+               vehicle=strong)
+    assert weak.metrics["mean_after_20s"] > 0.25 and more.metrics["mean_after_20s"] < 0.1
+
+
+@pytest.mark.closed_loop
 def test_the_robust_preset_and_its_overrides():
     """make_design: 'sampled' is today's design bit for bit; 'robust' assumes tank noise unless told, turns
     its estimator off for none, takes the controller's motor lag and any field as an override."""

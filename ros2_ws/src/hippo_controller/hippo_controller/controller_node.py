@@ -163,7 +163,8 @@ def _design(values) -> SampledDesign:
                     guidance=values["guidance"] or None,
                     guidance_gain=values["guidance_gain"] if values["guidance_gain"] >= 0.0 else None,
                     derivative_filter=values["derivative_filter"] if values["derivative_filter"] >= 0.0 else None)
-    return dataclasses.replace(d, rate_cap=values["roll_rate_cap"], governor_tau_down=values["governor_tau_down"],
+    cap = values["roll_rate_cap"] if values["roll_rate_cap"] >= 0.0 else d.rate_cap
+    return dataclasses.replace(d, rate_cap=cap, governor_tau_down=values["governor_tau_down"],
                                governor_tau_up=values["governor_tau_up"])
 
 
@@ -222,8 +223,8 @@ class ControllerNode(Node):
                           "saturated tick", low=1e-3, high=100.0, unit="s"),
             ParameterSpec("governor_tau_up", _DESIGN.governor_tau_up, "saturation governor: λ recovers by Ts/τ per "
                           "tick with room", low=1e-3, high=100.0, unit="s"),
-            ParameterSpec("roll_rate_cap", _DESIGN.rate_cap, "sampled-data design: cap of a·Ts of the roll-rate loop "
-                          "(docs §8; 0: none)", low=0.0, high=100.0),
+            ParameterSpec("roll_rate_cap", -1.0, "sampled-data design: cap of a·Ts of the roll-rate loop "
+                          "(docs §8; 0: none; -1 = the design's: 1.5 for sampled, 0.5 for robust)", low=-1.0, high=100.0),
             ParameterSpec("design", "sampled", "sampled_design: sampled (docs/sampled-data-design.md §3-§9, for the "
                           "paper's ideal scenario) or robust (§10: odometry noise, slow motors, a plant that is not "
                           "the model; what a vehicle needs)", choices=DESIGN_PRESETS),

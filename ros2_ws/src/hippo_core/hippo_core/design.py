@@ -205,6 +205,7 @@ ROBUST = dict(
     disturbance_feedforward=True,   # the passive laws cancel the estimated disturbance M d̂
     bandwidth_ratio=0.4,            # Q3 ≤ 0.4/(Ts + τ_motor): Σ3 stays slower than Σ4 and the motors
     governed_gains=("Q3.pitch", "Q3.yaw"),
+    rate_cap=0.5,                   # the roll-rate loop's a·Ts ≤ 0.5 (§8's 1.5 rings under mismatch and noise)
 )
 DESIGN_PRESETS = ("sampled", "robust")
 
