@@ -161,7 +161,7 @@ def test_the_robust_preset_and_its_overrides():
     assert not quiet.velocity_estimator and not quiet.disturbance_feedforward
     o = controller_options(0.01, make_design("robust", model_motor_lag=(0.05, 0.03), guidance_gain=4.0))[0]
     assert (o["model_tau_up"], o["model_tau_down"], o["guidance_gain"]) == (0.05, 0.03, 4.0)
-    assert math.isclose(o["attitude_cap"], 0.4 / (0.01 + 0.05))
+    assert math.isclose(o["attitude_cap"], 0.3 / (0.01 + 0.05))
     with pytest.raises(ValueError, match="unknown design"):
         make_design("fast")
     with pytest.raises(ValueError, match="approach_speed"):

@@ -203,7 +203,7 @@ ROBUST = dict(
     velocity_estimator=True,        # model-based filter of ν, ω with disturbance states, fed the applied torques
     estimator_process=(0.1, 0.5, 0.5, 2.0),
     disturbance_feedforward=True,   # the passive laws cancel the estimated disturbance M d̂
-    bandwidth_ratio=0.4,            # Q3 ≤ 0.4/(Ts + τ_motor): Σ3 stays slower than Σ4 and the motors
+    bandwidth_ratio=0.3,            # Q3 ≤ 0.3/(Ts + τ_motor): Σ3 stays slower than Σ4 and the motors
     governed_gains=("Q3.pitch", "Q3.yaw"),
     rate_cap=0.5,                   # the roll-rate loop's a·Ts ≤ 0.5 (§8's 1.5 rings under mismatch and noise)
 )

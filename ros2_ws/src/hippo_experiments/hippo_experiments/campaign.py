@@ -55,16 +55,21 @@ _code_version: Optional[str] = None
 
 
 def code_version() -> str:
-    """Digest of the sources of hippo_core and hippo_experiments and of hippo_core's data files."""
+    """Digest of what computes a result: the sources of hippo_core, of the headless runner
+    (hippo_experiments/headless.py: a job is ``headless.run(...).summary()``) and hippo_core's data
+    files. Reports, plots and the campaign machinery are not in it, so changing them keeps the store."""
     global _code_version
     if _code_version is None:
         import importlib.util
 
         from hippo_core._jit import _package_digest
 
+        from . import headless
+
         h = hashlib.sha256()
-        for pkg in ("hippo_core", "hippo_experiments"):
-            h.update(pkg.encode() + b"\0" + _package_digest(pkg).encode())
+        h.update(b"hippo_core\0" + _package_digest("hippo_core").encode())
+        with open(headless.__file__, "rb") as fh:
+            h.update(b"headless.py\0" + fh.read())
         spec = importlib.util.find_spec("hippo_core")
         for d in spec.submodule_search_locations or []:
             data = os.path.join(d, "data")

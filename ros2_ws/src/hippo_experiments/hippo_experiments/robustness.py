@@ -15,7 +15,7 @@ that failed or diverged before 20 s counts as an infinite error). Per law and co
 gives the median, p90 and max of it over the draws, the median saturation fraction, and
 C-Passive's win fraction; ``--preset targets`` adds issue 10's targets, each with the measured
 figure and PASS/FAIL. Outputs in ``--out`` (default ``runs/robustness/PRESET``): ``robustness.csv``
-(one row per condition and law), ``draws.csv`` (one row per job), ``robustness.json`` (all of it,
+(one row per condition and law), ``draws.csv`` (one row per job), ``robustness.md`` (the table in Markdown), ``robustness.json`` (all of it,
 with the targets and the campaign summary), ``robustness.png`` (box plots, one panel per
 condition) and the store ``store/results.jsonl``.
 
@@ -373,6 +373,38 @@ def _clean(obj):
     return _json_num(obj)
 
 
+def markdown_table(conditions: Sequence[Condition], laws: Sequence[str], stats: dict, win: dict,
+                   targets: Sequence[dict], meta: dict) -> str:
+    """The campaign as a Markdown table (what the README and docs quote): per condition the median of
+    each law, C-Passive's p90, max, saturation and win fraction, and the targets of that condition."""
+    design = (meta.get("design") or {}).get("preset", "?")
+    head = ["condition", "draws"] + [f"{LAW_LABELS.get(law, law)} median" for law in laws]
+    cp = CPASSIVE in laws
+    if cp:
+        head += ["C-Passive p90 / max", "C-Passive sat.", "C-Passive best", "targets"]
+    lines = [f"<!-- scripts/robustness.sh --preset {meta.get('preset')} --design {design}: "
+             f"{meta.get('n_reported')} runs, mean error after 20 s [m] -->",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    by_cond = {}
+    for t in targets:
+        by_cond.setdefault(t["condition"], []).append(t)
+    for c in conditions:
+        st = stats[c.name]
+        cells = [c.name, str(st[laws[0]]["n"])] + [_f(st[law]["median"], 0).strip() for law in laws]
+        if cp:
+            s_cp = st[CPASSIVE]
+            w = win.get(c.name) or {}
+            marks = "; ".join(f"{'✓' if t['pass'] else '✗'} {t['target']}" for t in by_cond.get(c.name, []))
+            cells += [f"{_f(s_cp['p90'], 0).strip()} / {_f(s_cp['max'], 0).strip()}",
+                      _f(s_cp["sat_median"], 0, 2).strip(),
+                      f"{w.get('wins', '–')}/{w.get('draws', '–')}", marks or "–"]
+        lines.append("| " + " | ".join(cells) + " |")
+    met = sum(1 for t in targets if t["pass"])
+    lines.append("")
+    lines.append(f"{met} of {len(targets)} targets met.")
+    return "\n".join(lines) + "\n"
+
+
 def write_outputs(out_dir: str, conditions: Sequence[Condition], laws: Sequence[str], rows: Sequence[dict],
                   stats: dict, win: dict, targets: Sequence[dict], meta: dict) -> List[str]:
     from .figures import robustness_boxplots
@@ -406,6 +438,10 @@ def write_outputs(out_dir: str, conditions: Sequence[Condition], laws: Sequence[
                           "conditions": [dict(dataclasses.asdict(c), model_motor_lag_applied=controller_lag_applied(c))
                                          for c in conditions],
                           "stats": stats, "win": win, "targets": list(targets)}), fh, indent=1)
+    paths.append(p)
+    p = os.path.join(out_dir, "robustness.md")
+    with open(p, "w") as fh:
+        fh.write(markdown_table(conditions, laws, stats, win, targets, meta))
     paths.append(p)
     groups = [(c.name, c.describe(), {law: [r["error"] for r in rows if r["condition"] == c.name and r["law"] == law]
                                       for law in laws}) for c in conditions]
