@@ -21,7 +21,7 @@ from typing import Iterable, List
 
 import numpy as np
 
-from hippo_core.design import design_for
+from hippo_core.design import DESIGN_PRESETS
 from hippo_core.gains import check_law
 from hippo_core.laws import LAW_LABELS
 from hippo_core.reference import InfinityReference
@@ -164,6 +164,12 @@ def main(argv=None) -> int:
     ap.add_argument("--published", action="store_true", help="Passive/C-Passive as published, not the sampled-data design")
     ap.add_argument("--no-governor", action="store_true",
                     help="the sampled-data design without C-Passive's saturation governor (docs §9)")
+    ap.add_argument("--design", dest="preset", choices=DESIGN_PRESETS, default="sampled",
+                    help="the laws' design: sampled (docs §3-§9, default) or robust (§10)")
+    ap.add_argument("--estimator-noise", default=None, metavar="PROFILE",
+                    help="the odometry noise the controller assumes (default: the design's, tank for robust)")
+    ap.add_argument("--model-motor-lag", default="0", metavar="S",
+                    help="the motors' lag the controller assumes, s or 'UP,DOWN' (default: 0)")
     ap.add_argument("--odom-noise", default="none", metavar="PROFILE",
                     help="odometry noise of every run: none, good, tank, harsh or 'sp,sa_deg,sv,sr_deg' (default: none)")
     ap.add_argument("--motor-lag", default="0", metavar="S", help="the motors' lag in s, or 'UP,DOWN' (default: 0)")
@@ -188,8 +194,15 @@ def main(argv=None) -> int:
         print(f"sweep.sh: error: {bad}", file=sys.stderr)
         return 2
     dists = {"off": [False], "on": [True], "both": [False, True]}[args.disturbance]
+    from .headless_cli import design_from_args
+
+    try:
+        design = design_from_args(args)          # the builder headless.sh and the controller node use
+    except ValueError as exc:
+        print(f"sweep.sh: error: {exc}", file=sys.stderr)
+        return 2
     scen = grid(args.ax, args.ay, dists, args.rate, laws, duration=args.duration,
-                design=design_for(args.published, not args.no_governor), log_rate_hz=1.0,
+                design=design, log_rate_hz=1.0,
                 odom_noise=args.odom_noise, motor_lag=args.motor_lag, mismatch=args.mismatch, seed=args.seed)
     try:
         for sc in scen:
