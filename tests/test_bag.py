@@ -177,6 +177,9 @@ def test_run_experiment_end_to_end(root, tmp_path):
     report = (out_dir / "report.md").read_text()
     for b in bags:
         assert f"- bag directory: `{out_dir / b}`" in report
+    assert "`foxglove/hippo.json`" in report                   # the layout to open them with
+    assert os.path.isfile(os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                                       "foxglove", "hippo.json"))
     for png in ("trajectories_dist-off.png", "error_dist-on.png", "motor_torques.png", "storage_and_gains.png"):
         assert f"]({png})" in report and (out_dir / png).stat().st_size > 5000
     assert "[experiment] 2/2" in p.stderr

@@ -76,7 +76,13 @@ def write_report(runs: Sequence[RunData], out_dir: str, title: str = "hippo runs
               "(motor_torques: one per step, N).", ""]
     for f in figs:
         lines += [f"![{os.path.basename(f)}]({os.path.basename(f)})", ""]
-    lines += ["## Runs", ""]
+    lines += ["## Looking at a run", "",
+              "Each run is a bag directory (rosbag2's layout, listed below). To see one in Foxglove, open its",
+              "`.mcap` (Open local file(s)) and import the layout `foxglove/hippo.json` of the hippo repository",
+              "(Layouts → Import from file): the 3D view (frame `map`, ENU) with the hull, the reference path and",
+              "point, the error norm, V1..V4 and the gains in use, the motor torques against their limits and the",
+              "saturation flag.", "",
+              "## Runs", ""]
     for r in runs:
         lines.append(f"### {r.label}")
         lines.append(f"- bag directory: `{r.path}` (rosbag2 layout: metadata.yaml + .mcap)" if os.path.isdir(r.path)
