@@ -166,8 +166,16 @@ def test_run_experiment_end_to_end(root, tmp_path):
     assert p.returncode == 0, p.stderr
     bags = sorted(f.name for f in out_dir.iterdir() if f.is_dir())
     assert bags == ["pd_dist-off", "pd_dist-on"] and not list(out_dir.glob("*.mcap"))
+    from test_rosbags import read_with_rosbags
+
     for b in bags:
         assert sorted(os.listdir(out_dir / b)) == ["metadata.yaml", f"{b}_0.mcap"]
+        # the independent reader opens every bag of the main job and decodes every message; its counts
+        # equal the recorder's (the bag's hippo_recording metadata)
+        conns, decoded, _ = read_with_rosbags(str(out_dir / b))
+        recorded = json.loads(read_bag(str(out_dir / b)).metadata["hippo_recording"]["messages"])
+        assert {t: len(decoded.get(t, [])) for t in conns} == recorded
+        assert recorded["/odometry"] >= 301 and recorded["/controller_state"] >= 301
     assert "PD (dist off, 100 Hz)" in p.stdout and "PD (dist on, 100 Hz)" in p.stdout
     rows = (out_dir / "metrics.csv").read_text().strip().splitlines()
     assert len(rows) == 3 and rows[0].startswith("bag,law,disturbance")

@@ -8,7 +8,7 @@ import os
 import sys
 import time
 
-from hippo_core.design import DESIGN_PRESETS, SampledDesign, make_design, motor_lag, noise_sigmas
+from hippo_core.design import DESIGN_PRESETS, SampledDesign, make_design, motor_lag
 from hippo_core.laws import LAW_IDS, LAW_LABELS
 
 from .headless import MODES, Scenario, ScenarioError, paper_comparison, run, run_many, warm_up
