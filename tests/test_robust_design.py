@@ -51,16 +51,12 @@ def test_velocity_gains_are_the_fixed_point_of_the_riccati_recursion():
     assert not velocity_gains((0.0, 0.0, 0.0, 0.0), process, ts).any()
 
 
-@pytest.mark.closed_loop
-def test_the_estimator_removes_most_velocity_noise_without_bias_under_mismatch_and_disturbance():
-    """The velocities the law sees (robust design, tank noise, a plant 20 % off the model, with the
-    disturbance) are at least twice closer to the truth than the measurement (measured: 3.3×), the rates
-    closer by a fifth at least (measured: 1.3×; their filter trusts the model less), and all unbiased (the
-    disturbance states absorb what the model gets wrong)."""
+def _estimation_errors(mismatch, dist):
+    """(measurement error, estimate error) of ν, ω over 35 s of a robust C-Passive run at tank noise."""
     vehicle = load_vehicle()
     ts = 0.01
     ctrl = Controller("concave_passive", vehicle=vehicle, sample_period=ts, design=robust_design("tank"))
-    plant = Plant(ts, vehicle=mismatched(vehicle, 0.2, 4), disturbance_scale=1.0, noise="tank", seed=4)
+    plant = Plant(ts, vehicle=mismatched(vehicle, mismatch, 4), disturbance_scale=dist, noise="tank", seed=4)
     ref = InfinityReference()
     out = ctrl.kernel_args()[-1][0]
     err_meas, err_est = [], []
@@ -73,11 +69,22 @@ def test_the_estimator_removes_most_velocity_noise_without_bias_under_mismatch_a
             err_meas.append(z[6:12] - truth[6:12])
             err_est.append(out["x_law"][6:12] - truth[6:12])
         plant.step(t_ns, c.torque)
-    em, ee = np.array(err_meas), np.array(err_est)
+    return np.array(err_meas), np.array(err_est)
+
+
+@pytest.mark.closed_loop
+@pytest.mark.parametrize("mismatch,dist,rate_gain", [(0.0, 0.0, 1.3), (0.2, 1.0, 1.05)])
+def test_the_estimator_removes_velocity_noise_without_bias(mismatch, dist, rate_gain):
+    """The velocities the law sees (robust design, tank noise) are at least twice closer to the truth than
+    the measurement (measured: 3.4–3.7× with the model exact, 3.2–3.6× with a plant 20 % off and the
+    disturbance); the rates are closer too, less so where the model is off (1.5–1.8×, and 1.1–1.5×:
+    the angular model error is large against 0.3°/s of noise); no bias in any (the disturbance states
+    absorb what the model gets wrong)."""
+    em, ee = _estimation_errors(mismatch, dist)
     rms_m, rms_e = np.sqrt((em ** 2).mean(0)), np.sqrt((ee ** 2).mean(0))
-    assert np.all(rms_e[:3] < 0.5 * rms_m[:3]), (rms_e, rms_m)          # u, v, w
-    assert np.all(rms_e[3:] < 0.8 * rms_m[3:]), (rms_e, rms_m)          # p, q, r
-    assert np.all(np.abs(ee.mean(0)) < 0.5 * rms_m), ee.mean(0)
+    assert np.all(rms_e[:3] < 0.5 * rms_m[:3]), (rms_e, rms_m)                 # u, v, w
+    assert np.all(rms_e[3:] * rate_gain < rms_m[3:]), (rms_e, rms_m)          # p, q, r
+    assert np.all(np.abs(ee.mean(0)) < 0.15 * rms_m), ee.mean(0) / rms_m
 
 
 # ---- the issue's targets -----------------------------------------------------------------------------
@@ -148,6 +155,20 @@ def test_mismatch_with_disturbance_c_passive_best_and_actuator_limited_where_it_
     more = run(Scenario(law="concave_passive", mode="sampled", design=d, mismatch=0.2, seed=0, disturbance=True),
                vehicle=strong)
     assert weak.metrics["mean_after_20s"] > 0.25 and more.metrics["mean_after_20s"] < 0.1
+
+
+@pytest.mark.closed_loop
+def test_everything_at_once_50_draws():
+    """tank noise, τ = 50 ms motors the controller takes for 25 ms, a plant 20 % off, the disturbance:
+    over 50 draws C-Passive is the best law in ≥ 90 % and its median ≤ 0.08 m (issue 10; measured
+    47/50 and 0.051 m, as in the campaign)."""
+    d = robust_design("tank", model_motor_lag=0.025)
+    sc = [Scenario(law=law, mode="sampled", design=d, odom_noise="tank", motor_lag="0.05", mismatch=0.2, seed=seed,
+                   disturbance=True, log_rate_hz=1.0) for seed in range(50) for law in LAWS]
+    res = run_many(sc, workers=2)
+    e = np.array([r["mean_after_20s"] for r in res]).reshape(50, 3)
+    best = np.sum(e[:, 2] < np.minimum(e[:, 0], e[:, 1]))
+    assert best >= 45 and np.median(e[:, 2]) <= 0.08, (best, np.median(e[:, 2]))
 
 
 @pytest.mark.closed_loop

@@ -201,7 +201,7 @@ ROBUST = dict(
     approach_speed=1.0,             # |c| ≤ 1 m/s: a large error does not ask for an infeasible speed
     derivative_filter=0.1,          # command filters (τ = 0.1 s) instead of differences of measured signals
     velocity_estimator=True,        # model-based filter of ν, ω with disturbance states, fed the applied torques
-    estimator_process=(0.1, 0.5, 0.5, 2.0),
+    estimator_process=(0.1, 0.5, 0.3, 1.0),
     disturbance_feedforward=True,   # the passive laws cancel the estimated disturbance M d̂
     bandwidth_ratio=0.3,            # Q3 ≤ 0.3/(Ts + τ_motor): Σ3 stays slower than Σ4 and the motors
     governed_gains=("Q3.pitch", "Q3.yaw"),
