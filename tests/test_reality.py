@@ -103,6 +103,10 @@ def test_headless_summary_names_every_imperfection():
         Scenario(mode="sampled", odom_noise="loud").validate()
     with pytest.raises(ScenarioError, match="sampled mode"):
         Scenario(mode="paper", odom_noise="good").validate()
+    from hippo_core.design import make_design
+
+    with pytest.raises(ScenarioError, match="robust design belongs to the sampled mode"):
+        Scenario(mode="paper", design=make_design("robust")).validate()
 
 
 def _lockstep(seed, ctl=None, **sim):

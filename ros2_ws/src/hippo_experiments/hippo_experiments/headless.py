@@ -116,6 +116,8 @@ class Scenario:
             raise ScenarioError(f"'seed' must be a whole number >= 0, got {self.seed!r}")
         if self.mode == "paper" and (self.reality or self.plant_vehicle_file):
             raise ScenarioError("odometry noise, motor lag, a plant vehicle and mismatch belong to the sampled mode")
+        if self.mode == "paper" and self.design.preset == "robust":
+            raise ScenarioError("the robust design belongs to the sampled mode (paper mode runs the law as published)")
 
     @property
     def reality(self) -> bool:
