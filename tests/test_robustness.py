@@ -132,14 +132,12 @@ def test_design_options_are_headless_options():
     d = rb.design_from_args(ns)
     assert d.guidance == "velocity" and d.guidance_gain == 2.0 and d.derivative_filter == 0.02
     assert d.estimator_noise == noise_sigmas("tank") and d.governor is False
-    if hasattr(headless_cli, "design_from_args"):              # the very design headless.sh builds
-        hp = headless_cli.build_parser()
-        assert d == headless_cli.design_from_args(hp.parse_args(argv))
-        lagged = rb.design_from_args(ns, 0.05)
-        assert lagged == headless_cli.design_from_args(hp.parse_args(argv + ["--model-motor-lag", "0.05"]))
-        if "--design" in hp._option_string_actions:
-            robust = rb.design_from_args(rb.build_parser().parse_args(["--design", "robust"]))
-            assert robust == headless_cli.design_from_args(hp.parse_args(["--design", "robust"]))
+    hp = headless_cli.build_parser()                           # the very design headless.sh builds
+    assert d == headless_cli.design_from_args(hp.parse_args(argv))
+    lagged = rb.design_from_args(ns, 0.05)
+    assert lagged == headless_cli.design_from_args(hp.parse_args(argv + ["--model-motor-lag", "0.05"]))
+    robust = rb.design_from_args(rb.build_parser().parse_args(["--design", "robust"]))
+    assert robust == headless_cli.design_from_args(hp.parse_args(["--design", "robust"]))
     assert rb.design_from_args(rb.build_parser().parse_args([])) == SampledDesign()
     assert not rb.design_from_args(rb.build_parser().parse_args(["--published"])).enabled
     bad = subprocess.run([sys.executable, "-m", "hippo_experiments.robustness", "--guidance", "nope"],
@@ -147,7 +145,7 @@ def test_design_options_are_headless_options():
     assert bad.returncode == 2 and "--guidance" in bad.stderr      # headless.sh's own choices
 
 
-def test_conditions_jobs_and_the_model_lag_hook():
+def test_conditions_jobs_and_the_assumed_motor_lag():
     c = rb.Condition("x", odom_noise="tank", motor_lag="0.05", model_motor_lag=0.025, draws=3)
     js = rb.jobs([c, rb.Condition("y")], rb.LAWS, {"duration": 25.0},
                  design_of=rb.design_factory(rb.build_parser().parse_args([])))
@@ -155,14 +153,10 @@ def test_conditions_jobs_and_the_model_lag_hook():
     by = {(j.condition, j.seed, j.law): j.scenario for j in js}
     s = by[("x", 2, "concave_passive")]
     assert s.seed == 2 and s.odom_noise == "tank" and s.motor_lag == "0.05" and s.mode == "sampled"
-    fields = {f.name for f in dataclasses.fields(type(s))}
-    if "model_motor_lag" in fields:                                 # HOOK(model_motor_lag): wherever it lives
-        assert s.model_motor_lag == 0.025
-    elif "model_motor_lag" in {f.name for f in dataclasses.fields(SampledDesign)}:
-        assert s.design.model_motor_lag in (0.025, (0.025, 0.025))
-    else:
-        assert not rb.controller_lag_applied(c)
-    assert rb.controller_lag_applied(rb.Condition("z"))
+    assert s.design.model_motor_lag == (0.025, 0.025)              # the controller's assumed lag
+    assert by[("y", 0, "pd")].design.model_motor_lag == (0.0, 0.0)
+    plain = rb.jobs([c], ("passive",), {"duration": 25.0})           # without design_of: the base design + lag
+    assert plain[0].scenario.design == dataclasses.replace(SampledDesign(), model_motor_lag=(0.025, 0.025))
     ns = rb.build_parser().parse_args(["--motor-lag", "0.05", "--model-motor-lag", "plant", "plant*0.5", "0",
                                        "--odom-noise", "none", "tank", "--disturbance", "both"])
     conds = rb.custom_conditions(ns)

@@ -21,6 +21,8 @@ import math
 
 import numpy as np
 
+from .frames import A_NED_ENU, body_frame_id
+
 WORLD_NED = "map_ned"          # the suite's world frame (odometry header.frame_id, setpoints, path)
 MAP_ENU = "map"                # REP-103 world, root of the transform tree
 BODY_FRD = "base_link_frd"     # a vehicle's body frame, prefixed by its namespace
@@ -28,10 +30,9 @@ BODY_FRD = "base_link_frd"     # a vehicle's body frame, prefixed by its namespa
 HULL_LENGTH = 0.37             # m, assumed (no dimensions in the vehicle YAML)
 HULL_DIAMETER = 0.07           # m, assumed
 
-# R_enu_ned: p_enu = R p_ned (columns: the NED axes in ENU coordinates)
-R_ENU_NED = np.array([[0.0, 1.0, 0.0],
-                      [1.0, 0.0, 0.0],
-                      [0.0, 0.0, -1.0]])
+# R_enu_ned: p_enu = R p_ned (columns: the NED axes in ENU coordinates); symmetric and its own inverse,
+# so it is the controller's ENU → NED matrix too (``hippo_core.frames``)
+R_ENU_NED = A_NED_ENU
 
 
 def quaternion_from_matrix(R) -> tuple:
@@ -111,8 +112,9 @@ def frame_prefix(namespace: str, override: str = "") -> str:
 
 
 def body_frame(prefix: str) -> str:
-    """``<prefix>/base_link_frd``, or ``base_link_frd`` without a prefix."""
-    return f"{prefix}/{BODY_FRD}" if prefix else BODY_FRD
+    """``<prefix>/base_link_frd``, or ``base_link_frd`` without a prefix (``frames.body_frame_id``, the
+    name the controller's wrench carries)."""
+    return body_frame_id(prefix, "ned_frd")
 
 
 def visualization_period_ns(rate_hz: float):

@@ -238,14 +238,15 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
     U = r.wrench
     motors_from_wrench(U[0], U[1], U[2], U[3], P, r.torque)
     r.saturated = saturate(r.torque, P, o.saturation, r.torque_sat)
-    acting = r.torque_sat.copy()
+    if o.estimator_model != 0:                            # the torques that act over this tick:
+        if n > 0:                                         # the command sent n ticks ago (the queue's
+            estimate_predict(t_ns / 1e9, queue[s.head], P, o, s)   # oldest, about to be replaced)
+        else:
+            estimate_predict(t_ns / 1e9, r.torque_sat, P, o, s)
     if n > 0:
         for i in range(4):
-            acting[i] = queue[s.head, i]                 # the command sent n ticks ago acts now
             queue[s.head, i] = r.torque_sat[i]
         s.head = (s.head + 1) % n
-    if o.estimator_model != 0:
-        estimate_predict(t_ns / 1e9, acting, P, o, s)
     return STEP_EVALUATED
 
 

@@ -77,6 +77,35 @@ def design_from_args(ns) -> SampledDesign:
                        derivative_filter=getattr(ns, "derivative_filter", None))
 
 
+def add_design_options(parser) -> None:
+    """The controller-design options of every command line that builds a Scenario (headless.sh,
+    sweep.sh; robustness.sh takes them from this parser): ``design_from_args`` reads them."""
+    g = parser.add_argument_group("controller design (sampled mode)")
+    g.add_argument("--design", dest="preset", choices=DESIGN_PRESETS, default="sampled",
+                   help="sampled mode: the design of the laws: sampled (the sampled-data design of "
+                        "docs/sampled-data-design.md §3-§9, the default for reproducing the paper's scenario) or "
+                        "robust (§10: for odometry noise, slow motors and a plant that is not the model; "
+                        "what a vehicle needs)")
+    g.add_argument("--published", action="store_true",
+                   help="sampled mode: run Passive/C-Passive as published instead of the sampled-data design")
+    g.add_argument("--no-governor", action="store_true",
+                   help="sampled-data design without the saturation governor of C-Passive's pitch-attitude "
+                        "concave factor (docs/sampled-data-design.md §9)")
+    g.add_argument("--model-motor-lag", default="0", metavar="S",
+                   help="the motors' lag the controller assumes (as --motor-lag; default: 0, none): the robust "
+                        "design's estimator and its attitude-rate cap use it, and so does --predict")
+    g.add_argument("--estimator-noise", default=None, metavar="PROFILE",
+                   help="the odometry noise the controller assumes (a profile as for --odom-noise; default: the "
+                        "design's, tank for --design robust, none for sampled); not none: the estimator")
+    g.add_argument("--guidance", choices=["line_of_sight", "velocity"], default=None,
+                   help="override of the design: Θ_d from the line of sight (sampled) or from the velocity "
+                        "command Ẋ_ref − Q1 X_e with an analytic Θ̇_d (robust)")
+    g.add_argument("--derivative-filter", type=number("--derivative-filter"), default=None, metavar="S",
+                   help="override of the design: τ of command filters for ν̇_f2 and ω̇_f (0: differences; robust: 0.1)")
+    g.add_argument("--guidance-gain", type=number("--guidance-gain"), default=None, metavar="K",
+                   help="override of the design: cap of Q1 in the velocity command (0: none; robust: 10)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="headless.sh",
@@ -101,16 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="disturbance as an acceleration on v (the authors' model) or as a generalised force (default: acceleration)")
     p.add_argument("--saturation", choices=["clip", "scale"], default="clip",
                    help="per-motor clipping (paper) or direction-preserving scaling (default: clip)")
-    p.add_argument("--design", dest="preset", choices=DESIGN_PRESETS, default="sampled",
-                   help="sampled mode: the design of the laws: sampled (the sampled-data design of "
-                        "docs/sampled-data-design.md §3-§9, the default for reproducing the paper's scenario) or "
-                        "robust (§10: for odometry noise, slow motors and a plant that is not the model; "
-                        "what a vehicle needs)")
-    p.add_argument("--published", action="store_true",
-                   help="sampled mode: run Passive/C-Passive as published instead of the sampled-data design")
-    p.add_argument("--no-governor", action="store_true",
-                   help="sampled-data design without the saturation governor of C-Passive's pitch-attitude "
-                        "concave factor (docs/sampled-data-design.md §9)")
+    add_design_options(p)
     p.add_argument("--delay", type=int, default=0, metavar="N",
                    help="sampled mode: every command acts N control periods late (default: 0)")
     p.add_argument("--predict", action="store_true",
@@ -130,19 +150,6 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--mismatch", type=number("--mismatch"), default=0.0, metavar="F",
                       help="seeded random factors on the plant: mass, inertia, added mass ×U(1−F,1+F), damping "
                            "×U(1−1.5F,1+1.5F), restoring moment ×U(1−F,1+F) (default: 0)")
-    real.add_argument("--model-motor-lag", default="0", metavar="S",
-                      help="the motors' lag the controller assumes (as --motor-lag; default: 0, none): the robust "
-                           "design's estimator and its attitude-rate cap use it, and so does --predict")
-    real.add_argument("--estimator-noise", default=None, metavar="PROFILE",
-                      help="the odometry noise the controller assumes (a profile as for --odom-noise; default: the "
-                           "design's, tank for --design robust, none for sampled); not none: the estimator")
-    real.add_argument("--guidance", choices=["line_of_sight", "velocity"], default=None,
-                      help="override of the design: Θ_d from the line of sight (sampled) or from the velocity "
-                           "command Ẋ_ref − Q1 X_e with an analytic Θ̇_d (robust)")
-    real.add_argument("--derivative-filter", type=number("--derivative-filter"), default=None, metavar="S",
-                      help="override of the design: τ of command filters for ν̇_f2 and ω̇_f (0: differences; robust: 0.1)")
-    real.add_argument("--guidance-gain", type=number("--guidance-gain"), default=None, metavar="K",
-                      help="override of the design: cap of Q1 in the velocity command (0: none; robust: 10)")
     real.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the noise and the mismatch (default: 0)")
     p.add_argument("--gains", metavar="FILE", help="gain YAML (default: the authors' gains)")
     p.add_argument("--compare", action="store_true",

@@ -41,7 +41,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from hippo_core.design import SampledDesign, design_for, motor_lag, noise_sigmas
+from hippo_core.design import SampledDesign, motor_lag, noise_sigmas
 from hippo_core.gains import check_law
 from hippo_core.laws import LAW_LABELS
 
@@ -54,24 +54,7 @@ CPASSIVE = "concave_passive"
 METRIC = "mean_after_20s"
 SATURATION = "saturation_fraction"
 
-# HOOK(model_motor_lag): the motor lag the controller assumes (seconds; issue 10's "--model-motor-lag")
-# is being added to hippo_core / headless: as a Scenario field ``model_motor_lag`` or as the design's
-# ``SampledDesign.model_motor_lag`` (τ_up, τ_down). ``_apply_model_lag`` sets whichever exists; until
-# one does, a condition with a non-zero value runs with a controller that assumes none, and the
-# report and the CSV/JSON say so ("model_motor_lag_applied").
-_SCENARIO_FIELDS = {f.name: f for f in dataclasses.fields(Scenario)}
 _DESIGN_FIELDS = {f.name: f for f in dataclasses.fields(SampledDesign)}
-HAS_MODEL_MOTOR_LAG = "model_motor_lag" in _SCENARIO_FIELDS or "model_motor_lag" in _DESIGN_FIELDS
-
-
-def _apply_model_lag(kw: dict, value: float) -> None:
-    """Put the controller's assumed motor lag into the Scenario kwargs ``kw`` (HOOK(model_motor_lag))."""
-    if "model_motor_lag" in _SCENARIO_FIELDS:
-        kw["model_motor_lag"] = float(value)
-    elif "model_motor_lag" in _DESIGN_FIELDS:
-        default = _DESIGN_FIELDS["model_motor_lag"].default
-        v = (float(value), float(value)) if isinstance(default, tuple) else float(value)
-        kw["design"] = dataclasses.replace(kw.get("design", SampledDesign()), model_motor_lag=v)
 
 
 # ---- conditions and presets -------------------------------------------------------------------
@@ -231,16 +214,11 @@ class Job:
     scenario: Scenario
 
 
-def controller_lag_applied(c: Condition) -> bool:
-    """Whether the runs of ``c`` carry the controller's assumed motor lag (False: HOOK not yet there)."""
-    return HAS_MODEL_MOTOR_LAG or not c.model_motor_lag
-
-
 def jobs(conditions: Sequence[Condition], laws: Sequence[str] = LAWS, base: Optional[dict] = None,
          seed0: int = 0, design_of: Optional[Callable[[float], SampledDesign]] = None) -> List[Job]:
     """Every (condition, seed, law) as a job; ``base``: further Scenario fields (duration, design, ...);
     ``design_of(model_motor_lag)``: the design for the condition's assumed motor lag (default: the
-    base design with that lag, ``_apply_model_lag``)."""
+    base design with that lag as its ``model_motor_lag``)."""
     base = dict(base or {})
     out = []
     for c in conditions:
@@ -249,12 +227,9 @@ def jobs(conditions: Sequence[Condition], laws: Sequence[str] = LAWS, base: Opti
                 kw = dict(base, law=law, disturbance=c.disturbance, mode="sampled", rate_hz=float(c.rate_hz),
                           odom_noise=c.odom_noise, motor_lag=c.motor_lag, mismatch=float(c.mismatch), seed=seed)
                 kw.setdefault("log_rate_hz", 1.0)   # metrics only, as headless.sh without --out
-                if design_of is not None:
-                    kw["design"] = design_of(c.model_motor_lag)
-                    if "model_motor_lag" in _SCENARIO_FIELDS:
-                        kw["model_motor_lag"] = float(c.model_motor_lag)
-                else:
-                    _apply_model_lag(kw, c.model_motor_lag)   # HOOK(model_motor_lag)
+                kw["design"] = (design_of(c.model_motor_lag) if design_of is not None else
+                                dataclasses.replace(base.get("design", SampledDesign()),
+                                                    model_motor_lag=motor_lag(c.model_motor_lag)))
                 out.append(Job(c.name, seed, law, Scenario(**kw)))
     return out
 
@@ -346,8 +321,7 @@ def report_text(conditions: Sequence[Condition], laws: Sequence[str], stats: dic
                          f"{_f(s['median'])} {_f(s['p90'])} {_f(s['max'])} {_f(s['sat_median'], 8, 3)} {s['failed']:>6d}")
         w = win.get(c.name)
         wtxt = "" if not w or w["fraction"] is None else f"; C-Passive best in {w['wins']}/{w['draws']} draws ({w['fraction']:.2f})"
-        hook = "" if controller_lag_applied(c) else " [controller lag NOT applied: Scenario has no model_motor_lag yet]"
-        lines.append(f"{'':<20} ({c.describe()}{wtxt}){hook}")
+        lines.append(f"{'':<20} ({c.describe()}{wtxt})")
     if targets:
         lines += ["", "issue 10 targets:"]
         for t in targets:
@@ -415,14 +389,14 @@ def write_outputs(out_dir: str, conditions: Sequence[Condition], laws: Sequence[
     with open(p, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["condition", "law", "draws", "median", "p90", "max", "sat_median", "failed",
-                    "cpassive_win_fraction", "odom_noise", "motor_lag", "model_motor_lag", "model_motor_lag_applied",
+                    "cpassive_win_fraction", "odom_noise", "motor_lag", "model_motor_lag",
                     "mismatch", "disturbance", "rate_hz"])
         for c in conditions:
             for law in laws:
                 s = stats[c.name][law]
                 w.writerow([c.name, law, s["n"], s["median"], s["p90"], s["max"], s["sat_median"], s["failed"],
                             (win.get(c.name) or {}).get("fraction"), c.odom_noise, c.motor_lag, c.model_motor_lag,
-                            controller_lag_applied(c), c.mismatch, c.disturbance, c.rate_hz])
+                            c.mismatch, c.disturbance, c.rate_hz])
     paths.append(p)
     p = os.path.join(out_dir, "draws.csv")
     with open(p, "w", newline="") as fh:
@@ -435,8 +409,7 @@ def write_outputs(out_dir: str, conditions: Sequence[Condition], laws: Sequence[
     p = os.path.join(out_dir, "robustness.json")
     with open(p, "w") as fh:
         json.dump(_clean({**meta, "laws": list(laws), "metric": METRIC,
-                          "conditions": [dict(dataclasses.asdict(c), model_motor_lag_applied=controller_lag_applied(c))
-                                         for c in conditions],
+                          "conditions": [dataclasses.asdict(c) for c in conditions],
                           "stats": stats, "win": win, "targets": list(targets)}), fh, indent=1)
     paths.append(p)
     p = os.path.join(out_dir, "robustness.md")
@@ -521,39 +494,12 @@ def _add_shared_options(ap: argparse.ArgumentParser) -> None:
         gs._add_action(a)
 
 
-def _tuple_value(name: str, v, default):
-    if name == "estimator_noise":
-        return noise_sigmas(v)            # a noise profile, as headless.sh reads --estimator-noise
-    vals = tuple(float(x) for x in str(v).split(","))
-    return vals * len(default) if len(vals) == 1 else vals
-
-
 def design_from_args(ns, model_motor_lag: float = 0.0) -> SampledDesign:
     """The SampledDesign of the design options with the controller assuming ``model_motor_lag``:
-    headless_cli's own ``design_from_args`` (the builder headless.sh and the node use) when it has
-    one, on these options (this command line's grid axes left out, the assumed lag as headless.sh's
-    --model-motor-lag); else as headless.sh built it before: ``--published`` the law as published,
-    otherwise the sampled-data design with ``governor = not --no-governor`` and every headless design
-    option (a dest that names a SampledDesign field; strings for tuple fields read as numbers 'a,b,...',
-    --estimator-noise as a noise profile), and the lag by ``_apply_model_lag``."""
-    shared = getattr(headless_cli, "design_from_args", None)
-    if shared is not None:
-        opts = {k: v for k, v in vars(ns).items() if k not in GRID_DESTS}
-        return shared(argparse.Namespace(**opts, model_motor_lag=repr(float(model_motor_lag))))
-    if ns.published:
-        return design_for(True, not ns.no_governor)
-    kw = {"governor": not ns.no_governor}
-    for a in _shared_actions()[0]:
-        if a.dest in DESIGN_SWITCHES or not hasattr(ns, a.dest) or getattr(ns, a.dest) is None:
-            continue
-        v = getattr(ns, a.dest)
-        default = _DESIGN_FIELDS[a.dest].default
-        if isinstance(v, str) and isinstance(default, tuple):
-            v = _tuple_value(a.dest, v, default)
-        kw[a.dest] = v
-    out = {"design": SampledDesign(**kw)}
-    _apply_model_lag(out, model_motor_lag)
-    return out["design"]
+    headless_cli's ``design_from_args`` (the builder headless.sh and the node use) on these options,
+    this command line's grid axes left out and the assumed lag given as headless.sh's --model-motor-lag."""
+    opts = {k: v for k, v in vars(ns).items() if k not in GRID_DESTS}
+    return headless_cli.design_from_args(argparse.Namespace(**opts, model_motor_lag=repr(float(model_motor_lag))))
 
 
 def base_from_args(ns) -> dict:
@@ -680,7 +626,7 @@ def main(argv=None) -> int:
     if duration <= 20.0:
         print("robustness.sh: warning: runs of 20 s or less have no error after 20 s", file=sys.stderr)
     print(f"[robustness] {preset}: {len(conditions)} conditions, {len(job_list)} runs of {duration:g} s "
-          f"({len(laws)} laws){'' if HAS_MODEL_MOTOR_LAG else '; the Scenario has no model_motor_lag yet'}",
+          f"({len(laws)} laws)",
           file=sys.stderr, flush=True)
     camp, rc = run_or_report(args, [j.scenario for j in job_list], "[robustness]",
                              progress=stderr_progress("[robustness]"))
@@ -699,7 +645,7 @@ def main(argv=None) -> int:
     print(text, flush=True)
     missing = camp.summary["missing"]
     meta = {"preset": preset, "duration_s": duration, "seed0": args.seed0, "n_runs": len(job_list),
-            "n_reported": len(rows), "n_missing": missing, "model_motor_lag_supported": HAS_MODEL_MOTOR_LAG,
+            "n_reported": len(rows), "n_missing": missing,
             "design": dataclasses.asdict(base["design"]),
             "campaign": {k: v for k, v in camp.summary.items() if k != "elapsed_s"}}
     for p in write_outputs(args.out, conditions, laws, rows, stats, win, targets, meta):

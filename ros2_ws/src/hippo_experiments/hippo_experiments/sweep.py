@@ -21,13 +21,13 @@ from typing import Iterable, List
 
 import numpy as np
 
-from hippo_core.design import DESIGN_PRESETS
 from hippo_core.gains import check_law
 from hippo_core.laws import LAW_LABELS
 from hippo_core.reference import InfinityReference
 
 from .campaign import add_engine_options, check_engine_options, run_or_report
 from .headless import Scenario, ScenarioError, run, warm_up
+from .headless_cli import add_design_options, design_from_args
 from hippo_core.metrics import METRIC_KEYS
 
 DEFAULT_LAWS = ("pd", "passive", "concave_passive")
@@ -161,15 +161,7 @@ def main(argv=None) -> int:
     ap.add_argument("--rate", type=_floats, default=[100.0], help="control rates, Hz (default 100)")
     ap.add_argument("--law", default=",".join(DEFAULT_LAWS), help="comma-separated laws (default pd,passive,concave_passive)")
     ap.add_argument("--duration", type=float, default=100.0, help="s per run (default 100)")
-    ap.add_argument("--published", action="store_true", help="Passive/C-Passive as published, not the sampled-data design")
-    ap.add_argument("--no-governor", action="store_true",
-                    help="the sampled-data design without C-Passive's saturation governor (docs §9)")
-    ap.add_argument("--design", dest="preset", choices=DESIGN_PRESETS, default="sampled",
-                    help="the laws' design: sampled (docs §3-§9, default) or robust (§10)")
-    ap.add_argument("--estimator-noise", default=None, metavar="PROFILE",
-                    help="the odometry noise the controller assumes (default: the design's, tank for robust)")
-    ap.add_argument("--model-motor-lag", default="0", metavar="S",
-                    help="the motors' lag the controller assumes, s or 'UP,DOWN' (default: 0)")
+    add_design_options(ap)                       # headless.sh's: --design, --published, --estimator-noise, ...
     ap.add_argument("--odom-noise", default="none", metavar="PROFILE",
                     help="odometry noise of every run: none, good, tank, harsh or 'sp,sa_deg,sv,sr_deg' (default: none)")
     ap.add_argument("--motor-lag", default="0", metavar="S", help="the motors' lag in s, or 'UP,DOWN' (default: 0)")
@@ -194,8 +186,6 @@ def main(argv=None) -> int:
         print(f"sweep.sh: error: {bad}", file=sys.stderr)
         return 2
     dists = {"off": [False], "on": [True], "both": [False, True]}[args.disturbance]
-    from .headless_cli import design_from_args
-
     try:
         design = design_from_args(args)          # the builder headless.sh and the controller node use
     except ValueError as exc:
