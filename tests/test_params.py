@@ -55,6 +55,41 @@ def test_bad_file_reports_path(tmp_path):
         load_vehicle(str(tmp_path / "absent.yaml"))
 
 
+def test_yaml_cache_rereads_a_changed_file_and_hands_out_copies(tmp_path):
+    """read_yaml keeps parsed files per process: an edited file (even one of the same size within
+    the same second) is read again, and a caller that mutates its document changes no other's."""
+    import os
+
+    from hippo_core.params import read_yaml
+
+    p = tmp_path / "v.yaml"
+    p.write_text("a: {value: 1}\n")
+    first = read_yaml(str(p), "test file")
+    first["a"]["value"] = 99
+    assert read_yaml(str(p), "test file") == {"a": {"value": 1}}
+    st = os.stat(p)
+    p.write_text("a: {value: 2}\n")                       # same size
+    os.utime(p, ns=(st.st_atime_ns, st.st_mtime_ns + 1))  # a 1 ns newer modification time
+    assert read_yaml(str(p), "test file") == {"a": {"value": 2}}
+
+
+def test_c_and_python_yaml_loaders_agree_on_the_shipped_files():
+    """The cache parses with libyaml's loader where PyYAML has it: it must build the documents the
+    pure-Python safe loader builds, for every parameter file the project ships."""
+    import glob
+    import os
+
+    import hippo_core
+
+    files = glob.glob(os.path.join(os.path.dirname(hippo_core.__file__), "data", "*.yaml"))
+    assert len(files) >= 2
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+    for f in files:
+        with open(f) as fh:
+            text = fh.read()
+        assert yaml.load(text, Loader=loader) == yaml.safe_load(text), f
+
+
 def test_default_gains_load_as_tables():
     g = load_gains()
     assert set(g) == {"pd", "passive", "concave_passive", "concave_pd"}

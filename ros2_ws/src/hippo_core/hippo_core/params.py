@@ -151,14 +151,33 @@ def vehicle_from_dict(doc: Mapping[str, Any], where: str = "vehicle parameters")
     return vp
 
 
+_YAML_CACHE: dict = {}
+
+
 def read_yaml(path: str, what: str, error=ValueError):
     """The YAML document of ``path``; ``error`` (a ValueError subclass) with a message naming the
-    file as the ``what`` it is when it cannot be read or is not YAML. Shared by the vehicle and gain files."""
+    file as the ``what`` it is when it cannot be read or is not YAML. Shared by the vehicle and gain files.
+
+    Parsed with libyaml's C loader where PyYAML has it (the pure-Python loader otherwise; both build
+    the same document), and kept per process under the file's identity (path, inode, size,
+    modification time in ns): a campaign's every job reads the same two files, whose parsing was
+    16 % of a 100 s sampled run. A changed file is parsed again; each caller gets its own deep copy.
+    """
+    import copy
+
     import yaml
 
     try:
-        with open(path, "r", encoding="utf-8") as fh:
-            return yaml.safe_load(fh)
+        st = os.stat(path)
+        key = (os.path.abspath(path), st.st_ino, st.st_size, st.st_mtime_ns)
+        doc = _YAML_CACHE.get(key, _YAML_CACHE)
+        if doc is _YAML_CACHE:
+            with open(path, "r", encoding="utf-8") as fh:
+                doc = yaml.load(fh, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+            if len(_YAML_CACHE) > 64:
+                _YAML_CACHE.clear()
+            _YAML_CACHE[key] = doc
+        return copy.deepcopy(doc)
     except OSError as exc:
         raise error(f"cannot read {what} '{path}': {exc.strerror}") from None
     except yaml.YAMLError as exc:

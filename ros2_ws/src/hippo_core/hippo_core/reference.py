@@ -4,6 +4,7 @@
 (4π/60 = π/15, 2π/60 = π/30). Velocity and acceleration are analytic; the authors' laws use X_ref
 only, the reference node publishes all three.
 """
+import functools
 import math
 from dataclasses import dataclass
 
@@ -58,9 +59,15 @@ class InfinityReference:
         return out[0:3], out[3:6], out[6:9]
 
     def peak_speed(self, n: int = 20001) -> float:
-        """Largest ‖Ẋ_ref‖ over one period (m/s)."""
-        ts = np.linspace(0.0, self.period, n)
-        wy = 2 * math.pi / self.period
-        vx = self.ax * 2 * wy * np.cos(2 * wy * ts)
-        vy = self.ay * wy * np.cos(wy * ts)
-        return float(np.max(np.sqrt(vx ** 2 + vy ** 2 + self.z_rate ** 2)))
+        """Largest ‖Ẋ_ref‖ over one period (m/s), on ``n`` samples (kept per process: a campaign asks
+        it of every job, mostly for the same few references)."""
+        return _peak_speed(float(self.ax), float(self.ay), float(self.z_rate), float(self.period), int(n))
+
+
+@functools.lru_cache(maxsize=256)
+def _peak_speed(ax: float, ay: float, z_rate: float, period: float, n: int) -> float:
+    ts = np.linspace(0.0, period, n)
+    wy = 2 * math.pi / period
+    vx = ax * 2 * wy * np.cos(2 * wy * ts)
+    vy = ay * wy * np.cos(wy * ts)
+    return float(np.max(np.sqrt(vx ** 2 + vy ** 2 + z_rate ** 2)))
