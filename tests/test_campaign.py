@@ -6,7 +6,8 @@ import signal
 
 import pytest
 
-from hippo_experiments.campaign import STORE_FILE, auto_batch, batch_sizes, job_key, run_campaign, run_job
+from hippo_experiments.campaign import (LOCAL_CLUSTER_CONFIG, STORE_FILE, auto_batch, batch_sizes, job_key,
+                                       local_cluster, run_campaign, run_job)
 from hippo_experiments.headless import Scenario
 from hippo_experiments.sweep import grid
 
@@ -56,13 +57,75 @@ def test_auto_batch_spreads_dask_cost_but_keeps_tasks_per_worker():
     assert batch_sizes(24, 1, 6) == [6, 6, 6, 6] and batch_sizes(0, 2, 3) == []
 
 
+def test_local_cluster_housekeeping_and_dashboard():
+    """``--workers N``'s cluster: its workers run with LOCAL_CLUSTER_CONFIG (the profiler off, the
+    polls slowed), also after the nanny restarts them, and the dashboard address the campaign prints
+    serves Dask's real dashboard (bokeh installed), not the page that asks for bokeh."""
+    import urllib.request
+
+    import dask
+
+    with local_cluster(1, dashboard_address="127.0.0.1:0", scheduler_port=0) as c, distributed.Client(c) as cl:
+        def worker_config(keys=tuple(LOCAL_CLUSTER_CONFIG)):
+            return {k: dask.config.get(k) for k in keys}
+
+        (got,) = cl.run(worker_config).values()
+        assert got == LOCAL_CLUSTER_CONFIG
+        assert dask.config.get("distributed.worker.profile.enabled") is True   # this process is untouched
+        cl.restart()
+        (got,) = cl.run(worker_config).values()
+        assert got == LOCAL_CLUSTER_CONFIG
+        with urllib.request.urlopen(cl.dashboard_link, timeout=30) as r:
+            page = r.read().decode()
+        assert r.status == 200 and "needs bokeh" not in page and "Dask" in page
+
+
+def test_documented_dask_settings_are_the_local_clusters():
+    """docs/campaigns.md's YAML for an external cluster holds exactly LOCAL_CLUSTER_CONFIG, and each
+    key is one of distributed's own settings (a misspelt key would be ignored silently by Dask)."""
+    import dask
+    import yaml
+
+    with open(os.path.join(os.path.dirname(__file__), "..", "docs", "campaigns.md")) as fh:
+        doc = yaml.safe_load(fh.read().split("```yaml", 1)[1].split("```", 1)[0])
+    flat = {}
+
+    def walk(d, prefix=""):
+        for k, v in d.items():
+            walk(v, f"{prefix}{k}.") if isinstance(v, dict) else flat.__setitem__(prefix + k, v)
+
+    walk(doc)
+    assert flat == LOCAL_CLUSTER_CONFIG
+    missing = object()
+    assert all(dask.config.get(k, missing) is not missing for k in LOCAL_CLUSTER_CONFIG)
+
+
+def test_engine_option_errors():
+    import argparse
+
+    from hippo_experiments.campaign import add_engine_options, check_engine_options
+
+    ap = argparse.ArgumentParser()
+    add_engine_options(ap)
+
+    def err(*argv):
+        return check_engine_options(ap.parse_args(list(argv)), "test")
+
+    assert err() is None and err("--processes", "1") is None and err("--workers", "2") is None
+    assert "at least 1" in err("--processes", "0") and "at least 1" in err("--workers", "0")
+    assert "not both" in err("--workers", "2", "--scheduler", "tcp://127.0.0.1:1")
+    assert "local process pool" in err("--processes", "2", "--workers", "2")
+    assert "needs --store" in err("--report-only")
+
+
 @pytest.mark.parametrize("batch", [None, 3])
 def test_dask_equals_local_pool_and_serial(cluster, tmp_path, batch):
     sc = _scen()
     serial = [run_job(s)["result"] for s in sc]
     pool = run_campaign(sc, None, progress=False)
+    pool1 = run_campaign(sc, None, progress=False, processes=1)
     dask = run_campaign(sc, str(tmp_path), scheduler=cluster.scheduler_address, progress=False, batch=batch)
-    assert _strip(dask.results) == _strip(pool.results) == _strip(serial)
+    assert _strip(dask.results) == _strip(pool.results) == _strip(pool1.results) == _strip(serial)
     assert dask.summary["done"] == len(sc) and dask.summary["failed"] == 0
     recs = _lines(tmp_path)
     assert sorted(r["key"] for r in recs) == sorted(dask.keys)

@@ -3,8 +3,9 @@
 ``run_campaign(scenarios, store_dir)`` runs each ``Scenario`` as one job (``sweep._job``):
 
 * engine: ``scheduler="tcp://HOST:PORT"`` uses an existing Dask cluster; ``workers=N`` starts a
-  ``distributed.LocalCluster`` of N single-threaded worker processes; neither: the local process
-  pool over every core (no cluster needed);
+  ``distributed.LocalCluster`` of N single-threaded worker processes (``local_cluster``, with Dask's
+  housekeeping turned down: ``LOCAL_CLUSTER_CONFIG``); neither: the local process pool over every
+  core or ``processes=N`` of them (no cluster needed);
 * store: every job is keyed by the sha256 of its complete scenario (``dataclasses.asdict``, JSON with
   sorted keys) and the code version (the digest of hippo_core's and hippo_experiments' sources and
   hippo_core's data files); results are appended, fsync'd, to ``store_dir/results.jsonl`` as they
@@ -47,6 +48,20 @@ INTERRUPTED_EXIT = 130           # exit code of the command lines after Ctrl-C (
 RETRIES = 2
 BATCH_TARGET_S = 0.5             # estimated work per Dask task, automatic batch size
 BATCH_MIN_TASKS_PER_WORKER = 4   # ... but at least this many tasks per worker thread
+
+# Dask settings of the local cluster that ``workers=N`` starts (the nanny hands them to its worker).
+# A campaign's tasks are long, pure-CPU and few, so Dask's periodic housekeeping is turned down: on a
+# machine whose every core runs a worker, its CPU is taken from the jobs (bench/campaign_bench.py).
+# An external cluster (``scheduler=``) keeps its own configuration; docs/campaigns.md gives these
+# settings as a YAML file for it.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,          # the statistical profiler samples every 10 ms
+    "distributed.admin.tick.interval": "500ms",           # event-loop watchdog, 20 ms by default
+    "distributed.worker.memory.monitor-interval": "1s",   # the nanny's memory poll, 100 ms by default
+    "distributed.admin.system-monitor.interval": "2s",    # dashboard's system plots, 500 ms by default
+    "distributed.scheduler.work-stealing": False,         # queued tasks wait on the scheduler: nothing to steal
+    "distributed.scheduler.active-memory-manager.start": False,  # results are small and released at once
+}
 
 
 # ---- keys ------------------------------------------------------------------------------------
@@ -282,7 +297,7 @@ def _engine_error(exc: BaseException) -> str:
 def run_campaign(scenarios: Sequence[Scenario], store_dir: Optional[str] = None, scheduler: Optional[str] = None,
                  workers: Optional[int] = None, progress: Union[bool, Callable[[dict], None], None] = True,
                  fresh: bool = False, retries: int = RETRIES, batch: Optional[int] = None,
-                 retry_failed: bool = False) -> CampaignResult:
+                 retry_failed: bool = False, processes: Optional[int] = None) -> CampaignResult:
     """Run every scenario once (skipping keys already in ``store_dir``); see the module docstring.
 
     ``retry_failed``: jobs stored as failed are run again (their old records are dropped from the
@@ -290,7 +305,7 @@ def run_campaign(scenarios: Sequence[Scenario], store_dir: Optional[str] = None,
     failure is reported as failed again without running (a failing scenario fails again on the same
     code, and changed code gives new keys anyway). ``scheduler`` may also be a ``distributed``
     cluster object (``LocalCluster``, a dask-jobqueue ``SLURMCluster``, ...): its
-    ``scheduler_address`` is used."""
+    ``scheduler_address`` is used. ``processes``: the local pool's size (default: every core)."""
     scenarios = list(scenarios)
     for s in scenarios:
         s.validate()
@@ -355,7 +370,7 @@ def run_campaign(scenarios: Sequence[Scenario], store_dir: Optional[str] = None,
         if todo and (scheduler or workers):
             link = _run_dask(todo, scheduler, workers, retries, finished, batch)
         elif todo:
-            _run_pool(todo, finished)
+            _run_pool(todo, finished, processes)
     except KeyboardInterrupt:
         interrupted = True
         print("[campaign] interrupted: keeping the finished runs", file=sys.stderr, flush=True)
@@ -381,14 +396,15 @@ def run_campaign(scenarios: Sequence[Scenario], store_dir: Optional[str] = None,
     return CampaignResult(results, errors, keys, summary, link)
 
 
-def _run_pool(todo: Dict[str, Scenario], finished) -> None:
+def _run_pool(todo: Dict[str, Scenario], finished, processes: Optional[int] = None) -> None:
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     from .headless import warm_up
 
     warm_up()
-    ex = ProcessPoolExecutor(max_workers=min(len(todo), os.cpu_count() or 1), mp_context=mp.get_context("fork"))
+    ex = ProcessPoolExecutor(max_workers=min(len(todo), processes or os.cpu_count() or 1),
+                             mp_context=mp.get_context("fork"))
     try:
         futs = {ex.submit(run_job, s): k for k, s in todo.items()}
         pending = set(futs)
@@ -430,16 +446,31 @@ class _sigint_ignored:
         return False
 
 
+def local_cluster(n_workers: int, **kwargs):
+    """The ``distributed.LocalCluster`` of ``workers=N``: N single-threaded worker processes (each
+    with its nanny), started under ``LOCAL_CLUSTER_CONFIG``; ``kwargs`` go to ``LocalCluster``."""
+    import copy
+
+    import dask
+    from distributed import LocalCluster
+
+    with dask.config.set(LOCAL_CLUSTER_CONFIG):
+        # the nannies get a deep copy: their default is a shallow one of the global configuration,
+        # whose nested values this ``with`` restores on leaving, so a restarted worker lost them
+        config = copy.deepcopy(dask.config.config)
+        return LocalCluster(n_workers=int(n_workers), threads_per_worker=1, processes=True, config=config, **kwargs)
+
+
 def _run_dask(todo: Dict[str, Scenario], scheduler, workers, retries, finished,
               batch: Optional[int] = None) -> Optional[str]:
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
 
     cluster = None
     if scheduler:
         client = Client(scheduler)
     else:
         with _sigint_ignored():   # the nanny and worker processes inherit it: Ctrl-C reaches this process only
-            cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True)
+            cluster = local_cluster(int(workers))
         client = Client(cluster)
     link = None
     try:
@@ -549,6 +580,8 @@ def add_engine_options(ap) -> None:
                    help="run the jobs on this existing Dask cluster (default: the local process pool)")
     g.add_argument("--workers", type=int, metavar="N", default=None,
                    help="start a local Dask cluster of N single-threaded worker processes")
+    g.add_argument("--processes", type=int, metavar="N", default=None,
+                   help="size of the local process pool (default: every core; without --scheduler/--workers)")
     g.add_argument("--store", metavar="DIR", default=None,
                    help="resumable results store (default: OUT/store with --out, else none); runs already "
                         "in it are not computed again")
@@ -565,6 +598,11 @@ def check_engine_options(args, prog: str) -> Optional[str]:
         return "--workers must be at least 1"
     if args.scheduler and args.workers:
         return "give --scheduler or --workers, not both"
+    if getattr(args, "processes", None) is not None:
+        if args.processes < 1:
+            return "--processes must be at least 1"
+        if args.scheduler or args.workers:
+            return "--processes sizes the local process pool: it does not go with --scheduler or --workers"
     args.store = args.store or (os.path.join(args.out, "store") if getattr(args, "out", None) else None)
     if args.report_only and not args.store:
         return "--report-only needs --store DIR or --out DIR"
@@ -587,7 +625,8 @@ def run_or_report(args, scenarios: Sequence[Scenario], prefix: str, progress=Tru
               + (f", {sm['missing']} not in the store" if sm["missing"] else ""), file=sys.stderr)
         return camp, (1 if camp.errors else 0)
     camp = run_campaign(scenarios, args.store, scheduler=args.scheduler, workers=args.workers, progress=progress,
-                        fresh=args.fresh, retry_failed=args.retry_failed)
+                        fresh=args.fresh, retry_failed=args.retry_failed,
+                        processes=getattr(args, "processes", None))
     sm = camp.summary
     print(f"{prefix} {'store ' + args.store if args.store else 'campaign'}: {sm['done']} done, {sm['failed']} failed, "
           f"{sm['retried']} retried, {sm['skipped']} skipped (already in the store)"
