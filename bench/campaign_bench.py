@@ -2,16 +2,20 @@
 campaign of about 2,000 jobs end to end.
 
     source scripts/env.sh && python bench/campaign_bench.py [--jobs N] [--reps R] [--batch B]
-                                                           [--campaign N] [--campaign-engines pool,dask2]
+                                                           [--json PATH] [--campaign N]
+                                                           [--campaign-engines pool,dask2]
 
-Overhead (``--jobs``, default 96; ``--reps``, default 5): N sampled 100 s scenarios (100 Hz, the
+Overhead (``--jobs``, default 96; ``--reps``, default 20): N sampled 100 s scenarios (100 Hz, the
 infinity reference a_x 2.., a_y 4/6, no disturbance, PD/Passive/C-Passive, no store) on the local
-process pool (2 processes), on a 2-worker and on a 1-worker ``distributed.LocalCluster`` (both
-started and warmed once, before the timing). Each repetition times all three in turn; printed: the
-wall time per job, the Dask overhead against the pool (target <= +5 %) and the speed-up of 2 workers
-over 1 (target >= 1.8x), per repetition and as median [min, max]; also the CPU time per job (this
-process, its reaped children and its live descendants: the scheduler, nannies and workers), which a
-shared machine's load disturbs less than the wall time.
+process pool of 2 and of 1 processes and on the ``--workers 2`` and ``--workers 1`` clusters
+(``campaign.local_cluster``, each started fresh, warmed, timed and closed, so that no idle cluster
+runs beside another engine's timing). Each repetition times the four, the pool/Dask order alternating;
+printed per repetition and as median with a distribution-free 95 % confidence interval and a verdict
+(met / missed / not decided): the Dask overhead against the pool with 2 processes (target <= +5 %),
+the same with 1 process, where Dask's scheduler, client and nannies have a core to spare, the share
+of a core the campaign process (client, scheduler, nannies) takes, and the speed-up of 2 workers over
+1 (target >= 1.8x), beside the pool's own; also the CPU time per job (this process, its reaped
+children and its live descendants), which a shared machine's load disturbs less than the wall time.
 
 Campaign (``--campaign``, default 2000; 0 skips it): ``scripts/robustness.sh`` end to end (jobs,
 store, report, CSV/JSON, box plots) on a custom grid: tank odometry noise and mismatch F = 0.2,
@@ -28,8 +32,6 @@ import statistics
 import sys
 import tempfile
 import time
-
-from distributed import LocalCluster
 
 from hippo_experiments.campaign import run_campaign
 from hippo_experiments.sweep import grid
@@ -68,47 +70,107 @@ def _timed(fn):
     return time.perf_counter() - t, _cpu_s() - c
 
 
-def _spread(vals, fmt):
-    return f"median {fmt(statistics.median(vals))} [{fmt(min(vals))}, {fmt(max(vals))}]"
+def median_ci(vals, level=0.95):
+    """Median and a distribution-free confidence interval for it: order statistics k and n+1-k of
+    the sorted values, k the largest with P(Binomial(n, 1/2) < k) <= (1 - level)/2 (no assumption on
+    the scatter's shape, which on a shared 2-core machine has long tails)."""
+    from scipy.stats import binom
+
+    x = sorted(vals)
+    n = len(x)
+    k = 0
+    while k + 1 <= n and binom.cdf(k, n, 0.5) <= (1 - level) / 2:
+        k += 1
+    if k < 1:                    # too few values for the level: no interval
+        return statistics.median(x), None, None
+    return statistics.median(x), x[k - 1], x[n - k]
 
 
-def overhead(n, reps, batch):
+def verdict(lo, hi, target, upper=True):
+    """'met' when the whole interval is on the right side of the target, 'missed' when it is all on
+    the wrong side, else 'not decided (the interval holds the target)'."""
+    if lo is None:
+        return "not decided (too few repetitions for a 95 % interval)"
+    good = (hi <= target) if upper else (lo >= target)
+    bad = (lo > target) if upper else (hi < target)
+    return "met" if good else ("missed" if bad else "not decided (the interval holds the target)")
+
+
+def _dask_run(sc, n_workers, batch):
+    """Wall s, CPU s (all processes) and the campaign process's CPU share (of one core: client,
+    scheduler, nannies) of ``sc`` on a fresh ``--workers N`` cluster, warmed before the timing and
+    closed after it (no idle cluster alive during another engine's timing)."""
+    import psutil
+
+    from hippo_experiments.campaign import local_cluster
+
+    c = local_cluster(n_workers, dashboard_address="127.0.0.1:0", scheduler_port=0)
+    try:
+        run_campaign(sc[:n_workers], None, scheduler=c.scheduler_address, progress=False)
+        me = psutil.Process()
+        m0 = sum(me.cpu_times()[:2])
+        wall, cpu = _timed(lambda: run_campaign(sc, None, scheduler=c.scheduler_address, progress=False,
+                                                batch=batch))
+        share = (sum(me.cpu_times()[:2]) - m0) / wall
+    finally:
+        c.close()
+    return wall, cpu, share
+
+
+def overhead(n, reps, batch, json_path=None):
+    """Per repetition: the pool of 2 processes and ``--workers 2`` (the target's pair), then the pool
+    of 1 process and ``--workers 1`` (the same pair with a core to spare for Dask's scheduler, client
+    and nannies), each pair in alternating order; the speed-up is ``--workers 1`` over ``--workers 2``."""
     sc = scenarios(n)
     run_campaign(sc[:2], None, progress=False)  # compile / load the numba cache
-    clusters = {}
-    try:
-        for w in (2, 1):
-            c = LocalCluster(n_workers=w, threads_per_worker=1, processes=True, dashboard_address=None,
-                             scheduler_port=0)
-            clusters[w] = c
-            run_campaign(sc[:w], None, scheduler=c.scheduler_address, progress=False)  # warm the workers
-        rows = []
-        for r in range(reps):
-            pool, pool_c = _timed(lambda: run_campaign(sc, None, progress=False))
-            d2, d2_c = _timed(lambda: run_campaign(sc, None, scheduler=clusters[2].scheduler_address,
-                                                   progress=False, batch=batch))
-            d1, d1_c = _timed(lambda: run_campaign(sc, None, scheduler=clusters[1].scheduler_address,
-                                                   progress=False, batch=batch))
-            rows.append((pool, d2, d1, pool_c, d2_c, d1_c))
-            print(f"  rep {r + 1}: wall pool {pool / n * 1e3:6.1f} ms/job, dask-2 {d2 / n * 1e3:6.1f} ms/job "
-                  f"({100 * (d2 / pool - 1):+5.1f} %), dask-1 {d1 / n * 1e3:6.1f} ms/job, 2 over 1: {d1 / d2:.2f}x;"
-                  f" CPU pool {pool_c / n * 1e3:5.1f}, dask-2 {d2_c / n * 1e3:5.1f} ({100 * (d2_c / pool_c - 1):+5.1f} %),"
-                  f" dask-1 {d1_c / n * 1e3:5.1f} ms/job; load {os.getloadavg()[0]:.1f}", flush=True)
-    finally:
-        for c in clusters.values():
-            c.close()
-    ov = [100 * (r[1] / r[0] - 1) for r in rows]
-    ov_c = [100 * (r[4] / r[3] - 1) for r in rows]
-    sp = [r[2] / r[1] for r in rows]
+    rows = []
+    for r in range(reps):
+        m = {}
+        for procs in (2, 1):
+            order = ("pool", "dask") if r % 2 == 0 else ("dask", "pool")
+            for eng in order:
+                if eng == "pool":
+                    m[f"pool{procs}"] = _timed(lambda: run_campaign(sc, None, progress=False, processes=procs)) + (0.0,)
+                else:
+                    m[f"dask{procs}"] = _dask_run(sc, procs, batch)
+        rows.append(m)
+        print(f"  rep {r + 1:2d}: wall ms/job pool-2 {m['pool2'][0] / n * 1e3:5.1f}, dask-2 {m['dask2'][0] / n * 1e3:5.1f} "
+              f"({100 * (m['dask2'][0] / m['pool2'][0] - 1):+5.1f} %), pool-1 {m['pool1'][0] / n * 1e3:5.1f}, "
+              f"dask-1 {m['dask1'][0] / n * 1e3:5.1f} ({100 * (m['dask1'][0] / m['pool1'][0] - 1):+5.1f} %); "
+              f"2 over 1 {m['dask1'][0] / m['dask2'][0]:.2f}x; campaign process {100 * m['dask2'][2]:.1f} % "
+              f"of a core; load {os.getloadavg()[0]:.1f}", flush=True)
+    if json_path:
+        import json
+
+        with open(json_path, "w") as fh:
+            json.dump({"jobs": n, "batch": batch, "cores": os.cpu_count(),
+                       "repetitions": [{k: {"wall_s": v[0], "cpu_s": v[1], "campaign_process_core_share": v[2]}
+                                        for k, v in m.items()} for m in rows]}, fh, indent=1)
     ms = lambda v: f"{v:.1f} ms"  # noqa: E731
+    pct = lambda v: f"{v:+.1f} %"  # noqa: E731
+
+    def line(label, vals, fmt, target=None, upper=True, tfmt=""):
+        med, lo, hi = median_ci(vals)
+        ci = f"[{fmt(lo)}, {fmt(hi)}]" if lo is not None else "(too few repetitions)"
+        out = f"  {label}: median {fmt(med)}, 95 % CI {ci}, range [{fmt(min(vals))}, {fmt(max(vals))}]"
+        if target is not None:
+            out += f" (target {tfmt}): {verdict(lo, hi, target, upper)}"
+        print(out)
+
     print(f"{n} jobs of 100 s (sampled, 100 Hz), Dask batch {batch or 'auto'}, {reps} repetitions:")
-    print(f"  wall per job: pool {_spread([r[0] / n * 1e3 for r in rows], ms)}, "
-          f"dask-2 {_spread([r[1] / n * 1e3 for r in rows], ms)}")
-    print(f"  CPU per job:  pool {_spread([r[3] / n * 1e3 for r in rows], ms)}, "
-          f"dask-2 {_spread([r[4] / n * 1e3 for r in rows], ms)}, dask-1 {_spread([r[5] / n * 1e3 for r in rows], ms)}")
-    print(f"  Dask 2 workers against the local pool, wall: {_spread(ov, lambda v: f'{v:+.1f} %')}, "
-          f"CPU: {_spread(ov_c, lambda v: f'{v:+.1f} %')} (target <= +5 %)")
-    print(f"  2 Dask workers over 1 (wall):              {_spread(sp, lambda v: f'{v:.2f}x')} (target >= 1.8x)")
+    for eng in ("pool2", "dask2", "pool1", "dask1"):
+        line(f"wall per job, {eng:5s}", [m[eng][0] / n * 1e3 for m in rows], ms)
+    line("Dask overhead, 2 workers against the pool of 2 (wall)", [100 * (m["dask2"][0] / m["pool2"][0] - 1) for m in rows],
+         pct, 5.0, True, "<= +5 %")
+    line("Dask overhead, 2 workers against the pool of 2 (CPU) ", [100 * (m["dask2"][1] / m["pool2"][1] - 1) for m in rows],
+         pct)
+    line("Dask overhead with a core to spare, 1 worker against the pool of 1 (wall)",
+         [100 * (m["dask1"][0] / m["pool1"][0] - 1) for m in rows], pct, 5.0, True, "<= +5 %")
+    line("campaign process (client, scheduler, nannies) with 2 workers, % of a core",
+         [100 * m["dask2"][2] for m in rows], lambda v: f"{v:.1f}")
+    line("2 Dask workers over 1 (wall)", [m["dask1"][0] / m["dask2"][0] for m in rows], lambda v: f"{v:.2f}x",
+         1.8, False, ">= 1.8x")
+    line("2 pool processes over 1 (wall)", [m["pool1"][0] / m["pool2"][0] for m in rows], lambda v: f"{v:.2f}x")
 
 
 def campaign(n, engines):
@@ -139,14 +201,15 @@ def campaign(n, engines):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--jobs", type=int, default=96)
-    ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--reps", type=int, default=20)
     ap.add_argument("--batch", type=int, default=None, help="scenarios per Dask task (default: automatic)")
+    ap.add_argument("--json", metavar="PATH", default=None, help="write every repetition's timings to PATH")
     ap.add_argument("--campaign", type=int, default=2000, help="jobs of the end-to-end campaign (0: none)")
     ap.add_argument("--campaign-engines", default="pool,dask2", help="pool and/or daskN, comma-separated")
     a = ap.parse_args()
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the start", flush=True)
     if a.jobs > 0 and a.reps > 0:
-        overhead(a.jobs, a.reps, a.batch)
+        overhead(a.jobs, a.reps, a.batch, a.json)
     if a.campaign > 0:
         campaign(a.campaign, [e.strip() for e in a.campaign_engines.split(",") if e.strip()])
     print(f"load average {os.getloadavg()[0]:.2f} at the end")
