@@ -100,6 +100,20 @@ def test_documented_dask_settings_are_the_local_clusters():
     assert all(dask.config.get(k, missing) is not missing for k in LOCAL_CLUSTER_CONFIG)
 
 
+def test_time_left_counts_from_the_first_result():
+    """The ETA comes from the rate after the first result: a 3 s cluster start before it does not
+    make 2,000 jobs of 40 ms look like hours."""
+    from hippo_experiments.campaign import remaining_s
+
+    st = {"computed": 1, "first": None}
+    assert remaining_s(st, 3.0, 1999) is None            # the first result: no rate yet
+    st["computed"] = 13                                   # the rest of its batch, at once
+    assert remaining_s(st, 3.01, 1987) is None           # under a second of window
+    st["computed"] = 51
+    eta = remaining_s(st, 5.0, 1949)                     # 50 jobs in 2 s: 40 ms each
+    assert eta == pytest.approx(1949 * 0.04)
+
+
 def test_engine_option_errors():
     import argparse
 

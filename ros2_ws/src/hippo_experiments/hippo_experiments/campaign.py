@@ -290,6 +290,20 @@ class CampaignResult:
     dashboard_link: Optional[str] = None
 
 
+def remaining_s(state: dict, elapsed: float, left: int, min_window_s: float = 1.0) -> Optional[float]:
+    """Estimated seconds left: the rate since the first finished job (so a cluster's start and the
+    workers' warm-up do not count as work: with them, the first result of a 2,000-job campaign
+    promised two hours), over at least ``min_window_s`` (batches arrive together); None before.
+    ``state["first"]`` holds (elapsed, computed) at the first finished job."""
+    if state.get("first") is None:
+        state["first"] = (elapsed, state["computed"])
+        return None
+    t1, n1 = state["first"]
+    if elapsed - t1 < min_window_s or state["computed"] <= n1:
+        return None
+    return (elapsed - t1) / (state["computed"] - n1) * left
+
+
 def _engine_error(exc: BaseException) -> str:
     return f"engine: {type(exc).__name__}: {exc}"
 
@@ -335,7 +349,7 @@ def run_campaign(scenarios: Sequence[Scenario], store_dir: Optional[str] = None,
     recs: Dict[str, dict] = {k: store.get(k) for k in skipped}
     engine_errors: Dict[str, str] = {}
     unique_total = len(set(keys))
-    state = {"done": 0, "failed": 0, "retried": 0, "computed": 0, "retried_failed": 0}
+    state = {"done": 0, "failed": 0, "retried": 0, "computed": 0, "retried_failed": 0, "first": None}
     interrupted = False
     link = None
 
@@ -362,7 +376,7 @@ def run_campaign(scenarios: Sequence[Scenario], store_dir: Optional[str] = None,
         if show:
             el = time.perf_counter() - t0
             left = len(todo) - state["computed"]
-            eta = el / state["computed"] * left if state["computed"] else None
+            eta = remaining_s(state, el, left)
             show({"done": state["done"] + len(skipped), "total": unique_total, "failed": state["failed"],
                   "skipped": len(skipped), "elapsed": el, "eta": eta})
 
