@@ -412,7 +412,7 @@ def run_campaign(scenarios: Sequence[Scenario], store_dir: Optional[str] = None,
 
 def _run_pool(todo: Dict[str, Scenario], finished, processes: Optional[int] = None) -> None:
     import multiprocessing as mp
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     from .headless import warm_up
 
@@ -421,14 +421,13 @@ def _run_pool(todo: Dict[str, Scenario], finished, processes: Optional[int] = No
                              mp_context=mp.get_context("fork"))
     try:
         futs = {ex.submit(run_job, s): k for k, s in todo.items()}
-        pending = set(futs)
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for f in done:
-                try:
-                    finished(futs[f], f.result(), 1)
-                except Exception as exc:  # noqa: BLE001 - a broken pool: not the job's fault, not stored
-                    finished(futs[f], {"error": _engine_error(exc)}, 1, persist=False)
+        # as_completed, not a wait(FIRST_COMPLETED) loop: that one walks every pending future on each
+        # call, O(n^2) for n jobs, and its CPU comes out of the workers' cores
+        for f in as_completed(futs):
+            try:
+                finished(futs[f], f.result(), 1)
+            except Exception as exc:  # noqa: BLE001 - a broken pool: not the job's fault, not stored
+                finished(futs[f], {"error": _engine_error(exc)}, 1, persist=False)
         ex.shutdown()
     except BaseException:
         procs = list((getattr(ex, "_processes", None) or {}).values())
