@@ -2,7 +2,7 @@
 campaign of about 2,000 jobs end to end.
 
     source scripts/env.sh && python bench/campaign_bench.py [--jobs N] [--reps R] [--batch B]
-                                                           [--json PATH] [--campaign N]
+                                                           [--no-single] [--json PATH] [--campaign N]
                                                            [--campaign-engines pool,dask2]
 
 Overhead (``--jobs``, default 96; ``--reps``, default 20): N sampled 100 s scenarios (100 Hz, the
@@ -117,7 +117,7 @@ def _dask_run(sc, n_workers, batch):
     return wall, cpu, share
 
 
-def overhead(n, reps, batch, json_path=None):
+def overhead(n, reps, batch, json_path=None, single=True):
     """Per repetition: the pool of 2 processes and ``--workers 2`` (the target's pair), then the pool
     of 1 process and ``--workers 1`` (the same pair with a core to spare for Dask's scheduler, client
     and nannies), each pair in alternating order; the speed-up is ``--workers 1`` over ``--workers 2``."""
@@ -126,7 +126,7 @@ def overhead(n, reps, batch, json_path=None):
     rows = []
     for r in range(reps):
         m = {}
-        for procs in (2, 1):
+        for procs in ((2, 1) if single else (2,)):
             order = ("pool", "dask") if r % 2 == 0 else ("dask", "pool")
             for eng in order:
                 if eng == "pool":
@@ -134,10 +134,11 @@ def overhead(n, reps, batch, json_path=None):
                 else:
                     m[f"dask{procs}"] = _dask_run(sc, procs, batch)
         rows.append(m)
+        one = (f"pool-1 {m['pool1'][0] / n * 1e3:5.1f}, dask-1 {m['dask1'][0] / n * 1e3:5.1f} "
+               f"({100 * (m['dask1'][0] / m['pool1'][0] - 1):+5.1f} %); 2 over 1 {m['dask1'][0] / m['dask2'][0]:.2f}x; "
+               if single else "")
         print(f"  rep {r + 1:2d}: wall ms/job pool-2 {m['pool2'][0] / n * 1e3:5.1f}, dask-2 {m['dask2'][0] / n * 1e3:5.1f} "
-              f"({100 * (m['dask2'][0] / m['pool2'][0] - 1):+5.1f} %), pool-1 {m['pool1'][0] / n * 1e3:5.1f}, "
-              f"dask-1 {m['dask1'][0] / n * 1e3:5.1f} ({100 * (m['dask1'][0] / m['pool1'][0] - 1):+5.1f} %); "
-              f"2 over 1 {m['dask1'][0] / m['dask2'][0]:.2f}x; campaign process {100 * m['dask2'][2]:.1f} % "
+              f"({100 * (m['dask2'][0] / m['pool2'][0] - 1):+5.1f} %), {one}campaign process {100 * m['dask2'][2]:.1f} % "
               f"of a core; load {os.getloadavg()[0]:.1f}", flush=True)
     if json_path:
         import json
@@ -158,16 +159,18 @@ def overhead(n, reps, batch, json_path=None):
         print(out)
 
     print(f"{n} jobs of 100 s (sampled, 100 Hz), Dask batch {batch or 'auto'}, {reps} repetitions:")
-    for eng in ("pool2", "dask2", "pool1", "dask1"):
+    for eng in (("pool2", "dask2", "pool1", "dask1") if single else ("pool2", "dask2")):
         line(f"wall per job, {eng:5s}", [m[eng][0] / n * 1e3 for m in rows], ms)
     line("Dask overhead, 2 workers against the pool of 2 (wall)", [100 * (m["dask2"][0] / m["pool2"][0] - 1) for m in rows],
          pct, 5.0, True, "<= +5 %")
     line("Dask overhead, 2 workers against the pool of 2 (CPU) ", [100 * (m["dask2"][1] / m["pool2"][1] - 1) for m in rows],
          pct)
-    line("Dask overhead with a core to spare, 1 worker against the pool of 1 (wall)",
-         [100 * (m["dask1"][0] / m["pool1"][0] - 1) for m in rows], pct, 5.0, True, "<= +5 %")
     line("campaign process (client, scheduler, nannies) with 2 workers, % of a core",
          [100 * m["dask2"][2] for m in rows], lambda v: f"{v:.1f}")
+    if not single:
+        return
+    line("Dask overhead with a core to spare, 1 worker against the pool of 1 (wall)",
+         [100 * (m["dask1"][0] / m["pool1"][0] - 1) for m in rows], pct, 5.0, True, "<= +5 %")
     line("2 Dask workers over 1 (wall)", [m["dask1"][0] / m["dask2"][0] for m in rows], lambda v: f"{v:.2f}x",
          1.8, False, ">= 1.8x")
     line("2 pool processes over 1 (wall)", [m["pool1"][0] / m["pool2"][0] for m in rows], lambda v: f"{v:.2f}x")
@@ -203,13 +206,15 @@ def main():
     ap.add_argument("--jobs", type=int, default=96)
     ap.add_argument("--reps", type=int, default=20)
     ap.add_argument("--batch", type=int, default=None, help="scenarios per Dask task (default: automatic)")
+    ap.add_argument("--no-single", action="store_true",
+                    help="time only the pool of 2 against --workers 2 (no 1-process pair, no speed-up)")
     ap.add_argument("--json", metavar="PATH", default=None, help="write every repetition's timings to PATH")
     ap.add_argument("--campaign", type=int, default=2000, help="jobs of the end-to-end campaign (0: none)")
     ap.add_argument("--campaign-engines", default="pool,dask2", help="pool and/or daskN, comma-separated")
     a = ap.parse_args()
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the start", flush=True)
     if a.jobs > 0 and a.reps > 0:
-        overhead(a.jobs, a.reps, a.batch, a.json)
+        overhead(a.jobs, a.reps, a.batch, a.json, single=not a.no_single)
     if a.campaign > 0:
         campaign(a.campaign, [e.strip() for e in a.campaign_engines.split(",") if e.strip()])
     print(f"load average {os.getloadavg()[0]:.2f} at the end")
