@@ -262,8 +262,15 @@ def _slow_sweep(out):
 def test_ctrl_c_keeps_the_finished_runs_and_a_rerun_computes_the_rest(tmp_path, engine):
     cmd = _slow_sweep(tmp_path) + engine
     store = tmp_path / "store" / STORE_FILE
-    # a new session: SIGINT goes to the whole process group as a terminal's Ctrl-C does (pool workers too)
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    # a new session: SIGINT goes to the whole process group as a terminal's Ctrl-C does (pool workers too).
+    # The child must start with SIGINT's default disposition: a test run started in the background of a
+    # non-interactive shell (``cmd &``) inherits SIGINT ignored, which exec passes on, and the campaign
+    # then rightly ignores the signal. A handled signal is reset to the default on exec.
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    finally:
+        signal.signal(signal.SIGINT, old)
     try:
         _wait_for(lambda: _n_lines(store) >= 2, 180, "two finished runs in the store", proc)
         os.killpg(proc.pid, signal.SIGINT)
