@@ -252,8 +252,8 @@ def _n_lines(path):
 
 
 def _slow_sweep(out):
-    # 12 jobs of 300 s at 1 kHz (about 1 s each; 60 s runs, about 0.2 s now, could all finish before the
-    # SIGINT arrived): long enough to be interrupted mid-campaign
+    # 12 jobs of 300 s at 1 kHz (about 1 s each; 60 s runs take about 0.2 s now): the SIGINT, sent after the
+    # second stored run, lands mid-campaign with seconds to spare
     return [sys.executable, "-m", "hippo_experiments.sweep", "--ax", "2,3", "--ay", "4,6", "--disturbance", "off",
             "--rate", "1000", "--duration", "300", "--out", str(out)]
 
