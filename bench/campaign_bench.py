@@ -130,7 +130,8 @@ def overhead(n, reps, batch, json_path=None, single=True):
             order = ("pool", "dask") if r % 2 == 0 else ("dask", "pool")
             for eng in order:
                 if eng == "pool":
-                    m[f"pool{procs}"] = _timed(lambda: run_campaign(sc, None, progress=False, processes=procs)) + (0.0,)
+                    # (wall, CPU, None: no campaign-process share for the pool, whose parent only waits)
+                    m[f"pool{procs}"] = _timed(lambda: run_campaign(sc, None, progress=False, processes=procs)) + (None,)
                 else:
                     m[f"dask{procs}"] = _dask_run(sc, procs, batch)
         rows.append(m)

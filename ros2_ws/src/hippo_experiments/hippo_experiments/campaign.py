@@ -611,7 +611,7 @@ def check_engine_options(args, prog: str) -> Optional[str]:
         return "--workers must be at least 1"
     if args.scheduler and args.workers:
         return "give --scheduler or --workers, not both"
-    if getattr(args, "processes", None) is not None:
+    if args.processes is not None:
         if args.processes < 1:
             return "--processes must be at least 1"
         if args.scheduler or args.workers:
@@ -639,7 +639,7 @@ def run_or_report(args, scenarios: Sequence[Scenario], prefix: str, progress=Tru
         return camp, (1 if camp.errors else 0)
     camp = run_campaign(scenarios, args.store, scheduler=args.scheduler, workers=args.workers, progress=progress,
                         fresh=args.fresh, retry_failed=args.retry_failed,
-                        processes=getattr(args, "processes", None))
+                        processes=args.processes)
     sm = camp.summary
     print(f"{prefix} {'store ' + args.store if args.store else 'campaign'}: {sm['done']} done, {sm['failed']} failed, "
           f"{sm['retried']} retried, {sm['skipped']} skipped (already in the store)"
