@@ -59,6 +59,19 @@ def _cache_dir(module: str) -> str:
     return os.path.join(_base, "-".join(_package_digest(p) for p in parts))
 
 
+def kernel_view(record):
+    """The array a compiled kernel is called with for a record of ``hippo_core.design`` (a one-element
+    ``np.recarray``, read by field name): a plain ndarray view of the same memory. numba types both
+    alike, but its dispatcher reads a recarray's attributes through ``recarray.__getattribute__`` in
+    Python, about 5 µs per argument and call; interpreted (``HIPPO_JIT=0``) the kernels need the
+    recarray's attribute access itself."""
+    if not ENABLED:
+        return record
+    import numpy as np
+
+    return record.view(np.ndarray)
+
+
 def njit(fn):
     """Compile ``fn`` with numba (nopython, cached) when enabled, else return it unchanged."""
     if not ENABLED:

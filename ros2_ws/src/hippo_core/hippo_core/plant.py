@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._jit import kernel_view
 from .design import plant_options, plant_state
 from .integrators import DEFAULT_MAX_SUBSTEP
 from .params import VehicleParams, load_vehicle
@@ -27,22 +28,24 @@ class Plant:
         self._opts = plant_options(period, max_substep, disturbance_scale, injection, saturation, delay_ticks,
                                    motor_lag, noise, bias_walk, seed)
         self._state = plant_state()
+        self._kopts, self._kstate = kernel_view(self._opts), kernel_view(self._state)
+        self._period_ns, self._n_sub = int(self._opts[0]["period_ns"]), int(self._opts[0]["n_sub"])
         self._queue = np.zeros((max(1, int(delay_ticks)), 4))
         self._work = tuple(np.empty(12) for _ in range(5))
         self.x = np.zeros(12) if x0 is None else np.array(x0, dtype=float)
 
     @property
     def period_ns(self) -> int:
-        return int(self._opts[0]["period_ns"])
+        return self._period_ns
 
     @property
     def n_sub(self) -> int:
-        return int(self._opts[0]["n_sub"])
+        return self._n_sub
 
     @property
     def applied(self) -> np.ndarray:
         """The motor torques that acted over the last tick (after latency and saturation)."""
-        return self._state[0]["applied"].copy()
+        return self._kstate[0]["applied"].copy()
 
     @property
     def noise_sigma(self) -> np.ndarray:
@@ -52,7 +55,7 @@ class Plant:
     def measure(self, t_ns: int) -> np.ndarray:
         """The odometry of tick t_ns as the controller sees it (true state + noise + biases); once per tick."""
         z = np.empty(12)
-        measure(int(t_ns), self.x, self._opts, self._state, z)
+        measure(int(t_ns), self.x, self._kopts, self._kstate, z)
         return z
 
     def set_disturbance(self, scale: float) -> None:
@@ -61,7 +64,7 @@ class Plant:
 
     def kernel_args(self):
         """(P, options, state, queue): what ``plant_step`` takes after (t_ns, x, command)."""
-        return self._P, self._opts, self._state, self._queue
+        return self._P, self._kopts, self._kstate, self._queue
 
     def step(self, t_ns: int, command) -> bool:
         """Advance x over the tick starting at t_ns under the requested motor torques ``command`` (4,);
