@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._jit import kernel_view
 from .design import SampledDesign, controller_options, controller_state, step_output
 from .gains import resolve_gain_table
 from .integrators import DEFAULT_MAX_SUBSTEP
@@ -65,6 +66,7 @@ class Controller:
         self._views = tuple(out[f][0] for f in ("torque", "wrench", "torque_sat", "diag"))
         self._saturated = out["saturated"]
         self._state = controller_state()
+        self._kstate, self._kout = kernel_view(self._state), kernel_view(self._out)
         self.configure(sample_period, design, predict_ticks)
         self.set_law(law, gains)
 
@@ -73,9 +75,12 @@ class Controller:
         """Set the tick period, the sampled-data design and the latency compensation (one builder:
         ``hippo_core.design.controller_options``). The prediction queue restarts empty."""
         self._opts = controller_options(sample_period, design, predict_ticks, self._max_substep, self._saturation)
+        self._kopts = kernel_view(self._opts)
         self._design, self._sample_period = design, float(sample_period)
         self._queue = np.zeros((max(1, int(predict_ticks)), 4))
         self._state[0]["head"] = 0
+        o = self._opts[0]
+        self._period_ns, self._predict_ticks, self._sampled = int(o["period_ns"]), int(o["predict_ticks"]), bool(o["ts"] > 0)
 
     @property
     def options(self) -> np.ndarray:
@@ -87,15 +92,15 @@ class Controller:
 
     @property
     def sampled_design(self) -> bool:
-        return bool(self._opts[0]["ts"] > 0)
+        return self._sampled
 
     @property
     def predict_ticks(self) -> int:
-        return int(self._opts[0]["predict_ticks"])
+        return self._predict_ticks
 
     @property
     def period_ns(self) -> int:
-        return int(self._opts[0]["period_ns"])
+        return self._period_ns
 
     @property
     def law(self) -> str:
@@ -116,7 +121,7 @@ class Controller:
     @property
     def last_tick_ns(self):
         """Stamp of the last tick the law ran for (None before the first)."""
-        v = int(self._state[0]["last_ns"])
+        v = int(self._kstate[0]["last_ns"])
         return None if v < 0 else v
 
     def set_law(self, law: str, gains=None, reset: bool = True) -> None:
@@ -133,9 +138,16 @@ class Controller:
         s["mem"][:] = 0.0
         s["t_mem"], s["has_mem"], s["lam"] = 0.0, 0, 1.0
 
+    def restart(self) -> None:
+        """Start over on a new time base (a clock that jumped back, a source that restarted): the state
+        of a fresh controller (no last tick, no derivative memory, λ = 1, no estimate, the motors the
+        estimator assumes at rest) and an empty prediction queue; the law, gains and design stay."""
+        self._state[0] = controller_state()[0]
+        self._queue[:] = 0.0
+
     def kernel_args(self):
         """(law_id, G, P, options, state, queue, out): what ``controller_step`` takes after (t_ns, x, x_ref)."""
-        return self._law_id, self._G, self._P, self._opts, self._state, self._queue, self._out
+        return self._law_id, self._G, self._P, self._kopts, self._kstate, self._queue, self._kout
 
     # ---- the tick ----------------------------------------------------------------------------
     def step(self, t_ns: int, x, x_ref) -> ControlOutput:
@@ -146,8 +158,8 @@ class Controller:
         if x.shape != (12,) or x_ref.shape != (9,):
             raise ValueError(f"state must have 12 entries and reference 3 (position) or 9 (position, velocity, "
                              f"acceleration), got {x.shape} and {x_ref.shape}")
-        status = controller_step(int(t_ns), x, x_ref, self._law_id, self._G, self._P, self._opts, self._state,
-                                 self._queue, self._out)
+        status = controller_step(int(t_ns), x, x_ref, self._law_id, self._G, self._P, self._kopts, self._kstate,
+                                 self._queue, self._kout)
         if status == STEP_STALE:
             raise StaleTick(f"tick t = {t_ns / 1e9:.4f} s is older than the last one evaluated "
                             f"({self.last_tick_ns / 1e9:.4f} s)")
