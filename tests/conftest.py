@@ -48,7 +48,8 @@ MODULE_TIERS = {
     "test_closed_loop.py": "closed_loop", "test_robust_design.py": "closed_loop", "test_sweep.py": "closed_loop", "test_robustness.py": "closed_loop", "test_cli.py": "closed_loop",
     "test_laws.py": "unit", "test_model.py": "unit",
     "test_actuators.py": "unit", "test_geometry.py": "unit", "test_params.py": "unit", "test_reference.py": "unit",
-    "test_frames.py": "unit", "test_any_source.py": "ros",
+    "test_frames.py": "unit", "test_any_source.py": "ros", "test_determinism.py": "ros", "test_time_guard.py": "unit", "test_time_jumps.py": "ros",
+    "test_lazy_publishers.py": "ros",
 }
 
 

@@ -157,6 +157,9 @@ class Suite:
         rclpy.init(context=self.ctx, domain_id=domain_id())
         self.executor = make_executor(self.ctx)
         self.nodes = []
+        if rec is not None:                      # recorded: every topic from the first tick on, as launch.sh
+            eager = {"lazy_publishers": False}
+            sim, ctl, ref = {**eager, **(sim or {})}, {**eager, **(ctl or {})}, {**eager, **(ref or {})}
         self.sim = self.ctl = self.ref = None
         if "simulator" in nodes:
             self.sim = SimulatorNode(context=self.ctx, parameter_overrides=params(sim or {}))

@@ -88,7 +88,10 @@ def test_bad_messages_into_a_running_suite(suite):
     s.spin_until(lambda: s.ctl.invalid_inputs >= invalid_before + 4)
     s.run_to_end()
 
-    assert s.sim.rejected_commands == len(BAD_COMMANDS)
+    # the controller answers the three odometries stamped 1000 s with zero torque stamped 1000 s: commands
+    # from the simulation's future, which the simulator rejects as such (issue 20)
+    assert s.sim.future_commands == 3
+    assert s.sim.rejected_commands == len(BAD_COMMANDS) + s.sim.future_commands
     assert s.sim.exit_code == 0 and not s.sim.summary()["diverged"]
     assert s.sim.k == 300                                          # the run went to its end
     applied = dict(s.probe.applied)

@@ -131,6 +131,61 @@ def test_compiled_kernels_agree_with_interpreted_python(root):
         assert np.allclose(compiled, xs, rtol=1e-12, atol=1e-14), law
 
 
+# The kernels the nodes run, tick by tick, through the Controller and Plant holders: the controller step
+# (robust design: the estimator with its disturbance states, the governor, the command filters and the
+# bounded guidance; sampled design: the governor; a latency with prediction) and the plant step (motor
+# lag, measurement noise with random-walk biases, mismatch, disturbance), for every law.
+_NODE_KERNELS = """
+import json, sys
+import numpy as np
+from hippo_core.controller import Controller
+from hippo_core.design import make_design
+from hippo_core.params import load_vehicle, mismatched
+from hippo_core.plant import Plant
+from hippo_core.reference import InfinityReference
+ticks = int(sys.argv[1])
+ref = InfinityReference()
+out = {}
+for law in ("pd", "passive", "concave_passive", "concave_pd"):
+    for name, design, delay in (("robust", make_design("robust", model_motor_lag=0.02), 0),
+                                ("sampled", make_design("sampled"), 0), ("predict", make_design("sampled"), 2)):
+        ctrl = Controller(law, sample_period=0.01, design=design, predict_ticks=delay)
+        plant = Plant(0.01, vehicle=mismatched(load_vehicle(), 0.2, 7), disturbance_scale=1.0, motor_lag=(0.03, 0.02),
+                      noise="tank", bias_walk=(1e-3, 1e-3, 1e-3, 1e-3), seed=5, delay_ticks=delay)
+        rows = []
+        for k in range(ticks):
+            ns = k * 10_000_000
+            z = plant.measure(ns)
+            o = ctrl.step(ns, z, np.concatenate(ref.sample((ns + delay * 10_000_000) / 1e9)))
+            plant.step(ns, o.torque)
+            rows.append(list(z) + list(o.torque) + list(o.torque_sat) + list(o.storage) + list(o.gains) + list(plant.x))
+        out[law + "/" + name] = rows
+print(json.dumps(out))
+"""
+
+
+@pytest.mark.closed_loop
+def test_node_kernels_compiled_agree_with_interpreted_python(root):
+    """controller_step and plant_step as the nodes call them (noise, biases, motor lag, mismatch,
+    disturbance; the robust estimator, the governor, the prediction): compiled and interpreted give the
+    same measurements, commands, diagnostics and states over a sampled run, for every law."""
+    ticks = 150
+    runs = {}
+    for jit in ("0", "1"):
+        out = subprocess.run([sys.executable, "-c", _NODE_KERNELS, str(ticks)], env=dict(os.environ, HIPPO_JIT=jit),
+                             capture_output=True, text=True, timeout=900)
+        assert out.returncode == 0, out.stderr
+        runs[jit] = json.loads(out.stdout.strip().splitlines()[-1])
+    assert set(runs["0"]) == set(runs["1"]) and len(runs["0"]) == 12
+    for key in runs["0"]:
+        a, b = np.array(runs["0"][key], dtype=float), np.array(runs["1"][key], dtype=float)
+        assert a.shape == (ticks, 12 + 4 + 4 + 4 + 8 + 12)
+        assert np.array_equal(np.isnan(a), np.isnan(b)), key
+        assert np.allclose(a, b, rtol=1e-11, atol=1e-12, equal_nan=True), \
+            (key, float(np.nanmax(np.abs(a - b))))
+        assert np.nanmax(np.abs(a[:, 12:16])) > 0.1, key                  # the commands did something
+
+
 # ---- the sampled-data design (docs/sampled-data-design.md) ----------------------------------
 from hippo_core.geometry import slider  # noqa: E402
 from hippo_core.laws import discrete_rate  # noqa: E402

@@ -40,7 +40,12 @@ def test_quick_preset_end_to_end_report_only_and_changes(tmp_path):
     law_col = [l[21:31].strip() for l in blocks.splitlines() if len(l) > 31]
     for lab in LABELS:
         assert law_col.count(lab) == len(QUICK)
-    assert "[PASS]" in table or "[FAIL]" in table
+    # the verdicts of today's (sampled) design on the quick preset, each for a reason: tank noise drives
+    # it into saturation and off the curve, a known 50 ms motor lag is beyond it (README, issue 10)
+    verdicts = _verdicts(table)
+    assert verdicts[("none", "median")] and verdicts[("mismatch0.2_dist", "max")]
+    assert not any(verdicts[(c, k)] for c, k in (("tank", "median"), ("tank", "sat_median"), ("tank_dist", "median"),
+                                                 ("tank_dist", "win"), ("lag50_known", "median")))
 
     rows = list(csv.DictReader(open(tmp_path / "robustness.csv")))
     assert {(r["condition"], r["law"]) for r in rows} == {(c, l) for c in QUICK for l in rb.LAWS}
@@ -83,11 +88,31 @@ def test_quick_preset_end_to_end_report_only_and_changes(tmp_path):
     more = _run(tmp_path, "--draws", "3")
     assert more.returncode == 0, more.stderr
     assert "9 done, 0 failed, 0 retried, 24 skipped" in more.stderr     # 3 random conditions x 1 seed x 3 laws
-    changed = _run(tmp_path, "--guidance", "velocity")
+    changed = _run(tmp_path, "--design", "robust")
     assert changed.returncode == 0, changed.stderr
     assert "24 done, 0 failed, 0 retried, 0 skipped" in changed.stderr
+    # the robust design meets every target of the quick conditions but the saturation fraction: 25 s runs
+    # weigh the start's saturated seconds four times as much as the targets' 100 s runs (0.09 there)
+    robust = _verdicts(changed.stdout)
+    assert len(robust) == 9 and [k for k, ok in robust.items() if not ok] == [("tank", "sat_median")], robust
     recs = _store_lines(tmp_path)
     assert len(recs) == 24 + 9 + 24 and len({r["key"] for r in recs}) == len(recs)
+
+
+_KINDS = {"saturation fraction median": "sat_median", "best in": "win", "max <=": "max", "median <=": "median"}
+
+
+def _verdicts(table):
+    """{(condition, kind): passed} from the targets block that robustness.sh prints."""
+    out = {}
+    for line in table.split("issue 10 targets:")[1].splitlines():
+        line = line.strip()
+        if not line.startswith(("[PASS]", "[FAIL]")):
+            continue
+        cond = line.split()[1]
+        kind = next(k for text, k in _KINDS.items() if text in line)
+        out[(cond, kind)] = line.startswith("[PASS]")
+    return out
 
 
 def test_statistics_and_win_fraction():

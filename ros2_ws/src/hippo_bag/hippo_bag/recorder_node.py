@@ -16,15 +16,18 @@ simulator, controller and reference, fetched through their services at start); `
 is recorded too, so a law switched mid-run is in the bag.
 
 Start-up handshake: the recorder subscribes to ``motor_torques`` only after its other
-subscriptions have matched their publishers; a simulator with ``wait_for_recorder`` starts its
-first tick only when ``motor_torques`` has a subscriber, so nothing of tick 0 is missed.
+subscriptions have matched their publishers (the adaptive ones, ``TOPICS``, made once their
+publishers are known); a simulator with ``wait_for_recorder`` starts its first tick only when
+``motor_torques`` has a subscriber, so nothing of tick 0 is missed (what a writer sent before it
+counted the recorder comes from its history: the nodes of a recorded run publish every topic,
+``lazy_publishers`` false).
 
 Pace (lockstep): the recorder publishes ``recorder_progress`` (rosgraph_msgs/Clock): the stamp up
 to which every per-tick topic has been written. A simulator with ``wait_for_recorder`` publishes tick
 k only when that is at least tick k − recorder_window, so a recorder that falls behind (busy cores,
 SIGSTOP) slows the run and never loses a message; the bag of a stalled run equals an unstalled one.
-Loss accounting (any mode): per topic, the ticks missing between the first and the last stamp
-written (at the period of /clock) go into the metadata ``hippo_recording`` at the end and into
+Loss accounting (any mode): per topic, the ticks missing between the run's first tick (the earliest
+stamp of any per-tick topic) and the topic's last stamp written (at the period of /clock) go into the metadata ``hippo_recording`` at the end and into
 ``summary_file``; in realtime mode, where the run cannot wait, that is where a loss shows.
 
 SIGINT and SIGTERM finalize the bag (the .mcap's summary, index, footer, then metadata.yaml); the file
@@ -59,8 +62,12 @@ from .writer import BagWriter, stamp_ns_from_cdr
 
 # topic (relative unless absolute) → (type, type name, the subscription's QoS: "deep" (reliable, transient
 # local: the suite's per-tick publishers keep their last 100 messages for a reader that matches late),
-# "latched" (reliable, transient local, depth 1) or "volatile" (reliable, volatile: compatible with a
-# reliable publisher of either durability))
+# "latched" (reliable, transient local, depth 1), "volatile" (reliable, volatile: compatible with a
+# reliable publisher of either durability) or "adaptive" (as rosbag2 does: subscribed once the topic's
+# publishers are known, transient local when every one of them offers it, else volatile; best effort
+# when one of them offers only that). A writer counts a new reader only some 50-150 ms after the reader
+# sees the writer (docs/reliability.md §3): what it publishes meanwhile reaches a volatile reader never,
+# a transient-local one from the writer's history.)
 TOPICS = {
     "odometry": (Odometry, "nav_msgs/msg/Odometry", "deep"),
     "ground_truth/odometry": (Odometry, "nav_msgs/msg/Odometry", "deep"),
@@ -72,12 +79,12 @@ TOPICS = {
     "/clock": (ClockMsg, "rosgraph_msgs/msg/Clock", "deep"),
     "/parameter_events": (ParameterEvent, "rcl_interfaces/msg/ParameterEvent", "volatile"),
     # for viewers (Foxglove's 3D panel) and a vehicle's own mixer
-    "pose": (PoseStamped, "geometry_msgs/msg/PoseStamped", "volatile"),
-    "/tf": (TFMessage, "tf2_msgs/msg/TFMessage", "volatile"),
+    "pose": (PoseStamped, "geometry_msgs/msg/PoseStamped", "adaptive"),
+    "/tf": (TFMessage, "tf2_msgs/msg/TFMessage", "adaptive"),
     "/tf_static": (TFMessage, "tf2_msgs/msg/TFMessage", "latched"),
-    "markers": (MarkerArray, "visualization_msgs/msg/MarkerArray", "volatile"),
-    "reference_marker": (Marker, "visualization_msgs/msg/Marker", "volatile"),
-    "wrench_setpoint": (WrenchStamped, "geometry_msgs/msg/WrenchStamped", "volatile"),
+    "markers": (MarkerArray, "visualization_msgs/msg/MarkerArray", "adaptive"),
+    "reference_marker": (Marker, "visualization_msgs/msg/Marker", "adaptive"),
+    "wrench_setpoint": (WrenchStamped, "geometry_msgs/msg/WrenchStamped", "adaptive"),
 }
 # topics whose messages are a sequence of stamped messages: logged at the stamp of the first one
 SEQUENCES = ("/tf", "/tf_static", "markers")
@@ -130,8 +137,9 @@ class RecorderNode(Node):
         self._progress_sent = -1
         self._pub_progress = self.create_publisher(ClockMsg, "recorder_progress", RELIABLE)
         self._resolved_topics = {t: self._resolved(t) for t in TOPICS}
+        self._adaptive = [t for t, (_, _, kind) in TOPICS.items() if kind == "adaptive"]   # not subscribed yet
         for topic, (typ, name, kind) in TOPICS.items():
-            if topic != HANDSHAKE_TOPIC:
+            if topic != HANDSHAKE_TOPIC and kind != "adaptive":
                 self._subscribe(topic, typ, name, kind)
         self._handshake_deadline = time.monotonic() + p["handshake_timeout"]
         self._param_clients = {n: AsyncParameterClient(self, n) for n in PEERS}
@@ -141,10 +149,10 @@ class RecorderNode(Node):
         self.create_timer(0.02, self._housekeeping, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"recording to {self.writer.directory}")
 
-    def _subscribe(self, topic, typ, type_name, kind):
+    def _subscribe(self, topic, typ, type_name, kind, qos=None):
         def cb(data, topic=topic, type_name=type_name):
             self._on_message(topic, type_name, data)
-        qos = {"latched": LATCHED, "volatile": DEEP_VOLATILE, "deep": DEEP}[kind]
+        qos = qos or {"latched": LATCHED, "volatile": DEEP_VOLATILE, "deep": DEEP}[kind]
         self._subs[topic] = self.create_subscription(typ, topic, cb, qos, raw=True)
         self._add_channel(topic, only_if_published=True)
 
@@ -162,6 +170,21 @@ class RecorderNode(Node):
         self.writer.add_topic(resolved, type_name, [offered_qos(i.qos_profile) for i in infos],
                               hashes[0] if hashes else None)
         return True
+
+    def _subscribe_adaptive(self):
+        """Subscribe each adaptive topic whose publishers are known, with the QoS they all offer."""
+        for topic in list(self._adaptive):
+            infos = self.get_publishers_info_by_topic(self._resolved_topics[topic])
+            if not infos:
+                continue
+            durable = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos)
+            reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE for i in infos)
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=DEEP.depth,
+                             reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL if durable else DurabilityPolicy.VOLATILE)
+            typ, name, kind = TOPICS[topic]
+            self._subscribe(topic, typ, name, kind, qos)
+            self._adaptive.remove(topic)
 
     def _resolved(self, topic):
         if topic.startswith("/"):
@@ -211,12 +234,16 @@ class RecorderNode(Node):
         self._pub_progress.publish(m)
 
     def recording_summary(self) -> dict:
-        """Messages and missing ticks per per-tick topic (between its first and last stamp)."""
+        """Messages and missing ticks per per-tick topic (between the run's first tick, the earliest stamp of
+        any per-tick topic, and the topic's last stamp: a topic whose first messages never came, a lazy
+        publisher that had not matched the recorder yet, say, counts them as missing)."""
         out = {"period_ns": self._period_ns, "topics": {}}
+        firsts = [min(st) for st in self._stamps.values() if st]
+        first = min(firsts) if firsts else None
         for topic, stamps in self._stamps.items():
             missing = None
             if stamps and self._period_ns:
-                span = (max(stamps) - min(stamps)) // self._period_ns + 1
+                span = (max(stamps) - first) // self._period_ns + 1
                 missing = int(span - len(stamps))
             out["topics"][self._resolved_topics[topic]] = {"ticks": len(stamps), "missing_ticks": missing}
         out["missing_ticks"] = sum(v["missing_ticks"] or 0 for v in out["topics"].values())
@@ -230,10 +257,12 @@ class RecorderNode(Node):
             progress = min(v + (self._period_ns if t == "motor_torques" else 0) for t, v in self._last.items())
             if progress > self._progress_sent:
                 self._send_progress(progress)
+        if self._adaptive:
+            self._subscribe_adaptive()
         if HANDSHAKE_TOPIC not in self._subs:
             missing = [t for t, s in self._subs.items() if t in ("odometry", "setpoint", "motor_commands",
                                                                  "controller_state", "/clock")
-                       and s.get_publisher_count() == 0]
+                       and s.get_publisher_count() == 0] + list(self._adaptive)
             if not missing or time.monotonic() > self._handshake_deadline:
                 if missing:
                     self.get_logger().warning(f"no publisher yet on {', '.join(missing)}; recording anyway")
@@ -265,7 +294,7 @@ class RecorderNode(Node):
 
     def destroy_node(self):
         if not self.writer.closed:
-            for topic in self._subs:                          # a topic that never had a publisher: QoS []
+            for topic in list(self._subs) + self._adaptive:   # a topic that never had a publisher: QoS []
                 self._add_channel(topic, only_if_published=False)
             summary = self.recording_summary()
             self.writer.metadata("hippo_recording", {"missing_ticks": summary["missing_ticks"],

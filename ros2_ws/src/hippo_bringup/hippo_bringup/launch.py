@@ -405,7 +405,9 @@ def run_info(s: Settings, domain: str) -> str:
 
 
 def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Node]:
-    """The nodes of the run, in start order: the recorder first (it must be up before the first tick)."""
+    """The nodes of the run, in start order: the recorder first (it must be up before the first tick).
+    Recorded, every node publishes every topic from the first tick on (``lazy_publishers`` false: the
+    recorder gets what its subscriptions matched late from the publishers' history)."""
     sim_time = os.environ.get("SIMTIME") or "true"
     nodes = []
     if bag:
@@ -418,15 +420,15 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("summary_file", os.path.join(run_dir, "summary.json")), ("wait_for_recorder", bool(bag)),
         ("command_delay_ticks", s.delay), ("odometry_noise", yaml_string(s.odom_noise)),
         ("motor_lag", "[" + ", ".join(map(repr, s.motor_lag)) + "]"), ("vehicle_file", s.plant_vehicle or "''"),
-        ("mismatch", s.mismatch), ("seed", s.seed)]))
+        ("mismatch", s.mismatch), ("seed", s.seed), ("lazy_publishers", not bag)]))
     nodes.append(Node("controller", "hippo_controller", "controller", [
         ("control_law", s.law), ("use_sim_time", sim_time), ("control_period", s.period),
         ("sampled_design", s.sampled_design), ("saturation_governor", s.governor),
         ("predict_ticks", s.predict_ticks), ("design", s.design), ("estimator_noise", yaml_string(s.estimator_noise)),
-        ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]")]))
+        ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]"), ("lazy_publishers", not bag)]))
     nodes.append(Node("reference", "hippo_controller", "reference", [
         ("ax", s.ax), ("ay", s.ay), ("use_sim_time", sim_time), ("lookahead_ticks", max(s.delay, 1)),
-        ("tick_period", s.period)]))
+        ("tick_period", s.period), ("lazy_publishers", not bag)]))
     return nodes
 
 

@@ -60,14 +60,26 @@ samples of ν_f2, Θ_d, ω_f) is *reset*, so the new law's first derivatives are
 t = 0; the samples of the old law's internal signals mean nothing to the new one.
 
 Bad input: odometry with a non-finite value or a zero quaternion never reaches the law (that tick
-gets zero torque, a warning, and counts in ``invalid_inputs``); a tick whose setpoint does not come
-within ``setpoint_timeout`` (wall) gets zero torque with one warning; when odometry stops for longer
-than ``odometry_timeout`` the node commands zero torque once and warns once. Every tick answered,
-by the law or with zero torque, is remembered (``answer_memory`` ticks), so a repeated stamp gets
-the same answer again whatever path produced it; a stamp older than the last one the law ran for
-gets zero torque (its derivatives would go back in time). The same holds in any_source mode (there
-is no setpoint to wait for, so no setpoint timeout); the zero answer carries the stale stamp, so a
-consumer that holds the newest command ignores it.
+gets zero torque, a warning, and counts in ``invalid_inputs``); a tick whose setpoint was rejected
+(not finite) is answered at once with zero torque; a tick whose setpoint does not come within
+``setpoint_timeout`` (wall) gets zero torque with one warning; when odometry stops for longer than
+``odometry_timeout`` the node commands zero torque once and warns once. Every tick answered, by the
+law or with zero torque, is remembered (``answer_memory`` ticks), so a repeated stamp gets the same
+answer again whatever path produced it; a stamp older than the last one the law ran for gets zero
+torque (its derivatives would go back in time). The same holds in any_source mode (there is no
+setpoint to wait for, so no setpoint timeout); the zero answer carries the stale stamp, so a consumer
+that holds the newest command ignores it.
+
+Time that jumps, stamps that lie (``hippo_ros.time_guard``, docs/reliability.md §1): odometry stamped
+more than ``future_tolerance`` periods ahead of the node's clock (sim time: /clock), or of the last
+tick when that is later, is rejected (zero torque, a warning, counted in ``future_stamps``) and never
+becomes the last tick; so is a setpoint further ahead than the reference may publish. The node's
+clock jumping back (rclpy's jump callback), or ``restart_after`` odometry stamps in a row older than
+the last tick (a restarted source), make the controller start over on the new time base, with one
+warning (``restarts``).
+
+Lazy publishers: ``wrench_setpoint`` and ``controller_state`` go out only while somebody subscribes
+(``lazy_publishers``; docs/reliability.md §3); ``motor_commands`` always.
 
 Frames: ``frame_convention`` = ned_frd (default: the core's world NED, body FRD) or enu_flu (REP-103:
 world ENU, body FLU, as the HippoCampus stack's ``map`` and ``base_link``): the odometry's pose and
@@ -105,10 +117,14 @@ from hippo_core.laws import LAW_IDS
 from hippo_core.params import load_vehicle, vehicle_file_problem
 from hippo_core.reference import InfinityReference, infinity_reference
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
-from hippo_ros.common import (PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp,
-                              run_node, stamp_from_ns)
+from hippo_ros.common import (LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence,
+                              ns_from_stamp, run_node, wanted)
+from hippo_ros.time_guard import FUTURE, RESTART, STALE, StampGuard, clock_ns, watch_clock
 
 _DESIGN = SampledDesign()
+_ZERO4 = np.zeros(4)
+_NAN4 = np.full(4, math.nan)
+_NAN8 = np.full(8, math.nan)
 
 
 def _gain_validator(law, name):
@@ -262,9 +278,17 @@ class ControllerNode(Node):
                           "(t = the stamp, as the reference node on sim time) or first_odometry (t = 0 at the first "
                           "valid odometry, for a source stamped with wall-clock time)", choices=TIME_ORIGINS,
                           read_only=True),
+            ParameterSpec("future_tolerance", 3, "odometry stamped more than this many control periods ahead of the "
+                          "node's clock (/clock with use_sim_time), or of the last tick when that is later, is "
+                          "rejected: zero torque, a warning, a count; it never becomes the last tick (setpoints: this "
+                          "plus setpoint_buffer periods)", low=0, high=100000, read_only=True),
+            ParameterSpec("restart_after", 5, "this many odometry stamps in a row older than the last tick (a source "
+                          "on a new time base: a restarted simulator, a replay) make the controller start over on "
+                          "them, as a clock that jumps back does", low=1, high=100000, read_only=True),
             ParameterSpec("min_interval", 0.5, "any_source: odometry less than this many control periods after the "
                           "last evaluated tick is answered with the last command instead of evaluated (a difference "
                           "over a short interval amplifies noise; a faster source is decimated)", low=0.0, high=1.0),
+            LAZY_PUBLISHERS,
         ] + reference_parameters() + gain_parameters(gf)
         p = declare_parameters(self, specs, validate=self._validate, apply=self._apply)
         self._values = dict(p)
@@ -273,12 +297,14 @@ class ControllerNode(Node):
                                 sample_period=p["control_period"], design=_design(p),
                                 predict_ticks=int(p["predict_ticks"]))
         self._any_source = p["sync"] == "any_source"
+        self._lazy = bool(p["lazy_publishers"])
         self._convention = p["frame_convention"]
         self._converts = self._convention != "ned_frd"
         self._body_frame = frames.body_frame_id(self.get_namespace(), self._convention)
         self._reference = _reference(p)
         self._ref_buf = np.empty(9)
-        self._origin_ns = 0 if p["reference_time_origin"] == "stamp" else None
+        self._first_odometry = p["reference_time_origin"] == "first_odometry"
+        self._origin_ns = None if self._first_odometry else 0
         self._last_eval = None          # any_source: (torque, wrench, state) of the last evaluated tick
         self._reference_warned = False
         self._frames_warned = False
@@ -287,21 +313,35 @@ class ControllerNode(Node):
         self._period_warned = False
         self._yaw = YawUnwrapper()
         self._odom = {}              # stamp ns -> (state, wall time)
-        self._setpoints = {}         # stamp ns -> position, velocity, acceleration (9,)
-        self._answers = OrderedDict()   # stamp ns -> MotorCommands already published (any path)
-        self._last_law_ns = None
+        self._setpoints = OrderedDict()  # stamp ns -> [X_ref, Ẋ_ref, Ẍ_ref] (9,), or the reason it was rejected
+        self._answers = OrderedDict()   # stamp ns -> (torque (4,), wrench (4,) or None) already published
+        self._last_stamp = None      # stamp of the last tick the law ran for (the time guard's reference)
+        self._guard = StampGuard(self._ctrl.period_ns, int(p["future_tolerance"]), int(p["restart_after"]))
+        self._clock = self.get_clock()
         self._last_odom_wall = None
         self._odom_stale_sent = False
         self._setpoint_warned = False
         self.ticks = 0
         self.invalid_inputs = 0
+        self.future_stamps = 0
+        self.restarts = 0
         self.compute_times = []
         self._pub_cmd = self.create_publisher(MotorCommands, "motor_commands", PUBLISHED)
         self._pub_wrench = self.create_publisher(WrenchStamped, "wrench_setpoint", PUBLISHED)
         self._pub_state = self.create_publisher(ControllerState, "controller_state", PUBLISHED)
+        # messages filled in place and published (publish serialises at once): no constructors per tick
+        self._cmd_msg = MotorCommands()
+        self._wrench_msg = WrenchStamped()
+        self._wrench_msg.header.frame_id = self._body_frame
+        self._state_msg = ControllerState()
         self.create_subscription(Odometry, "odometry", self._on_odometry, RELIABLE)
+        # volatile, so any reliable publisher matches (a transient-local subscription would refuse a volatile
+        # one); a setpoint lost before this subscription matched is published again when the simulator
+        # retransmits its tick (the reference node answers a repeated /clock)
         self.create_subscription(TrajectorySetpoint, "setpoint", self._on_setpoint, RELIABLE)
         self.create_timer(0.05, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._jump_handle = watch_clock(self._clock, self._guard.tolerance_ns or self._ctrl.period_ns,
+                                        self._on_time_jump)
         self.get_logger().info(f"control law: {self._ctrl.law}"
                                + (f" (sampled-data design, Ts = {p['control_period']:g} s)" if self._ctrl.sampled_design
                                   else " (as published)")
@@ -331,6 +371,7 @@ class ControllerNode(Node):
         self._values.update(changes)
         v = self._values
         law = v["control_law"]
+        self._lazy = bool(v["lazy_publishers"])
         if any(k in changes for k in DESIGN_PARAMETERS):
             self._pending_design = (float(v["control_period"]), _design(v))
         if any(k in changes for k in REFERENCE_NAMES):
@@ -339,23 +380,71 @@ class ControllerNode(Node):
         if "control_law" in changes or any(k.startswith(law + ".") for k in changes):
             self._pending_switch = (law, table_from_params(law, v), "control_law" in changes and law != self._ctrl.law)
 
+    # ---- time ------------------------------------------------------------------------------
+    def _clock_now(self):
+        return clock_ns(self._clock)
+
+    def _on_time_jump(self, what):
+        """The node's clock jumped back (a /clock that restarted) or ROS time was switched: a new time base."""
+        if self._last_stamp is not None or self._answers or self._odom:
+            self._restart(f"{what} (now t = {self._clock.now().nanoseconds / 1e9:.4f} s)")
+
+    def _restart(self, why):
+        """Start over on a new time base: the controller's state (``Controller.restart``), the answers,
+        the waiting ticks, the yaw history and (first_odometry) the reference's time origin; setpoints
+        stamped beyond what the new time can ask for are dropped. One warning per restart."""
+        self.restarts += 1
+        self.get_logger().warning(f"{why}: a new time base; the controller starts over (derivative memory, "
+                                  f"estimate and tick memory reset; restart {self.restarts})")
+        self._ctrl.restart()
+        self._answers.clear()
+        self._odom.clear()
+        self._yaw.reset()
+        self._last_stamp, self._last_eval = None, None
+        self._guard.reset()
+        if self._first_odometry:
+            self._origin_ns = None
+        now = self._clock_now()
+        if now is not None:
+            horizon = now + self._setpoint_allowance_ns()
+            for ns in [k for k in self._setpoints if k > horizon]:
+                del self._setpoints[ns]
+
+    def _setpoint_allowance_ns(self):
+        """How far ahead of the clock a setpoint may be stamped: the future tolerance plus the setpoint
+        buffer (the reference publishes ahead; a setpoint further ahead could not be kept anyway)."""
+        return self._guard.tolerance_ns + int(self._values["setpoint_buffer"]) * self._ctrl.period_ns
+
     # ---- inputs ----------------------------------------------------------------------------
     def _on_odometry(self, msg):
         ns = ns_from_stamp(msg.header.stamp)
         self._last_odom_wall = time.monotonic()
         self._odom_stale_sent = False
-        if ns in self._answers:
-            cmd, wrench = self._answers[ns]                 # a repeated tick: the same answer
-            self._pub_cmd.publish(cmd)
-            self._pub_wrench.publish(wrench)
+        answer = self._answers.get(ns)
+        if answer is not None:
+            self._publish_answer(ns, *answer)               # a repeated tick: the same answer
             return
         values = odometry_values(msg)
         problem = odometry_problem(values)
-        if problem:
-            self.invalid_inputs += 1
-            self.get_logger().warning(f"odometry at t = {ns / 1e9:.4f} s is {problem}; it does not reach the "
-                                      "control law, commanding zero torque", throttle_duration_sec=1.0)
-            self._command(ns, None)
+        if problem:                          # (one from the future is not remembered: it may yet be due)
+            future = self._guard.is_future(ns, self._last_stamp, self._clock_now)
+            self.future_stamps += future
+            self._refuse(ns, f"odometry at t = {ns / 1e9:.4f} s is {problem}; it does not reach the control law",
+                         remember=not future)
+            return
+        verdict = self._guard.check(ns, self._last_stamp, self._clock_now)
+        if verdict == FUTURE:
+            self.future_stamps += 1
+            self._refuse(ns, f"odometry stamped t = {ns / 1e9:.4f} s is more than future_tolerance = "
+                             f"{self._guard.future_ticks} periods ahead of the clock ({self._clock_reading()}); "
+                             f"{self.future_stamps} such so far", remember=False)
+            return
+        if verdict == RESTART:
+            self._restart(f"{self._guard.restart_ticks} odometry stamps in a row older than the last tick "
+                          f"(now t = {ns / 1e9:.4f} s)")
+        elif verdict == STALE:
+            self._refuse(ns, f"odometry at t = {ns / 1e9:.4f} s is older than the last tick evaluated "
+                             f"({self._last_stamp / 1e9:.4f} s)")
             return
         if not self._frames_warned:
             self._check_frames(msg)
@@ -368,6 +457,17 @@ class ControllerNode(Node):
         if ns not in self._odom:          # a retransmission keeps the first arrival time
             self._odom[ns] = (x, time.monotonic())
         self._try(ns)
+
+    def _clock_reading(self):
+        now = self._clock_now()
+        return "no clock yet" if now is None else f"t = {now / 1e9:.4f} s"
+
+    def _refuse(self, ns, why, remember=True):
+        """Zero torque for tick ns, with the reason (a warning, throttled) and a count; ``remember``: a
+        repeat of the stamp gets the same answer (not for a stamp from the future, which may yet be due)."""
+        self.invalid_inputs += 1
+        self.get_logger().warning(f"{why}: commanding zero torque", throttle_duration_sec=1.0)
+        self._command(ns, None, remember=remember)
 
     def _check_frames(self, msg):
         """Warn once when the odometry's frame ids name the other convention: 'ned'/'frd' with enu_flu;
@@ -386,35 +486,58 @@ class ControllerNode(Node):
 
     def _on_setpoint(self, msg):
         ns = ns_from_stamp(msg.header.stamp)
-        pos = np.array([msg.position.x, msg.position.y, msg.position.z, msg.velocity.x, msg.velocity.y,
-                        msg.velocity.z, msg.acceleration.x, msg.acceleration.y, msg.acceleration.z])
+        p, v, a = msg.position, msg.velocity, msg.acceleration
+        pos = np.array([p.x, p.y, p.z, v.x, v.y, v.z, a.x, a.y, a.z])
+        if self._any_source:
+            if np.all(np.isfinite(pos)):
+                if self._converts:
+                    pos = np.array(frames.to_core_setpoint(pos, self._convention))
+                self._compare_setpoint(ns, pos)
+            return
+        if self._guard.is_future(ns, self._last_stamp, self._clock_now, self._setpoint_allowance_ns()):
+            self.future_stamps += 1
+            self.get_logger().warning(f"setpoint stamped t = {ns / 1e9:.4f} s is further ahead of the clock "
+                                      f"({self._clock_reading()}) than the reference may publish (future_tolerance + "
+                                      f"setpoint_buffer periods); ignored", throttle_duration_sec=1.0)
+            return
         if not np.all(np.isfinite(pos)):
             self.invalid_inputs += 1
-            self.get_logger().warning(f"setpoint at t = {ns / 1e9:.4f} s is not finite; ignored",
-                                      throttle_duration_sec=1.0)
-            return
-        if self._converts:
-            pos = np.array(frames.to_core_setpoint(pos, self._convention))
-        if self._any_source:
-            self._compare_setpoint(ns, pos)
-            return
-        self._setpoints[ns] = pos
+            reason = f"setpoint at t = {ns / 1e9:.4f} s is not finite"
+            self.get_logger().warning(f"{reason}; its tick gets zero torque", throttle_duration_sec=1.0)
+            entry = reason                               # the tick of this stamp is answered with zero torque
+        else:
+            entry = np.array(frames.to_core_setpoint(pos, self._convention)) if self._converts else pos
+        sp = self._setpoints
+        sp[ns] = entry                                   # the last word on a stamp counts
+        sp.move_to_end(ns)
         cap = int(self._values["setpoint_buffer"])
-        if len(self._setpoints) > cap:
-            for old in sorted(self._setpoints)[:len(self._setpoints) - cap // 2]:
-                del self._setpoints[old]
+        while len(sp) > cap:                             # the oldest arrivals go first (a previous time base's)
+            sp.popitem(last=False)
         self._try(ns)
 
     def _try(self, ns):
         """Evaluate tick ns once its odometry and the setpoint it needs (for t_ns, or for the predicted
-        time t_ns + predict_ticks·Ts) are both there; called on every arrival of either."""
+        time t_ns + predict_ticks·Ts) are both there; called on every arrival of either. A tick whose
+        setpoint was rejected is answered at once with zero torque."""
+        if not self._odom:
+            return
         ahead = self._ctrl.predict_ticks * self._ctrl.period_ns
         for k in list(self._odom):
-            if k in self._odom and k + ahead in self._setpoints:
-                x, _ = self._odom.pop(k)
-                self._command(k, x, self._setpoints[k + ahead])
-                for old in [j for j in self._odom if j < k]:
-                    del self._odom[old]
+            if k not in self._odom:
+                continue
+            sp = self._setpoints.get(k + ahead)
+            if sp is None:
+                continue
+            x, _ = self._odom.pop(k)
+            if isinstance(sp, str):
+                self.invalid_inputs += 1
+                self.get_logger().warning(f"tick t = {k / 1e9:.4f} s: {sp}: commanding zero torque",
+                                          throttle_duration_sec=1.0)
+                self._command(k, None)
+            else:
+                self._command(k, x, sp)
+            for old in [j for j in self._odom if j < k]:
+                del self._odom[old]
 
     # ---- any_source -------------------------------------------------------------------------
     def _sample_reference(self, t_ns):
@@ -457,13 +580,14 @@ class ControllerNode(Node):
         self.get_logger().info(f"control law {'switched to' if changed_law else 'gains updated for'} {law}"
                                + (" (derivative memory reset)" if changed_law else ""))
 
-    def _command(self, ns, x, x_ref=None, t_ns=None, hold=False):
+    def _command(self, ns, x, x_ref=None, t_ns=None, hold=False, remember=True):
         """Evaluate the law for the tick ``ns`` (or command zero torque when x is None; or, with ``hold``,
         repeat the last evaluated answer), publish the command first (it is on the lockstep's critical
         path), then the wrench and the diagnostics. ``t_ns``: the law's time of the tick (any_source:
         the stamp less the reference time origin; default the stamp)."""
         if hold:
-            self._publish(ns, *self._last_eval, held=True)
+            torque, wrench, state = self._last_eval
+            self._publish(ns, torque, wrench, state, held=True)
             return
         if self._pending_switch is not None:
             self._apply_switch()
@@ -471,10 +595,11 @@ class ControllerNode(Node):
             ts, design = self._pending_design
             self._pending_design = None
             self._ctrl.configure(ts, design, self._ctrl.predict_ticks)
+            self._guard.configure(self._ctrl.period_ns, self._guard.future_ticks, self._guard.restart_ticks)
             self.get_logger().info(f"sampled-data design {design.describe()}, Ts = {ts:g} s")
         out = None
         dt = 0.0
-        torque = np.zeros(4)
+        torque = _ZERO4
         if x is not None:
             t_law = ns if t_ns is None else t_ns
             self._check_period(t_law)
@@ -488,7 +613,8 @@ class ControllerNode(Node):
             if out is not None:
                 torque = out.torque
                 self.compute_times.append(dt)
-        state = self._publish(ns, torque, None if out is None else out.wrench, out, dt)
+                self._last_stamp = ns
+        state = self._publish(ns, torque, None if out is None else out.wrench, out, dt, remember=remember)
         if out is not None and self._any_source:
             self._last_eval = (torque, out.wrench, state)
 
@@ -512,33 +638,41 @@ class ControllerNode(Node):
                 f"ticks come every {gap:g} s but the sampled-data design is made for "
                 f"control_period = {period:g} s: set control_period to the simulator's")
 
-    def _publish(self, ns, torque, wrench, out=None, dt=0.0, held=False):
+    def _publish_answer(self, ns, torque, wrench):
+        """Publish the command and the wrench of tick ns (the wrench only while somebody subscribes)."""
+        stamp = self._cmd_msg.header.stamp
+        stamp.sec, stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+        self._cmd_msg.torque = f64_sequence(torque)
+        self._pub_cmd.publish(self._cmd_msg)
+        if wanted(self._pub_wrench, self._lazy):
+            self._pub_wrench.publish(self._wrench_message(ns, wrench))
+
+    def _publish(self, ns, torque, wrench, out=None, dt=0.0, held=False, remember=True):
         """Publish (and remember) the answer to tick ns: the command, the wrench (zero when None), the
-        diagnostics (with ``held``: ``out`` is the ControllerState of the last evaluated tick, restamped)."""
-        stamp = stamp_from_ns(ns)
-        cmd = MotorCommands()
-        cmd.header.stamp = stamp
-        cmd.torque = f64_sequence(torque)
-        self._pub_cmd.publish(cmd)
-        w = self._wrench_message(stamp, wrench)
-        self._pub_wrench.publish(w)
-        self._remember(ns, cmd, w)
+        diagnostics (with ``held``: ``out`` is the ControllerState of the last evaluated tick, restamped);
+        the wrench and the diagnostics only while somebody subscribes (lazy publishers,
+        docs/reliability.md §3). Returns the ControllerState (None when nobody wanted it)."""
+        self._publish_answer(ns, torque, wrench)
+        if remember:
+            self._remember(ns, torque, wrench)
         self.ticks += 1
         if held:
-            out.header.stamp = stamp
-            out.compute_time = 0.0
-            self._pub_state.publish(out)
+            if out is not None and wanted(self._pub_state, self._lazy):
+                out.header.stamp.sec, out.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+                out.compute_time = 0.0
+                self._pub_state.publish(out)
             return out
-
-        state = ControllerState()
-        state.header.stamp = stamp
+        if not wanted(self._pub_state, self._lazy) and not self._any_source:
+            return None
+        state = ControllerState() if self._any_source else self._state_msg   # any_source keeps the last one
+        state.header.stamp.sec, state.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
         state.law = self._ctrl.law
         # float64 numpy arrays of the right size take the generated setters' fast path
         if out is None:
-            state.storage = np.full(4, math.nan)
-            state.gains = np.full(8, math.nan)
-            state.outputs = np.full(8, math.nan)
-            state.wrench = np.zeros(4)
+            state.storage = _NAN4
+            state.gains = _NAN8
+            state.outputs = _NAN8
+            state.wrench = _ZERO4
             state.valid_input = False
         else:
             state.storage, state.gains, state.outputs = out.storage, out.gains, out.outputs
@@ -546,26 +680,26 @@ class ControllerNode(Node):
             state.valid_input = True
         state.saturating = False if out is None else out.saturated
         state.requested = torque
-        state.saturated = np.zeros(4) if out is None else out.torque_sat
+        state.saturated = _ZERO4 if out is None else out.torque_sat
         state.compute_time = dt
-        self._pub_state.publish(state)
+        if wanted(self._pub_state, self._lazy):
+            self._pub_state.publish(state)
         return state
 
-    def _wrench_message(self, stamp, wrench):
+    def _wrench_message(self, ns, wrench):
         """The requested wrench U = [f, τ_roll, τ_pitch, τ_yaw] (before saturation; zero when None) as a
         body-frame WrenchStamped in the frame convention."""
-        w = WrenchStamped()
-        w.header.stamp = stamp
-        w.header.frame_id = self._body_frame
-        if wrench is not None:
-            force, torque = frames.wrench_from_core(wrench, self._convention)
-            w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = force
-            w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = torque
+        w = self._wrench_msg
+        w.header.stamp.sec, w.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+        force, torque = frames.wrench_from_core(_ZERO4 if wrench is None else wrench, self._convention)
+        f, t = w.wrench.force, w.wrench.torque
+        f.x, f.y, f.z = force
+        t.x, t.y, t.z = torque
         return w
 
-    def _remember(self, ns, cmd, wrench):
+    def _remember(self, ns, torque, wrench):
         """The one record of answered ticks: a repeated stamp gets this answer, whatever path made it."""
-        self._answers[ns] = (cmd, wrench)
+        self._answers[ns] = (torque, wrench)
         self._answers.move_to_end(ns)
         while len(self._answers) > int(self._values["answer_memory"]):
             self._answers.popitem(last=False)
@@ -587,13 +721,11 @@ class ControllerNode(Node):
                 and now - self._last_odom_wall > odom_timeout):
             self._odom_stale_sent = True
             self.get_logger().warning(f"no odometry for {odom_timeout:g} s: commanding zero torque")
-            cmd = MotorCommands()
-            # stamped with the last tick answered: a lockstep simulator (stalled, not dead) ignores it
-            # when it resumes at the next tick; a realtime one applies the latest command, this zero
-            cmd.header.stamp = stamp_from_ns(next(reversed(self._answers), 0))
-            cmd.torque = f64_sequence(np.zeros(4))
-            self._pub_cmd.publish(cmd)
-            self._pub_wrench.publish(self._wrench_message(cmd.header.stamp, None))
+            if self._answers:
+                # stamped with the last tick answered: a lockstep simulator (stalled, not dead) ignores it
+                # when it resumes at the next tick; a realtime one applies the latest command, this zero
+                # (before any tick was answered nothing was commanded: nothing to cancel)
+                self._publish_answer(next(reversed(self._answers)), _ZERO4, None)
 
 
 def main(args=None):

@@ -4,11 +4,13 @@ On every /clock message it publishes ``setpoint`` (hippo_msgs/TrajectorySetpoint
 clock time: position, analytic velocity and acceleration, world frame NED). With ``lookahead_ticks``
 (default 1) it also publishes the setpoints of the next ticks right away (the period is inferred from
 the last two clock messages; each stamp is published once), so in lockstep the controller finds
-it waiting and the tick's critical path is odometry → controller → simulator only. The whole curve is
+it waiting and the tick's critical path is odometry → controller → simulator only. A repeated clock (a
+lockstep retransmission: its tick's command did not come) publishes that tick's setpoints again, so
+a setpoint lost before the controller's subscription matched cannot stall a tick (issue 20). The whole curve is
 published once as ``reference_path`` (nav_msgs/Path, transient local, so RViz and Foxglove get it
 whenever they connect) and again after a parameter change. ``reference_marker``
 (visualization_msgs/Marker, a sphere at the reference point of the clock's time) goes out at
-``visualization_rate`` Hz of sim time (0: off). Frames: ``map_ned`` (``hippo_core.frames_viz``;
+``visualization_rate`` Hz of sim time (0: off), while somebody subscribes. Frames: ``map_ned`` (``hippo_core.frames_viz``;
 the simulator publishes ``map`` (ENU) → ``map_ned`` on /tf_static). Parameters: ax, ay, z_rate, period
 (paper: 4 m, 8 m, 0.1 m/s, 60 s), path_duration and path_step for the published curve.
 """
@@ -24,8 +26,8 @@ from visualization_msgs.msg import Marker
 from hippo_msgs.msg import TrajectorySetpoint
 from hippo_core import frames_viz as fv
 from hippo_core.frames_viz import WORLD_NED as WORLD_FRAME
-from hippo_ros.common import (LATCHED, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp, run_node,
-                                  seconds_from_ns, stamp_from_ns)
+from hippo_ros.common import (LATCHED, LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp, run_node,
+                              seconds_from_ns, stamp_from_ns, wanted)
 
 from hippo_core.reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE, InfinityReference, infinity_reference
 
@@ -44,6 +46,7 @@ PARAMS = [
                   "controller (predict_ticks) needs N >= its predict_ticks", low=0, high=100),
     ParameterSpec("visualization_rate", 20.0, "rate of reference_marker (on the clock messages whose time passes a "
                   "multiple of 1/rate, the first one included; 0: off)", low=0.0, high=1e4, unit="Hz of sim time"),
+    LAZY_PUBLISHERS,
     ParameterSpec("marker_diameter", 0.1, "diameter of the reference_marker sphere", low=1e-3, high=100.0, unit="m"),
 ]
 
@@ -53,12 +56,15 @@ class ReferenceNode(Node):
         super().__init__("reference", **kwargs)
         p = declare_parameters(self, PARAMS, validate=self._validate, apply=self._apply)
         self._p = dict(p)
+        self._lazy = bool(p["lazy_publishers"])
         self._ref = InfinityReference(p["ax"], p["ay"], p["z_rate"], p["period"])
         self._buf = np.empty(9)
         self.published = 0
         self._last_clock_ns = None
         self._ahead_ns = -1            # latest stamp already published
         self._pub_sp = self.create_publisher(TrajectorySetpoint, "setpoint", PUBLISHED)
+        self._sp_msg = TrajectorySetpoint()
+        self._sp_msg.header.frame_id = WORLD_FRAME
         self._pub_path = self.create_publisher(Path, "reference_path", LATCHED)
         self._pub_marker = self.create_publisher(Marker, "reference_marker", PUBLISHED)
         self._vis_ns = fv.visualization_period_ns(float(p["visualization_rate"]))
@@ -84,10 +90,11 @@ class ReferenceNode(Node):
     def _apply(self, changes):
         self._p.update(changes)
         p = self._p
+        self._lazy = bool(p["lazy_publishers"])
         self._ref = InfinityReference(p["ax"], p["ay"], p["z_rate"], p["period"])
         if "visualization_rate" in changes:
             self._vis_ns = fv.visualization_period_ns(float(p["visualization_rate"]))
-        if changes.keys() - {"visualization_rate", "marker_diameter"}:
+        if changes.keys() - {"visualization_rate", "marker_diameter", "lazy_publishers"}:
             self._publish_path()
 
     def _publish_path(self):
@@ -107,9 +114,10 @@ class ReferenceNode(Node):
 
     def _on_clock(self, msg):
         ns = ns_from_stamp(msg.clock)
-        if ns > self._ahead_ns or ns < (self._last_clock_ns or 0):
+        repeated = ns == self._last_clock_ns      # a lockstep retransmission: a setpoint may have been lost
+        if ns > self._ahead_ns or ns < (self._last_clock_ns or 0) or repeated:
             self._publish_setpoint(ns)          # (a clock that goes back: a new run, start over)
-            self._ahead_ns = ns
+            self._ahead_ns = max(ns, self._ahead_ns) if repeated else ns
         n = int(self._p["lookahead_ticks"])
         step = int(round(self._p["tick_period"] * 1e9))
         if step <= 0 and self._last_clock_ns is not None and ns > self._last_clock_ns:
@@ -117,18 +125,20 @@ class ReferenceNode(Node):
         if n > 0 and step > 0:
             for j in range(1, n + 1):
                 nxt = ns + j * step
-                if nxt > self._ahead_ns:
+                if nxt > self._ahead_ns or repeated:
                     self._publish_setpoint(nxt)
-                    self._ahead_ns = nxt
+                    self._ahead_ns = max(nxt, self._ahead_ns)
         self._last_clock_ns = ns
         self._maybe_publish_marker(ns)
 
     def _maybe_publish_marker(self, ns):
         """reference_marker at the clock's time ns: the first clock, then whenever ns passes a multiple
-        of the visualisation period (a clock that goes back: start over)."""
+        of the visualisation period (a clock that goes back: start over); only while somebody subscribes."""
         if not fv.passes_multiple(self._vis_last_ns, ns, self._vis_ns):
             return                               # (a repeated clock, as a retransmitted tick's, too)
         self._vis_last_ns = ns
+        if not wanted(self._pub_marker, self._lazy):
+            return
         pos, _, _ = self._ref.sample(seconds_from_ns(ns))
         m = self._marker
         m.header.stamp = stamp_from_ns(ns)
@@ -142,13 +152,13 @@ class ReferenceNode(Node):
         """The setpoint for stamp ``ns``: a pure function of the stamp, so publishing it ahead is exact."""
         r = self._ref
         infinity_reference(seconds_from_ns(ns), r.ax, r.ay, r.z_rate, r.period, self._buf)
-        b = self._buf
-        sp = TrajectorySetpoint()
-        sp.header.stamp = stamp_from_ns(ns)
-        sp.header.frame_id = WORLD_FRAME
-        sp.position.x, sp.position.y, sp.position.z = float(b[0]), float(b[1]), float(b[2])
-        sp.velocity.x, sp.velocity.y, sp.velocity.z = float(b[3]), float(b[4]), float(b[5])
-        sp.acceleration.x, sp.acceleration.y, sp.acceleration.z = float(b[6]), float(b[7]), float(b[8])
+        b = self._buf.tolist()
+        sp = self._sp_msg                      # filled in place (publish serialises at once)
+        sp.header.stamp.sec, sp.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+        pos, vel, acc = sp.position, sp.velocity, sp.acceleration
+        pos.x, pos.y, pos.z = b[0], b[1], b[2]
+        vel.x, vel.y, vel.z = b[3], b[4], b[5]
+        acc.x, acc.y, acc.z = b[6], b[7], b[8]
         self._pub_sp.publish(sp)
         self.published += 1
 

@@ -34,8 +34,6 @@ PUBLISHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=R
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
-
-
 @dataclasses.dataclass
 class ParameterSpec:
     name: str
@@ -136,6 +134,22 @@ def declare_parameters(node, specs: Sequence[ParameterSpec], validate: Optional[
         values[s.name] = node.declare_parameter(s.name, s.default, s.descriptor()).value
     state["declared"] = True
     return dict(values)
+
+
+def wanted(pub, lazy: bool = True) -> bool:
+    """A lazy publisher's test, the ROS idiom (image_transport's lazy publishers): build and publish a
+    message only while some subscription is matched (a viewer, a recorder: a subscriber like any
+    other); ``lazy`` False (the node's ``lazy_publishers`` parameter): always. About 2 µs here, against
+    30 µs or more to build and serialise an Odometry nobody reads (docs/reliability.md §3)."""
+    return not lazy or pub.get_subscription_count() > 0
+
+
+LAZY_PUBLISHERS = ParameterSpec(
+    "lazy_publishers", True, "publish the topics nobody needs to run (diagnostics, ground truth, "
+    "visualisation) only while some subscription is matched; false: always, so that a recorder whose "
+    "subscriptions the publishers match only after the first ticks still gets them from the publishers' "
+    "history (a writer counts a new reader some 50-150 ms after the reader sees the writer: "
+    "docs/reliability.md §3; launch.sh --record sets false)")
 
 
 def f64_sequence(values) -> array.array:

@@ -5,8 +5,13 @@ Topics (relative names, so a namespace works): subscribes ``motor_commands``
 pose in ``map_ned``, twist in ``<prefix>/base_link_frd``, see ``hippo_core.conventions`` and
 ``hippo_core.frames_viz``; with
 ``odometry_noise`` the measured state, its covariance the diagonal σ², zero meaning ground truth),
-``ground_truth/odometry`` (the true state, when noisy or subscribed), ``motor_torques``
-(the applied torques after per-motor saturation, stamped with the tick they act from) and ``/clock``.
+``ground_truth/odometry`` (the true state), ``motor_torques`` (the applied torques after per-motor
+saturation, stamped with the tick they act from) and ``/clock``. Only ``/clock`` and ``odometry`` go out
+whatever happens; every other topic only while somebody subscribes (lazy publishers,
+``hippo_ros.common.wanted``, docs/reliability.md §3: a recorder or a viewer is a subscriber like any
+other; ``lazy_publishers`` false: always, as launch.sh --record sets it).
+A command stamped more than ``future_tolerance`` periods ahead of the simulation time is rejected
+(counted in ``future_commands`` and ``rejected_commands``, never applied).
 
 Visualisation (issue 13), at ``visualization_rate`` Hz of sim time (0: off), of the true state:
 ``pose`` (geometry_msgs/PoseStamped in ``map_ned``), its transform ``map_ned`` →
@@ -55,7 +60,8 @@ from hippo_core.integrators import sample_time
 from hippo_core.design import noise_sigmas
 from hippo_core.params import load_vehicle, mismatched, vehicle_file_problem
 from hippo_core.plant import Plant
-from hippo_ros.common import LATCHED, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence, ns_from_stamp, run_node, stamp_from_ns
+from hippo_ros.common import (LATCHED, LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence,
+                              ns_from_stamp, run_node, stamp_from_ns, wanted)
 
 
 def _set_pose(pose, x):
@@ -65,21 +71,31 @@ def _set_pose(pose, x):
     pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = qx, qy, qz, qw
 
 
-def _odometry(stamp, x, pose_cov=None, twist_cov=None, body=fv.BODY_FRD) -> Odometry:
-    """nav_msgs/Odometry of the state x: pose in the world frame, twist in the body frame ``body``;
-    the covariances are the diagonal σ² of the noise (all zero: ground truth)."""
-    msg = Odometry()
-    msg.header.stamp = stamp
-    msg.header.frame_id = fv.WORLD_NED
-    msg.child_frame_id = body
-    _set_pose(msg.pose.pose, x)
-    tw = msg.twist.twist
-    tw.linear.x, tw.linear.y, tw.linear.z = float(x[6]), float(x[7]), float(x[8])
-    tw.angular.x, tw.angular.y, tw.angular.z = float(x[9]), float(x[10]), float(x[11])
-    if pose_cov is not None:
-        msg.pose.covariance = pose_cov
-        msg.twist.covariance = twist_cov
-    return msg
+class OdometryMessage:
+    """One nav_msgs/Odometry of a state x, filled in place each tick (``fill``; publish serialises at
+    once, so the one object serves every tick): pose in the world frame, twist in the body frame
+    ``body``; the covariances are the diagonal σ² of the noise (all zero: ground truth)."""
+
+    def __init__(self, body=fv.BODY_FRD, pose_cov=None, twist_cov=None):
+        m = self.msg = Odometry()
+        m.header.frame_id = fv.WORLD_NED
+        m.child_frame_id = body
+        if pose_cov is not None:
+            m.pose.covariance = pose_cov
+            m.twist.covariance = twist_cov
+        self._stamp = m.header.stamp
+        self._p, self._q = m.pose.pose.position, m.pose.pose.orientation
+        self._v, self._w = m.twist.twist.linear, m.twist.twist.angular
+
+    def fill(self, ns: int, x) -> Odometry:
+        v = x.tolist()
+        self._stamp.sec, self._stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+        p, q, lin, ang = self._p, self._q, self._v, self._w
+        p.x, p.y, p.z = v[0], v[1], v[2]
+        q.x, q.y, q.z, q.w = quaternion_from_euler(v[3], v[4], v[5])
+        lin.x, lin.y, lin.z = v[6], v[7], v[8]
+        ang.x, ang.y, ang.z = v[9], v[10], v[11]
+        return self.msg
 
 
 def _check(parse, value):
@@ -119,6 +135,9 @@ PARAMS = [
                   read_only=True),
     ParameterSpec("real_time_factor", 1.0, "realtime mode: sim seconds per wall second", low=0.01, high=1000.0,
                   read_only=True),
+    ParameterSpec("future_tolerance", 3, "a motor command stamped more than this many control periods ahead of "
+                  "the simulation time is rejected (counted, warned about, never applied): a controller on another "
+                  "clock, or a stamp that lies", low=0, high=100000, read_only=True),
     ParameterSpec("command_timeout", 0.1, "realtime mode: older commands are replaced by zero torque", low=1e-3,
                   high=10.0, unit="s (wall)"),
     ParameterSpec("retransmit_timeout", 0.5, "lockstep: re-publish the tick when its command is this late",
@@ -155,6 +174,7 @@ PARAMS = [
     ParameterSpec("summary_file", "", "write the run summary (JSON) here at the end ('' = log only)", read_only=True),
     ParameterSpec("visualization_rate", 20.0, "rate of pose, /tf and markers (the true state; ticks at t_k "
                   "passing a multiple of 1/rate, tick 0 included; 0: off)", low=0.0, high=1e4, unit="Hz of sim time"),
+    LAZY_PUBLISHERS,
     ParameterSpec("frame_prefix", "", "prefix of the body frame <prefix>/base_link_frd ('': the node's namespace "
                   "without its leading slash, none in '/'; '/': no prefix)", read_only=True,
                   validate=fv.frame_prefix_problem),
@@ -210,8 +230,8 @@ class SimulatorNode(Node):
         self._pose_cov = np.diag([sp * sp] * 3 + [sa * sa] * 3).reshape(-1)   # 0: ground truth (no noise)
         self._twist_cov = np.diag([sv * sv] * 3 + [sr * sr] * 3).reshape(-1)
         self._measured = (-1, None)     # (tick, measured state): one draw per tick, retransmissions reuse it
-        self._noisy = bool(np.any(self.plant.noise_sigma > 0) or any(p["odometry_bias_walk"]))
         self._period_ns = self.plant.period_ns
+        self._future_ns = int(p["future_tolerance"]) * self._period_ns
         self._Ts = self._period_ns / 1e9
         self._n_ticks = int(round(p["duration"] / self._Ts)) if p["duration"] > 0 else None
         self._rtf = float(p["real_time_factor"])
@@ -237,6 +257,7 @@ class SimulatorNode(Node):
         self.done = False
         self.exit_code = 0
         self.rejected_commands = 0
+        self.future_commands = 0
         self.zero_torque_ticks = 0
         self.retransmissions = 0
         self.interrupted = False
@@ -258,6 +279,13 @@ class SimulatorNode(Node):
         self._pub_markers = self.create_publisher(MarkerArray, "markers", PUBLISHED)
         self._pub_tf_static = self.create_publisher(TFMessage, "/tf_static", LATCHED)
         self._pub_tf_static.publish(_static_world_transform())
+        self._odom_msg = OdometryMessage(self.body_frame, self._pose_cov, self._twist_cov)
+        self._truth_msg = OdometryMessage(self.body_frame)
+        self._clock_msg = ClockMsg()
+        self._torque_msg = MotorCommands()
+        # ground truth, applied torques and the visualisation go out only while somebody subscribes
+        # (hippo_ros.common.wanted, lazy_publishers): a plain lockstep run needs /clock and odometry only
+        self._lazy = bool(p["lazy_publishers"])
         self._pose_msg = PoseStamped()
         self._pose_msg.header.frame_id = fv.WORLD_NED
         self._tf_msg = TFMessage(transforms=[TransformStamped()])
@@ -290,6 +318,8 @@ class SimulatorNode(Node):
             self._retransmit = float(changes["retransmit_timeout"])
         if "visualization_rate" in changes:
             self._vis_ns = fv.visualization_period_ns(float(changes["visualization_rate"]))
+        if "lazy_publishers" in changes:
+            self._lazy = bool(changes["lazy_publishers"])
 
     # ---- publishing ------------------------------------------------------------------------
     @property
@@ -301,40 +331,48 @@ class SimulatorNode(Node):
         return self.plant.x
 
     def _publish_clock(self):
-        self._pub_clock.publish(ClockMsg(clock=stamp_from_ns(self.k * self._period_ns)))
+        ns = self.k * self._period_ns
+        c = self._clock_msg.clock
+        c.sec, c.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+        self._pub_clock.publish(self._clock_msg)
 
     def _publish_tick(self, clock=True):
         ns = self.k * self._period_ns
-        stamp = stamp_from_ns(ns)
         if clock:
-            self._pub_clock.publish(ClockMsg(clock=stamp))
+            self._publish_clock()
         if self._measured[0] != self.k:
             self._measured = (self.k, self.plant.measure(ns))
-        self._pub_odom.publish(_odometry(stamp, self._measured[1], self._pose_cov, self._twist_cov, self.body_frame))
+        self._pub_odom.publish(self._odom_msg.fill(ns, self._measured[1]))
         self._wait_since = time.monotonic()
-        if self._noisy or self._pub_truth.get_subscription_count():
-            self._pub_truth.publish(_odometry(stamp, self.x, body=self.body_frame))
+        if wanted(self._pub_truth, self._lazy):
+            self._pub_truth.publish(self._truth_msg.fill(ns, self.x))
         self._publish_applied()
         if self._vis_k != self.k and fv.visualization_due(self.k, self._period_ns, self._vis_ns):
             self._vis_k = self.k            # once per tick: a retransmitted tick does not repeat it
-            self._publish_visualization(stamp)
+            self._publish_visualization(stamp_from_ns(ns))
 
     def _publish_visualization(self, stamp):
-        """pose, /tf and markers of the true state x(t_k) (after the odometry: off the critical path)."""
+        """pose, /tf and markers of the true state x(t_k) (after the odometry: off the critical path),
+        each only while somebody subscribes."""
+        if not (wanted(self._pub_pose, self._lazy) or wanted(self._pub_tf, self._lazy) or wanted(self._pub_markers, self._lazy)):
+            return
         pose = self._pose_msg
         pose.header.stamp = stamp
         _set_pose(pose.pose, self.x)
-        self._pub_pose.publish(pose)
+        if wanted(self._pub_pose, self._lazy):
+            self._pub_pose.publish(pose)
         tf = self._tf_msg.transforms[0]
         tf.header.stamp = stamp
         p, q = pose.pose.position, pose.pose.orientation
         tr, rot = tf.transform.translation, tf.transform.rotation
         tr.x, tr.y, tr.z = p.x, p.y, p.z
         rot.x, rot.y, rot.z, rot.w = q.x, q.y, q.z, q.w
-        self._pub_tf.publish(self._tf_msg)
-        for m in self._markers.markers:
-            m.header.stamp = stamp
-        self._pub_markers.publish(self._markers)
+        if wanted(self._pub_tf, self._lazy):
+            self._pub_tf.publish(self._tf_msg)
+        if wanted(self._pub_markers, self._lazy):
+            for m in self._markers.markers:
+                m.header.stamp = stamp
+            self._pub_markers.publish(self._markers)
         self.visualizations += 1
 
     def _publish_applied(self):
@@ -343,8 +381,11 @@ class SimulatorNode(Node):
             return
         k, torque_sat = self._pending_applied
         self._pending_applied = None
-        msg = MotorCommands()
-        msg.header.stamp = stamp_from_ns(k * self._period_ns)
+        if not wanted(self._pub_torque, self._lazy):
+            return
+        msg = self._torque_msg
+        ns = k * self._period_ns
+        msg.header.stamp.sec, msg.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
         msg.torque = f64_sequence(torque_sat)
         self._pub_torque.publish(msg)
 
@@ -365,6 +406,11 @@ class SimulatorNode(Node):
 
     def _on_command(self, msg):
         ns = ns_from_stamp(msg.header.stamp)
+        if self._started and ns > self.k * self._period_ns + self._future_ns:
+            self.future_commands += 1
+            self._reject(f"more than future_tolerance = {self._future_ns // self._period_ns} periods ahead of "
+                         f"the simulation time t = {self.t:.4f} s", ns)
+            return
         torque, reason = self._valid_torque(msg)
         if self._mode == "realtime":
             if reason:
@@ -519,7 +565,8 @@ class SimulatorNode(Node):
         return {"sim_time_s": round(sim, 9), "wall_time_s": round(wall, 3),
                 "real_time_factor": round(sim / wall, 2) if wall > 0 else None, "ticks": self.k,
                 "rejected_commands": self.rejected_commands, "zero_torque_ticks": self.zero_torque_ticks,
-                "retransmissions": self.retransmissions, "recorder_waits": self.recorder_waits, "mode": self._mode,
+                "retransmissions": self.retransmissions,
+                "future_commands": self.future_commands, "recorder_waits": self.recorder_waits, "mode": self._mode,
                 "diverged": self.exit_code != 0, "stopped_early": self.interrupted}
 
     def destroy_node(self):

@@ -1,0 +1,176 @@
+"""Lockstep is deterministic under any start-up (issue 20): pairs of recorded runs whose nodes meet in
+every order give bags identical on every topic.
+
+The cause found for "two recorded lockstep runs differed from tick 0": the reference node publishes
+the setpoints of tick 0 (and, ahead, tick 1) on the first /clock; when its writer had not matched the
+controller's reader yet (a controller that started late, or discovery slowed by a busy machine) they
+were lost, and the reference did not publish a tick's setpoints again when the simulator
+retransmitted the tick, so ticks 0 and 1 waited for ``setpoint_timeout`` (5 s, about 19
+retransmissions) and got zero torque. Now a repeated /clock publishes its tick's setpoints again.
+
+The rig: the four nodes of a recorded run (simulator with ``wait_for_recorder``, reference,
+controller, the hippo_bag recorder), each in a context of its own (its own DDS participant, so their
+endpoints match through real discovery, as in separate processes), on one thread. The participants
+live for the whole module (a new participant takes seconds to be discovered here); each run makes
+its nodes anew in them, in its own order: the controller, the reference or the recorder is made up
+to 0.5 s after the others, and for half of the runs one CPU-bound process per core runs during the
+start-up. The first run of the module is the reference run; each pair is two runs with different
+start-ups, and every run's bag must equal the reference run's, topic by topic and stamp by stamp
+(one message per stamp: a retransmitted tick is recorded twice with the same bytes). controller_state
+carries the wall-clock compute time, which is compared with that field left out.
+
+Run on the code before the fix, this test fails within the first few pairs (runs with 19
+retransmissions and zero torque at ticks 0 and 1).
+"""
+import os
+import random
+import subprocess
+import sys
+import time
+
+import pytest
+import rclpy
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from hippo_bag.recorder_node import RecorderNode
+from hippo_controller.controller_node import ControllerNode
+from hippo_controller.reference_node import ReferenceNode
+from hippo_ros.common import make_executor
+from hippo_sim.simulator_node import SimulatorNode
+from ros_harness import fresh_domain_id, params
+
+PAIRS = int(os.environ.get("HIPPO_DETERMINISM_PAIRS", "20"))
+DURATION = 0.5                      # 50 ticks: what differs, differs from tick 0
+ROLES = ("simulator", "reference", "controller", "recorder")
+
+
+class Participants:
+    """One context (DDS participant) per role, on one domain, for the whole module; a fresh executor
+    per role and run (``new_run``: rclpy's EventsExecutor here misses the endpoints of a node added
+    after another was removed from it)."""
+
+    def __init__(self):
+        domain = fresh_domain_id()
+        self.ctx, self.ex = {}, {}
+        for role in ROLES:
+            ctx = rclpy.Context()
+            rclpy.init(context=ctx, domain_id=domain)
+            self.ctx[role] = ctx
+        self.new_run()
+
+    def new_run(self):
+        for ex in self.ex.values():
+            ex.shutdown()
+        self.ex = {role: make_executor(ctx) for role, ctx in self.ctx.items()}
+
+    def spin(self, seconds=None, until=None, timeout=60.0):
+        """Spin every executor round robin, for ``seconds`` or until ``until()`` (TimeoutError after ``timeout``)."""
+        end = time.monotonic() + (seconds if seconds is not None else timeout)
+        while time.monotonic() < end:
+            if until is not None and until():
+                return
+            for ex in self.ex.values():
+                ex.spin_once(timeout_sec=0.0)
+        if until is not None and not until():
+            raise TimeoutError("the run did not end in time")
+
+    def close(self):
+        for ctx in self.ctx.values():
+            ctx.try_shutdown()
+
+
+def _make(role, parts, bag):
+    ctx = parts.ctx[role]
+    if role == "simulator":
+        node = SimulatorNode(context=ctx, parameter_overrides=params({"duration": DURATION, "wait_for_recorder": True,
+                                                                     "lazy_publishers": False}))
+    elif role == "reference":
+        node = ReferenceNode(context=ctx, parameter_overrides=params({"use_sim_time": True, "tick_period": 0.01,
+                                                                     "lazy_publishers": False}))
+    elif role == "controller":
+        node = ControllerNode(context=ctx, parameter_overrides=params({"use_sim_time": True, "lazy_publishers": False,
+                                                                      "control_law": "concave_passive"}))
+    else:
+        node = RecorderNode(context=ctx, parameter_overrides=params({"path": bag}))
+    parts.ex[role].add_node(node)
+    return node
+
+
+def record(parts, bag, late=None, delay=0.0, load=False):
+    """One recorded run: the nodes made in ROLES order, ``late`` one ``delay`` s after the others, with
+    one CPU-bound process per core during the start-up when ``load``. Returns the simulator's summary."""
+    burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(os.cpu_count() or 1)] \
+        if load else []
+    nodes = {}
+    parts.new_run()
+    try:
+        for role in ROLES:
+            if role != late:
+                nodes[role] = _make(role, parts, bag)
+        if late is not None:
+            parts.spin(seconds=delay)
+            nodes[late] = _make(late, parts, bag)
+        sim = nodes["simulator"]
+        parts.spin(until=lambda: sim._started)
+    finally:
+        for b in burners:
+            b.kill()
+            b.wait()
+    parts.spin(until=lambda: sim.done, timeout=120.0)
+    summary = sim.summary()
+    parts.spin(seconds=0.2)                      # the last answers reach the recorder
+    for role in ROLES:
+        nodes[role].destroy_node()             # the recorder writes its bag here
+    return summary
+
+
+def content(bag):
+    """topic → {stamp: comparable content}, one per stamp."""
+    out = {}
+    dec = DecoderFactory()
+    path = os.path.join(bag, os.path.basename(bag) + "_0.mcap")
+    with open(path, "rb") as fh:
+        for schema, channel, message in make_reader(fh, decoder_factories=[dec]).iter_messages():
+            if channel.topic == "/parameter_events":
+                continue
+            if channel.topic == "/controller_state":
+                m = dec.decoder_for(channel.message_encoding, schema)(message.data)
+                value = (m.law, tuple(m.storage), tuple(m.gains), tuple(m.outputs), tuple(m.wrench), m.saturating,
+                         tuple(m.requested), tuple(m.saturated), m.valid_input)
+            else:
+                value = bytes(message.data)
+            out.setdefault(channel.topic, {}).setdefault(message.log_time, value)
+    return out
+
+
+@pytest.fixture(scope="module")
+def parts():
+    p = Participants()
+    yield p
+    p.close()
+
+
+def test_lockstep_runs_are_identical_under_any_start_up(parts, tmp_path):
+    reference = record(parts, str(tmp_path / "reference"))
+    want = content(str(tmp_path / "reference"))
+    ticks = int(round(DURATION * 100)) + 1
+    assert len(want["/odometry"]) == ticks and len(want["/controller_state"]) == ticks, \
+        {t: len(v) for t, v in want.items()}
+    rng = random.Random(20)
+    retransmitted = 0
+    for i in range(2 * PAIRS):
+        late = ("controller", "reference", "recorder")[i % 3]
+        delay = rng.uniform(0.0, 0.5)
+        bag = str(tmp_path / f"run{i}")
+        summary = record(parts, bag, late=late, delay=delay, load=(i // 2) % 2 == 1)
+        retransmitted += summary["retransmissions"] > 0
+        got = content(bag)
+        why = (f"run {i} (pair {i // 2}: {late} {delay:.2f} s late, load {(i // 2) % 2 == 1}; "
+               f"{summary['retransmissions']} retransmissions)")
+        assert set(got) == set(want), why
+        for topic in want:
+            assert got[topic] == want[topic], f"{why}: {topic} differs"
+        assert summary["zero_torque_ticks"] == 0, why
+    print(f"{2 * PAIRS} runs equal to the reference run ({reference['retransmissions']} retransmissions); "
+          f"{retransmitted} of them had retransmitted ticks")

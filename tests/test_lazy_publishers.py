@@ -1,0 +1,73 @@
+"""Lazy publishers (issue 20, docs/reliability.md §3): what nobody reads is not published; a
+subscriber that joins late gets the messages from then on.
+
+The observation is DDS's own: the suite's publishers are transient local with a history of 100, so a
+transient-local subscriber that joins mid-run receives the last 100 messages published before it
+matched, if there were any. Lazy (the default), there are none: every message it gets is stamped after
+it joined, and from its first one on it gets every tick. Eager (``lazy_publishers`` false, what
+``launch.sh --record`` sets), the same late subscriber receives the history: the test sees the
+difference.
+"""
+import pytest
+import rclpy
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from tf2_msgs.msg import TFMessage
+from visualization_msgs.msg import Marker, MarkerArray
+
+from hippo_msgs.msg import ControllerState, MotorCommands
+from hippo_ros.common import ns_from_stamp
+from ros_harness import Suite
+
+LATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                  durability=DurabilityPolicy.TRANSIENT_LOCAL)
+PER_TICK = {"controller_state": ControllerState, "wrench_setpoint": WrenchStamped,
+            "ground_truth/odometry": Odometry, "motor_torques": MotorCommands}
+AT_20_HZ = {"pose": PoseStamped, "/tf": TFMessage, "markers": MarkerArray, "reference_marker": Marker}
+P = 10_000_000
+
+
+def _stamp(msg):
+    if isinstance(msg, TFMessage):
+        return ns_from_stamp(msg.transforms[0].header.stamp)
+    if isinstance(msg, MarkerArray):
+        return ns_from_stamp(msg.markers[0].header.stamp)
+    return ns_from_stamp(msg.header.stamp)
+
+
+def _late_subscriber_run(lazy):
+    eager = {} if lazy else {"lazy_publishers": False}
+    s = Suite(sim={"duration": 2.0, **eager}, ctl={"control_law": "passive", **eager}, ref=eager, probe=False)
+    try:
+        s.spin_until(lambda: s.sim.k >= 100)                          # t = 1 s: nobody has subscribed so far
+        joined = s.sim.k * P
+        late = s.add(rclpy.create_node("late_viewer", context=s.ctx))
+        got = {t: [] for t in {**PER_TICK, **AT_20_HZ}}
+        for topic, typ in {**PER_TICK, **AT_20_HZ}.items():
+            late.create_subscription(typ, topic, lambda m, t=topic: got[t].append(_stamp(m)), LATE)
+        s.run_to_end()
+        s.spin_until(lambda: all(got[t] and got[t][-1] >= 2 * 10**9 - (P if t == "motor_torques" else 0)
+                                 for t in PER_TICK), timeout=30.0, what="the last tick at the late subscriber")
+        return joined, got
+    finally:
+        s.close()
+
+
+def test_lazy_publishers_publish_only_for_a_subscriber():
+    joined, got = _late_subscriber_run(lazy=True)
+    for topic, stamps in got.items():
+        assert stamps, f"{topic}: the late subscriber got nothing"
+        assert min(stamps) >= joined, f"{topic}: a message from before the subscriber joined ({min(stamps)} < {joined})"
+    for topic in PER_TICK:
+        s = sorted(set(got[topic]))
+        assert s == list(range(s[0], s[-1] + 1, P)), f"{topic}: a tick is missing after the first one"
+    for topic in AT_20_HZ:
+        s = sorted(set(got[topic]))
+        assert s == list(range(s[0], s[-1] + 1, 5 * P)), f"{topic}: a 20 Hz message is missing"
+
+
+def test_eager_publishers_keep_a_history_for_a_late_subscriber():
+    joined, got = _late_subscriber_run(lazy=False)
+    for topic in PER_TICK:
+        assert min(got[topic]) < joined - 50 * P, f"{topic}: no history (first {min(got[topic])}, joined {joined})"
