@@ -148,13 +148,13 @@ class Suite:
     """simulator + controller + reference (+ probe) in one context and executor."""
 
     def __init__(self, sim=None, ctl=None, ref=None, nodes=("simulator", "controller", "reference"), probe=True,
-                 rec=None):
+                 rec=None, domain=None):
         from hippo_controller.controller_node import ControllerNode
         from hippo_controller.reference_node import ReferenceNode
         from hippo_sim.simulator_node import SimulatorNode
 
         self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx, domain_id=domain_id())
+        rclpy.init(context=self.ctx, domain_id=domain_id() if domain is None else domain)
         self.executor = make_executor(self.ctx)
         self.nodes = []
         if rec is not None:                      # recorded: every topic from the first tick on, as launch.sh

@@ -18,7 +18,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from hippo_msgs.msg import ControllerState, MotorCommands
 from hippo_ros.common import ns_from_stamp
-from ros_harness import Suite
+from ros_harness import Suite, fresh_domain_id
 
 LATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                   durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -38,7 +38,10 @@ def _stamp(msg):
 
 def _late_subscriber_run(lazy):
     eager = {} if lazy else {"lazy_publishers": False}
-    s = Suite(sim={"duration": 2.0, **eager}, ctl={"control_law": "passive", **eager}, ref=eager, probe=False)
+    # a domain no other test of this process has used: a subscriber of an earlier test's participant that the
+    # DDS graph still holds would count as somebody
+    s = Suite(sim={"duration": 2.0, **eager}, ctl={"control_law": "passive", **eager}, ref=eager, probe=False,
+              domain=fresh_domain_id())
     try:
         s.spin_until(lambda: s.sim.k >= 100)                          # t = 1 s: nobody has subscribed so far
         joined = s.sim.k * P

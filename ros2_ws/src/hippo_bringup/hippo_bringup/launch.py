@@ -427,7 +427,7 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("predict_ticks", s.predict_ticks), ("design", s.design), ("estimator_noise", yaml_string(s.estimator_noise)),
         ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]"), ("lazy_publishers", not bag)]))
     nodes.append(Node("reference", "hippo_controller", "reference", [
-        ("ax", s.ax), ("ay", s.ay), ("use_sim_time", sim_time), ("lookahead_ticks", max(s.delay, 1)),
+        ("ax", s.ax), ("ay", s.ay), ("lookahead_ticks", max(s.delay, 1)),
         ("tick_period", s.period), ("lazy_publishers", not bag)]))
     return nodes
 

@@ -109,7 +109,7 @@ from rclpy.node import Node
 from hippo_controller.reference_node import PARAMS as REFERENCE_PARAMS
 from hippo_core import frames
 from hippo_core.controller import Controller, StaleTick
-from hippo_core.conventions import YawUnwrapper, odometry_problem, odometry_values, state_from_values
+from hippo_core.conventions import YawUnwrapper, odometry_problem, state_from_values
 from hippo_core.design import DESIGN_PRESETS, SampledDesign, make_design, noise_sigmas
 from hippo_core.gains import (CHANNELS, GainError, channel_spec, channel_values, default_gain_table, gain_table,
                               is_concave_channel, load_gains)
@@ -117,8 +117,8 @@ from hippo_core.laws import LAW_IDS
 from hippo_core.params import load_vehicle, vehicle_file_problem
 from hippo_core.reference import InfinityReference, infinity_reference
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
-from hippo_ros.common import (LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence,
-                              ns_from_stamp, run_node, wanted)
+from hippo_ros.common import LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, run_node, wanted
+from hippo_ros.cdr import CdrError, MotorCommandsWriter, read_odometry, read_setpoint
 from hippo_ros.time_guard import FUTURE, RESTART, STALE, StampGuard, clock_ns, watch_clock
 
 _DESIGN = SampledDesign()
@@ -330,15 +330,16 @@ class ControllerNode(Node):
         self._pub_wrench = self.create_publisher(WrenchStamped, "wrench_setpoint", PUBLISHED)
         self._pub_state = self.create_publisher(ControllerState, "controller_state", PUBLISHED)
         # messages filled in place and published (publish serialises at once): no constructors per tick
-        self._cmd_msg = MotorCommands()
+        self._cmd_writer = MotorCommandsWriter()
         self._wrench_msg = WrenchStamped()
         self._wrench_msg.header.frame_id = self._body_frame
         self._state_msg = ControllerState()
-        self.create_subscription(Odometry, "odometry", self._on_odometry, RELIABLE)
+        # raw: the messages of the tick are read from their CDR bytes (hippo_ros.cdr; docs/reliability.md §4)
+        self.create_subscription(Odometry, "odometry", self._on_odometry, RELIABLE, raw=True)
         # volatile, so any reliable publisher matches (a transient-local subscription would refuse a volatile
         # one); a setpoint lost before this subscription matched is published again when the simulator
         # retransmits its tick (the reference node answers a repeated /clock)
-        self.create_subscription(TrajectorySetpoint, "setpoint", self._on_setpoint, RELIABLE)
+        self.create_subscription(TrajectorySetpoint, "setpoint", self._on_setpoint, RELIABLE, raw=True)
         self.create_timer(0.05, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._jump_handle = watch_clock(self._clock, self._guard.tolerance_ns or self._ctrl.period_ns,
                                         self._on_time_jump)
@@ -416,15 +417,22 @@ class ControllerNode(Node):
         return self._guard.tolerance_ns + int(self._values["setpoint_buffer"]) * self._ctrl.period_ns
 
     # ---- inputs ----------------------------------------------------------------------------
-    def _on_odometry(self, msg):
-        ns = ns_from_stamp(msg.header.stamp)
+    def _unreadable(self, what, exc):
+        self.invalid_inputs += 1
+        self.get_logger().warning(f"a {what} message that cannot be read ({exc}); ignored", throttle_duration_sec=1.0)
+
+    def _on_odometry(self, data):
+        try:
+            ns, frame_id, child_frame_id, values = read_odometry(data)
+        except CdrError as exc:
+            self._unreadable("nav_msgs/Odometry", exc)
+            return
         self._last_odom_wall = time.monotonic()
         self._odom_stale_sent = False
         answer = self._answers.get(ns)
         if answer is not None:
             self._publish_answer(ns, *answer)               # a repeated tick: the same answer
             return
-        values = odometry_values(msg)
         problem = odometry_problem(values)
         if problem:                          # (one from the future is not remembered: it may yet be due)
             future = self._guard.is_future(ns, self._last_stamp, self._clock_now)
@@ -447,7 +455,7 @@ class ControllerNode(Node):
                              f"({self._last_stamp / 1e9:.4f} s)")
             return
         if not self._frames_warned:
-            self._check_frames(msg)
+            self._check_frames(frame_id, child_frame_id)
         if self._converts:
             values = frames.to_core_odometry(values, self._convention)
         x = state_from_values(values, self._yaw)
@@ -469,10 +477,10 @@ class ControllerNode(Node):
         self.get_logger().warning(f"{why}: commanding zero torque", throttle_duration_sec=1.0)
         self._command(ns, None, remember=remember)
 
-    def _check_frames(self, msg):
+    def _check_frames(self, frame_id, child_frame_id):
         """Warn once when the odometry's frame ids name the other convention: 'ned'/'frd' with enu_flu;
         'enu'/'flu', or REP-103's plain 'map' / 'base_link', with ned_frd."""
-        world, body = msg.header.frame_id.lower(), msg.child_frame_id.lower()
+        world, body = frame_id.lower(), child_frame_id.lower()
         ids = f"{world} {body}"
         if self._convention == "enu_flu":
             other, seen = "ned_frd", "ned" in ids or "frd" in ids
@@ -481,13 +489,16 @@ class ControllerNode(Node):
             seen = "enu" in ids or "flu" in ids or world.split("/")[-1] == "map" or body.split("/")[-1] == "base_link"
         if seen:
             self._frames_warned = True
-            self.get_logger().warning(f"odometry frames '{msg.header.frame_id}' -> '{msg.child_frame_id}' look like "
+            self.get_logger().warning(f"odometry frames '{frame_id}' -> '{child_frame_id}' look like "
                                       f"{other}, but frame_convention is {self._convention}")
 
-    def _on_setpoint(self, msg):
-        ns = ns_from_stamp(msg.header.stamp)
-        p, v, a = msg.position, msg.velocity, msg.acceleration
-        pos = np.array([p.x, p.y, p.z, v.x, v.y, v.z, a.x, a.y, a.z])
+    def _on_setpoint(self, data):
+        try:
+            ns, values = read_setpoint(data)
+        except CdrError as exc:
+            self._unreadable("hippo_msgs/TrajectorySetpoint", exc)
+            return
+        pos = np.array(values)
         if self._any_source:
             if np.all(np.isfinite(pos)):
                 if self._converts:
@@ -640,10 +651,7 @@ class ControllerNode(Node):
 
     def _publish_answer(self, ns, torque, wrench):
         """Publish the command and the wrench of tick ns (the wrench only while somebody subscribes)."""
-        stamp = self._cmd_msg.header.stamp
-        stamp.sec, stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
-        self._cmd_msg.torque = f64_sequence(torque)
-        self._pub_cmd.publish(self._cmd_msg)
+        self._pub_cmd.publish(self._cmd_writer.pack(ns, torque))
         if wanted(self._pub_wrench, self._lazy):
             self._pub_wrench.publish(self._wrench_message(ns, wrench))
 

@@ -26,6 +26,7 @@ from visualization_msgs.msg import Marker
 from hippo_msgs.msg import TrajectorySetpoint
 from hippo_core import frames_viz as fv
 from hippo_core.frames_viz import WORLD_NED as WORLD_FRAME
+from hippo_ros.cdr import CdrError, SetpointWriter, read_clock
 from hippo_ros.common import (LATCHED, LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp, run_node,
                               seconds_from_ns, stamp_from_ns, wanted)
 
@@ -63,8 +64,7 @@ class ReferenceNode(Node):
         self._last_clock_ns = None
         self._ahead_ns = -1            # latest stamp already published
         self._pub_sp = self.create_publisher(TrajectorySetpoint, "setpoint", PUBLISHED)
-        self._sp_msg = TrajectorySetpoint()
-        self._sp_msg.header.frame_id = WORLD_FRAME
+        self._sp_writer = SetpointWriter(WORLD_FRAME)
         self._pub_path = self.create_publisher(Path, "reference_path", LATCHED)
         self._pub_marker = self.create_publisher(Marker, "reference_marker", PUBLISHED)
         self._vis_ns = fv.visualization_period_ns(float(p["visualization_rate"]))
@@ -76,7 +76,8 @@ class ReferenceNode(Node):
         self._marker.action = Marker.ADD
         self._marker.pose.orientation.w = 1.0
         self._marker.color.r, self._marker.color.g, self._marker.color.b, self._marker.color.a = 0.1, 0.9, 0.2, 0.9
-        self.create_subscription(ClockMsg, "/clock", self._on_clock, RELIABLE)
+        # raw: /clock read from its CDR bytes, setpoints written as such (hippo_ros.cdr, docs/reliability.md §4)
+        self.create_subscription(ClockMsg, "/clock", self._on_clock, RELIABLE, raw=True)
         self._publish_path()
 
     @staticmethod
@@ -112,8 +113,12 @@ class ReferenceNode(Node):
             path.poses.append(ps)
         self._pub_path.publish(path)
 
-    def _on_clock(self, msg):
-        ns = ns_from_stamp(msg.clock)
+    def _on_clock(self, data):
+        try:
+            ns = read_clock(data)
+        except CdrError as exc:
+            self.get_logger().warning(f"a /clock message that cannot be read ({exc}); ignored", throttle_duration_sec=1.0)
+            return
         repeated = ns == self._last_clock_ns      # a lockstep retransmission: a setpoint may have been lost
         if ns > self._ahead_ns or ns < (self._last_clock_ns or 0) or repeated:
             self._publish_setpoint(ns)          # (a clock that goes back: a new run, start over)
@@ -152,14 +157,7 @@ class ReferenceNode(Node):
         """The setpoint for stamp ``ns``: a pure function of the stamp, so publishing it ahead is exact."""
         r = self._ref
         infinity_reference(seconds_from_ns(ns), r.ax, r.ay, r.z_rate, r.period, self._buf)
-        b = self._buf.tolist()
-        sp = self._sp_msg                      # filled in place (publish serialises at once)
-        sp.header.stamp.sec, sp.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
-        pos, vel, acc = sp.position, sp.velocity, sp.acceleration
-        pos.x, pos.y, pos.z = b[0], b[1], b[2]
-        vel.x, vel.y, vel.z = b[3], b[4], b[5]
-        acc.x, acc.y, acc.z = b[6], b[7], b[8]
-        self._pub_sp.publish(sp)
+        self._pub_sp.publish(self._sp_writer.pack(ns, self._buf.tolist()))
         self.published += 1
 
 

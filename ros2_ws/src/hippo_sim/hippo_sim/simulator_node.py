@@ -53,14 +53,15 @@ from visualization_msgs.msg import Marker, MarkerArray
 from hippo_msgs.msg import MotorCommands
 
 from hippo_core.actuators import SATURATION_MODES
-from hippo_core.conventions import quaternion_from_euler
+from hippo_core.conventions import quaternion_from_euler, values_from_state
 from hippo_core import frames_viz as fv
 from hippo_core.disturbance import INJECTIONS
 from hippo_core.integrators import sample_time
 from hippo_core.design import noise_sigmas
 from hippo_core.params import load_vehicle, mismatched, vehicle_file_problem
 from hippo_core.plant import Plant
-from hippo_ros.common import (LATCHED, LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, f64_sequence,
+from hippo_ros.cdr import CdrError, ClockWriter, MotorCommandsWriter, OdometryWriter, read_motor_commands
+from hippo_ros.common import (LATCHED, LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters,
                               ns_from_stamp, run_node, stamp_from_ns, wanted)
 
 
@@ -69,33 +70,6 @@ def _set_pose(pose, x):
     pose.position.x, pose.position.y, pose.position.z = float(x[0]), float(x[1]), float(x[2])
     qx, qy, qz, qw = quaternion_from_euler(x[3], x[4], x[5])
     pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = qx, qy, qz, qw
-
-
-class OdometryMessage:
-    """One nav_msgs/Odometry of a state x, filled in place each tick (``fill``; publish serialises at
-    once, so the one object serves every tick): pose in the world frame, twist in the body frame
-    ``body``; the covariances are the diagonal σ² of the noise (all zero: ground truth)."""
-
-    def __init__(self, body=fv.BODY_FRD, pose_cov=None, twist_cov=None):
-        m = self.msg = Odometry()
-        m.header.frame_id = fv.WORLD_NED
-        m.child_frame_id = body
-        if pose_cov is not None:
-            m.pose.covariance = pose_cov
-            m.twist.covariance = twist_cov
-        self._stamp = m.header.stamp
-        self._p, self._q = m.pose.pose.position, m.pose.pose.orientation
-        self._v, self._w = m.twist.twist.linear, m.twist.twist.angular
-
-    def fill(self, ns: int, x) -> Odometry:
-        v = x.tolist()
-        self._stamp.sec, self._stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
-        p, q, lin, ang = self._p, self._q, self._v, self._w
-        p.x, p.y, p.z = v[0], v[1], v[2]
-        q.x, q.y, q.z, q.w = quaternion_from_euler(v[3], v[4], v[5])
-        lin.x, lin.y, lin.z = v[6], v[7], v[8]
-        ang.x, ang.y, ang.z = v[9], v[10], v[11]
-        return self.msg
 
 
 def _check(parse, value):
@@ -279,10 +253,11 @@ class SimulatorNode(Node):
         self._pub_markers = self.create_publisher(MarkerArray, "markers", PUBLISHED)
         self._pub_tf_static = self.create_publisher(TFMessage, "/tf_static", LATCHED)
         self._pub_tf_static.publish(_static_world_transform())
-        self._odom_msg = OdometryMessage(self.body_frame, self._pose_cov, self._twist_cov)
-        self._truth_msg = OdometryMessage(self.body_frame)
-        self._clock_msg = ClockMsg()
-        self._torque_msg = MotorCommands()
+        # the tick's messages written as CDR bytes (hippo_ros.cdr; docs/reliability.md §4)
+        self._odom_w = OdometryWriter(fv.WORLD_NED, self.body_frame, self._pose_cov, self._twist_cov)
+        self._truth_w = OdometryWriter(fv.WORLD_NED, self.body_frame)
+        self._clock_w = ClockWriter()
+        self._torque_w = MotorCommandsWriter()
         # ground truth, applied torques and the visualisation go out only while somebody subscribes
         # (hippo_ros.common.wanted, lazy_publishers): a plain lockstep run needs /clock and odometry only
         self._lazy = bool(p["lazy_publishers"])
@@ -292,7 +267,8 @@ class SimulatorNode(Node):
         self._tf_msg.transforms[0].header.frame_id = fv.WORLD_NED
         self._tf_msg.transforms[0].child_frame_id = self.body_frame
         self._markers = _hull_markers(self.body_frame)
-        self._sub_cmd = self.create_subscription(MotorCommands, "motor_commands", self._on_command, RELIABLE)
+        self._sub_cmd = self.create_subscription(MotorCommands, "motor_commands", self._on_command, RELIABLE,
+                                                 raw=True)
         if self._wait_for_recorder:
             self.create_subscription(ClockMsg, "recorder_progress", self._on_recorder_progress, RELIABLE)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -332,9 +308,7 @@ class SimulatorNode(Node):
 
     def _publish_clock(self):
         ns = self.k * self._period_ns
-        c = self._clock_msg.clock
-        c.sec, c.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
-        self._pub_clock.publish(self._clock_msg)
+        self._pub_clock.publish(self._clock_w.pack(ns))
 
     def _publish_tick(self, clock=True):
         ns = self.k * self._period_ns
@@ -342,10 +316,10 @@ class SimulatorNode(Node):
             self._publish_clock()
         if self._measured[0] != self.k:
             self._measured = (self.k, self.plant.measure(ns))
-        self._pub_odom.publish(self._odom_msg.fill(ns, self._measured[1]))
+        self._pub_odom.publish(self._odom_w.pack(ns, values_from_state(self._measured[1])))
         self._wait_since = time.monotonic()
         if wanted(self._pub_truth, self._lazy):
-            self._pub_truth.publish(self._truth_msg.fill(ns, self.x))
+            self._pub_truth.publish(self._truth_w.pack(ns, values_from_state(self.x)))
         self._publish_applied()
         if self._vis_k != self.k and fv.visualization_due(self.k, self._period_ns, self._vis_ns):
             self._vis_k = self.k            # once per tick: a retransmitted tick does not repeat it
@@ -383,15 +357,10 @@ class SimulatorNode(Node):
         self._pending_applied = None
         if not wanted(self._pub_torque, self._lazy):
             return
-        msg = self._torque_msg
-        ns = k * self._period_ns
-        msg.header.stamp.sec, msg.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
-        msg.torque = f64_sequence(torque_sat)
-        self._pub_torque.publish(msg)
+        self._pub_torque.publish(self._torque_w.pack(k * self._period_ns, torque_sat))
 
     # ---- commands --------------------------------------------------------------------------
-    def _valid_torque(self, msg):
-        vals = list(msg.torque)
+    def _valid_torque(self, vals):
         if len(vals) != 4:
             return None, f"expected 4 motor torques, got {len(vals)}"
         if not all(math.isfinite(v) for v in vals):
@@ -404,14 +373,19 @@ class SimulatorNode(Node):
                                   f"({self.rejected_commands} rejected so far); it is not applied",
                                   throttle_duration_sec=1.0)
 
-    def _on_command(self, msg):
-        ns = ns_from_stamp(msg.header.stamp)
+    def _on_command(self, data):
+        try:
+            ns, vals = read_motor_commands(data)
+        except CdrError as exc:
+            self.rejected_commands += 1
+            self.get_logger().warning(f"rejected a motor command that cannot be read ({exc})", throttle_duration_sec=1.0)
+            return
         if self._started and ns > self.k * self._period_ns + self._future_ns:
             self.future_commands += 1
             self._reject(f"more than future_tolerance = {self._future_ns // self._period_ns} periods ahead of "
                          f"the simulation time t = {self.t:.4f} s", ns)
             return
-        torque, reason = self._valid_torque(msg)
+        torque, reason = self._valid_torque(vals)
         if self._mode == "realtime":
             if reason:
                 self._reject(reason, ns)
