@@ -95,6 +95,18 @@ def domain_id() -> int:
     return next(_next_claimed)
 
 
+def close(ctx, executor=None, nodes=()):
+    """Take a context down so that nothing of it is left in the DDS graph: the executor shut down first
+    (rclpy's EventsExecutor keeps the publishers and subscriptions of a destroyed node alive, and with
+    them their history: a later test in the same domain received a closed test's transient-local
+    messages), then the nodes destroyed, then the context."""
+    if executor is not None:
+        executor.shutdown()
+    for n in nodes:
+        n.destroy_node()
+    ctx.try_shutdown()
+
+
 def params(d: dict):
     return [Parameter(k, value=v) for k, v in d.items()]
 
@@ -224,6 +236,4 @@ class Suite:
         return [f"{topic} at {ns / 1e9:g} s" for topic, got, ns in want if not any(r[0] == ns for r in reversed(got))]
 
     def close(self):
-        for n in self.nodes + ([self.probe.node] if self.probe else []):
-            n.destroy_node()
-        self.ctx.try_shutdown()
+        close(self.ctx, self.executor, self.nodes + ([self.probe.node] if self.probe else []))

@@ -40,7 +40,7 @@ from hippo_core.plant import Plant  # noqa: E402
 from hippo_core.reference import InfinityReference  # noqa: E402
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint  # noqa: E402
 from hippo_ros.common import RELIABLE, make_executor, ns_from_stamp, stamp_from_ns  # noqa: E402
-from ros_harness import domain_id  # noqa: E402
+from ros_harness import close, domain_id  # noqa: E402
 
 PERIOD_NS = 20_000_000            # 50 Hz
 STEP_NS = 100_000                 # the grid of the stamps and their jitter: 0.1 ms
@@ -213,9 +213,7 @@ class Rig:
             self.ex.spin_once(timeout_sec=0.005)
 
     def close(self):
-        for n in self.nodes:
-            n.destroy_node()
-        self.ctx.try_shutdown()
+        close(self.ctx, self.ex, self.nodes)
 
 
 @pytest.fixture

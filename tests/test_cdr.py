@@ -116,3 +116,33 @@ def test_bad_bytes_are_an_error(data):
     for read in (cdr.read_odometry, cdr.read_setpoint, cdr.read_motor_commands):
         with pytest.raises(cdr.CdrError):
             read(data)
+
+
+@settings(max_examples=100)
+@given(stamps, frames, st.lists(floats, min_size=6, max_size=6))
+def test_wrench_writer(stamp, frame, v):
+    from geometry_msgs.msg import WrenchStamped
+
+    m = WrenchStamped()
+    m.header.stamp.sec, m.header.stamp.nanosec = stamp
+    m.header.frame_id = frame
+    f, t = m.wrench.force, m.wrench.torque
+    f.x, f.y, f.z, t.x, t.y, t.z = v
+    _roundtrip(cdr.WrenchWriter(frame).pack(stamp[0] * 10**9 + stamp[1], v), m)
+
+
+@settings(max_examples=100)
+@given(stamps, st.sampled_from(["pd", "passive", "concave_passive", "concave_pd", ""]),
+       st.lists(floats, min_size=32, max_size=32), st.booleans(), st.booleans(), floats)
+def test_controller_state_writer(stamp, law, v, saturating, valid, dt):
+    from hippo_msgs.msg import ControllerState
+
+    m = ControllerState()
+    m.header.stamp.sec, m.header.stamp.nanosec = stamp
+    m.law = law
+    m.storage, m.gains, m.outputs = v[0:4], v[4:12], v[12:20]
+    m.wrench, m.requested, m.saturated = v[20:24], v[24:28], v[28:32]
+    m.saturating, m.valid_input, m.compute_time = saturating, valid, dt
+    w = cdr.ControllerStateWriter()
+    w.pack(0, "another law first", [0.0] * 32, False, False, 0.0)
+    _roundtrip(w.pack(stamp[0] * 10**9 + stamp[1], law, v, saturating, valid, dt), m)

@@ -28,7 +28,7 @@ from hippo_core.plant import Plant  # noqa: E402
 from hippo_core.reference import InfinityReference  # noqa: E402
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint  # noqa: E402
 from hippo_ros.common import RELIABLE, make_executor, ns_from_stamp, stamp_from_ns  # noqa: E402
-from ros_harness import domain_id  # noqa: E402
+from ros_harness import close, domain_id  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PERIOD_NS = 10_000_000
@@ -91,9 +91,7 @@ class Bench:
         return fut.result().results[0]
 
     def close(self):
-        for n in (self.ctl, self.probe):
-            n.destroy_node()
-        self.ctx.try_shutdown()
+        close(self.ctx, self.ex, (self.ctl, self.probe))
 
 
 @pytest.fixture

@@ -76,6 +76,8 @@ class Participants:
             raise TimeoutError("the run did not end in time")
 
     def close(self):
+        for ex in self.ex.values():
+            ex.shutdown()
         for ctx in self.ctx.values():
             ctx.try_shutdown()
 

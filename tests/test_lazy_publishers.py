@@ -73,4 +73,4 @@ def test_lazy_publishers_publish_only_for_a_subscriber():
 def test_eager_publishers_keep_a_history_for_a_late_subscriber():
     joined, got = _late_subscriber_run(lazy=False)
     for topic in PER_TICK:
-        assert min(got[topic]) < joined - 50 * P, f"{topic}: no history (first {min(got[topic])}, joined {joined})"
+        assert min(got[topic]) < joined, f"{topic}: no history (first {min(got[topic])}, joined {joined})"

@@ -183,7 +183,7 @@ def test_topics_without_messages_have_channels_with_their_publishers_qos(tmp_pat
 
     from hippo_bag.recorder_node import TOPICS, RecorderNode
     from hippo_ros.common import make_executor
-    from ros_harness import fresh_domain_id, params
+    from ros_harness import close, fresh_domain_id, params
 
     ctx = rclpy.Context()
     # a domain of its own: the exact publisher counts and QoS below must not see another test's lingering
@@ -191,8 +191,8 @@ def test_topics_without_messages_have_channels_with_their_publishers_qos(tmp_pat
     rclpy.init(context=ctx, domain_id=fresh_domain_id())
     bag = str(tmp_path / "quiet")
     rec = other = None
+    ex = make_executor(ctx)
     try:
-        ex = make_executor(ctx)
         rec = RecorderNode(context=ctx, parameter_overrides=params({"path": bag, "handshake_timeout": 0.0}))
         other = rclpy.create_node("other", context=ctx)
         pub_w = other.create_publisher(WrenchStamped, "wrench_setpoint",
@@ -220,11 +220,7 @@ def test_topics_without_messages_have_channels_with_their_publishers_qos(tmp_pat
         want_hash = str(other.get_publishers_info_by_topic("/wrench_setpoint")[0].topic_type_hash)
         assert pub_w.get_subscription_count() == 1
     finally:
-        if rec is not None:
-            rec.destroy_node()                   # closes the bag: metadata.yaml
-        if other is not None:
-            other.destroy_node()
-        ctx.try_shutdown()
+        close(ctx, ex, [n for n in (rec, other) if n is not None])     # the recorder's destroy closes the bag
     conns, decoded, times = read_with_rosbags(bag)
     assert set(conns) == {_resolved(t) for t in TOPICS}
     assert [m.clock.sec for m in decoded["/clock"]] == [0, 1, 2, 3, 4] and times["/clock"] == [k * 10 ** 9 for k in range(5)]

@@ -26,7 +26,7 @@ from hippo_core.reference import InfinityReference
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
 from hippo_ros.common import RELIABLE, make_executor, ns_from_stamp, stamp_from_ns
 from hippo_sim.simulator_node import SimulatorNode
-from ros_harness import Suite, domain_id, params
+from ros_harness import Suite, close, domain_id, params
 
 S = 1_000_000_000
 
@@ -122,8 +122,7 @@ def test_a_second_simulator_restarting_the_clock(suites):
         assert np.linalg.norm(sim_b.x[0:3] - target) < 0.5 * np.linalg.norm(target)
         assert sim_b.summary()["zero_torque_ticks"] == 0 and sim_b.rejected_commands == 0
     finally:
-        sim_b.destroy_node()
-        ctx_b.try_shutdown()
+        close(ctx_b, ex_b, (sim_b,))
 
 
 class _Bench:
@@ -160,9 +159,7 @@ class _Bench:
             self.ex.spin_once(timeout_sec=0.01)
 
     def close(self):
-        for n in (self.ctl, self.probe):
-            n.destroy_node()
-        self.ctx.try_shutdown()
+        close(self.ctx, self.ex, (self.ctl, self.probe))
 
 
 @pytest.fixture

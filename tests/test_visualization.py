@@ -15,7 +15,7 @@ from scipy.spatial.transform import Rotation
 
 from hippo_core import frames_viz as fv
 from hippo_ros.common import LATCHED, RELIABLE, make_executor, ns_from_stamp
-from ros_harness import Suite, domain_id, params
+from ros_harness import Suite, close, domain_id, params
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LAYOUT = os.path.join(ROOT, "foxglove", "hippo.json")
@@ -273,13 +273,13 @@ def test_two_simulators_in_namespaces_have_distinct_frames():
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=domain_id())
     ex = make_executor(ctx)
-    nodes = []
+    nodes, probes = [], {}
     try:
         base = {"mode": "realtime", "real_time_factor": 5.0, "duration": 0.5, "visualization_rate": 20.0,
                 "command_timeout": 10.0}
         for ns, extra in (("/a", {}), ("/b", {}), ("/c", {"frame_prefix": "hippo7"})):
             nodes.append(SimulatorNode(context=ctx, namespace=ns, parameter_overrides=params({**base, **extra})))
-        probes = {ns: VisProbe(ctx, ns=ns) for ns in ("/a", "/b", "/c")}
+        probes.update({ns: VisProbe(ctx, ns=ns) for ns in ("/a", "/b", "/c")})
         for n in nodes + [p.node for p in probes.values()]:
             ex.add_node(n)
         want = {"/a": "a/base_link_frd", "/b": "b/base_link_frd", "/c": "hippo7/base_link_frd"}
@@ -304,9 +304,7 @@ def test_two_simulators_in_namespaces_have_distinct_frames():
         assert {(t.header.frame_id, t.child_frame_id) for m in probes["/a"].tf_static for t in m.transforms} == \
             {("map", "map_ned")}
     finally:
-        for n in nodes:
-            n.destroy_node()
-        ctx.try_shutdown()
+        close(ctx, ex, nodes + [p.node for p in probes.values()])
 
 
 def test_bad_frame_prefix_is_rejected():
