@@ -220,8 +220,11 @@ class RecorderNode(Node):
             if topic == "/clock" and prev is not None and self._period_ns is None:
                 self._period_ns = stamp - prev
             self._last[topic] = stamp
+        # the progress is looked at once per tick (on /clock) and every progress_every ticks at most;
         # motor_torques of tick k goes out with the odometry of tick k + 1: count it one period later
-        if any(v is None for v in self._last.values()) or self._period_ns is None:
+        if topic != "/clock" or self._period_ns is None or stamp - self._progress_sent < self._progress_every * self._period_ns:
+            return
+        if any(v is None for v in self._last.values()):
             return
         progress = min(v + (self._period_ns if t == "motor_torques" else 0) for t, v in self._last.items())
         if progress - self._progress_sent >= self._progress_every * self._period_ns:
@@ -330,6 +333,7 @@ def main(args=None):
     import signal
     import sys
 
+    from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 
     from hippo_ros.common import make_executor
@@ -350,7 +354,7 @@ def main(args=None):
         ex.add_node(node)
         last_count, last_change = -1, time.monotonic()
         drain_timeout = 3.0
-        while rclpy.ok():
+        while rclpy.ok():                # (once: a shutdown from elsewhere raises from spin_once)
             ex.spin_once(timeout_sec=0.05)
             if stop["at"] is not None:
                 now = time.monotonic()
@@ -358,6 +362,10 @@ def main(args=None):
                     last_count, last_change = node.writer.count, now
                 if now - last_change > 0.3 or now - stop["at"] > drain_timeout:
                     break
+            while stop["at"] is None:
+                ex.spin_once(timeout_sec=0.05)
+    except ExternalShutdownException:
+        pass
     except Exception as exc:  # noqa: BLE001
         print(f"[recorder] error: {exc}", file=sys.stderr, flush=True)
         code = 1

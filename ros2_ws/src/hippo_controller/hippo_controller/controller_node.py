@@ -118,7 +118,8 @@ from hippo_core.params import load_vehicle, vehicle_file_problem
 from hippo_core.reference import InfinityReference, infinity_reference
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
 from hippo_ros.common import LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, run_node, wanted
-from hippo_ros.cdr import CdrError, MotorCommandsWriter, read_odometry, read_setpoint
+from hippo_ros.cdr import (CdrError, ControllerStateWriter, MotorCommandsWriter, WrenchWriter, read_odometry,
+                           read_setpoint)
 from hippo_ros.time_guard import FUTURE, RESTART, STALE, StampGuard, clock_ns, watch_clock
 
 _DESIGN = SampledDesign()
@@ -331,9 +332,8 @@ class ControllerNode(Node):
         self._pub_state = self.create_publisher(ControllerState, "controller_state", PUBLISHED)
         # messages filled in place and published (publish serialises at once): no constructors per tick
         self._cmd_writer = MotorCommandsWriter()
-        self._wrench_msg = WrenchStamped()
-        self._wrench_msg.header.frame_id = self._body_frame
-        self._state_msg = ControllerState()
+        self._wrench_writer = WrenchWriter(self._body_frame)
+        self._state_writer = ControllerStateWriter()
         # raw: the messages of the tick are read from their CDR bytes (hippo_ros.cdr; docs/reliability.md §4)
         self.create_subscription(Odometry, "odometry", self._on_odometry, RELIABLE, raw=True)
         # volatile, so any reliable publisher matches (a transient-local subscription would refuse a volatile
@@ -657,53 +657,31 @@ class ControllerNode(Node):
 
     def _publish(self, ns, torque, wrench, out=None, dt=0.0, held=False, remember=True):
         """Publish (and remember) the answer to tick ns: the command, the wrench (zero when None), the
-        diagnostics (with ``held``: ``out`` is the ControllerState of the last evaluated tick, restamped);
-        the wrench and the diagnostics only while somebody subscribes (lazy publishers,
-        docs/reliability.md §3). Returns the ControllerState (None when nobody wanted it)."""
+        diagnostics (with ``held``: ``out`` is the state of the last evaluated tick, restamped); the
+        wrench and the diagnostics only while somebody subscribes (lazy publishers, docs/reliability.md
+        §3). Returns the tick's state (law, the 32 numbers of ControllerState, saturating, valid)."""
         self._publish_answer(ns, torque, wrench)
         if remember:
             self._remember(ns, torque, wrench)
         self.ticks += 1
         if held:
             if out is not None and wanted(self._pub_state, self._lazy):
-                out.header.stamp.sec, out.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
-                out.compute_time = 0.0
-                self._pub_state.publish(out)
+                self._pub_state.publish(self._state_writer.pack(ns, *out, 0.0))
             return out
-        if not wanted(self._pub_state, self._lazy) and not self._any_source:
-            return None
-        state = ControllerState() if self._any_source else self._state_msg   # any_source keeps the last one
-        state.header.stamp.sec, state.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
-        state.law = self._ctrl.law
-        # float64 numpy arrays of the right size take the generated setters' fast path
         if out is None:
-            state.storage = _NAN4
-            state.gains = _NAN8
-            state.outputs = _NAN8
-            state.wrench = _ZERO4
-            state.valid_input = False
+            state = (self._ctrl.law, np.concatenate([_NAN4, _NAN8, _NAN8, _ZERO4, torque, _ZERO4]), False, False)
         else:
-            state.storage, state.gains, state.outputs = out.storage, out.gains, out.outputs
-            state.wrench = out.wrench
-            state.valid_input = True
-        state.saturating = False if out is None else out.saturated
-        state.requested = torque
-        state.saturated = _ZERO4 if out is None else out.torque_sat
-        state.compute_time = dt
+            state = (self._ctrl.law, np.concatenate([out.storage, out.gains, out.outputs, out.wrench, torque,
+                                                     out.torque_sat]), out.saturated, True)
         if wanted(self._pub_state, self._lazy):
-            self._pub_state.publish(state)
+            self._pub_state.publish(self._state_writer.pack(ns, *state, dt))
         return state
 
     def _wrench_message(self, ns, wrench):
-        """The requested wrench U = [f, τ_roll, τ_pitch, τ_yaw] (before saturation; zero when None) as a
-        body-frame WrenchStamped in the frame convention."""
-        w = self._wrench_msg
-        w.header.stamp.sec, w.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+        """The requested wrench U = [f, τ_roll, τ_pitch, τ_yaw] (before saturation; zero when None) as the
+        CDR bytes of a body-frame WrenchStamped in the frame convention."""
         force, torque = frames.wrench_from_core(_ZERO4 if wrench is None else wrench, self._convention)
-        f, t = w.wrench.force, w.wrench.torque
-        f.x, f.y, f.z = force
-        t.x, t.y, t.z = torque
-        return w
+        return self._wrench_writer.pack(ns, (*force, *torque))
 
     def _remember(self, ns, torque, wrench):
         """The one record of answered ticks: a repeated stamp gets this answer, whatever path made it."""

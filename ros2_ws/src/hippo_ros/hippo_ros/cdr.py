@@ -192,6 +192,50 @@ class MotorCommandsWriter:
         return bytes(self._buf)
 
 
+class WrenchWriter:
+    """geometry_msgs/WrenchStamped with a fixed frame id; ``pack(ns, force3 + torque3)``."""
+
+    def __init__(self, frame_id: str):
+        t = _Template()
+        t.header(frame_id)
+        self._at = t.doubles([0.0] * 6)
+        self._buf, self._values = t.buf, struct.Struct("<6d")
+
+    def pack(self, ns: int, values) -> bytes:
+        _pack_stamp(self._buf, ns)
+        self._values.pack_into(self._buf, self._at, *values)
+        return bytes(self._buf)
+
+
+class ControllerStateWriter:
+    """hippo_msgs/ControllerState (empty frame id); ``pack(ns, law, values32, saturating, valid, compute_time)``
+    with values32 = storage (4), gains (8), outputs (8), wrench (4), requested (4), saturated (4), the
+    fields' order in the message. One template per law name (the string's length moves what follows)."""
+
+    def __init__(self):
+        self._templates = {}
+        self._values = struct.Struct("<32d")
+
+    def _template(self, law):
+        t = _Template()
+        t.header("")
+        t.string(law)
+        at = t.doubles([0.0] * 32)
+        flags = len(t.buf)
+        t.buf += bytes(2)                                # saturating, valid_input
+        time_at = t.doubles([0.0])
+        self._templates[law] = (t.buf, at, flags, time_at)
+        return self._templates[law]
+
+    def pack(self, ns: int, law: str, values, saturating: bool, valid: bool, compute_time: float) -> bytes:
+        buf, at, flags, time_at = self._templates.get(law) or self._template(law)
+        _pack_stamp(buf, ns)
+        self._values.pack_into(buf, at, *values)
+        buf[flags], buf[flags + 1] = bool(saturating), bool(valid)
+        struct.pack_into("<d", buf, time_at, compute_time)
+        return bytes(buf)
+
+
 class ClockWriter:
     """rosgraph_msgs/Clock; ``pack(ns)``."""
 
@@ -206,4 +250,4 @@ class ClockWriter:
 
 
 __all__ = ["CdrError", "read_odometry", "read_setpoint", "read_motor_commands", "read_clock", "OdometryWriter",
-           "SetpointWriter", "MotorCommandsWriter", "ClockWriter"]
+           "SetpointWriter", "MotorCommandsWriter", "WrenchWriter", "ControllerStateWriter", "ClockWriter"]

@@ -226,8 +226,12 @@ def run_node(factory: Callable[..., Any], args=None) -> int:
         node = factory()
         executor = make_executor()
         executor.add_node(node)
+        # rclpy.ok() once: it takes the context's lock (5-10 us here, once per callback in the loop); a
+        # shutdown of the context from elsewhere raises ExternalShutdownException from spin_once
         while rclpy.ok() and not getattr(node, "done", False) and stop["signal"] is None:
             executor.spin_once(timeout_sec=0.1)
+            while not getattr(node, "done", False) and stop["signal"] is None:
+                executor.spin_once(timeout_sec=0.1)
         code = int(getattr(node, "exit_code", 0))
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 0

@@ -220,6 +220,7 @@ class SimulatorNode(Node):
         self._held = False              # the current tick waits for the recorder
         self._ending_since = None       # the last tick went out; waiting for the recorder to have it
         self.recorder_waits = 0
+        self._rec_said = -1e9
 
         self._prefix = fv.frame_prefix(self.get_namespace(), p["frame_prefix"])
         self.body_frame = fv.body_frame(self._prefix)
@@ -417,8 +418,11 @@ class SimulatorNode(Node):
             return
         if not self._held:
             self.recorder_waits += 1
-            self.get_logger().info(f"waiting for the recorder (it has t <= {self._rec_progress_ns / 1e9:.2f} s, "
-                                   f"tick t = {self.t:.2f} s)", throttle_duration_sec=5.0)
+            now = time.monotonic()
+            if now - self._rec_said >= 5.0:        # (rclpy's own throttle inspects the stack on every call)
+                self._rec_said = now
+                self.get_logger().info(f"waiting for the recorder (it has t <= {self._rec_progress_ns / 1e9:.2f} s, "
+                                       f"tick t = {self.t:.2f} s; {self.recorder_waits} waits so far)")
         self._held = True
         self._wait_since = None              # no retransmission while the recorder holds the tick
 
