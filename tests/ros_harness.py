@@ -11,10 +11,11 @@ import numpy as np
 import rclpy
 from nav_msgs.msg import Odometry
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hippo_msgs.msg import ControllerState, MotorCommands
 from hippo_core.conventions import YawUnwrapper, odometry_problem, odometry_values, state_from_odometry
-from hippo_ros.common import RELIABLE, make_executor, ns_from_stamp
+from hippo_ros.common import PUBLISHED, RELIABLE, make_executor, ns_from_stamp
 
 # ---- ROS domain ids: each test run owns its own ----------------------------------------------------
 # The rule. Every in-process context of a test run gets its domain id from domain_id(). The first call
@@ -31,6 +32,10 @@ from hippo_ros.common import RELIABLE, make_executor, ns_from_stamp
 # Multi-process runs (scripts/launch.sh) take a fresh id each from fresh_domain_id(): a stopped run's
 # participants stay in the DDS graph for a while, so a later run in the same domain would find them
 # (a parameter call answered by nobody, a stray message in a bag).
+# a subscription that also gets what its publisher sent before they matched (the suite's publishers are
+# transient local with a history of 100)
+LATE_JOINER = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 DOMAIN_RANGE = range(0, 102)
 DOMAINS_PER_RUN = 2
 LOCK_DIR = os.environ.get("HIPPO_DOMAIN_LOCK_DIR", "/tmp/hippo-ros-domains")
@@ -125,9 +130,10 @@ class Probe:
         types = {"odometry": (Odometry, self._on_odom), "motor_commands": (MotorCommands, self._on_cmd),
                  "setpoint": (TrajectorySetpoint, self._on_sp),
                  "motor_torques": (MotorCommands, self._on_applied), "controller_state": (ControllerState, self._on_state)}
-        for t in topics:
-            typ, cb = types[t]
-            self.node.create_subscription(typ, t, cb, RELIABLE)
+        self.subscriptions = {}
+        for t in topics:          # transient local, as the suite's publishers: what went out before they matched
+            typ, cb = types[t]    # the probe (a writer counts a new reader 50-150 ms late) comes from their history
+            self.subscriptions[t] = self.node.create_subscription(typ, t, cb, LATE_JOINER)
 
     def _on_odom(self, m):
         if odometry_problem(odometry_values(m)):
@@ -184,8 +190,8 @@ class Suite:
         if "reference" in nodes:
             tick = {"tick_period": (sim or {}).get("control_period", 0.01)}
             ahead = {"lookahead_ticks": max(1, int((ctl or {}).get("predict_ticks", 0)))}
-            self.ref = ReferenceNode(context=self.ctx, parameter_overrides=params({"use_sim_time": True, **tick, **ahead,
-                                                                                   **(ref or {})}))
+            # (no sim time: the reference reads its stamps from /clock itself, as launch.sh starts it)
+            self.ref = ReferenceNode(context=self.ctx, parameter_overrides=params({**tick, **ahead, **(ref or {})}))
             self.nodes.append(self.ref)
         self.rec = None
         if rec is not None:                      # rec: the recorder's parameters (at least 'path')
@@ -224,13 +230,13 @@ class Suite:
         and state for that last odometry (the controller answers every odometry: by its law, or with zero
         torque after setpoint_timeout)."""
         sim, p = self.sim, self.probe
-        if p is None or sim is None or not sim._started:
+        if p is None or sim is None or not sim.started:
             return []
         diverged = sim.exit_code != 0
-        last_odom = (sim.k - 1 if diverged else sim.k) * sim._period_ns
+        last_odom = (sim.k - 1 if diverged else sim.k) * sim.period_ns
         want = [("odometry", p.odom, last_odom)]
         if sim.k >= 1:
-            want.append(("motor_torques", p.applied, (sim.k - 1) * sim._period_ns))
+            want.append(("motor_torques", p.applied, (sim.k - 1) * sim.period_ns))
         if self.ctl is not None:
             want += [("motor_commands", p.cmd, last_odom), ("controller_state", p.state, last_odom)]
         return [f"{topic} at {ns / 1e9:g} s" for topic, got, ns in want if not any(r[0] == ns for r in reversed(got))]

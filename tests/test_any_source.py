@@ -40,7 +40,7 @@ from hippo_core.plant import Plant  # noqa: E402
 from hippo_core.reference import InfinityReference  # noqa: E402
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint  # noqa: E402
 from hippo_ros.common import RELIABLE, make_executor, ns_from_stamp, stamp_from_ns  # noqa: E402
-from ros_harness import close, domain_id  # noqa: E402
+from ros_harness import LATE_JOINER, close, domain_id  # noqa: E402
 
 PERIOD_NS = 20_000_000            # 50 Hz
 STEP_NS = 100_000                 # the grid of the stamps and their jitter: 0.1 ms
@@ -74,9 +74,15 @@ class Answers:
 
     def __init__(self, node):
         self.cmd, self.wrench, self.state, self.order = {}, {}, {}, []
-        node.create_subscription(MotorCommands, "motor_commands", self._on_cmd, RELIABLE)
-        node.create_subscription(WrenchStamped, "wrench_setpoint", self._on_wrench, RELIABLE)
-        node.create_subscription(ControllerState, "controller_state", self._on_state, RELIABLE)
+        # transient local, as the controller's publishers: an answer sent before they matched this reader comes
+        # from their history (a writer counts a new reader 50-150 ms after the reader sees the writer)
+        self.subs = [node.create_subscription(MotorCommands, "motor_commands", self._on_cmd, LATE_JOINER),
+                     node.create_subscription(WrenchStamped, "wrench_setpoint", self._on_wrench, LATE_JOINER),
+                     node.create_subscription(ControllerState, "controller_state", self._on_state, LATE_JOINER)]
+
+    def matched(self):
+        """Each subscription sees the controller's publisher."""
+        return all(sub.get_publisher_count() >= 1 for sub in self.subs)
 
     def _on_cmd(self, m):
         ns = ns_from_stamp(m.header.stamp)
@@ -119,7 +125,7 @@ class JitteredSource(Node):
         self.latency = []           # wall time from an odometry's publication to its command's arrival (s)
         self._sent_wall = {}
         self.pub = self.create_publisher(Odometry, "odometry", RELIABLE)
-        self.create_subscription(MotorCommands, "motor_commands", self._on_cmd, RELIABLE)
+        self.cmd_sub = self.create_subscription(MotorCommands, "motor_commands", self._on_cmd, RELIABLE)
 
     def _plant_for(self, interval_ns):
         """hippo_core's Plant for one interval length (RK4 substeps of at most 1 ms, as the headless
@@ -249,8 +255,7 @@ def test_any_source_evaluates_at_the_stamp_with_measured_differences(rigs):
     rig = rigs({**ANY, "control_law": "concave_passive"})
     pub = rig.probe.create_publisher(Odometry, "odometry", RELIABLE)
     sp_pub = rig.probe.create_publisher(TrajectorySetpoint, "setpoint", RELIABLE)
-    rig.spin_until(lambda: pub.get_subscription_count() >= 1 and rig.ctl._pub_cmd.get_subscription_count() >= 1
-                   and rig.ctl._pub_wrench.get_subscription_count() >= 1, what="discovery")
+    rig.spin_until(lambda: pub.get_subscription_count() >= 1 and rig.answers.matched(), what="discovery")
     got = rig.answers
     twin = Controller("concave_passive", sample_period=0.02, design=SampledDesign())
     ref = InfinityReference()
@@ -297,7 +302,7 @@ def test_any_source_evaluates_at_the_stamp_with_measured_differences(rigs):
     assert send(last + PERIOD_NS // 4, values) == (last + PERIOD_NS // 4, last_torque)   # too close: held
     assert rig.ctl.controller.last_tick_ns == evaluated and rig.ctl.invalid_inputs == 2
     assert rig.ctl.ticks == ticks + 3                                              # (a repeat is no new tick)
-    assert rig.ctl._reference_warned                                               # the setpoint of 99 m
+    assert rig.ctl.reference_mismatch                                              # the setpoint of 99 m
 
 
 def test_lockstep_enu_flu_converts_odometry_setpoint_and_wrench(rigs):
@@ -309,7 +314,7 @@ def test_lockstep_enu_flu_converts_odometry_setpoint_and_wrench(rigs):
     pub = rig.probe.create_publisher(Odometry, "odometry", RELIABLE)
     sp_pub = rig.probe.create_publisher(TrajectorySetpoint, "setpoint", RELIABLE)
     rig.spin_until(lambda: pub.get_subscription_count() >= 1 and sp_pub.get_subscription_count() >= 1
-                   and rig.ctl._pub_wrench.get_subscription_count() >= 1, what="discovery")
+                   and rig.answers.matched(), what="discovery")
     got = rig.answers
     twin = Controller("concave_passive", sample_period=0.02)
     ref = InfinityReference()
@@ -335,12 +340,12 @@ def test_lockstep_enu_flu_converts_odometry_setpoint_and_wrench(rigs):
         assert np.allclose(w, [U[0], 0.0, 0.0, U[1], -U[2], -U[3]], rtol=1e-9, atol=1e-9), k
         plant.step(ns, got.cmd[ns])
     assert np.linalg.norm(plant.x[0:3] - ref.sample(2.0)[0]) < 0.5 * np.linalg.norm(ref.sample(2.0)[0])
-    assert not rig.ctl._frames_warned
+    assert not rig.ctl.frames_mismatch
     ned = rigs({"control_period": 0.02})
     ned_pub = ned.probe.create_publisher(Odometry, "odometry", RELIABLE)
     ned.spin_until(lambda: ned_pub.get_subscription_count() >= 1, what="discovery")
     ned_pub.publish(_odometry(0, values_from_state(np.zeros(12)), "map", "base_link"))
-    ned.spin_until(lambda: ned.ctl._frames_warned, what="the frame warning")
+    ned.spin_until(lambda: ned.ctl.frames_mismatch, what="the frame warning")
 
 
 @pytest.mark.parametrize("name,value,reason", [
@@ -373,7 +378,7 @@ def test_reference_parameters_are_validated_and_applied_at_run_time(rigs):
     res = set_("period", -5.0)
     assert not res.successful and "out of range" in res.reason
     assert set_("ax", 2.0).successful
-    assert rig.ctl._reference.ax == 2.0 and rig.ctl._reference.period == 60.0
+    assert rig.ctl.reference.ax == 2.0 and rig.ctl.reference.period == 60.0
     res = set_("sync", "lockstep")
     assert not res.successful                                     # read-only
 
@@ -386,8 +391,8 @@ def realtime_run():
     rig = Rig({**ANY, "control_law": "concave_passive", "reference_time_origin": "first_odometry"})
     try:
         src = rig.add(JitteredSource(rig.ctx))
-        rig.spin_until(lambda: src.pub.get_subscription_count() >= 1 and rig.ctl._pub_cmd.get_subscription_count() >= 2
-                       and rig.ctl._pub_wrench.get_subscription_count() >= 1, what="discovery")
+        rig.spin_until(lambda: src.pub.get_subscription_count() >= 1 and src.cmd_sub.get_publisher_count() >= 1
+                       and rig.answers.matched(), what="discovery")
         src.begin()
         last = OFFSET_NS + int(src.stamps[-1])
         deadline = time.monotonic() + DURATION + 60.0
@@ -443,8 +448,7 @@ def test_enu_flu_replay_gives_the_same_commands(realtime_run, rigs):
     rig = rigs({**ANY, "control_law": "concave_passive", "reference_time_origin": "first_odometry",
                 "frame_convention": "enu_flu"}, namespace="/hippo")
     pub = rig.probe.create_publisher(Odometry, "odometry", RELIABLE)
-    rig.spin_until(lambda: pub.get_subscription_count() >= 1 and rig.ctl._pub_cmd.get_subscription_count() >= 1
-                   and rig.ctl._pub_wrench.get_subscription_count() >= 1, what="discovery")
+    rig.spin_until(lambda: pub.get_subscription_count() >= 1 and rig.answers.matched(), what="discovery")
     got = rig.answers
     for ns, values in src.sent:
         pub.publish(_odometry(ns, frames.from_core_odometry(values, "enu_flu"), "map", "base_link"))

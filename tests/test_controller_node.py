@@ -28,7 +28,7 @@ from hippo_core.plant import Plant  # noqa: E402
 from hippo_core.reference import InfinityReference  # noqa: E402
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint  # noqa: E402
 from hippo_ros.common import RELIABLE, make_executor, ns_from_stamp, stamp_from_ns  # noqa: E402
-from ros_harness import close, domain_id  # noqa: E402
+from ros_harness import LATE_JOINER, close, domain_id  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PERIOD_NS = 10_000_000
@@ -51,13 +51,15 @@ class Bench:
         self.odom = self.probe.create_publisher(Odometry, "odometry", RELIABLE)
         self.sp = self.probe.create_publisher(TrajectorySetpoint, "setpoint", RELIABLE)
         self.cmds, self.states = [], []
-        self.probe.create_subscription(MotorCommands, "motor_commands",
-                                       lambda m: self.cmds.append((ns_from_stamp(m.header.stamp), list(m.torque))), RELIABLE)
-        self.probe.create_subscription(ControllerState, "controller_state", self.states.append, RELIABLE)
+        # transient local, as the controller's publishers: an answer sent before they matched these readers
+        # comes from their history
+        subs = [self.probe.create_subscription(MotorCommands, "motor_commands", lambda m: self.cmds.append(
+                    (ns_from_stamp(m.header.stamp), list(m.torque))), LATE_JOINER),
+                self.probe.create_subscription(ControllerState, "controller_state", self.states.append, LATE_JOINER)]
         for n in (self.ctl, self.probe):
             self.ex.add_node(n)
         self.spin_until(lambda: self.odom.get_subscription_count() > 0 and self.sp.get_subscription_count() > 0
-                        and self.ctl._pub_cmd.get_subscription_count() > 0)
+                        and all(sub.get_publisher_count() > 0 for sub in subs))
 
     def spin_until(self, pred, timeout=20.0):
         deadline = time.monotonic() + timeout

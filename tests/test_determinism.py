@@ -88,7 +88,7 @@ def _make(role, parts, bag):
         node = SimulatorNode(context=ctx, parameter_overrides=params({"duration": DURATION, "wait_for_recorder": True,
                                                                      "lazy_publishers": False}))
     elif role == "reference":
-        node = ReferenceNode(context=ctx, parameter_overrides=params({"use_sim_time": True, "tick_period": 0.01,
+        node = ReferenceNode(context=ctx, parameter_overrides=params({"tick_period": 0.01,
                                                                      "lazy_publishers": False}))
     elif role == "controller":
         node = ControllerNode(context=ctx, parameter_overrides=params({"use_sim_time": True, "lazy_publishers": False,
@@ -114,7 +114,7 @@ def record(parts, bag, late=None, delay=0.0, load=False):
             parts.spin(seconds=delay)
             nodes[late] = _make(late, parts, bag)
         sim = nodes["simulator"]
-        parts.spin(until=lambda: sim._started)
+        parts.spin(until=lambda: sim.started)
     finally:
         for b in burners:
             b.kill()

@@ -36,7 +36,7 @@ def test_lockstep_suite_tracks(suite_factory):
     t, X = s.probe.odometry_array()
     assert s.sim.exit_code == 0 and s.sim.k == 1500
     assert t.size == 1501 and np.allclose(np.diff(t), 0.01)
-    ref = np.array([s.ref._ref.sample(tt)[0] for tt in t])
+    ref = np.array([s.ref.reference.sample(tt)[0] for tt in t])
     err = np.linalg.norm(X[:, :3] - ref, axis=1)
     assert np.max(err[t >= 5.0]) < 0.25
     assert s.ctl.ticks == 1501 and s.sim.rejected_commands == 0      # one per odometry, the final state too
@@ -165,7 +165,7 @@ def test_nan_odometry_never_reaches_the_law(suite_factory):
     pub = s.probe.node.create_publisher(Odometry, "odometry", RELIABLE)
     sp = s.probe.node.create_publisher(TrajectorySetpoint, "setpoint", RELIABLE)
     s.spin_until(lambda: pub.get_subscription_count() > 0 and sp.get_subscription_count() > 0
-                 and s.ctl._pub_cmd.get_subscription_count() > 0, timeout=10.0)
+                 and all(s.probe.subscriptions[t].get_publisher_count() > 0 for t in ("motor_commands", "controller_state")), timeout=10.0)
     for k, bad in enumerate([True, False]):
         o = Odometry()
         o.header.stamp = stamp_from_ns(k * 10_000_000)
@@ -256,7 +256,7 @@ def test_gains_file_parameter_and_bad_file(suite_factory, tmp_path):
     good.write_text(yaml.safe_dump(doc))
     s = suite_factory(nodes=("controller",), ctl={"gains_file": str(good)})
     assert s.ctl.get_parameter("passive.Q1").value == [4.0]
-    assert s.ctl._ctrl.gain_table[0, 1] == 4.0
+    assert s.ctl.controller.gain_table[0, 1] == 4.0
     doc["passive"]["Q1"]["value"] = -4.0
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.safe_dump(doc))

@@ -210,7 +210,7 @@ def test_topics_without_messages_have_channels_with_their_publishers_qos(tmp_pat
                 assert time.monotonic() < deadline, what
                 ex.spin_once(timeout_sec=0.05)
 
-        spin_until(lambda: rec.writer.has_topic("/wrench_setpoint") and rec._subs["/clock"].get_publisher_count(),
+        spin_until(lambda: rec.writer.has_topic("/wrench_setpoint") and pub_c.get_subscription_count(),
                    "the recorder did not make the wrench_setpoint channel")
         for k in range(5):
             m = Clock()

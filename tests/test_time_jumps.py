@@ -26,7 +26,7 @@ from hippo_core.reference import InfinityReference
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
 from hippo_ros.common import RELIABLE, make_executor, ns_from_stamp, stamp_from_ns
 from hippo_sim.simulator_node import SimulatorNode
-from ros_harness import Suite, close, domain_id, params
+from ros_harness import LATE_JOINER, Suite, close, domain_id, params
 
 S = 1_000_000_000
 
@@ -138,8 +138,8 @@ class _Bench:
         self.odom = self.probe.create_publisher(Odometry, "odometry", RELIABLE)
         self.sp = self.probe.create_publisher(TrajectorySetpoint, "setpoint", RELIABLE)
         self.cmds, self.states = {}, {}
-        subs = [self.probe.create_subscription(MotorCommands, "motor_commands", self._on_cmd, RELIABLE),
-                self.probe.create_subscription(ControllerState, "controller_state", self._on_state, RELIABLE)]
+        subs = [self.probe.create_subscription(MotorCommands, "motor_commands", self._on_cmd, LATE_JOINER),
+                self.probe.create_subscription(ControllerState, "controller_state", self._on_state, LATE_JOINER)]
         for n in (self.ctl, self.probe):
             self.ex.add_node(n)
         self.spin_until(lambda: self.odom.get_subscription_count() > 0 and self.sp.get_subscription_count() > 0

@@ -309,6 +309,7 @@ class ControllerNode(Node):
         self._last_eval = None          # any_source: (torque, wrench, state) of the last evaluated tick
         self._reference_warned = False
         self._frames_warned = False
+        self._frames_checked = False
         self._pending_switch = None
         self._pending_design = None
         self._period_warned = False
@@ -356,6 +357,21 @@ class ControllerNode(Node):
     @property
     def controller(self) -> Controller:
         return self._ctrl
+
+    @property
+    def reference(self) -> InfinityReference:
+        """any_source: the curve the law samples (ax, ay, z_rate, period as set)."""
+        return self._reference
+
+    @property
+    def frames_mismatch(self) -> bool:
+        """It warned that the odometry's frame ids name the other frame convention."""
+        return self._frames_warned
+
+    @property
+    def reference_mismatch(self) -> bool:
+        """any_source: it warned that a setpoint that arrived is not its own curve."""
+        return self._reference_warned
 
     # ---- parameters ------------------------------------------------------------------------
     def _validate(self, values):
@@ -423,7 +439,7 @@ class ControllerNode(Node):
 
     def _on_odometry(self, data):
         try:
-            ns, frame_id, child_frame_id, values = read_odometry(data)
+            ns, frame_id, child_frame_id, values = read_odometry(data, frames=not self._frames_checked)
         except CdrError as exc:
             self._unreadable("nav_msgs/Odometry", exc)
             return
@@ -454,7 +470,8 @@ class ControllerNode(Node):
             self._refuse(ns, f"odometry at t = {ns / 1e9:.4f} s is older than the last tick evaluated "
                              f"({self._last_stamp / 1e9:.4f} s)")
             return
-        if not self._frames_warned:
+        if not self._frames_checked:                # a source's frame ids: looked at on its first valid odometry
+            self._frames_checked = True
             self._check_frames(frame_id, child_frame_id)
         if self._converts:
             values = frames.to_core_odometry(values, self._convention)
@@ -498,9 +515,10 @@ class ControllerNode(Node):
         except CdrError as exc:
             self._unreadable("hippo_msgs/TrajectorySetpoint", exc)
             return
-        pos = np.array(values)
+        finite = all(map(math.isfinite, values))
         if self._any_source:
-            if np.all(np.isfinite(pos)):
+            if finite:
+                pos = np.array(values)
                 if self._converts:
                     pos = np.array(frames.to_core_setpoint(pos, self._convention))
                 self._compare_setpoint(ns, pos)
@@ -511,13 +529,13 @@ class ControllerNode(Node):
                                       f"({self._clock_reading()}) than the reference may publish (future_tolerance + "
                                       f"setpoint_buffer periods); ignored", throttle_duration_sec=1.0)
             return
-        if not np.all(np.isfinite(pos)):
+        if not finite:
             self.invalid_inputs += 1
             reason = f"setpoint at t = {ns / 1e9:.4f} s is not finite"
             self.get_logger().warning(f"{reason}; its tick gets zero torque", throttle_duration_sec=1.0)
             entry = reason                               # the tick of this stamp is answered with zero torque
         else:
-            entry = np.array(frames.to_core_setpoint(pos, self._convention)) if self._converts else pos
+            entry = frames.to_core_setpoint(values, self._convention) if self._converts else values
         sp = self._setpoints
         sp[ns] = entry                                   # the last word on a stamp counts
         sp.move_to_end(ns)

@@ -80,6 +80,11 @@ class ReferenceNode(Node):
         self.create_subscription(ClockMsg, "/clock", self._on_clock, RELIABLE, raw=True)
         self._publish_path()
 
+    @property
+    def reference(self) -> InfinityReference:
+        """The curve in use (its parameters as set)."""
+        return self._ref
+
     @staticmethod
     def _validate(values):
         try:

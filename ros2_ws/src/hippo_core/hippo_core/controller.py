@@ -67,6 +67,7 @@ class Controller:
         self._saturated = out["saturated"]
         self._state = controller_state()
         self._kstate, self._kout = kernel_view(self._state), kernel_view(self._out)
+        self._last_ns = self._state["last_ns"].view(np.ndarray)      # a view of the field (no record look-up)
         self.configure(sample_period, design, predict_ticks)
         self.set_law(law, gains)
 
@@ -121,7 +122,7 @@ class Controller:
     @property
     def last_tick_ns(self):
         """Stamp of the last tick the law ran for (None before the first)."""
-        v = int(self._kstate[0]["last_ns"])
+        v = int(self._last_ns[0])
         return None if v < 0 else v
 
     def set_law(self, law: str, gains=None, reset: bool = True) -> None:

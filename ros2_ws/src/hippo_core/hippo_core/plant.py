@@ -29,6 +29,7 @@ class Plant:
                                    motor_lag, noise, bias_walk, seed)
         self._state = plant_state()
         self._kopts, self._kstate = kernel_view(self._opts), kernel_view(self._state)
+        self._applied = self._state["applied"].view(np.ndarray)[0]    # a view of the field (no record look-up)
         self._period_ns, self._n_sub = int(self._opts[0]["period_ns"]), int(self._opts[0]["n_sub"])
         self._queue = np.zeros((max(1, int(delay_ticks)), 4))
         self._work = tuple(np.empty(12) for _ in range(5))
@@ -45,7 +46,7 @@ class Plant:
     @property
     def applied(self) -> np.ndarray:
         """The motor torques that acted over the last tick (after latency and saturation)."""
-        return self._kstate[0]["applied"].copy()
+        return self._applied.copy()
 
     @property
     def noise_sigma(self) -> np.ndarray:

@@ -64,17 +64,27 @@ def _header(b):
     return le, _stamp(b, le), frame, p
 
 
-def read_odometry(b):
+def read_odometry(b, frames: bool = True):
     """nav_msgs/Odometry: (stamp ns, frame_id, child_frame_id, the 13 values of
-    ``hippo_core.conventions.odometry_values``: position, quaternion x y z w, body twist)."""
-    le, ns, frame, p = _header(b)
-    child, p = _string(b, p, le)
-    p = _align(p, 8)
-    if p + 7 * 8 + _COV + 6 * 8 + _COV > len(b):
+    ``hippo_core.conventions.odometry_values``: position, quaternion x y z w, body twist). With
+    ``frames`` False the frame ids are skipped (None), not decoded."""
+    le = _little(b)
+    if len(b) < 16:
+        raise CdrError("shorter than a std_msgs/Header")
+    u32 = _U32[le]
+    n1 = u32.unpack_from(b, 12)[0]
+    p = _align(16 + n1, 4)
+    if n1 == 0 or p + 4 > len(b):
+        raise CdrError("a string runs past the end of the message")
+    n2 = u32.unpack_from(b, p)[0]
+    q = _align(p + 4 + n2, 8)
+    if n2 == 0 or q + 7 * 8 + _COV + 6 * 8 + _COV > len(b):
         raise CdrError("shorter than a nav_msgs/Odometry")
-    pose = _POSE[le].unpack_from(b, p)
-    twist = _TWIST[le].unpack_from(b, p + 7 * 8 + _COV)
-    return ns, frame, child, pose + twist
+    frame = child = None
+    if frames:
+        frame = bytes(b[16:15 + n1]).decode("utf-8", "replace")
+        child = bytes(b[p + 4:p + 3 + n2]).decode("utf-8", "replace")
+    return _stamp(b, le), frame, child, _POSE[le].unpack_from(b, q) + _TWIST[le].unpack_from(b, q + 7 * 8 + _COV)
 
 
 def read_setpoint(b):

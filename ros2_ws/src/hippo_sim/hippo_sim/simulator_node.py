@@ -307,6 +307,15 @@ class SimulatorNode(Node):
     def x(self) -> np.ndarray:
         return self.plant.x
 
+    @property
+    def started(self) -> bool:
+        """The first tick has gone out."""
+        return self._started
+
+    @property
+    def period_ns(self) -> int:
+        return self._period_ns
+
     def _publish_clock(self):
         ns = self.k * self._period_ns
         self._pub_clock.publish(self._clock_w.pack(ns))
