@@ -53,9 +53,18 @@ MODULE_TIERS = {
 }
 
 
+# Modules whose tests share a module-scoped fixture (a recorded run, a Dask cluster, the paper-mode runs):
+# with pytest-xdist (scripts/test.sh runs -n 2 --dist loadgroup) each goes to one worker as a group, so the
+# fixture is made once; every other test is handed out on its own.
+SHARED_FIXTURE_MODULES = ("test_recording_pace.py", "test_closed_loop.py", "test_campaign.py", "test_bag.py",
+                          "test_rosbags.py", "test_visualization.py", "test_any_source.py", "test_determinism.py")
+
+
 def pytest_collection_modifyitems(config, items):
     untiered = set()
     for item in items:
+        if item.path.name in SHARED_FIXTURE_MODULES:
+            item.add_marker(pytest.mark.xdist_group(name=item.path.stem))
         if any(item.get_closest_marker(t) for t in TIERS):
             continue
         tier = MODULE_TIERS.get(item.path.name)

@@ -10,9 +10,9 @@ def _default_sigint():
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def launch(root, *args, domain, **kw):
+def launch(root, *args, domain, extra_env=None, **kw):
     """scripts/launch.sh --quiet ARGS on ROS_DOMAIN_ID ``domain``, stdout/stderr piped, text mode."""
-    env = dict(os.environ, HIPPO_SKIP_SETUP="1", ROS_DOMAIN_ID=str(domain))
+    env = dict(os.environ, HIPPO_SKIP_SETUP="1", ROS_DOMAIN_ID=str(domain), **(extra_env or {}))
     return subprocess.Popen([os.path.join(root, "scripts", "launch.sh"), "--quiet", *args], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=_default_sigint, **kw)

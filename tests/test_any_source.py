@@ -5,15 +5,13 @@
   50 Hz whose stamps are jittered uniformly by ±2 ms (the state at the stamp), stamped like a
   vehicle's estimator on wall-clock time (an epoch offset; the controller's reference_time_origin =
   first_odometry).
-* Realtime, not accelerated: the run is 30 s of wall-clock time (the error is measured over
-  20..30 s, as the headless lockstep figure it is compared with). The source is paced by the wall
-  clock and never waits for the controller: when stamp t_(k+1) is due, the plant runs over
-  [t_k, t_(k+1)) under the newest command it has (hippo_sim's realtime semantics), so an answer
-  that misses its interval leaves the older command in force (counted as late). The physics does not
-  include the answer's transport latency (as hippo_sim's realtime mode does not): with the command
-  acting only from its arrival, C-Passive at 50 Hz is latency-sensitive (a fixed 1 / 2.5 / 5 ms gives
-  +4 / +15 / +158 % in an offline loop of Controller and Plant), which would make the figure a measure of this machine's
-  load instead of the controller's any-source path.
+* Paced by the answers: the run is 30 s of sim time (the error is measured over 20..30 s, as the
+  headless lockstep figure it is compared with); the source publishes the next odometry once the
+  answer to the last one has come, so the figure does not depend on the machine's speed or load.
+  (Paced by the wall clock, as hippo_sim's realtime mode, an answer that misses its interval leaves the
+  older command in force; C-Passive at 50 Hz is latency-sensitive: a fixed 1 / 2.5 / 5 ms gives
+  +4 / +15 / +158 % in an offline loop of Controller and Plant, so that figure is a measure of the
+  machine's load. It is bench/any_source.py, with the latencies.)
 * One run serves two tests (module fixture): the tracking figure, and the ENU/FLU replay, which
   sends the same run's odometry, converted to ENU/FLU, to a second controller (enu_flu, in a
   namespace) and wants the run's commands and wrenches again to 1e-9.
@@ -98,18 +96,22 @@ class Answers:
 
 
 class JitteredSource(Node):
-    """Plant + zero-order hold of the latest command + odometry at 50 Hz with ±2 ms stamp jitter, paced
-    by the wall clock (see the module docstring). When the wall clock reaches stamp t_(k+1), the plant is
-    advanced over [t_k, t_(k+1)) under the latest command received (the answer to t_k
-    when it came in time, else an older one: a late tick, counted), then the odometry of t_(k+1) goes
-    out: the realtime semantics of hippo_sim's realtime mode. The spin loop calls ``advance`` between
-    callbacks and waits at most ``wait_s``, so each odometry goes out when the wall clock reaches it."""
+    """Plant + zero-order hold of the latest command + odometry at 50 Hz with ±2 ms stamp jitter.
 
-    def __init__(self, ctx, duration=DURATION, seed=13):
+    ``pace``: "answers" (the tests): the odometry of t_(k+1) goes out once the answer to t_k has come (or,
+    if none comes within ``answer_timeout`` s of wall time, anyway: a late tick, counted), so the run does
+    not depend on the machine's speed or load; "wall" (bench/any_source.py): paced by the wall clock and
+    never waiting, hippo_sim's realtime semantics (an answer that misses its interval leaves the older
+    command in force, counted as late). Either way the plant runs over [t_k, t_(k+1)) under the newest
+    command it has, then the odometry of t_(k+1) goes out. The spin loop calls ``advance`` between
+    callbacks."""
+
+    def __init__(self, ctx, duration=DURATION, seed=13, pace="answers", answer_timeout=5.0):
         super().__init__("odometry_source", context=ctx)
         self.x = np.zeros(12)
         self._plants = {}
         self.ref = InfinityReference()
+        self.pace, self.answer_timeout = pace, answer_timeout
         n = int(round(duration * 1e9 / PERIOD_NS))
         jitter = np.random.default_rng(seed).integers(-JITTER_STEPS, JITTER_STEPS + 1, size=n + 1) * STEP_NS
         jitter[0] = 0
@@ -121,9 +123,10 @@ class JitteredSource(Node):
         self.sent = []              # (stamp ns, the 13 NED/FRD odometry values)
         self.error = []             # (t s, ‖X − X_ref(t)‖) of the true state at each stamp
         self.late = 0               # intervals run under an older command than the answer to their start
-        self.stalls, self.shift_ns = 0, 0     # times the process was more than 1 ms late, and by how much
+        self.stalls, self.shift_ns = 0, 0     # wall pace: times the process was more than 1 ms late, and by how much
         self.latency = []           # wall time from an odometry's publication to its command's arrival (s)
         self._sent_wall = {}
+        self._last_sent_wall = None
         self.pub = self.create_publisher(Odometry, "odometry", RELIABLE)
         self.cmd_sub = self.create_subscription(MotorCommands, "motor_commands", self._on_cmd, RELIABLE)
 
@@ -147,24 +150,32 @@ class JitteredSource(Node):
         return self.start + (self.stamps[self.k] + self.shift_ns) / 1e9
 
     def is_due(self):
-        return self.start is not None and not self.done and time.monotonic() >= self._due()
+        if self.start is None or self.done:
+            return False
+        if self.pace == "wall":
+            return time.monotonic() >= self._due()
+        if self.k == 0:
+            return True
+        answered = self.cmd_ns == OFFSET_NS + self.t_ns
+        return answered or time.monotonic() - self._last_sent_wall > self.answer_timeout
 
     def wait_s(self, cap=0.002):
         """Wall time until the next odometry is due (the spin loop's timeout)."""
-        if self.start is None or self.done:
+        if self.start is None or self.done or self.pace != "wall":
             return cap
         return min(cap, max(0.0, self._due() - time.monotonic()))
 
     def advance(self):
         """When the next odometry is due: the plant advanced to its stamp under the newest command, then
-        published. One per call: after a stall of the process (more than 1 ms late) the schedule moves
-        on from now instead of catching up in a burst (an rcl timer also skips the periods it missed)."""
+        published. One per call: after a stall of the process (more than 1 ms late) the wall schedule
+        moves on from now instead of catching up in a burst (an rcl timer also skips the periods it missed)."""
         if not self.is_due():
             return
-        lateness = time.monotonic() - self._due()
-        if lateness > 1e-3:
-            self.stalls += 1
-            self.shift_ns += int(lateness * 1e9)
+        if self.pace == "wall":
+            lateness = time.monotonic() - self._due()
+            if lateness > 1e-3:
+                self.stalls += 1
+                self.shift_ns += int(lateness * 1e9)
         target = int(self.stamps[self.k])
         if self.k > 0 and self.cmd_ns != OFFSET_NS + self.t_ns:
             self.late += 1
@@ -177,7 +188,7 @@ class JitteredSource(Node):
         ns = OFFSET_NS + self.t_ns
         self.sent.append((ns, values))
         self.error.append((t, float(np.linalg.norm(x[0:3] - self.ref.sample(t)[0]))))
-        self._sent_wall[ns] = time.monotonic()
+        self._last_sent_wall = self._sent_wall[ns] = time.monotonic()
         self.pub.publish(_odometry(ns, values, "map_ned", "base_link_frd"))
         self.k += 1
 
@@ -383,19 +394,18 @@ def test_reference_parameters_are_validated_and_applied_at_run_time(rigs):
     assert not res.successful                                     # read-only
 
 
-# ---- the realtime run (last in the file: its rig lives until the module ends) ----------------------
-@pytest.fixture(scope="module")
-def realtime_run():
-    """The realtime run: C-Passive in any_source mode (control_period 0.02 s) against the source."""
+# ---- the run against the source (last in the file: its rig lives until the module ends) ------------------
+def source_run(pace="answers", duration=DURATION):
+    """C-Passive in any_source mode (control_period 0.02 s) against the source; yields what the tests need."""
     _warm_up()
     rig = Rig({**ANY, "control_law": "concave_passive", "reference_time_origin": "first_odometry"})
     try:
-        src = rig.add(JitteredSource(rig.ctx))
+        src = rig.add(JitteredSource(rig.ctx, duration=duration, pace=pace))
         rig.spin_until(lambda: src.pub.get_subscription_count() >= 1 and src.cmd_sub.get_publisher_count() >= 1
                        and rig.answers.matched(), what="discovery")
         src.begin()
         last = OFFSET_NS + int(src.stamps[-1])
-        deadline = time.monotonic() + DURATION + 60.0
+        deadline = time.monotonic() + 10 * duration + 60.0
         while not (src.done and last in rig.answers.cmd and last in rig.answers.wrench and last in rig.answers.state):
             if time.monotonic() > deadline:
                 raise TimeoutError(f"the run's end not reached (published {src.k} of {len(src.stamps)}, "
@@ -413,9 +423,14 @@ def realtime_run():
         rig.close()
 
 
-def test_any_source_tracks_jittered_50hz_odometry_in_realtime(realtime_run):
-    """Every odometry is evaluated (none held, none zero), and C-Passive's mean error after 20 s is
-    within 20 % of the lockstep figure at the same rate (headless sampled loop, 50 Hz, 30 s)."""
+realtime_run = pytest.fixture(scope="module", name="realtime_run")(source_run)
+
+
+def test_any_source_tracks_jittered_50hz_odometry(realtime_run):
+    """Every odometry is evaluated (none held, none zero, none late), and C-Passive's mean error after 20 s
+    is within 20 % of the lockstep figure at the same rate (headless sampled loop, 50 Hz, 30 s). The
+    source waits for each answer, so the figure is the any_source path's, not this machine's load; the
+    same run paced by the wall clock, with its latencies, is bench/any_source.py."""
     from hippo_experiments.headless import Scenario, run
 
     src, ans = realtime_run["source"], realtime_run["answers"]
@@ -427,18 +442,15 @@ def test_any_source_tracks_jittered_50hz_odometry_in_realtime(realtime_run):
     assert realtime_run["last_tick_ns"] == stamps[-1] - stamps[0]                # law time from the first odometry
     assert all(ans.state[ns].valid_input for ns in stamps)
     assert all(np.any(ans.cmd[ns] != 0.0) for ns in stamps[1:])
+    assert src.late == 0                                 # every interval ran under the answer to its start
     t, err = np.array(src.error).T
     assert np.all(np.isfinite(err))
     mean_any = float(np.mean(err[t >= 20.0]))
     lock = run(Scenario(law="concave_passive", mode="sampled", rate_hz=50.0, duration=DURATION)).metrics
     mean_lock = lock["mean_after_20s"]
-    lat = np.array(src.latency) * 1e3
-    info = (f"any_source {mean_any:.5f} m, lockstep {mean_lock:.5f} m; answers late for {src.late} of "
-            f"{len(stamps) - 1} intervals; latency median {np.median(lat):.2f} ms, max {lat.max():.2f} ms; "
-            f"{src.stalls} stalls of the process, {src.shift_ns / 1e9:.3f} s in all")
+    info = f"any_source {mean_any:.5f} m, lockstep {mean_lock:.5f} m"
     print(info)
     assert abs(mean_any - mean_lock) <= 0.2 * mean_lock, info
-    assert src.late <= 0.1 * len(stamps), info           # the machine kept up with the wall clock
 
 
 def test_enu_flu_replay_gives_the_same_commands(realtime_run, rigs):

@@ -153,8 +153,9 @@ def test_sigkilled_recorder_leaves_a_readable_bag(root, tmp_path):
     assert any("no intact summary" in w or "truncated" in w for w in data.warnings[1:]), data.warnings
     run_ = load_run(bag)
     assert run_.t.size > 100
-    lost_wall = (summ["sim_time_s"] - run_.t[-1]) / summ["real_time_factor"]
-    assert lost_wall < 1.5, f"lost {lost_wall:.2f} s of wall time"
+    # what the bag kept has no gap: every tick from the first to the last one read (how much of the end the
+    # kill costs, in wall time, is bench/crash_loss.py: a bound in wall time is a bound on the machine's load)
+    assert run_.t[0] == 0.0 and np.array_equal(np.round(np.diff(run_.t) * 100), np.ones(run_.t.size - 1))
     assert all(m is not None for m in (run_.metrics()["rms"], run_.metrics()["saturation_fraction"]))
 
 
@@ -162,7 +163,7 @@ def test_run_experiment_end_to_end(root, tmp_path):
     out_dir = tmp_path / "exp"
     p = subprocess.run([os.path.join(root, "scripts", "run_experiment.sh"), "--law", "pd", "--disturbance", "both",
                         "--duration", "3", "--out", str(out_dir)], capture_output=True, text=True, timeout=600,
-                       env=dict(os.environ, ROS_DOMAIN_ID="182"))
+                       env=dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain_id())))
     assert p.returncode == 0, p.stderr
     bags = sorted(f.name for f in out_dir.iterdir() if f.is_dir())
     assert bags == ["pd_dist-off", "pd_dist-on"] and not list(out_dir.glob("*.mcap"))

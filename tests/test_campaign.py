@@ -184,20 +184,26 @@ def test_failing_job_is_recorded_and_the_others_complete(cluster, tmp_path, batc
 @pytest.mark.parametrize("batch", [None, 3])
 def test_killed_worker_loses_nothing(cluster, tmp_path, batch):
     client = distributed.Client(cluster.scheduler_address)
-    pids = list(client.run(os.getpid).values())
-    client.close()
-    sc = grid([2.0, 3.0, 4.0], [4.0, 6.0], [False], [100.0], ["pd", "passive"], duration=4.0, log_rate_hz=1.0)
+    pids = client.run(os.getpid)                       # worker address -> pid
+    # jobs of 40 s (about 0.3 s each here): a job the scheduler shows running is still running when the kill lands
+    sc = grid([2.0, 3.0, 4.0], [4.0, 6.0], [False], [100.0], ["pd", "passive"], duration=40.0, log_rate_hz=1.0)
     killed = []
 
     def progress(p):
-        if not killed and p["done"] >= 1:
-            os.kill(pids[0], signal.SIGKILL)
-            killed.append(pids[0])
+        if killed or p["done"] < 1:
+            return
+        busy = [addr for addr, keys in client.processing().items() if keys]
+        if busy:                       # a worker with a job running: killed, its job must run again elsewhere
+            os.kill(pids[busy[0]], signal.SIGKILL)
+            killed.append(busy[0])
 
-    res = run_campaign(sc, str(tmp_path), scheduler=cluster.scheduler_address, progress=progress, batch=batch)
-    assert killed
+    try:
+        res = run_campaign(sc, str(tmp_path), scheduler=cluster.scheduler_address, progress=progress, batch=batch)
+    finally:
+        client.close()
+    assert killed, "no worker was seen busy after the first result"
     assert res.summary["failed"] == 0 and res.summary["done"] == len(sc)
-    assert res.summary["retried"] >= 1     # the killed worker's running batch ran again elsewhere
+    assert res.summary["retried"] >= 1     # the killed worker's running job ran again elsewhere
     assert all(r is not None for r in res.results)
     keys = [r["key"] for r in _lines(tmp_path)]
     assert sorted(keys) == sorted(res.keys) and len(keys) == len(set(keys))

@@ -241,33 +241,50 @@ def test_tunable_design_constants_are_parameters(bench_factory):
     assert b.ctl.controller.options[0].gov_tau_up == 2.0
 
 
+# what runs in the controller-only install: the loop closed with the plant step, the bad-input answers, the
+# design parameters (the gain validation tests need nothing the node tests above do not)
+INSTALLED_TESTS = "closes_the_loop or repeated_tick or stale_tick or tunable_design"
+
+
 @pytest.mark.launch
 def test_controller_only_install(tmp_path):
-    """A controller deployment: build only what the controller needs (hippo_core, hippo_ros,
-    hippo_msgs, hippo_controller) into a fresh install, and run this file's node tests there with the
-    simulator package (and the experiments and bag packages) absent."""
+    """A controller deployment: only what the controller needs (hippo_core, hippo_ros, hippo_msgs,
+    hippo_controller), and this file's node tests run there with the simulator package (and the
+    experiments and bag packages) absent. The three Python packages are built into a fresh install;
+    hippo_msgs (an ament_cmake package whose build is most of the time: rosidl generation and C) is the
+    checkout's own built package, as an underlay on its own (its isolated install prefix, not the
+    workspace's install, which holds every package, but a copy of its prefix)."""
     venv = os.path.dirname(os.path.dirname(sys.executable))
+    built_msgs = os.path.join(ROOT, "ros2_ws", "install", "hippo_msgs")
+    assert os.path.isfile(os.path.join(built_msgs, "share", "hippo_msgs", "package.bash")), "run scripts/setup.sh first"
+    # a copy of the package's prefix (links resolved): colcon would chain the whole workspace install that
+    # holds the original
+    msgs = str(tmp_path / "hippo_msgs")
+    shutil.copytree(built_msgs, msgs, symlinks=False)
     colcon = [sys.executable, "-m", "colcon"]
     env = {k: v for k, v in os.environ.items()
            if not k.startswith(("AMENT_", "COLCON_", "CMAKE_PREFIX", "PYTHONPATH", "ROS_PACKAGE_PATH"))}
-    env.update(AMENT_PREFIX_PATH=venv, CMAKE_PREFIX_PATH=venv)
+    env.update(AMENT_PREFIX_PATH=f"{msgs}:{venv}", CMAKE_PREFIX_PATH=f"{msgs}:{venv}")
     ws = tmp_path / "ws"
     (ws / "src").mkdir(parents=True)
-    for pkg in ("hippo_msgs", "hippo_core", "hippo_ros", "hippo_controller"):
+    for pkg in ("hippo_core", "hippo_ros", "hippo_controller"):
         shutil.copytree(os.path.join(ROOT, "ros2_ws", "src", pkg), ws / "src" / pkg,
                         ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
     build = subprocess.run(colcon + ["build", "--packages-up-to", "hippo_controller", "--event-handlers",
-                                     "console_cohesion-", "--cmake-args", "-DBUILD_TESTING=OFF",
-                                     f"-DPython3_EXECUTABLE={sys.executable}"],
-                           cwd=ws, env=env, capture_output=True, text=True, timeout=900)
+                                     "console_cohesion-"], cwd=ws, env=env, capture_output=True, text=True, timeout=900)
     assert build.returncode == 0, build.stdout[-3000:] + build.stderr[-3000:]
     built = sorted(p.name for p in (ws / "install").iterdir() if p.is_dir())
-    assert built == ["hippo_controller", "hippo_core", "hippo_msgs", "hippo_ros"]
-    script = (f"source {ws}/install/setup.bash && "
+    assert built == ["hippo_controller", "hippo_core", "hippo_ros"]
+    script = (f"source {msgs}/share/hippo_msgs/package.bash && source {ws}/install/setup.bash && "
               f"python -c 'import importlib.util as u, sys; sys.exit(any(u.find_spec(p) for p in "
-              f"(\"hippo_sim\", \"hippo_experiments\", \"hippo_bag\")))' && "
-              f"python -m pytest -q -p no:cacheprovider --noconftest -m 'not launch' {os.path.abspath(__file__)}")
+              f"(\"hippo_sim\", \"hippo_experiments\", \"hippo_bag\")) or u.find_spec(\"hippo_msgs\") is None)' && "
+              f"python -m pytest -q -p no:cacheprovider --noconftest -m 'not launch' -k '{INSTALLED_TESTS}' "
+              f"{os.path.abspath(__file__)}")
     env["ROS_LOG_DIR"] = str(tmp_path / "log")
+    # the kernels interpreted (HIPPO_JIT=0: the same code): compiled, a fresh install's kernels miss numba's
+    # cache (it is keyed by the source files' paths) and compiling them takes 30 s here; compiled runs of
+    # the same node tests are the suite's own (above)
+    env["HIPPO_JIT"] = "0"
     run = subprocess.run(["bash", "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900)
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-3000:]
-    assert " passed" in run.stdout and "failed" not in run.stdout
+    assert "4 passed" in run.stdout and "failed" not in run.stdout, run.stdout[-2000:]

@@ -119,9 +119,9 @@ def record(parts, bag, late=None, delay=0.0, load=False):
         for b in burners:
             b.kill()
             b.wait()
-    parts.spin(until=lambda: sim.done, timeout=120.0)
+    parts.spin(until=lambda: sim.done, timeout=120.0)    # (the recorder has every per-tick topic by then)
     summary = sim.summary()
-    parts.spin(seconds=0.2)                      # the last answers reach the recorder
+    parts.spin(seconds=0.05)                     # and the last 20 Hz visualisation messages
     for role in ROLES:
         nodes[role].destroy_node()             # the recorder writes its bag here
     return summary

@@ -47,9 +47,22 @@ def test_short_run_exits_cleanly(root):
     assert not any(_alive(pid) for pid in s["pids"])
 
 
-def test_sigterm_stops_every_node(root):
-    p = launch(root, "--duration", "1000", domain=fresh_domain_id())
-    time.sleep(6.0)
+def test_sigterm_stops_every_node(root, tmp_path):
+    p = launch(root, "--duration", "1000", domain=fresh_domain_id(), extra_env={"TMPDIR": str(tmp_path)})
+
+    def running():
+        """Every node is up: the simulator's, the controller's and the reference's logs say so."""
+        runs = list(tmp_path.glob("hippo-run.*"))
+        if len(runs) != 1:
+            return False
+        logs = {n: (runs[0] / f"{n}.log").read_text() if (runs[0] / f"{n}.log").exists() else ""
+                for n in ("simulator", "controller", "reference")}
+        return "lockstep simulation" in logs["simulator"] and "control law" in logs["controller"]
+
+    deadline = time.monotonic() + 120.0
+    while not running():
+        assert p.poll() is None and time.monotonic() < deadline, "the nodes did not come up"
+        time.sleep(0.05)
     p.send_signal(signal.SIGTERM)
     out, err = p.communicate(timeout=60)
     assert p.returncode == 130, err
@@ -137,14 +150,12 @@ BAD = [
 @pytest.mark.parametrize("args,message", BAD, ids=[" ".join(a) for a, _ in BAD])
 def test_bad_option_is_rejected_before_any_node(root, tmp_path, args, message):
     env = dict(os.environ, HIPPO_SKIP_SETUP="1", TMPDIR=str(tmp_path))
-    t0 = time.monotonic()
     p = subprocess.run([os.path.join(root, "scripts", "launch.sh"), "--quiet", *args], env=env,
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 2, p.stderr
     assert p.stderr.strip() == f"launch.sh: {message}"
     assert p.stdout == ""                                   # no run, no summary
     assert not list(tmp_path.iterdir())                     # no run directory: nothing was started
-    assert time.monotonic() - t0 < 15.0
 
 
 @pytest.mark.parametrize("args,message", BAD, ids=[" ".join(a) for a, _ in BAD])

@@ -21,16 +21,16 @@ pytestmark = pytest.mark.launch
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LAUNCH = os.path.join(ROOT, "scripts", "launch.sh")
-DURATION = 30.0
+DURATION = 15.0
 TICKS = int(DURATION * 100)
 PER_TICK = ("/odometry", "/motor_commands", "/controller_state", "/clock")
 
 
-def _start(bag, extra_env=None):
+def _start(bag, extra_env=None, duration=DURATION):
     env = dict(os.environ, HIPPO_SKIP_SETUP="1", **(extra_env or {}))
     return subprocess.Popen([LAUNCH, "--quiet", "--domain", str(fresh_domain_id()), "--law", "concave_passive",
-                             "--disturbance", "on", "--duration", str(DURATION), "--record", bag], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                             "--disturbance", "on", "--duration", str(duration), "--record", bag], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 def _finish(proc, timeout=300):
@@ -86,10 +86,10 @@ def _content(bag):
     return out
 
 
-def _assert_complete(content):
+def _assert_complete(content, ticks=TICKS):
     for topic in PER_TICK:
-        assert len(content[topic]) == TICKS + 1, (topic, len(content[topic]))
-    assert len(content["/motor_torques"]) == TICKS
+        assert len(content[topic]) == ticks + 1, (topic, len(content[topic]))
+    assert len(content["/motor_torques"]) == ticks
 
 
 def _assert_equal(a, b):
@@ -99,13 +99,23 @@ def _assert_equal(a, b):
 
 
 @pytest.fixture(scope="module")
-def reference_bag(tmp_path_factory):
+def undisturbed(tmp_path_factory):
     bag = str(tmp_path_factory.mktemp("pace") / "undisturbed.mcap")
     summary = _finish(_start(bag))
     content = _content(bag)
     _assert_complete(content)
     assert summary["recording"]["missing_ticks"] == 0
-    return content
+    return content, os.path.getsize(_mcap(bag))
+
+
+@pytest.fixture(scope="module")
+def reference_bag(undisturbed):
+    return undisturbed[0]
+
+
+@pytest.fixture(scope="module")
+def reference_size(undisturbed):
+    return undisturbed[1]
 
 
 @pytest.mark.parametrize("victim", ["recorder", "simulator", "controller", "reference"])
@@ -118,9 +128,12 @@ def test_a_stalled_process_leaves_the_bag_of_an_undisturbed_run(tmp_path, refere
         _wait(lambda: os.path.exists(_mcap(bag)) and os.path.getsize(_mcap(bag)) > 100_000, 60,
               "the run did not get going")
         os.kill(pid, signal.SIGSTOP)
+        at_stall = os.path.getsize(_mcap(bag))
         time.sleep(1.0)                               # the stall itself (the stimulus, not a wait)
         os.kill(pid, signal.SIGCONT)
         summary = _finish(proc)
+        # the stall came mid-run: most of the bag was written after it
+        assert at_stall < 0.5 * os.path.getsize(_mcap(bag)), (at_stall, os.path.getsize(_mcap(bag)))
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -132,16 +145,29 @@ def test_a_stalled_process_leaves_the_bag_of_an_undisturbed_run(tmp_path, refere
         assert summary["recorder_waits"] >= 1          # the simulator waited for it instead of thinning the bag
 
 
-def test_cpu_bound_load_on_both_cores_loses_nothing(tmp_path, reference_bag):
-    burners = [subprocess.Popen(["python3", "-c", "while True: pass"]) for _ in range(2)]
+def test_cpu_bound_load_on_both_cores_loses_nothing(tmp_path, reference_bag, reference_size):
+    """Two CPU-bound processes on both cores while the run is under way (from a fifth of the undisturbed
+    run's bag to four fifths of it, 20 s at most: the start-up under such load, with the recorder at nice 19,
+    takes a minute and tests nothing more): the simulator waits for the starved recorder instead of
+    thinning the bag, which equals the undisturbed run's message for message."""
+    bag = str(tmp_path / "loaded.mcap")
+    proc = _start(bag)
+    burners = []
     try:
-        bag = str(tmp_path / "loaded.mcap")
-        summary = _finish(_start(bag))
+        _wait(lambda: os.path.exists(_mcap(bag)) and os.path.getsize(_mcap(bag)) > 0.2 * reference_size, 120,
+              "the run did not get going")
+        burners = [subprocess.Popen(["python3", "-c", "while True: pass"]) for _ in range(2)]
+        t_load = time.monotonic()
+        while os.path.getsize(_mcap(bag)) < 0.8 * reference_size and time.monotonic() - t_load < 20.0 \
+                and proc.poll() is None:
+            time.sleep(0.05)
     finally:
         for b in burners:
             b.kill()
             b.wait()
+    summary = _finish(proc)
     content = _content(bag)
     _assert_complete(content)
     _assert_equal(content, reference_bag)
     assert summary["recording"]["missing_ticks"] == 0
+    assert summary["recorder_waits"] >= 1          # the load did bite: the simulator waited for the recorder

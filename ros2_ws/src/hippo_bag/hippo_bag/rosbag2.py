@@ -128,8 +128,9 @@ def qos_profile(history, depth: int, reliability, durability, deadline_ns=None, 
     }
 
 
-class _Dumper(yaml.SafeDumper):
-    pass
+class _Dumper(getattr(yaml, "CSafeDumper", yaml.SafeDumper)):
+    """libyaml's emitter where PyYAML has it (the same text, about 5x faster: a bag's metadata.yaml and its
+    channels' QoS are dumped at every close), else PyYAML's own."""
 
 
 _Dumper.add_representer(type(None), lambda d, _: d.represent_scalar("tag:yaml.org,2002:null", "~"))
