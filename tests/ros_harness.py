@@ -15,7 +15,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from hippo_msgs.msg import ControllerState, MotorCommands
 from hippo_core.conventions import YawUnwrapper, odometry_problem, odometry_values, state_from_odometry
-from hippo_ros.common import PUBLISHED, RELIABLE, make_executor, ns_from_stamp
+from hippo_ros.common import make_executor, ns_from_stamp
 
 # ---- ROS domain ids: each test run owns its own ----------------------------------------------------
 # The rule. Every in-process context of a test run gets its domain id from domain_id(). The first call

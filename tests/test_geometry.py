@@ -80,7 +80,8 @@ def test_slider_times_rho_is_concave(params, rho):
     """Definition 1: F(ρ) = f_c(ρ) ρ is concave (second difference ≤ 0)."""
     k_min, extra, beta, eta = params
     k_max = k_min + extra
-    F = lambda r: slider(r, k_min, k_max, beta, eta) * r
+    def F(r):
+        return slider(r, k_min, k_max, beta, eta) * r
     d = 1e-3 * (1 + rho)
     second = F(rho + 2 * d) - 2 * F(rho + d) + F(rho)
     assert second <= 1e-7 * max(1.0, k_max * (rho + 2 * d))

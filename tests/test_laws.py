@@ -214,7 +214,8 @@ def test_concave_property_survives_the_mapping(P, ts, rhos):
     (a concave factor, paper Definition 1), because a_d is increasing in a."""
     m2 = P[P_M + 4]                                             # M_q: the pitch entry of M2
     k_min, k_max, beta, eta = _gains("concave_passive")[G_Q4 + 1]   # the pitch row of Q4
-    q = lambda v: m2 * m2 * discrete_rate(slider(v, k_min, k_max, beta, eta) / (m2 * m2), ts)
+    def q(v):
+        return m2 * m2 * discrete_rate(slider(v, k_min, k_max, beta, eta) / (m2 * m2), ts)
     vals = [q(v) for v in sorted(rhos)]
     for x, y in zip(vals, vals[1:]):
         assert y <= x * (1 + 1e-12)
@@ -279,7 +280,8 @@ def test_governed_gain_is_still_a_concave_factor(lam, rhos):
     row = G_Q3 + 1
     o = controller_options(0.01)[0]                              # the design governs Q3,θ
     assert o.governed[row] and sum(o.governed) == 1
-    k = lambda v, lam_: governed(slider(v, *G[row]), G, row, True, o, lam_)
+    def k(v, lam_):
+        return governed(slider(v, *G[row]), G, row, True, o, lam_)
     vals = [k(v, lam) for v in sorted(rhos)]
     for a, b in zip(vals, vals[1:]):
         assert b <= a * (1 + 1e-12)

@@ -8,7 +8,6 @@ it joined, and from its first one on it gets every tick. Eager (``lazy_publisher
 ``launch.sh --record`` sets), the same late subscriber receives the history: the test sees the
 difference.
 """
-import pytest
 import rclpy
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry

@@ -118,31 +118,36 @@ def reference_size(undisturbed):
     return undisturbed[1]
 
 
-@pytest.mark.parametrize("victim", ["recorder", "simulator", "controller", "reference"])
-def test_a_stalled_process_leaves_the_bag_of_an_undisturbed_run(tmp_path, reference_bag, victim):
-    bag = str(tmp_path / f"stalled-{victim}.mcap")
+VICTIMS = ("recorder", "simulator", "controller", "reference")
+
+
+def test_each_process_stalled_in_turn_leaves_the_bag_of_an_undisturbed_run(tmp_path, reference_bag, reference_size):
+    """One run, each of the four processes stopped for 1 s in turn (SIGSTOP/SIGCONT) while it is under way,
+    the next one after the bag has grown again: the bag equals the undisturbed run's, message for message."""
+    bag = str(tmp_path / "stalled.mcap")
     proc = _start(bag)
+    sizes = []
     try:
         _wait(lambda: len(_children(proc.pid)) == 4, 30, "the four nodes did not start")
-        pid = _children(proc.pid)[victim]
-        _wait(lambda: os.path.exists(_mcap(bag)) and os.path.getsize(_mcap(bag)) > 100_000, 60,
-              "the run did not get going")
-        os.kill(pid, signal.SIGSTOP)
-        at_stall = os.path.getsize(_mcap(bag))
-        time.sleep(1.0)                               # the stall itself (the stimulus, not a wait)
-        os.kill(pid, signal.SIGCONT)
+        pids = _children(proc.pid)
+        for i, victim in enumerate(VICTIMS):
+            _wait(lambda: os.path.exists(_mcap(bag)) and os.path.getsize(_mcap(bag)) > (0.1 + 0.15 * i) * reference_size,
+                  60, f"the run did not get to the stall of the {victim}")
+            os.kill(pids[victim], signal.SIGSTOP)
+            sizes.append(os.path.getsize(_mcap(bag)))
+            time.sleep(1.0)                           # the stall itself (the stimulus, not a wait)
+            os.kill(pids[victim], signal.SIGCONT)
         summary = _finish(proc)
-        # the stall came mid-run: most of the bag was written after it
-        assert at_stall < 0.5 * os.path.getsize(_mcap(bag)), (at_stall, os.path.getsize(_mcap(bag)))
     finally:
         if proc.poll() is None:
             proc.kill()
+    # every stall came mid-run: the bag grew between them and after the last one
+    assert sizes == sorted(sizes) and sizes[-1] < 0.8 * os.path.getsize(_mcap(bag)), sizes
     content = _content(bag)
     _assert_complete(content)
     _assert_equal(content, reference_bag)
     assert summary["recording"]["missing_ticks"] == 0
-    if victim == "recorder":
-        assert summary["recorder_waits"] >= 1          # the simulator waited for it instead of thinning the bag
+    assert summary["recorder_waits"] >= 1              # the simulator waited for the stopped recorder
 
 
 def test_cpu_bound_load_on_both_cores_loses_nothing(tmp_path, reference_bag, reference_size):

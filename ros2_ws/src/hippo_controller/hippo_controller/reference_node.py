@@ -27,7 +27,7 @@ from hippo_msgs.msg import TrajectorySetpoint
 from hippo_core import frames_viz as fv
 from hippo_core.frames_viz import WORLD_NED as WORLD_FRAME
 from hippo_ros.cdr import CdrError, SetpointWriter, read_clock
-from hippo_ros.common import (LATCHED, LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp, run_node,
+from hippo_ros.common import (LATCHED, LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, run_node,
                               seconds_from_ns, stamp_from_ns, wanted)
 
 from hippo_core.reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE, InfinityReference, infinity_reference
