@@ -258,9 +258,10 @@ def _n_lines(path):
 
 
 def _slow_sweep(out):
-    # 12 jobs of 300 s at 1 kHz (about 1 s each; 60 s runs take about 0.2 s now): the SIGINT, sent after the
+    # 8 jobs of 300 s at 1 kHz (about 1 s each; 60 s runs take about 0.2 s now): the SIGINT, sent after the
     # second stored run, lands mid-campaign with seconds to spare
-    return [sys.executable, "-m", "hippo_experiments.sweep", "--ax", "2,3", "--ay", "4,6", "--disturbance", "off",
+    return [sys.executable, "-m", "hippo_experiments.sweep", "--ax", "2,3", "--ay", "4,6", "--law", "pd,passive",
+            "--disturbance", "off",
             "--rate", "1000", "--duration", "300", "--out", str(out)]
 
 
@@ -289,13 +290,13 @@ def test_ctrl_c_keeps_the_finished_runs_and_a_rerun_computes_the_rest(tmp_path, 
     assert "interrupted (Ctrl-C)" in err and "Traceback" not in err
     recs = _lines(tmp_path / "store")
     n = len(recs)
-    assert 2 <= n < 12, err                                   # mid-campaign
+    assert 2 <= n < 8, err                                    # mid-campaign
     assert len({r["key"] for r in recs}) == n and all("result" in r for r in recs)
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
-    assert f"{12 - n} done, 0 failed, 0 retried, {n} skipped" in again.stderr
+    assert f"{8 - n} done, 0 failed, 0 retried, {n} skipped" in again.stderr
     keys = [r["key"] for r in _lines(tmp_path / "store")]
-    assert len(keys) == 12 == len(set(keys))
+    assert len(keys) == 8 == len(set(keys))
 
 
 def test_stored_failures_are_kept_unless_retry_failed(tmp_path, monkeypatch):

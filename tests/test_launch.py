@@ -147,7 +147,12 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize("args,message", BAD, ids=[" ".join(a) for a, _ in BAD])
+# through the shell wrapper, a process each (about a second): one of each kind of check; every case of BAD
+# goes through the launcher in-process below, with no process allowed to start
+THROUGH_THE_SCRIPT = [b for b in BAD if b[0][0] in ("--law", "--design", "--delay", "--domain", "--frob")][:6]
+
+
+@pytest.mark.parametrize("args,message", THROUGH_THE_SCRIPT, ids=[" ".join(a) for a, _ in THROUGH_THE_SCRIPT])
 def test_bad_option_is_rejected_before_any_node(root, tmp_path, args, message):
     env = dict(os.environ, HIPPO_SKIP_SETUP="1", TMPDIR=str(tmp_path))
     p = subprocess.run([os.path.join(root, "scripts", "launch.sh"), "--quiet", *args], env=env,
