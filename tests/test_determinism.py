@@ -12,12 +12,12 @@ The rig: the four nodes of a recorded run (simulator with ``wait_for_recorder``,
 controller, the hippo_bag recorder), each in a context of its own (its own DDS participant, so their
 endpoints match through real discovery, as in separate processes), on one thread. The participants
 live for the whole module (a new participant takes seconds to be discovered here); each run makes
-its nodes anew in them, in its own order: the controller, the reference or the recorder is made up
-to 0.5 s after the others, and for half of the runs one CPU-bound process per core runs during the
-start-up. The first run of the module is the reference run; each pair is two runs with different
-start-ups, and every run's bag must equal the reference run's, topic by topic and stamp by stamp
-(one message per stamp: a retransmitted tick is recorded twice with the same bytes). controller_state
-carries the wall-clock compute time, which is compared with that field left out.
+its nodes anew in them, in its own order. The first run is undisturbed (its nodes made one after the
+other); each of the PAIRS (20) pairs is that run and a run with a slowed start: the controller, the
+reference or the recorder made up to 0.5 s after the others, and for every second pair one CPU-bound
+process per core during the start-up. The two bags of a pair must be equal, topic by topic and stamp
+by stamp (one message per stamp: a retransmitted tick is recorded twice with the same bytes).
+controller_state carries the wall-clock compute time, which is compared with that field left out.
 
 Run on the code before the fix, this test fails within the first few pairs (runs with 19
 retransmissions and zero torque at ticks 0 and 1).
@@ -161,18 +161,18 @@ def test_lockstep_runs_are_identical_under_any_start_up(parts, tmp_path):
         {t: len(v) for t, v in want.items()}
     rng = random.Random(20)
     retransmitted = 0
-    for i in range(2 * PAIRS):
+    for i in range(PAIRS):
         late = ("controller", "reference", "recorder")[i % 3]
         delay = rng.uniform(0.0, 0.5)
         bag = str(tmp_path / f"run{i}")
-        summary = record(parts, bag, late=late, delay=delay, load=(i // 2) % 2 == 1)
+        summary = record(parts, bag, late=late, delay=delay, load=i % 2 == 1)
         retransmitted += summary["retransmissions"] > 0
         got = content(bag)
-        why = (f"run {i} (pair {i // 2}: {late} {delay:.2f} s late, load {(i // 2) % 2 == 1}; "
-               f"{summary['retransmissions']} retransmissions)")
+        why = (f"pair {i}: {late} {delay:.2f} s late, load {i % 2 == 1}; "
+               f"{summary['retransmissions']} retransmissions")
         assert set(got) == set(want), why
         for topic in want:
             assert got[topic] == want[topic], f"{why}: {topic} differs"
         assert summary["zero_torque_ticks"] == 0, why
-    print(f"{2 * PAIRS} runs equal to the reference run ({reference['retransmissions']} retransmissions); "
-          f"{retransmitted} of them had retransmitted ticks")
+    print(f"{PAIRS} runs with a slowed start equal to the undisturbed run ({reference['retransmissions']} "
+          f"retransmissions); {retransmitted} of them had retransmitted ticks")

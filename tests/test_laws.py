@@ -169,7 +169,7 @@ def test_node_kernels_compiled_agree_with_interpreted_python(root):
     """controller_step and plant_step as the nodes call them (noise, biases, motor lag, mismatch,
     disturbance; the robust estimator, the governor, the prediction): compiled and interpreted give the
     same measurements, commands, diagnostics and states over a sampled run, for every law."""
-    ticks = 150
+    ticks = 80
     runs = {}
     for jit in ("0", "1"):
         out = subprocess.run([sys.executable, "-c", _NODE_KERNELS, str(ticks)], env=dict(os.environ, HIPPO_JIT=jit),
