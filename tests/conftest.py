@@ -37,6 +37,23 @@ def P(vehicle):
     return vehicle.packed()
 
 
+@pytest.fixture
+def suite_factory():
+    """Make in-process suites (tests/ros_harness.Suite); each is closed after the test."""
+    from ros_harness import Suite
+
+    made = []
+
+    def make(**kw):
+        s = Suite(**kw)
+        made.append(s)
+        return s
+
+    yield make
+    for s in made:
+        s.close()
+
+
 # ---- tiers (markers registered in pytest.ini) -------------------------------------------------------
 TIERS = ("unit", "closed_loop", "ros", "launch")
 # The tier of every test of a module, unless the test carries a tier marker itself (test_laws.py and

@@ -243,3 +243,27 @@ class Suite:
 
     def close(self):
         close(self.ctx, self.executor, self.nodes + ([self.probe.node] if self.probe else []))
+
+
+def bag_content(mcap_path):
+    """topic → {stamp: comparable content} of a recorded .mcap, one message per stamp (a retransmitted tick
+    is recorded twice with the same bytes): the raw CDR bytes, but for controller_state, which carries the
+    wall-clock compute time of its tick and is compared decoded with that field left out;
+    /parameter_events (wall-clock stamps of the parameter services) left out."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    out = {}
+    dec = DecoderFactory()
+    with open(mcap_path, "rb") as fh:
+        for schema, channel, message in make_reader(fh, decoder_factories=[dec]).iter_messages():
+            if channel.topic == "/parameter_events":
+                continue
+            if channel.topic == "/controller_state":
+                m = dec.decoder_for(channel.message_encoding, schema)(message.data)
+                value = (m.law, tuple(m.storage), tuple(m.gains), tuple(m.outputs), tuple(m.wrench), m.saturating,
+                         tuple(m.requested), tuple(m.saturated), m.valid_input)
+            else:
+                value = bytes(message.data)
+            out.setdefault(channel.topic, {}).setdefault(message.log_time, value)
+    return out

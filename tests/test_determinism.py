@@ -30,15 +30,13 @@ import time
 
 import pytest
 import rclpy
-from mcap.reader import make_reader
-from mcap_ros2.decoder import DecoderFactory
 
 from hippo_bag.recorder_node import RecorderNode
 from hippo_controller.controller_node import ControllerNode
 from hippo_controller.reference_node import ReferenceNode
 from hippo_ros.common import make_executor
 from hippo_sim.simulator_node import SimulatorNode
-from ros_harness import fresh_domain_id, params
+from ros_harness import bag_content, fresh_domain_id, params
 
 PAIRS = int(os.environ.get("HIPPO_DETERMINISM_PAIRS", "20"))
 DURATION = 0.5                      # 50 ticks: what differs, differs from tick 0
@@ -128,22 +126,8 @@ def record(parts, bag, late=None, delay=0.0, load=False):
 
 
 def content(bag):
-    """topic → {stamp: comparable content}, one per stamp."""
-    out = {}
-    dec = DecoderFactory()
-    path = os.path.join(bag, os.path.basename(bag) + "_0.mcap")
-    with open(path, "rb") as fh:
-        for schema, channel, message in make_reader(fh, decoder_factories=[dec]).iter_messages():
-            if channel.topic == "/parameter_events":
-                continue
-            if channel.topic == "/controller_state":
-                m = dec.decoder_for(channel.message_encoding, schema)(message.data)
-                value = (m.law, tuple(m.storage), tuple(m.gains), tuple(m.outputs), tuple(m.wrench), m.saturating,
-                         tuple(m.requested), tuple(m.saturated), m.valid_input)
-            else:
-                value = bytes(message.data)
-            out.setdefault(channel.topic, {}).setdefault(message.log_time, value)
-    return out
+    """The bag directory's content, per topic and stamp (ros_harness.bag_content)."""
+    return bag_content(os.path.join(bag, os.path.basename(bag) + "_0.mcap"))
 
 
 @pytest.fixture(scope="module")

@@ -13,9 +13,7 @@ import subprocess
 import time
 
 import pytest
-from mcap.reader import make_reader
-from mcap_ros2.decoder import DecoderFactory
-from ros_harness import fresh_domain_id
+from ros_harness import bag_content, fresh_domain_id
 
 pytestmark = pytest.mark.launch
 
@@ -68,22 +66,8 @@ def _mcap(bag):
 
 
 def _content(bag):
-    """topic → {stamp: comparable content}, one per stamp."""
-    out = {}
-    dec = DecoderFactory()
-    with open(_mcap(bag), "rb") as fh:
-        reader = make_reader(fh, decoder_factories=[dec])
-        for schema, channel, message in reader.iter_messages():
-            if channel.topic == "/parameter_events":
-                continue
-            if channel.topic == "/controller_state":
-                m = dec.decoder_for(channel.message_encoding, schema)(message.data)
-                value = (m.law, tuple(m.storage), tuple(m.gains), tuple(m.outputs), tuple(m.wrench), m.saturating,
-                         tuple(m.requested), tuple(m.saturated), m.valid_input)
-            else:
-                value = bytes(message.data)
-            out.setdefault(channel.topic, {}).setdefault(message.log_time, value)
-    return out
+    """topic → {stamp: comparable content}, one per stamp (ros_harness.bag_content)."""
+    return bag_content(_mcap(bag))
 
 
 def _assert_complete(content, ticks=TICKS):

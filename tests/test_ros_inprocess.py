@@ -13,21 +13,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from hippo_experiments.headless import Scenario, run
 from hippo_msgs.msg import MotorCommands, TrajectorySetpoint
 from hippo_ros.common import RELIABLE, ns_from_stamp, stamp_from_ns
-from ros_harness import Suite, domain_id
-
-
-@pytest.fixture
-def suite_factory():
-    made = []
-
-    def make(**kw):
-        s = Suite(**kw)
-        made.append(s)
-        return s
-
-    yield make
-    for s in made:
-        s.close()
+from ros_harness import domain_id
 
 
 def test_lockstep_suite_tracks(suite_factory):

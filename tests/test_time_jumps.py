@@ -26,7 +26,7 @@ from hippo_core.reference import InfinityReference
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
 from hippo_ros.common import RELIABLE, make_executor, ns_from_stamp, stamp_from_ns
 from hippo_sim.simulator_node import SimulatorNode
-from ros_harness import LATE_JOINER, Suite, close, domain_id, params
+from ros_harness import LATE_JOINER, close, domain_id, params
 
 S = 1_000_000_000
 
@@ -53,22 +53,8 @@ def _setpoint(ns, x=0.0):
     return m
 
 
-@pytest.fixture
-def suites():
-    made = []
-
-    def make(**kw):
-        s = Suite(**kw)
-        made.append(s)
-        return s
-
-    yield make
-    for s in made:
-        s.close()
-
-
-def test_odometry_from_the_future_never_stalls_a_realtime_run(suites):
-    s = suites(sim={"mode": "realtime", "real_time_factor": 2.0, "duration": 0.0},
+def test_odometry_from_the_future_never_stalls_a_realtime_run(suite_factory):
+    s = suite_factory(sim={"mode": "realtime", "real_time_factor": 2.0, "duration": 0.0},
                ctl={"control_law": "concave_passive"})
     inj = s.add(rclpy.create_node("injector", context=s.ctx))
     odo = inj.create_publisher(Odometry, "odometry", RELIABLE)
@@ -92,9 +78,9 @@ def test_odometry_from_the_future_never_stalls_a_realtime_run(suites):
     assert s.sim.future_commands == 8          # which the simulator, near t = 3 s, rejects as from its future
 
 
-def test_a_second_simulator_restarting_the_clock(suites):
+def test_a_second_simulator_restarting_the_clock(suite_factory):
     """Sim A runs to 3 s and ends; sim B (its own participant) starts at t = 0 and runs 2 s."""
-    s = suites(sim={"duration": 3.0}, ctl={"control_law": "concave_passive"})
+    s = suite_factory(sim={"duration": 3.0}, ctl={"control_law": "concave_passive"})
     s.run_to_end()
     a_states = len(s.probe.state)
     assert s.ctl.controller.last_tick_ns == 3 * S

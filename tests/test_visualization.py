@@ -133,20 +133,6 @@ class VisProbe:
         self.node.create_subscription(TFMessage, "/tf_static", self.tf_static.append, LATCHED)
 
 
-@pytest.fixture
-def suite_factory():
-    made = []
-
-    def make(**kw):
-        s = Suite(**kw)
-        made.append(s)
-        return s
-
-    yield make
-    for s in made:
-        s.close()
-
-
 def _q(o):
     return np.array([o.x, o.y, o.z, o.w])
 
