@@ -8,7 +8,8 @@
 #    (ROS 2 Jazzy wheels from PyPI + numpy, scipy, numba, matplotlib, mcap, pytest, hypothesis);
 #    where a ROS 2 Jazzy install is already sourced (Ubuntu 24.04, apt) the venv sees the system
 #    packages instead and only the non-ROS tools are installed into it (requirements/system-ros.txt),
-# 3. colcon-builds ros2_ws.
+# 3. colcon-builds ros2_ws,
+# 4. compiles the numba kernels into their cache (python -m hippo_experiments.warm).
 # Idempotent: each step is skipped when the stamp of its inputs is unchanged, so a second run with
 # nothing changed takes a few seconds. --force redoes every step.
 set -euo pipefail
@@ -85,6 +86,7 @@ if [ "$FORCE" = 1 ] || [ "$src_sha" != "$(cat "$WS/install/.hippo-stamp" 2>/dev/
   say "colcon build (ros2_ws)"
   (
     set +u
+    mkdir -p "$WS/log"
     if [ "$WORLD" = system ]; then source /opt/ros/jazzy/setup.bash; fi
     source "$VENV/bin/activate"
     if [ "$WORLD" = pypi ]; then
@@ -103,5 +105,25 @@ if [ "$FORCE" = 1 ] || [ "$src_sha" != "$(cat "$WS/install/.hippo-stamp" 2>/dev/
   echo "$src_sha" > "$WS/install/.hippo-stamp"
 else
   say "workspace up to date"
+fi
+
+# ---- 4. the numba kernels compiled into the cache ----------------------------------------------
+# (hippo_experiments.warm: the paper loop and the sampled loop, about 30 s each here, side by side on
+# two cores; the test processes, the nodes and the headless runs then load them instead of compiling
+# the same kernels at once. The cache is keyed by the sources' digest, so this follows every change.)
+warm_stamp="${NUMBA_CACHE_DIR:-$ROOT/.cache/numba}/.hippo-warm-stamp"
+if [ "${HIPPO_JIT:-1}" != 0 ] && { [ "$FORCE" = 1 ] || [ "$src_sha" != "$(cat "$warm_stamp" 2>/dev/null || true)" ]; }; then
+  say "compiling the kernels into numba's cache (first time after a change: about a minute)"
+  (
+    set +u
+    mkdir -p "$WS/log"
+    source "$ROOT/scripts/env.sh"
+    python -m hippo_experiments.warm paper > "$WS/log/warm-paper.log" 2>&1 &
+    p1=$!
+    python -m hippo_experiments.warm sampled > "$WS/log/warm-sampled.log" 2>&1 || { cat "$WS/log/warm-sampled.log" >&2; exit 1; }
+    wait "$p1" || { cat "$WS/log/warm-paper.log" >&2; exit 1; }
+  ) || { echo "setup.sh: compiling the kernels failed (logs: $WS/log/warm-*.log)" >&2; exit 1; }
+  mkdir -p "$(dirname "$warm_stamp")"
+  echo "$src_sha" > "$warm_stamp"
 fi
 say "done. Environment: source scripts/env.sh"

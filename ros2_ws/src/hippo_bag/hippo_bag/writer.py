@@ -92,16 +92,21 @@ class BagWriter:
         return self._channels[topic]
 
     def write(self, topic: str, type_name: str, data: bytes, log_ns: int, publish_ns: Optional[int] = None) -> None:
-        cid = self.add_topic(topic, type_name)
-        self._seq[topic] += 1
+        cid = self._channels.get(topic)
+        if cid is None:
+            cid = self.add_topic(topic, type_name)
+        seq = self._seq[topic] = self._seq[topic] + 1
         self._topics[topic]["message_count"] += 1
         log_ns = int(log_ns)
-        self._first_ns = log_ns if self._first_ns is None else min(self._first_ns, log_ns)
-        self._last_ns = log_ns if self._last_ns is None else max(self._last_ns, log_ns)
-        self._w.add_message(channel_id=cid, log_time=log_ns, data=bytes(data),
-                            publish_time=int(log_ns if publish_ns is None else publish_ns), sequence=self._seq[topic])
+        if self._first_ns is None or log_ns < self._first_ns:
+            self._first_ns = log_ns
+        if self._last_ns is None or log_ns > self._last_ns:
+            self._last_ns = log_ns
+        self._w.add_message(channel_id=cid, log_time=log_ns, data=data if isinstance(data, bytes) else bytes(data),
+                            publish_time=log_ns if publish_ns is None else int(publish_ns), sequence=seq)
         self.count += 1
-        if self._flush_period > 0 and time.monotonic() - self._last_flush >= self._flush_period:
+        # the flush clock read every 16 messages (a recorder takes hundreds a second)
+        if self._flush_period > 0 and not self.count & 15 and time.monotonic() - self._last_flush >= self._flush_period:
             self.flush()
 
     def message_counts(self) -> Dict[str, int]:
