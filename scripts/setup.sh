@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # One-command set-up of the hippo workspace.
 #
-#   scripts/setup.sh [--force]
+#   scripts/setup.sh [--force] [--viewer]
 #
 # 1. installs the apt prerequisites that are missing (cmake, g++, make, Python headers/venv),
 # 2. creates the project venv (.venv, or $HIPPO_VENV) from the pinned lock requirements/pypi.lock
@@ -9,17 +9,21 @@
 #    where a ROS 2 Jazzy install is already sourced (Ubuntu 24.04, apt) the venv sees the system
 #    packages instead and only the non-ROS tools are installed into it (requirements/system-ros.txt),
 # 3. colcon-builds ros2_ws,
-# 4. compiles the numba kernels into their cache (python -m hippo_experiments.warm).
+# 4. compiles the numba kernels into their cache (python -m hippo_experiments.warm),
+# 5. with --viewer only: scripts/setup_viewer.sh, the browser side of scripts/view.sh (Debian's
+#    chromium, the npm packages of viewer/; docs/viewer.md).
 # Idempotent: each step is skipped when the stamp of its inputs is unchanged, so a second run with
 # nothing changed takes a few seconds. --force redoes every step.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="${HIPPO_VENV:-$ROOT/.venv}"
 FORCE=0
+VIEWER=0
 for a in "$@"; do
   case "$a" in
     --force) FORCE=1 ;;
-    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --viewer) VIEWER=1 ;;
+    -h|--help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "setup.sh: unknown option '$a' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -125,5 +129,8 @@ if [ "${HIPPO_JIT:-1}" != 0 ] && { [ "$FORCE" = 1 ] || [ "$src_sha" != "$(cat "$
   ) || { echo "setup.sh: compiling the kernels failed (logs: $WS/log/warm-*.log)" >&2; exit 1; }
   mkdir -p "$(dirname "$warm_stamp")"
   echo "$src_sha" > "$warm_stamp"
+fi
+if [ "$VIEWER" = 1 ]; then
+  if [ "$FORCE" = 1 ]; then "$ROOT/scripts/setup_viewer.sh" --force; else "$ROOT/scripts/setup_viewer.sh"; fi
 fi
 say "done. Environment: source scripts/env.sh"

@@ -54,8 +54,22 @@ def suite_factory():
         s.close()
 
 
+@pytest.fixture(scope="session")
+def viewer_tools():
+    """node and the Chromium binary of the viewer (hippo_viewer.view.check_tools); the viewer tests skip,
+    saying why, where scripts/setup_viewer.sh was not run, and fail under CI, whose .ci/run runs it."""
+    from hippo_viewer.view import ToolError, check_tools, viewer_dir
+
+    try:
+        return check_tools(viewer_dir())
+    except ToolError as exc:
+        if os.environ.get("CI"):
+            pytest.fail(f"the viewer is not set up, though .ci/run sets it up: {exc}")
+        pytest.skip(f"the viewer is not set up ({exc})")
+
+
 # ---- tiers (markers registered in pytest.ini) -------------------------------------------------------
-TIERS = ("unit", "closed_loop", "ros", "launch")
+TIERS = ("unit", "closed_loop", "ros", "launch", "viewer")
 # The tier of every test of a module, unless the test carries a tier marker itself (test_laws.py and
 # test_model.py mark their simulation tests closed_loop one by one; the rest of them is unit).
 MODULE_TIERS = {
@@ -67,6 +81,7 @@ MODULE_TIERS = {
     "test_actuators.py": "unit", "test_geometry.py": "unit", "test_params.py": "unit", "test_reference.py": "unit",
     "test_frames.py": "unit", "test_any_source.py": "ros", "test_determinism.py": "ros", "test_time_guard.py": "unit", "test_time_jumps.py": "ros",
     "test_lazy_publishers.py": "ros", "test_cdr.py": "unit",
+    "test_viewer.py": "viewer", "test_live.py": "launch",
 }
 
 
@@ -74,7 +89,8 @@ MODULE_TIERS = {
 # with pytest-xdist (scripts/test.sh runs -n 2 --dist loadgroup) each goes to one worker as a group, so the
 # fixture is made once; every other test is handed out on its own.
 SHARED_FIXTURE_MODULES = ("test_recording_pace.py", "test_closed_loop.py", "test_campaign.py", "test_bag.py",
-                          "test_rosbags.py", "test_visualization.py", "test_any_source.py", "test_determinism.py")
+                          "test_rosbags.py", "test_visualization.py", "test_any_source.py", "test_determinism.py",
+                          "test_viewer.py", "test_live.py")
 
 
 def pytest_collection_modifyitems(config, items):
