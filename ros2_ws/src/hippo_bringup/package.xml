@@ -10,6 +10,8 @@
   <exec_depend>hippo_sim</exec_depend>
   <exec_depend>hippo_controller</exec_depend>
   <exec_depend>hippo_bag</exec_depend>
+  <!-- the live node (launch.sh's live option) -->
+  <exec_depend>hippo_viewer</exec_depend>
   <export>
     <build_type>ament_python</build_type>
   </export>

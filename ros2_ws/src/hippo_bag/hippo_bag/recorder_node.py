@@ -197,12 +197,7 @@ class RecorderNode(Node):
             return
         if not self.writer.has_topic(self._resolved_topics[topic]):
             self._add_channel(topic, only_if_published=False)
-        if topic == "/parameter_events":
-            stamp = None
-        elif topic in SEQUENCES:
-            stamp = stamp_ns_from_cdr(data, offset=8) if len(data) >= 8 and any(data[4:8]) else None
-        else:
-            stamp = stamp_ns_from_cdr(data)
+        stamp = message_stamp(topic, data)
         if stamp is None:
             stamp = self._last_clock_ns      # parameter events, transforms: use the sim time of the last /clock
         elif topic == "/clock":
@@ -309,6 +304,18 @@ class RecorderNode(Node):
                 with open(self._summary_file, "w") as fh:
                     json.dump(summary, fh)
         super().destroy_node()
+
+
+def message_stamp(topic, data):
+    """The sim time in ns that leads the raw (CDR) message ``data`` of ``topic`` (a name of ``TOPICS``):
+    header.stamp or Clock.clock, the first element's stamp for ``SEQUENCES``; None for /parameter_events
+    and an empty sequence (the caller takes the last /clock time). The recorder's log times, and the
+    live node's (hippo_viewer.live_node)."""
+    if topic == "/parameter_events":
+        return None
+    if topic in SEQUENCES:
+        return stamp_ns_from_cdr(data, offset=8) if len(data) >= 8 and any(data[4:8]) else None
+    return stamp_ns_from_cdr(data)
 
 
 def offered_qos(q) -> dict:

@@ -45,7 +45,8 @@ MAX_DELAY_TICKS = 100       # the simulator's command_delay_ticks and the contro
 MAX_DOMAIN_ID = 232         # the largest ROS_DOMAIN_ID rmw implementations accept
 DISTURBANCES = ("on", "off")
 MODES = ("lockstep", "realtime")
-PEERS = ("controller", "reference", "recorder")    # the nodes the simulator needs; one that dies first fails the run
+PEERS = ("controller", "reference", "recorder", "live")    # one that dies before the simulator ends fails the run
+LIVE_PORT = 8765            # --live without a port (foxglove_bridge's default)
 
 # options that take a value: the value is the next argument, whatever it looks like (``--ax -1e3``,
 # ``--law --quiet`` is the unknown law '--quiet'), as the shell version took it
@@ -118,7 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
                       "                 [--mode lockstep|realtime] [--rtf X] [--ax M --ay M] [--domain N]\n"
                       "                 [--namespace NS] [--record PATH] [--published] [--no-governor]\n"
                       "                 [--design sampled|robust] [--estimator-noise P] [--model-motor-lag S]\n"
-                      "                 [--delay N [--predict]] [--quiet]")
+                      "                 [--delay N [--predict]] [--live [PORT]] [--quiet]")
     run = p.add_argument_group("the run")
     run.add_argument("--law", metavar="L", default="passive", help=f"control law: {laws} (default: passive)")
     run.add_argument("--disturbance", metavar="on|off", default="off",
@@ -175,6 +176,11 @@ def build_parser() -> argparse.ArgumentParser:
                           "replaced, any other file or non-empty directory there is an error), or a bag directory "
                           "named after the run (LAW_dist-on|off_RATEHz_DATE) inside PATH when PATH ends with / or is "
                           "an existing directory that is not a bag")
+    ros.add_argument("--live", metavar="PORT", default=None,
+                     help="also serve the run live over the Foxglove WebSocket protocol (hippo_viewer's live node, "
+                          f"foxglove-sdk) on 127.0.0.1:PORT (default port {LIVE_PORT}; 0: any free one; the address "
+                          "from HIPPO_LIVE_ADDRESS): Foxglove Studio, or scripts/view.sh --live ws://127.0.0.1:PORT "
+                          "(docs/viewer.md); a lockstep run goes as fast as it can, --mode realtime paces it")
     ros.add_argument("--quiet", action="store_true",
                      help="no progress and no node output on stderr (the nodes' output still goes to RUN_DIR/NAME.log)")
     tools = p.add_argument_group("for scripts")
@@ -188,7 +194,11 @@ def _join_values(argv: Sequence[str]) -> List[str]:
     out, i = [], 0
     while i < len(argv):
         a = argv[i]
-        if a in VALUE_OPTIONS:
+        if a == "--live":          # an optional value: a port number, if one follows
+            has = i + 1 < len(argv) and re.fullmatch(r"[0-9]+", argv[i + 1]) is not None
+            out.append(f"--live={argv[i + 1] if has else LIVE_PORT}")
+            i += 2 if has else 1
+        elif a in VALUE_OPTIONS:
             if i + 1 >= len(argv):
                 raise UsageError(f"option {a} needs a value")
             out.append(f"{a}={argv[i + 1]}")
@@ -258,6 +268,9 @@ class Settings:
     predict: bool
     quiet: bool
     recorder_nice: int = 19
+    live_port: Optional[int] = None
+    live_nice: int = 10
+    live_address: str = "127.0.0.1"
     odom_noise: str = "none"
     design: str = "sampled"
     estimator_noise: str = ""
@@ -311,10 +324,15 @@ def settings_from(args: argparse.Namespace) -> Settings:
     nice = os.environ.get("HIPPO_RECORDER_NICE") or "19"
     if not re.fullmatch(r"-?[0-9]+", nice):
         raise UsageError(f"HIPPO_RECORDER_NICE must be a whole number (a nice level), got '{nice}'")
+    live_port = None if args.live is None else check_whole("--live", args.live, 65535, "a port number")
+    live_nice = os.environ.get("HIPPO_LIVE_NICE") or "10"
+    if not re.fullmatch(r"-?[0-9]+", live_nice):
+        raise UsageError(f"HIPPO_LIVE_NICE must be a whole number (a nice level), got '{live_nice}'")
     return Settings(law=law, disturbance=disturbance, duration=duration, rate=rate, mode=mode, rtf=rtf, ax=ax, ay=ay,
                     domain=domain, namespace=args.namespace, record=args.record, published=args.published,
                     governor=not args.no_governor, delay=delay, predict=args.predict, quiet=args.quiet,
-                    recorder_nice=int(nice), odom_noise=args.odom_noise, motor_lag=lag,
+                    recorder_nice=int(nice), odom_noise=args.odom_noise, motor_lag=lag, live_port=live_port,
+                    live_nice=int(live_nice), live_address=os.environ.get("HIPPO_LIVE_ADDRESS") or "127.0.0.1",
                     plant_vehicle=os.path.abspath(args.plant_vehicle) if args.plant_vehicle else "",
                     mismatch=mismatch, seed=seed, design=design, estimator_noise=args.estimator_noise,
                     model_motor_lag=motor_lag(args.model_motor_lag))
@@ -414,6 +432,10 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         nodes.append(Node("recorder", "hippo_bag", "recorder",
                           [("path", bag), ("run_info", yaml_string(run_info(s, domain))),
                            ("summary_file", os.path.join(run_dir, "recording.json"))], nice=s.recorder_nice))
+    if s.live_port is not None:     # (subscribes only what its clients ask for: the lazy publishers stay lazy)
+        nodes.append(Node("live", "hippo_viewer", "live",
+                          [("port", s.live_port), ("address", yaml_string(s.live_address)),
+                           ("port_file", os.path.join(run_dir, "live.json"))], nice=s.live_nice))
     nodes.append(Node("simulator", "hippo_sim", "simulator", [
         ("mode", s.mode), ("control_period", s.period), ("duration", s.duration),
         ("disturbance", s.disturbance == "on"), ("real_time_factor", s.rtf),
@@ -526,7 +548,14 @@ class Launch:
         except (OSError, ValueError):
             out = {"sim_time_s": None, "wall_time_s": None, "real_time_factor": None, "ticks": None,
                    "rejected_commands": None}
-        names = ["simulator", "controller", "reference"] + (["recorder"] if self.bag else [])
+        names = ["simulator", "controller", "reference"] + (["recorder"] if self.bag else []) + \
+            (["live"] if "live" in self.procs else [])
+        if self.s.live_port is not None:    # the live node's address, as it wrote it once listening
+            try:
+                with open(os.path.join(self.run_dir, "live.json")) as fh:
+                    out["live"] = json.load(fh)
+            except (OSError, ValueError):
+                out["live"] = None
         if self.bag:        # the recorder's own count: messages and missing ticks per topic
             try:
                 with open(os.path.join(self.run_dir, "recording.json")) as fh:
@@ -587,6 +616,7 @@ class Launch:
             self.say(f"started simulator ({p['simulator'].pid}), controller ({p['controller'].pid}), "
                      f"reference ({p['reference'].pid})"
                      + (f", recorder ({p['recorder'].pid}) -> {self.bag}" if self.bag else "")
+                     + (f", live ({p['live'].pid}) on {s.live_address}:{s.live_port}" if "live" in p else "")
                      + f": {s.law}, disturbance {s.disturbance}, {s.mode}, {s.rate} Hz, {s.duration} s")
         peer_died = self.wait() if not (self.interrupted or start_failed) else False
         if not (peer_died or start_failed or self.interrupted):
