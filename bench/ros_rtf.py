@@ -42,14 +42,16 @@ def calibration() -> float:
     return round(time.perf_counter() - t, 3)
 
 
-def separate(root, record=None, domain="201"):
+def separate(root, record=None, domain="201", extra=(), full=False):
+    """One launch.sh run of the scenario: its real-time factor (``full``: launch.sh's whole summary)."""
     env = dict(os.environ, HIPPO_SKIP_SETUP="1", ROS_DOMAIN_ID=domain)
-    extra = ["--record", record] if record else []
+    extra = (["--record", record] if record else []) + list(extra)
     out = subprocess.run([os.path.join(root, "scripts", "launch.sh"), "--quiet", *SCENARIO, "--duration",
                           str(DURATION)] + extra, env=env, capture_output=True, text=True, timeout=3600)
     if out.returncode != 0:
         sys.exit(f"launch.sh failed: {out.stderr[-2000:]}")
-    return json.loads(out.stdout.strip().splitlines()[-1])["real_time_factor"]
+    summary = json.loads(out.stdout.strip().splitlines()[-1])
+    return summary if full else summary["real_time_factor"]
 
 
 def one_process(root):
@@ -119,10 +121,15 @@ def main():
     res["controller_compute_median_us"] = round(float(np.median(ct)), 1)
     if args.main_job:
         res["main_job"] = main_job(root)
+    report(res, args.json)
+
+
+def report(res, path=None):
+    """The result as JSON on stdout, and into ``path`` if given."""
     text = json.dumps(res, indent=1)
     print(text)
-    if args.json:
-        with open(args.json, "w") as fh:
+    if path:
+        with open(path, "w") as fh:
             fh.write(text + "\n")
 
 

@@ -6,6 +6,7 @@
 #   any_source  bench/any_source.py         the any_source controller against a wall-paced source: error, latency
 #   crash       bench/crash_loss.py         what a SIGKILL of the recorder costs a bag, in wall time
 #   campaign    bench/campaign_bench.py     Dask against the local pool, 2 workers over 1 (ARGS go to it)
+#   live        bench/live_cost.py          the live node's cost on the lockstep: plain, --live, --live watched
 # (default: all but campaign's long options)
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -19,6 +20,7 @@ case "$what" in
   any_source) python "$ROOT/bench/any_source.py" ;;
   crash) python "$ROOT/bench/crash_loss.py" ;;
   campaign) shift; python "$ROOT/bench/campaign_bench.py" "$@" ;;
+  live) shift; python "$ROOT/bench/live_cost.py" "$@" ;;
   all) for b in headless_compare ros_rtf tick_profile any_source crash_loss campaign_bench; do python "$ROOT/bench/$b.py"; done ;;
-  *) echo "bench.sh: unknown benchmark '$what' (known: headless, ros, ticks, any_source, crash, campaign, all)" >&2; exit 2 ;;
+  *) echo "bench.sh: unknown benchmark '$what' (known: headless, ros, ticks, any_source, crash, campaign, live, all)" >&2; exit 2 ;;
 esac

@@ -122,6 +122,11 @@ class LiveNode(Node):
         self._subs[topic] = self.create_subscription(typ, topic, cb, LATCHED if latched else RELIABLE, raw=True)
 
     def destroy_node(self):
+        import resource
+
+        ru = resource.getrusage(resource.RUSAGE_SELF)
+        self.get_logger().info(f"forwarded {self.forwarded} messages to {self.proxy.connections} connections; "
+                               f"CPU {ru.ru_utime + ru.ru_stime:.2f} s")
         self.proxy.stop()
         self.server.stop()
         super().destroy_node()

@@ -160,14 +160,19 @@ def rfc3339(ns: int) -> str:
     return day.strftime("%Y-%m-%dT%H:%M:%S") + f".{nsec:09d}Z"
 
 
+def _number(text: str) -> float:
+    """``text`` as a float, NaN if it is none (the callers then name the option)."""
+    try:
+        return float(text)
+    except ValueError:
+        return math.nan
+
+
 def seek_time(text: Optional[str], span) -> Optional[str]:
     """``--time S`` (s after the bag's first message, within the bag) as ``time=``; None: the start."""
     if text is None:
         return None
-    try:
-        s = float(text)
-    except ValueError:
-        s = math.nan
+    s = _number(text)
     first, last = span
     length = (last - first) / 1e9
     if not (math.isfinite(s) and 0.0 <= s <= length):
@@ -266,10 +271,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _positive(option: str, text: str, whole: bool = False) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        v = math.nan
+    v = _number(text)
     if not (math.isfinite(v) and v > 0 and (not whole or v == int(v))):
         raise ViewError(f"{option} must be a positive {'whole ' if whole else ''}number, got '{text}'")
     return int(v) if whole else v
@@ -347,6 +349,7 @@ def run(job: dict, tools: dict, vdir: str) -> dict:
         report = {"ok": False, "error": f"the browser driver printed no report (exit {proc.returncode}): "
                                         f"{(proc.stderr or proc.stdout)[-2000:]}"}
     report["console_errors"] = [c for c in report.get("console", []) if c["type"] in ("error", "pageerror")]
+    report["console_warnings"] = [c for c in report.get("console", []) if c["type"] == "warning"]
     return report
 
 
@@ -364,7 +367,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         report = run(job, tools, vdir)
     finally:
         shutil.rmtree(root, ignore_errors=True)
-    summary = {k: report.get(k) for k in ("ok", "error", "timings", "screenshots", "panels", "console_errors", "url")}
+    summary = {k: report.get(k) for k in ("ok", "error", "timings", "screenshots", "panels", "console_errors",
+                                          "console_warnings", "url")}
     summary["layout"] = job["layout_path"]
     summary["bag"] = job.get("bag")
     print(json.dumps(summary), flush=True)

@@ -122,7 +122,9 @@ class CompatProxy:
 
         def close():
             self._server.close()
-            self._loop.stop()
+            for task in asyncio.all_tasks(self._loop):      # the open connections' relays
+                task.cancel()
+            self._loop.call_soon(self._loop.stop)
 
         self._loop.call_soon_threadsafe(close)
         self._thread.join(timeout=5.0)
