@@ -39,6 +39,7 @@ from hippo_core.laws import LAW_IDS
 PROG = "launch.sh"
 STOP_GRACE_S = 5.0          # SIGINT, then SIGKILL after this long
 RECORDER_GRACE_S = 60.0     # the recorder's: at nice 19 on busy cores, draining and closing the bag may take a while
+# (and the live node's: at nice 10 on busy cores, taking its DDS participant down took longer than 5 s)
 POLL_S = 0.05               # the wait loop's period
 SETTLE_S = 0.3              # after the simulator ends: let the last tick's answers (controller, recorder) through
 MAX_DELAY_TICKS = 100       # the simulator's command_delay_ticks and the controller's predict_ticks range
@@ -512,7 +513,7 @@ class Launch:
             p.send_signal(signal.SIGINT)
         t0 = time.monotonic()
         for name, p in self.procs.items():
-            deadline = t0 + (RECORDER_GRACE_S if name == "recorder" else STOP_GRACE_S)
+            deadline = t0 + (RECORDER_GRACE_S if name in ("recorder", "live") else STOP_GRACE_S)
             while p.poll() is None and time.monotonic() < deadline:
                 time.sleep(POLL_S)
             if p.poll() is None:
