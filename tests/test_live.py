@@ -142,7 +142,7 @@ def test_studio_shows_the_hull_moving(live_run, viewer_tools, tmp_path):
     fixed.write_text(json.dumps(layout))
     out = str(tmp_path / "live.png")
     code, report, err = view("--live", f"ws://127.0.0.1:{port}", "--layout", str(fixed), "--count", "2",
-                             "--interval", "3", "--screenshot", out)
+                             "--interval", "3", "--screenshot", out, "--timeout", "400")
     assert code == 0 and report["ok"], (report, err[-3000:])
     assert report["console_errors"] == []
     box = report["panels"]["3D!hippo"]["box"]

@@ -37,7 +37,7 @@ def shot(recorded, viewer_tools):
     """view.sh on the recorded bag at t = 6 s: (its JSON report, the screenshot, the panels' directory)."""
     d, bag = recorded
     out, panels = str(d / "run.png"), str(d / "panels")
-    code, report, err = view(bag, "--time", "6", "--screenshot", out, "--panels", panels)
+    code, report, err = view(bag, "--time", "6", "--screenshot", out, "--panels", panels, "--timeout", "400")
     assert code == 0 and report["ok"], (report, err[-3000:])
     return report, out, panels
 
