@@ -167,3 +167,27 @@ def test_compat_port_renames_only_the_old_protocol_name():
     answer = f"HTTP/1.1 101 Switching Protocols\r\nSec-WebSocket-Protocol: {NEW}\r\nUpgrade: websocket\r\n\r\n".encode()
     assert rename_response(answer) == answer.replace(NEW.encode(), OLD.encode())
     assert rename_response(answer.replace(NEW.encode(), b"x.v1")) == answer.replace(NEW.encode(), b"x.v1")
+
+
+@pytest.mark.unit
+def test_live_option_plans_the_node_only_when_asked():
+    """Off, the run is the same three nodes as before (no live node, nothing else changed); --live takes
+    an optional port (8765 without one), a port outside 0..65535 is an error naming the option."""
+    from hippo_bringup import launch as L
+
+    def nodes(*argv):
+        s = L.settings_from(L.parse_args(list(argv)))
+        return {n.name: n for n in L.plan(s, "/tmp/RUN", None, "7")}, s
+
+    plain, s = nodes("--law", "pd")
+    assert set(plain) == {"simulator", "controller", "reference"} and s.live_port is None
+    for argv, port in ((["--live"], 8765), (["--live", "0"], 0), (["--live", "9001", "--quiet"], 9001),
+                       (["--live", "--quiet"], 8765)):
+        got, s = nodes("--law", "pd", *argv)
+        assert set(got) == set(plain) | {"live"} and s.live_port == port, argv
+        assert [n.params for k, n in got.items() if k != "live"] == [n.params for n in plain.values()]
+        live = dict(got["live"].params)
+        assert (live["port"], live["port_file"], got["live"].nice) == (port, "/tmp/RUN/live.json", 10)
+    assert nodes("--live", "--quiet")[1].quiet
+    with pytest.raises(L.UsageError, match="--live"):
+        nodes("--live", "70000")
