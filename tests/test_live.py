@@ -3,7 +3,7 @@ WebSocket protocol. A WebSocket client (tornado's, under both names of the proto
 recorder records advertised with the recorder's ros2msg schema, and receives each topic at its rate: every
 tick of the per-tick topics, every visualisation period of the others, in sim time; the latched topics on
 subscribing. Foxglove Studio 1.48 in headless Chromium connects to the same port, and two screenshots of
-its 3D view, 3 s apart, show the hull in two places.
+its 3D view, 2 s apart, show the hull carried along: the world moved under the followed hull.
 
 One live run (realtime, stopped at the end) serves every test of the module."""
 import asyncio
@@ -19,7 +19,7 @@ from hippo_bag.recorder_node import TOPICS
 from hippo_bag.schemas import schema_text
 from launching import launch, stop
 from ros_harness import fresh_domain_id
-from screens import centroid, hull_mask, panel, view
+from screens import centroid, hull_mask, panel, path_mask, view
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LAYOUT = os.path.join(ROOT, "foxglove", "hippo.json")
@@ -130,26 +130,27 @@ def test_a_second_client_gets_the_latched_topics_under_the_sdk_name(live_run):
 
 @pytest.mark.viewer
 def test_studio_shows_the_hull_moving(live_run, viewer_tools, tmp_path):
-    """Studio on the live port, the 3D view fixed on the map (no follow, from above), two screenshots 3 s
-    apart: the hull is in both, in different places."""
+    """Studio on the live port with the project's layout, two screenshots 2 s apart. The 3D panel follows
+    the vehicle's position (its camera keeps its orientation and its distance: the vehicle also descends,
+    0.1 m/s, so a fixed camera would see it shrink): the hull is in the middle of both, the same size,
+    and the world has moved under it, the reference path it runs along in other places."""
     port, _ = live_run
-    with open(LAYOUT) as fh:
-        layout = json.load(fh)
-    three_d = layout["configById"]["3D!hippo"]
-    three_d.update(followTf="map", followMode="no-follow")
-    three_d["cameraState"].update(distance=22.0, phi=25.0, targetOffset=[0, 0, 0])
-    fixed = tmp_path / "fixed-camera.json"
-    fixed.write_text(json.dumps(layout))
     out = str(tmp_path / "live.png")
-    code, report, err = view("--live", f"ws://127.0.0.1:{port}", "--layout", str(fixed), "--count", "2",
-                             "--interval", "3", "--screenshot", out, "--timeout", "400")
+    code, report, err = view("--live", f"ws://127.0.0.1:{port}", "--count", "2", "--interval", "2",
+                             "--screenshot", out, "--timeout", "400")
     assert code == 0 and report["ok"], (report, err[-3000:])
     assert report["console_errors"] == []
     box = report["panels"]["3D!hippo"]["box"]
-    masks = [hull_mask(panel(s["file"], box)) for s in report["screenshots"]]
-    assert [m.sum() > 15 for m in masks] == [True, True], [int(m.sum()) for m in masks]
-    moved = float(((centroid(masks[1]) - centroid(masks[0])) ** 2).sum() ** 0.5)
-    assert moved > 5.0, f"the hull moved {moved:.1f} px between the captures"
+    shots = [panel(s["file"], box) for s in report["screenshots"]]
+    hulls, paths = [hull_mask(p) for p in shots], [path_mask(p) for p in shots]
+    assert all(h.sum() > 300 for h in hulls), [int(h.sum()) for h in hulls]
+    height, width = hulls[0].shape
+    for h in hulls:
+        cx, cy = centroid(h)
+        assert abs(cx - width / 2) < width / 4 and abs(cy - height / 2) < height / 4, (cx, cy)
+    assert all(p.sum() > 300 for p in paths), [int(p.sum()) for p in paths]
+    overlap = (paths[0] & paths[1]).sum() / (paths[0] | paths[1]).sum()
+    assert overlap < 0.5, f"the path's pixels overlap {overlap:.0%} between the captures: the view did not move"
 
 
 @pytest.mark.unit

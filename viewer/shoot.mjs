@@ -76,6 +76,9 @@ async function main() {
     page.on("console", (m) => consoleLog.push({ t: now(), type: m.type(), text: m.text() }));
     page.on("pageerror", (e) => consoleLog.push({ t: now(), type: "pageerror", text: String(e && e.stack ? e.stack : e) }));
     const deadline = Date.now() + job.timeout_s * 1000;
+    // (a screenshot waits for a frame of the compositor: on two busy cores with SwiftShader that took more
+    // than Playwright's default 30 s once; the job's deadline bounds it instead)
+    const shotTimeout = job.timeout_s * 1000;
     const waitFor = async (what, probe) => {
       for (;;) {
         const v = await probe();
@@ -121,11 +124,11 @@ async function main() {
         return v && v !== first;
       });
     } else {
-      let prev = await page.screenshot();
+      let prev = await page.screenshot({ timeout: shotTimeout });
       let changes = 0;
       await waitFor("data from the live source (a changing page)", async () => {
         await sleep(500);
-        const png = await page.screenshot();
+        const png = await page.screenshot({ timeout: shotTimeout });
         changes = png.equals(prev) ? 0 : changes + 1;
         prev = png;
         return changes >= 3;
@@ -140,7 +143,7 @@ async function main() {
       let same = 0;
       let since = null;
       await waitFor("a still page (everything drawn)", async () => {
-        const png = await page.screenshot();
+        const png = await page.screenshot({ timeout: shotTimeout });
         if (last && png.equals(last)) {
           same += 1;
         } else {
@@ -161,7 +164,7 @@ async function main() {
       for (let i = 0; i < job.captures; i += 1) {
         await sleep(job.interval_s * 1000);
         const file = job.captures === 1 ? job.out : job.out.replace(/\.png$/, `-${i + 1}.png`);
-        await page.screenshot({ path: file });
+        await page.screenshot({ path: file, timeout: shotTimeout });
         shots.push({ file, t: now() });
       }
     }
@@ -171,7 +174,7 @@ async function main() {
       result.panels[id] = { box: await panelBox(id) };
       if (job.panels_dir) {
         const file = path.join(job.panels_dir, `${id.replace(/[^A-Za-z0-9_-]+/g, "_")}.png`);
-        await page.screenshot({ path: file, clip: result.panels[id].box });
+        await page.screenshot({ path: file, clip: result.panels[id].box, timeout: shotTimeout });
         result.panels[id].file = file;
       }
     }
