@@ -34,7 +34,7 @@ def test_quick_preset_end_to_end_report_only_and_changes(tmp_path):
     n_jobs = 3 * sum(len(c.seeds()) for c in rb.QUICK_CONDITIONS)
     assert n_jobs == 24 and f"{n_jobs} done, 0 failed" in first.stderr
     table = first.stdout
-    blocks = table.split("issue 10 targets:")[0]
+    blocks = table.split("targets:")[0]
     for name in QUICK:                                         # every condition, every law
         assert f"\n{name} " in blocks
     law_col = [l[21:31].strip() for l in blocks.splitlines() if len(l) > 31]
@@ -105,7 +105,7 @@ _KINDS = {"saturation fraction median": "sat_median", "best in": "win", "max <="
 def _verdicts(table):
     """{(condition, kind): passed} from the targets block that robustness.sh prints."""
     out = {}
-    for line in table.split("issue 10 targets:")[1].splitlines():
+    for line in table.split("targets:")[1].splitlines():
         line = line.strip()
         if not line.startswith(("[PASS]", "[FAIL]")):
             continue

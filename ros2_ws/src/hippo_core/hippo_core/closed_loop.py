@@ -21,7 +21,9 @@ from ._jit import njit
 from .actuators import motors_from_wrench, saturate, wrench_from_motors
 from .integrators import ODE3_B1, ODE3_B2, ODE3_B3, ODE3_C2, ODE3_C3, plant_derivative
 from .laws import D_SIZE, MEM_SIZE, evaluate_law
+from .estimator import estimator_step
 from .reference import infinity_reference
+from .sensing import sense
 from .step import _all_finite, controller_step, measure, plant_step
 
 LOG_COLUMNS = {"state": 12, "ref": 3, "wrench": 4, "torque": 4, "torque_sat": 4, "diag": D_SIZE}
@@ -117,8 +119,19 @@ def paper_chunk(k0, k1, n_steps, h, law_id, G, P, ref, dist_scale, injection, sa
 
 
 @njit
+def _nees(xh, cov, x):
+    """(x − x̂)ᵀ P⁻¹ (x − x̂) over the 12 vehicle states (the yaw error wrapped)."""
+    e = np.empty(12)
+    for i in range(12):
+        e[i] = x[i] - xh[i]
+    e[5] = e[5] - 2.0 * math.pi * math.floor((e[5] + math.pi) / (2.0 * math.pi))
+    return float(e @ np.linalg.solve(cov, e))
+
+
+@njit
 def sampled_chunk(k0, k1, n_samples, ref, x, law_id, G, Pc, c_opts, c_state, c_queue, out,
-                  Pp, p_opts, p_state, p_queue, log_every, err, satf, Xl, Rl, Ul, Tl, Tsl, Dl):
+                  Pp, p_opts, p_state, p_queue, s_opts, s_state, sample, e_opts, e_state, e_out, command,
+                  log_every, err, satf, Xl, Rl, Ul, Tl, Tsl, Dl, El, nees):
     """Ticks k0 ≤ k < k1 of the sampled-data loop: ``controller_step`` at t_k (with the controller's
     model Pc and the arrays of a ``Controller``), then ``plant_step`` over [t_k, t_{k+1}) (with the
     plant's parameters Pp and the arrays of a ``Plant``), exactly as the controller and simulator
@@ -130,6 +143,12 @@ def sampled_chunk(k0, k1, n_samples, ref, x, law_id, G, Pc, c_opts, c_state, c_q
     The reference handed to the controller is the one of the time it evaluates for (t_k, or
     t_{k+n} with an n-tick prediction: the reference node publishes ahead); the logged error uses
     X_ref(t_k). The logged applied torques are those that acted over [t_k, t_{k+1}).
+
+    With a sensing profile (``s_opts`` enabled, docs/sensing.md) the controller sees the estimator's
+    output instead: ``sense`` gives the tick's samples of the true state (IMU, pressure, the fixes
+    delivered now), ``estimator_step`` fuses them under the command sent last tick (``command``, (4,)),
+    and the estimate goes to the controller. ``El`` logs the estimate, ``nees`` its normalised error
+    squared (the 12 vehicle states) at every tick.
     """
     c = c_opts[0]
     period_ns = p_opts[0].period_ns
@@ -144,11 +163,25 @@ def sampled_chunk(k0, k1, n_samples, ref, x, law_id, G, Pc, c_opts, c_state, c_q
     k3v = np.empty(12)
     k4v = np.empty(12)
     xs = np.empty(12)
+    sensed = s_opts[0].enabled != 0
     for k in range(k0, k1):
         t_ns = k * period_ns
         infinity_reference((t_ns + ahead_ns) / 1e9, ref[0], ref[1], ref[2], ref[3], rbuf)
-        measure(t_ns, x, p_opts, p_state, z)
+        if sensed:
+            sense(t_ns, x, pst.motor, Pp, p_opts[0].dist_scale, p_opts[0].injection, s_opts, s_state, sample)
+            estimator_step(t_ns, sample, command, Pc, e_opts, e_state, e_out)
+            for i in range(12):
+                z[i] = e_out[0].x[i]
+            nees[k] = _nees(e_out[0].x, e_out[0].cov, x)
+        else:
+            measure(t_ns, x, p_opts, p_state, z)
         controller_step(t_ns, z, rbuf, law_id, G, Pc, c_opts, c_state, c_queue, out)
+        if sensed:
+            for i in range(4):
+                command[i] = r.torque[i]
+            if k % log_every == 0:
+                for i in range(12):
+                    El[k // log_every, i] = z[i]
         satf[k] = r.saturated
         infinity_reference(t_ns / 1e9, ref[0], ref[1], ref[2], ref[3], rbuf)
         err[k] = _error_norm(x, rbuf)

@@ -245,6 +245,22 @@ def make_design(preset: str = "sampled", published: bool = False, governor: bool
     return d
 
 
+def design_for_estimate(design: SampledDesign, sigma) -> SampledDesign:
+    """The robust design made for an estimator's output (docs/sensing.md §3): its filter assumes the
+    estimate's σ (``hippo_core.estimator.estimate_quality``: position m, attitude rad, velocity m/s,
+    rate rad/s) instead of a noise profile, and the guidance gain is uncapped (the cap Q1 ≤ 10 1/s was
+    set against white odometry noise; an estimate's error is slow and small, and the cap only costs
+    bandwidth: measured in docs/sensing.md §3). Any other design is returned unchanged."""
+    if not design.enabled or design.preset != "robust":
+        return design
+    sig = tuple(float(v) for v in sigma)
+    if len(sig) != 4 or not all(np.isfinite(v) and v > 0.0 for v in sig):
+        raise ValueError(f"an estimate's σ needs 4 positive numbers (m, rad, m/s, rad/s), got {sigma!r}")
+    d = dataclasses.replace(design, estimator_noise=sig, guidance_gain=0.0)
+    d.validate()
+    return d
+
+
 def design_for(published: bool = False, governor: bool = True) -> SampledDesign:
     """The design a command line or a node parameter set selects (``--published``, ``--no-governor``)."""
     return PUBLISHED if published else SampledDesign(governor=governor)
@@ -389,5 +405,5 @@ def step_output() -> np.ndarray:
 
 
 __all__ = ["CONTROLLER_OPTIONS", "CONTROLLER_STATE", "PLANT_OPTIONS", "PLANT_STATE", "STEP_OUTPUT", "SampledDesign",
-           "PUBLISHED", "design_for", "robust_design", "make_design", "DESIGN_PRESETS", "ROBUST", "controller_options", "velocity_gains", "estimator_gains", "NOISE_PROFILES", "noise_sigmas", "motor_lag", "controller_state", "plant_options", "plant_state", "step_output",
+           "PUBLISHED", "design_for", "design_for_estimate", "robust_design", "make_design", "DESIGN_PRESETS", "ROBUST", "controller_options", "velocity_gains", "estimator_gains", "NOISE_PROFILES", "noise_sigmas", "motor_lag", "controller_state", "plant_options", "plant_state", "step_output",
            "SIGMA_LOOPS", "RATE_AXES", "GAIN_ROWS"]

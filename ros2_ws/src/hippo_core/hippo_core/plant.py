@@ -11,6 +11,7 @@ from ._jit import kernel_view
 from .design import plant_options, plant_state
 from .integrators import DEFAULT_MAX_SUBSTEP
 from .params import VehicleParams, load_vehicle
+from .sensing import SENSING_PROFILES, load_sensing, sense, sensor_options, sensor_sample, sensor_state
 from .step import measure, plant_step
 
 
@@ -20,9 +21,11 @@ class Plant:
     def __init__(self, period: float, vehicle: VehicleParams | None = None, x0=None,
                  max_substep: float = DEFAULT_MAX_SUBSTEP, disturbance_scale: float = 0.0,
                  injection: str = "acceleration", saturation: str = "clip", delay_ticks: int = 0,
-                 motor_lag=(0.0, 0.0), noise="none", bias_walk=(0.0, 0.0, 0.0, 0.0), seed: int = 0):
-        """``vehicle``: the plant's parameters (with model mismatch, not the controller's). The rest:
-        ``hippo_core.design.plant_options``."""
+                 motor_lag=(0.0, 0.0), noise="none", bias_walk=(0.0, 0.0, 0.0, 0.0), seed: int = 0,
+                 sensing="ideal"):
+        """``vehicle``: the plant's parameters (with model mismatch, not the controller's); ``sensing``:
+        what the vehicle measures (``hippo_core.sensing.load_sensing``: ideal, mocap, vision, a YAML file
+        or a SensingProfile). The rest: ``hippo_core.design.plant_options``."""
         self.vehicle = vehicle or load_vehicle()
         self._P = self.vehicle.packed()
         self._opts = plant_options(period, max_substep, disturbance_scale, injection, saturation, delay_ticks,
@@ -34,6 +37,9 @@ class Plant:
         self._queue = np.zeros((max(1, int(delay_ticks)), 4))
         self._work = tuple(np.empty(12) for _ in range(5))
         self.x = np.zeros(12) if x0 is None else np.array(x0, dtype=float)
+        self.sensing = SENSING_PROFILES["ideal"] if sensing is None else load_sensing(sensing)
+        self._s_opts, self._s_state, self._sample = sensor_options(self.sensing, period, seed), sensor_state(), sensor_sample()
+        self._ksense = tuple(kernel_view(a) for a in (self._s_opts, self._s_state, self._sample))
 
     @property
     def period_ns(self) -> int:
@@ -58,6 +64,23 @@ class Plant:
         z = np.empty(12)
         measure(int(t_ns), self.x, self._kopts, self._kstate, z)
         return z
+
+    def sense(self, t_ns: int) -> np.ndarray:
+        """The sensor samples of tick t_ns (a SENSOR_SAMPLE record: IMU, pressure, the fix delivered
+        now); once per tick, before ``step`` of that tick. Empty with the ideal sensing."""
+        o = self._opts[0]
+        sense(int(t_ns), self.x, self._state[0]["motor"].view(np.ndarray), self._P, float(o["dist_scale"]),
+              int(o["injection"]), *self._ksense)
+        return self._sample
+
+    def sensor_args(self):
+        """(sensor options, sensor state, sample): what ``sense`` takes after the plant's arguments."""
+        return self._ksense
+
+    @property
+    def fixes_lost(self) -> int:
+        """Pose fixes not delivered (outages)."""
+        return int(self._s_state[0]["fixes_lost"])
 
     def set_disturbance(self, scale: float) -> None:
         """Scale of d(t) from the next tick on (0: off)."""

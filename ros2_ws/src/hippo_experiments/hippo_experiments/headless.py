@@ -23,7 +23,7 @@ import numpy as np
 from hippo_core.actuators import SATURATION_MODES
 from hippo_core.closed_loop import paper_chunk, sampled_chunk
 from hippo_core.controller import Controller
-from hippo_core.design import PUBLISHED, SampledDesign, motor_lag, noise_sigmas
+from hippo_core.design import PUBLISHED, SampledDesign, design_for_estimate, motor_lag, noise_sigmas
 from hippo_core.disturbance import INJECTIONS
 from hippo_core.gains import check_law
 from hippo_core.integrators import DEFAULT_MAX_SUBSTEP, period_ns_for
@@ -31,7 +31,10 @@ from hippo_core.laws import D_K, D_SIZE, D_V, D_Y
 from hippo_core.metrics import tracking_metrics
 from hippo_core.params import VehicleParams, load_vehicle, mismatched
 from hippo_core.plant import Plant
+from hippo_core.estimator import Estimator, estimate_quality, estimator_process
+from hippo_core.model import rotation_matrix as _rotation
 from hippo_core.reference import InfinityReference
+from hippo_core.sensing import SensingProfile, load_sensing
 
 MODES = ("paper", "sampled")
 PAPER_STEP = 1e-4
@@ -73,6 +76,10 @@ class Scenario:
     plant_vehicle_file: Optional[str] = None   # the plant's own vehicle file (default: the controller's)
     mismatch: float = 0.0             # F: seeded random factors on the plant's parameters (params.mismatched)
     seed: int = 0                     # seed of the noise and of the mismatch draw
+    # the vehicle's own senses (issue 19, docs/sensing.md), sampled mode: ideal (the odometry above) or
+    # mocap|vision|a YAML file|a SensingProfile: the controller then sees the estimator's output
+    sensing: object = "ideal"
+    estimator_process: object = "nominal"   # the estimator's process noise: nominal|robust|'σa,σj,σα,σjω'
 
     def validate(self) -> None:
         check_law_s(self.law)
@@ -114,6 +121,17 @@ class Scenario:
             raise ScenarioError(f"'mismatch' must be a fraction in [0, 0.6), got {self.mismatch!r}")
         if not (isinstance(self.seed, int) and 0 <= self.seed < 2 ** 63):
             raise ScenarioError(f"'seed' must be a whole number >= 0, got {self.seed!r}")
+        try:
+            prof = self.sensing_profile
+            prof.validate(self.rate_hz if self.mode == "sampled" else None)
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from None
+        try:
+            estimator_process(self.estimator_process)
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from None
+        if self.mode == "paper" and not prof.ideal:
+            raise ScenarioError("a sensing profile other than 'ideal' belongs to the sampled mode")
         if self.mode == "paper" and (self.reality or self.plant_vehicle_file):
             raise ScenarioError("odometry noise, motor lag, a plant vehicle and mismatch belong to the sampled mode")
         if self.mode == "paper" and self.design.preset == "robust":
@@ -124,6 +142,10 @@ class Scenario:
         """Whether the plant differs from the ideal one (noise, lag, mismatch)."""
         return (any(noise_sigmas(self.odom_noise)) or any(self.bias_walk) or any(motor_lag(self.motor_lag))
                 or self.mismatch > 0.0)
+
+    @property
+    def sensing_profile(self) -> SensingProfile:
+        return load_sensing(self.sensing)
 
     @property
     def uses_design(self) -> bool:
@@ -167,7 +189,10 @@ class Scenario:
             lat += f"_lag{self.motor_lag}"
         if self.mismatch > 0.0:
             lat += f"_mismatch{self.mismatch:g}"
-        if self.reality:
+        sensing = self.sensing_profile.name
+        if sensing != "ideal":
+            lat += f"_sensing-{sensing}"
+        if self.reality or sensing != "ideal":
             lat += f"_seed{self.seed}"
         pub = "_published" if self.mode == "sampled" and not self.design.enabled and self.law in ("passive", "concave_passive") else ""
         return f"{self.law}_{d}_{self.mode}{rate}{pub}{lat}"
@@ -195,6 +220,26 @@ class RunResult:
     diag: np.ndarray           # (m, 20) V(4), gains(8), outputs(8)
     wall_time: float
     diverged_at: Optional[float] = None   # time at which the state became non-finite
+    estimate: Optional[np.ndarray] = None  # (m, 12) the estimator's output (sensing other than ideal)
+    nees: Optional[np.ndarray] = None      # (n+1,) its normalised estimation error squared (12 states)
+    sensor_counts: Optional[dict] = None   # fixes used, rejected, lost in outages
+
+    def estimator_metrics(self, after: float = 20.0) -> dict:
+        """RMS position [m] and velocity [m/s] error of the estimate after ``after`` s, and mean NEES."""
+        if self.estimate is None:
+            return {}
+        keep = self.t_log >= after
+        if not keep.any():
+            return {}
+        e = self.estimate[keep] - self.state[keep]
+        R = np.array([_rotation(*a) for a in self.state[keep, 3:6]])
+        v_true = np.einsum("kij,kj->ki", R, self.state[keep, 6:9])
+        v_est = np.einsum("kij,kj->ki", R, self.estimate[keep, 6:9])
+        nk = self.nees[self.t >= after]
+        return {"est_position_rms_m": float(np.sqrt(np.mean(np.sum(e[:, 0:3] ** 2, axis=1)))),
+                "est_velocity_rms_mps": float(np.sqrt(np.mean(np.sum((v_est - v_true) ** 2, axis=1)))),
+                "est_yaw_rms_deg": float(np.degrees(np.sqrt(np.mean(((e[:, 5] + np.pi) % (2 * np.pi) - np.pi) ** 2)))),
+                "nees_mean": float(np.nanmean(nk))}
 
     @property
     def metrics(self) -> dict:
@@ -217,9 +262,18 @@ class RunResult:
                     "estimator_noise": list(s.design.estimator_noise) if s.uses_design else [0.0] * 4,
                     "delay_ticks": s.delay_ticks, "predict": bool(s.predict),
                     "odom_noise": s.odom_noise, "bias_walk": list(s.bias_walk), "motor_lag": s.motor_lag, "plant_vehicle": s.plant_vehicle_file,
-                    "mismatch": s.mismatch, "seed": s.seed,
+                    "mismatch": s.mismatch, "seed": s.seed, "sensing": s.sensing_profile.name,
+                    "estimator_process": (list(estimator_process(s.estimator_process))
+                                          if not s.sensing_profile.ideal else None),
                     "steps": int(self.t.size - 1), "diverged_at_s": self.diverged_at,
                     "wall_time_s": round(self.wall_time, 3)})
+        if self.estimate is not None:
+            out.update(self.estimator_metrics())
+            out.update({f"sensor_{k}": v for k, v in (self.sensor_counts or {}).items()})
+            # the mean error of each 5 s (the robustness report compares runs window by window)
+            w = int(round(5.0 / s.sample_period))
+            e = self.error[:(self.error.size - 1) // w * w].reshape(-1, w)
+            out["error_5s"] = [round(float(v), 6) for v in np.mean(e, axis=1)]
         return out
 
     def series(self) -> dict:
@@ -253,15 +307,46 @@ def build(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None):
     sampled = scenario.mode == "sampled"
     ctrl = Controller(scenario.law, gains=gains, vehicle=vehicle,
                       sample_period=scenario.sample_period if sampled else 0.0,
-                      design=scenario.design if sampled else PUBLISHED,
+                      design=controller_design(scenario, vehicle) if sampled else PUBLISHED,
                       predict_ticks=scenario.delay_ticks if scenario.predict else 0,
                       max_substep=scenario.max_substep, saturation=scenario.saturation)
     plant = Plant(scenario.sample_period, vehicle=plant_vehicle, x0=scenario.x0, max_substep=scenario.max_substep,
                   disturbance_scale=float(scenario.disturbance_scale) if scenario.disturbance else 0.0,
                   injection=scenario.injection, saturation=scenario.saturation, delay_ticks=scenario.delay_ticks,
                   motor_lag=scenario.motor_lag, noise=scenario.odom_noise, bias_walk=scenario.bias_walk,
-                  seed=scenario.seed)
+                  seed=scenario.seed, sensing=scenario.sensing_profile if sampled else "ideal")
     return ctrl, plant
+
+
+def controller_design(scenario: Scenario, vehicle: VehicleParams | None = None) -> SampledDesign:
+    """The controller's design of a sampled scenario: the scenario's, made for the estimator's output
+    when the vehicle senses for itself (``design_for_estimate``, with the estimate's σ of
+    ``estimate_quality``)."""
+    prof = scenario.sensing_profile
+    if prof.ideal:
+        return scenario.design
+    return design_for_estimate(scenario.design, _quality(prof, scenario.sample_period, vehicle or load_vehicle()))
+
+
+_QUALITY = {}
+
+
+def _quality(profile, period, vehicle):
+    key = (profile, period, vehicle.packed().tobytes())
+    if key not in _QUALITY:
+        _QUALITY[key] = estimate_quality(profile, period, vehicle)
+    return _QUALITY[key]
+
+
+def build_estimator(scenario: Scenario, vehicle: VehicleParams | None = None) -> Optional[Estimator]:
+    """The estimator of a scenario with a sensing profile (None for the ideal odometry): the controller's
+    model, the actuators' saturation and latency, the motors' lag the design assumes."""
+    prof = scenario.sensing_profile
+    if prof.ideal or scenario.mode != "sampled":
+        return None
+    return Estimator(prof, scenario.sample_period, vehicle=vehicle or load_vehicle(), saturation=scenario.saturation,
+                     delay_ticks=scenario.delay_ticks, model_motor_lag=scenario.design.model_motor_lag,
+                     process=scenario.estimator_process, x0=scenario.x0)
 
 
 def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,
@@ -280,6 +365,16 @@ def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,
     x = plant.x
     law_id, G, Pc, c_opts, c_state, c_queue, out = ctrl.kernel_args()
     Pp, p_opts, p_state, p_queue = plant.kernel_args()
+    est = build_estimator(scenario, vehicle)
+    if est is not None:
+        _, e_opts, e_state, e_out = est.kernel_args()
+        El, nees = np.full((m, 12), np.nan), np.full(n + 1, np.nan)
+    else:                               # unused placeholders of the kernel's types
+        est0 = _placeholder_estimator()
+        _, e_opts, e_state, e_out = est0.kernel_args()
+        El, nees = np.empty((1, 12)), np.empty(1)
+    s_opts, s_state, sample = plant.sensor_args()
+    command = np.zeros(4)
     dist = float(p_opts[0]["dist_scale"])
     Ts = scenario.sample_period
     bounds = np.linspace(0, n + 1, max(1, chunks) + 1).astype(int)
@@ -294,7 +389,8 @@ def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,
                                    int(p_opts[0]["saturation"]), x, c_opts, c_state, every, err, sat, *logs)
         else:
             diverged = sampled_chunk(k0, k1, n, ref, x, law_id, G, Pc, c_opts, c_state, c_queue, out,
-                                     Pp, p_opts, p_state, p_queue, every, err, sat, *logs)
+                                     Pp, p_opts, p_state, p_queue, s_opts, s_state, sample, e_opts, e_state, e_out,
+                                     command, every, err, sat, *logs, El, nees)
         if progress is not None:
             progress(k1 / (n + 1))
         if diverged >= 0:
@@ -305,8 +401,21 @@ def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,
     else:
         t = np.arange(n + 1) * Ts
     t_log = t[::every]
+    extra = {}
+    if est is not None:
+        extra = dict(estimate=El, nees=nees, sensor_counts=dict(est.counts, lost=plant.fixes_lost))
     return RunResult(scenario, t, err, sat, t_log, *logs, wall_time=wall,
-                     diverged_at=(float(diverged * Ts) if diverged >= 0 else None))
+                     diverged_at=(float(diverged * Ts) if diverged >= 0 else None), **extra)
+
+
+_PLACEHOLDER = []
+
+
+def _placeholder_estimator() -> Estimator:
+    """An estimator never stepped: its arrays give the compiled loop's unused arguments their types."""
+    if not _PLACEHOLDER:
+        _PLACEHOLDER.append(Estimator(load_sensing("vision"), 0.01))
+    return _PLACEHOLDER[0]
 
 
 def warm_up() -> None:

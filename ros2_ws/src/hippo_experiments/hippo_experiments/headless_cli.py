@@ -106,6 +106,35 @@ def add_design_options(parser) -> None:
                    help="override of the design: cap of Q1 in the velocity command (0: none; robust: 10)")
 
 
+def add_sensing_options(parser) -> None:
+    """The vehicle's own senses (issue 19, docs/sensing.md): the profile and its single overrides."""
+    g = parser.add_argument_group("sensing (sampled mode; issue 19): what the vehicle measures")
+    g.add_argument("--sensing", default="ideal", metavar="PROFILE",
+                   help="ideal (the full odometry, with --odom-noise), mocap (pose 100 Hz, 10 ms late, 1 mm, 0.1°), "
+                        "vision (position and yaw 10 Hz, 100 ms late, 5 cm, 2°, outages of 1 s every 20 s on "
+                        "average), each with IMU and depth, or a YAML file of the profile's fields; the controller "
+                        "then sees the estimator's output (default: ideal)")
+    g.add_argument("--vision-rate", type=positive_float("--vision-rate"), default=None, metavar="HZ",
+                   help="rate of the pose fixes")
+    g.add_argument("--vision-delay", type=number("--vision-delay"), default=None, metavar="S",
+                   help="delay of each fix from the time it was taken (a whole number of ticks)")
+    g.add_argument("--vision-sigma", default=None, metavar="M,DEG", help="σ of a fix's position and angles")
+    g.add_argument("--vision-outage", default=None, metavar="S_EVERY,S_LONG",
+                   help="mean time between outages and their mean length (0,0: none)")
+    g.add_argument("--estimator-process", default="nominal", metavar="NAME",
+                   help="the estimator's process noise: nominal (a model that is the plant), robust (a plant known "
+                        "to be off the model: mismatch, a motor lag taken wrong) or 'σa,σj,σα,σjω' "
+                        "(m/s², m/s³, rad/s², rad/s³; default: nominal)")
+
+
+def sensing_from_args(ns):
+    """The SensingProfile of the sensing options (``hippo_core.sensing``)."""
+    from hippo_core.sensing import load_sensing, sensing_overrides
+
+    return sensing_overrides(load_sensing(ns.sensing), ns.vision_rate, ns.vision_delay, ns.vision_sigma,
+                             ns.vision_outage)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="headless.sh",
@@ -151,6 +180,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="seeded random factors on the plant: mass, inertia, added mass ×U(1−F,1+F), damping "
                            "×U(1−1.5F,1+1.5F), restoring moment ×U(1−F,1+F) (default: 0)")
     real.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the noise and the mismatch (default: 0)")
+    add_sensing_options(p)
     p.add_argument("--gains", metavar="FILE", help="gain YAML (default: the authors' gains)")
     p.add_argument("--compare", action="store_true",
                    help="run the paper's comparison: PD, Passive, C-Passive, each without and with disturbance")
@@ -221,7 +251,7 @@ def main(argv=None) -> int:
                       saturation=args.saturation, log_rate_hz=args.log_rate, design=design_from_args(args),
                       delay_ticks=args.delay, predict=args.predict, odom_noise=args.odom_noise, bias_walk=_bias_walk(args.bias_walk),
                       motor_lag=args.motor_lag, plant_vehicle_file=args.plant_vehicle, mismatch=args.mismatch,
-                      seed=args.seed)
+                      seed=args.seed, sensing=sensing_from_args(args), estimator_process=args.estimator_process)
         if args.compare:
             scenarios = paper_comparison(mode=args.mode, **common)
         else:

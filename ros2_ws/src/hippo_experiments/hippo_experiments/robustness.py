@@ -44,6 +44,7 @@ import numpy as np
 from hippo_core.design import SampledDesign, motor_lag, noise_sigmas
 from hippo_core.gains import check_law
 from hippo_core.laws import LAW_LABELS
+from hippo_core.sensing import load_sensing
 
 from . import headless_cli
 from .campaign import add_engine_options, check_engine_options, run_or_report, stderr_progress
@@ -71,16 +72,42 @@ class Condition:
     disturbance: bool = False
     rate_hz: float = 100.0
     draws: int = 1
+    sensing: str = "ideal"            # what the vehicle measures (issue 19: mocap, vision, a YAML file)
+    outages: bool = True              # the profile's random outages (False: none)
+    outage_window: tuple = (0.0, 0.0)   # a scripted outage (start, length) s
+    estimator_process: str = "nominal"  # the estimator's process noise (hippo_core.estimator)
 
     def random(self, bias_walk=(0.0, 0.0, 0.0, 0.0)) -> bool:
-        return any(noise_sigmas(self.odom_noise)) or self.mismatch > 0.0 or any(bias_walk)
+        return (any(noise_sigmas(self.odom_noise)) or self.mismatch > 0.0 or any(bias_walk)
+                or self.sensing != "ideal")
+
+    def sensing_profile(self):
+        """The condition's SensingProfile (``hippo_core.sensing``), its outages as set here."""
+        prof = load_sensing(self.sensing)
+        if prof.ideal:
+            return prof
+        ch = {"outage_window": tuple(float(v) for v in self.outage_window)}
+        # the plant samples its sensors at ticks: a slower control rate samples the IMU and the depth at it
+        ch["imu_rate"], ch["pressure_rate"] = min(prof.imu_rate, self.rate_hz), min(prof.pressure_rate, self.rate_hz)
+        if not self.outages:
+            ch.update(outage_every=0.0, outage_length=0.0)
+        return prof.replace(**ch)
 
     def seeds(self, seed0: int = 0, bias_walk=(0.0, 0.0, 0.0, 0.0)) -> List[int]:
         return list(range(seed0, seed0 + (max(1, self.draws) if self.random(bias_walk) else 1)))
 
     def describe(self) -> str:
         lag = motor_lag(self.motor_lag)
-        parts = [f"noise {self.odom_noise}"]
+        if self.sensing != "ideal":
+            parts = [f"sensing {self.sensing}" + ("" if self.outages else " (no outages)")]
+            if self.rate_hz < 100.0:
+                parts.append(f"IMU and depth at {self.rate_hz:g} Hz")
+            if self.estimator_process != "nominal":
+                parts.append(f"estimator process noise {self.estimator_process}")
+            if self.outage_window[1] > 0:
+                parts.append(f"one outage of {self.outage_window[1]:g} s at {self.outage_window[0]:g} s")
+        else:
+            parts = [f"noise {self.odom_noise}"]
         if any(lag):
             parts.append(f"motor lag {self.motor_lag} s (controller assumes {self.model_motor_lag:g} s)")
         if self.mismatch:
@@ -115,10 +142,22 @@ QUICK_CONDITIONS = (
     Condition("mismatch0.2_dist", mismatch=0.2, disturbance=True, draws=2),
 )
 
+SENSING_ALL_AT_ONCE = dict(sensing="vision", motor_lag="0.05", model_motor_lag=0.025, mismatch=0.2,
+                          disturbance=True, draws=50, estimator_process="robust")   # a plant known to be off
+SENSING_CONDITIONS = (
+    _pair("mocap", sensing="mocap", draws=10) + _pair("vision", sensing="vision", draws=10)
+    + [Condition("vision_steady", sensing="vision", outages=False, draws=10),
+       Condition("vision_outage40", sensing="vision", outages=False, outage_window=(40.0, 5.0), draws=10),
+       Condition("vision_all_dist", **SENSING_ALL_AT_ONCE),
+       Condition("vision_all_dist_50Hz", rate_hz=50.0, **SENSING_ALL_AT_ONCE)]
+)
+
 PRESETS = {
     "targets": (tuple(TARGET_CONDITIONS), 100.0, "issue 10's targets: 100 s runs, 10 seeds per noise "
                                                  "profile, 50 mismatch draws, all at once at 100 and 50 Hz"),
     "quick": (QUICK_CONDITIONS, 25.0, "a few draws of 25 s (for tests and a first look)"),
+    "sensing": (SENSING_CONDITIONS, 100.0, "issue 19's targets: the vehicle's own senses (mocap, vision, one "
+                                           "5 s outage, everything at once at 100 and 50 Hz)"),
 }
 
 
@@ -131,13 +170,33 @@ class Target:
     ``win``: C-Passive's win fraction >= ``value``;
     ``best_median``: C-Passive's median is the lowest of the laws;
     ``vs_passive``: C-Passive's median <= Passive's;
-    ``within``: every law's median within ``value`` (relative) of its median in condition ``ref``."""
+    ``within``: every law's median within ``value`` (relative) of its median in condition ``ref``;
+    ``vs_passive_ratio``: C-Passive's median <= ``value`` × Passive's;
+    ``not_lost``: no law whose median in ``ref`` is below ``LOST`` m has a median above it here;
+    ``recovery``: in every seed C-Passive's mean error over 10–15 s after the outage of this condition
+    ends is within ``value`` (relative) of the same seed's in ``ref`` (the condition without it)."""
 
     condition: str
     kind: str
     value: float = 0.0
     ref: Optional[str] = None
+    at: float = 0.0            # ``recovery``: start of the 5 s window compared (s)
 
+
+LOST = 0.5   # m: a mean error after 20 s above it has lost the reference
+WINDOW = 5.0  # s: the windows of a sensed run's ``error_5s`` (headless RunResult.summary)
+
+SENSING_TARGETS = (
+    Target("mocap", "median", 0.008), Target("mocap_dist", "median", 0.030),
+    Target("mocap", "win", 1.0), Target("mocap_dist", "win", 1.0),
+    Target("mocap", "vs_passive_ratio", 0.6), Target("mocap_dist", "vs_passive_ratio", 0.6),
+    Target("vision", "median", 0.030), Target("vision_dist", "median", 0.050),
+    Target("vision", "sat_median", 0.20), Target("vision", "win", 1.0), Target("vision_dist", "win", 1.0),
+    Target("vision_outage40", "not_lost", ref="vision_steady"),
+    Target("vision_outage40", "recovery", 0.20, ref="vision_steady", at=55.0),
+    Target("vision_all_dist", "win", 0.90), Target("vision_all_dist", "median", 0.10),
+    Target("vision_all_dist_50Hz", "win", 0.90), Target("vision_all_dist_50Hz", "median", 0.10),
+)
 
 TARGETS = (
     Target("none", "median", 0.018), Target("none_dist", "median", 0.037),
@@ -185,6 +244,33 @@ def evaluate_target(t: Target, stats: dict, win: dict) -> Optional[dict]:
         m = cp["median"]
         return {"condition": t.condition, "target": "C-Passive median <= Passive median", "measured": m,
                 "compared_with": p, "pass": m is not None and p is not None and m <= p}
+    elif t.kind == "vs_passive_ratio":
+        if "passive" not in st:
+            return None
+        p, m = st["passive"]["median"], cp["median"]
+        ok = m is not None and p is not None and m <= t.value * p
+        return {"condition": t.condition, "target": f"C-Passive median <= {t.value:g} x Passive median",
+                "measured": m, "compared_with": p, "pass": bool(ok)}
+    elif t.kind == "not_lost":
+        ref = stats.get(t.ref)
+        if ref is None:
+            return None
+        kept = [law for law in st if ref.get(law, {}).get("median") is not None and ref[law]["median"] <= LOST]
+        worst = max((st[law]["median"] if st[law]["median"] is not None else math.inf) for law in kept) if kept else None
+        text = f"no law that keeps the reference in '{t.ref}' loses it (largest median of those, <= {LOST:g} m)"
+        measured, ok = worst, worst is not None and worst <= LOST
+    elif t.kind == "recovery":
+        ref = stats.get(t.ref, {}).get(CPASSIVE)
+        if ref is None:
+            return None
+        i = int(t.at // WINDOW)
+        mine, theirs = cp.get("windows", {}), ref.get("windows", {})
+        ratios = [mine[sd][i] / theirs[sd][i] - 1.0 for sd in mine
+                  if sd in theirs and len(mine[sd]) > i and len(theirs[sd]) > i and theirs[sd][i] > 0]
+        m = max(ratios) if ratios else None
+        text = (f"C-Passive's error over {t.at:g}-{t.at + WINDOW:g} s within {100 * t.value:g} % of '{t.ref}' in "
+                f"every seed (largest relative excess)")
+        measured, ok = m, m is not None and m <= t.value
     elif t.kind == "within":
         ref = stats.get(t.ref)
         if ref is None:
@@ -225,7 +311,8 @@ def jobs(conditions: Sequence[Condition], laws: Sequence[str] = LAWS, base: Opti
         for seed in c.seeds(seed0, base.get("bias_walk", (0.0, 0.0, 0.0, 0.0))):
             for law in laws:
                 kw = dict(base, law=law, disturbance=c.disturbance, mode="sampled", rate_hz=float(c.rate_hz),
-                          odom_noise=c.odom_noise, motor_lag=c.motor_lag, mismatch=float(c.mismatch), seed=seed)
+                          odom_noise=c.odom_noise, motor_lag=c.motor_lag, mismatch=float(c.mismatch), seed=seed,
+                          sensing=c.sensing_profile(), estimator_process=c.estimator_process)
                 kw.setdefault("log_rate_hz", 1.0)   # metrics only, as headless.sh without --out
                 kw["design"] = (design_of(c.model_motor_lag) if design_of is not None else
                                 dataclasses.replace(base.get("design", SampledDesign()),
@@ -249,7 +336,8 @@ def draw_rows(job_list: Sequence[Job], results: Sequence[Optional[dict]], failed
             continue
         rows.append({"condition": j.condition, "seed": j.seed, "law": j.law,
                      "error": _err(r), "saturation": (None if r is None else r.get(SATURATION)),
-                     "failed": bool(f), "diverged_at_s": (None if r is None else r.get("diverged_at_s"))})
+                     "failed": bool(f), "diverged_at_s": (None if r is None else r.get("diverged_at_s")),
+                     "error_5s": (None if r is None else r.get("error_5s"))})
     return rows
 
 
@@ -286,6 +374,9 @@ def statistics(rows: Sequence[dict], conditions: Sequence[str], laws: Sequence[s
             stats[c][law] = {"n": len(lr), "failed": sum(r["failed"] for r in lr),
                              "median": _stat(errs, 50), "p90": _stat(errs, 90), "max": _stat(errs, 100),
                              "sat_median": _stat(sats, 50)}
+            windows = {r["seed"]: r["error_5s"] for r in lr if r.get("error_5s")}
+            if windows:
+                stats[c][law]["windows"] = windows
         if CPASSIVE in laws and len(laws) > 1:
             by_seed: Dict[int, dict] = {}
             for r in cr:
@@ -323,7 +414,7 @@ def report_text(conditions: Sequence[Condition], laws: Sequence[str], stats: dic
         wtxt = "" if not w or w["fraction"] is None else f"; C-Passive best in {w['wins']}/{w['draws']} draws ({w['fraction']:.2f})"
         lines.append(f"{'':<20} ({c.describe()}{wtxt})")
     if targets:
-        lines += ["", "issue 10 targets:"]
+        lines += ["", "targets:"]
         for t in targets:
             mark = "PASS" if t["pass"] else "FAIL"
             extra = f" vs {_f(t['compared_with'], 0)}" if t.get("compared_with") is not None else ""
@@ -446,6 +537,10 @@ presets:
            lag that the controller takes for 25 ms, F = 0.2, disturbance; 50 draws) at 100 and 50 Hz
   quick    none, tank (2 seeds, without/with disturbance), 50 ms lag known, mismatch 0.2 with
            disturbance (2 draws); 25 s runs
+  sensing  issue 19's targets, the vehicle's own senses (docs/sensing.md): mocap and vision (10 seeds,
+           without/with disturbance), vision without random outages and with one 5 s outage at 40 s
+           (10 seeds), everything at once with vision (50 ms lag taken for 25 ms, F = 0.2, disturbance;
+           50 draws) at 100 and 50 Hz
 
 report: per condition and law the median, p90 and max over the draws of the mean position error
 after 20 s (m), the median saturation fraction, failed runs, and C-Passive's win fraction (draws in
@@ -462,7 +557,7 @@ SHARED_SCENARIO_OPTIONS = {"duration": "duration", "ax": "ax", "ay": "ay", "z_ra
                            "plant_vehicle": "plant_vehicle_file"}
 DESIGN_SWITCHES = ("preset", "published", "no_governor")   # preset: headless.sh's --design
 # this command line's own options (grid axes): a headless option of the same name is not taken over
-GRID_DESTS = ("law", "disturbance", "rate", "odom_noise", "motor_lag", "model_motor_lag", "mismatch", "seed")
+GRID_DESTS = ("law", "disturbance", "rate", "odom_noise", "motor_lag", "model_motor_lag", "mismatch", "seed", "sensing")
 
 
 def _shared_actions():
@@ -536,21 +631,22 @@ def _model_lag(spec: str, plant_lag: str) -> float:
 def custom_conditions(ns) -> List[Condition]:
     dists = {"off": [False], "on": [True], "both": [False, True]}[ns.disturbance or "off"]
     out = []
-    for rate in ns.rate or [100.0]:
+    for rate, sensing in ((r, sn) for r in (ns.rate or [100.0]) for sn in (ns.sensing or ["ideal"])):
         for noise in ns.odom_noise or ["none"]:
             for lag in ns.motor_lag or ["0"]:
                 for ml in ns.model_motor_lag or ["0"]:
                     for f in ns.mismatch or [0.0]:
                         for d in dists:
                             m = _model_lag(ml, lag)
-                            name = f"noise-{noise}"
+                            name = f"noise-{noise}" if sensing == "ideal" else f"sensing-{load_sensing(sensing).name}"
                             if any(motor_lag(lag)):
                                 name += f"_lag{lag}_model{m:g}"
                             if f:
                                 name += f"_F{f:g}"
                             name += ("_dist" if d else "") + f"_{rate:g}Hz"
                             out.append(Condition(name, odom_noise=noise, motor_lag=lag, model_motor_lag=m,
-                                                 mismatch=f, disturbance=d, rate_hz=rate, draws=ns.draws or 10))
+                                                 mismatch=f, disturbance=d, rate_hz=rate, draws=ns.draws or 10,
+                                                 sensing=sensing))
     return out
 
 
@@ -574,6 +670,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--disturbance", choices=["off", "on", "both"], default=None, help="(default: off)")
     g.add_argument("--rate", nargs="+", type=headless_cli.positive_float("--rate"), metavar="HZ",
                    help="control rates (default: 100)")
+    g.add_argument("--sensing", nargs="+", metavar="PROFILE",
+                   help="what the vehicle measures: ideal, mocap, vision or a profile YAML (default: ideal; "
+                        "docs/sensing.md)")
     ap.add_argument("--draws", type=int, metavar="N", default=None,
                     help="seeds per random condition (default: the preset's; 10 for a custom grid)")
     ap.add_argument("--seed0", type=int, default=0, metavar="S", help="first seed (draws use S, S+1, ...; default 0)")
@@ -589,7 +688,7 @@ def main(argv=None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
     grid_given = any(getattr(args, k) is not None for k in
-                     ("odom_noise", "motor_lag", "model_motor_lag", "mismatch", "disturbance", "rate"))
+                     ("odom_noise", "motor_lag", "model_motor_lag", "mismatch", "disturbance", "rate", "sensing"))
     if args.campaign and grid_given:
         print("robustness.sh: error: give --preset or grid options (--odom-noise, --motor-lag, ...), not both",
               file=sys.stderr)
@@ -637,9 +736,10 @@ def main(argv=None) -> int:
         return rc or 1
     names = [c.name for c in conditions]
     stats, win = statistics(rows, names, laws)
-    targets = [t for t in (evaluate_target(tg, stats, win) for tg in TARGETS if tg.condition in names) if t]
+    targets = [t for t in (evaluate_target(tg, stats, win) for tg in (SENSING_TARGETS if preset == "sensing" else TARGETS)
+                           if tg.condition in names) if t]
     note = f"preset {preset}, {duration:g} s runs"
-    if preset != "targets" and targets:
+    if preset not in ("targets", "sensing") and targets:
         note += "; targets are issue 10's, for 100 s and the targets' draws"
     text = report_text(conditions, laws, stats, win, targets, note)
     print(text, flush=True)

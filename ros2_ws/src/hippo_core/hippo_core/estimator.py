@@ -1,0 +1,522 @@
+"""The navigation estimator (docs/sensing.md §2): an extended Kalman filter of the vehicle model that
+fuses the IMU, the depth and delayed pose fixes, with a buffer of the past for the delays.
+
+State (24): p (3, NED), Θ (3, ZYX Euler), ν (3), ω (3), the disturbance accelerations d_ν, d_ω (6,
+random walks: they take the paper's d(t) and the model's error), the gyro and accelerometer
+biases b_g, b_a (6, random walks). Time update over a tick: the model (spec §3) under the motor
+torques the commands give through the motors' lag the estimator assumes, one RK4 step for the mean
+and F = I + A·Ts + (A·Ts)²/2 for the covariance, A = ∂f/∂x by differences. Measurements (batch
+updates in Joseph form): gyro ω + b_g; accelerometer ν̇(x) + d_ν + ω × ν − Rᵀ(0, 0, g) + b_a;
+depth z from the pressure; a fix of position and yaw (vision) or the whole pose (mocap).
+
+A fix stamped t_j reaches the estimator d ticks later. Every tick's prior (x⁻, P⁻, the motors'
+state) and its measurements are kept in a ring of ``BUFFER`` slots; a fix is stored in the slot of
+its stamp and the filter is rerun from that slot to now, so the estimate at every tick is the one a
+filter with the fix on time would have had, now that it is known. Fixes from the future, older than
+the buffer, or not finite are rejected and counted, the estimate unharmed.
+
+One kernel, ``estimator_step``, serves the estimator node and the headless loop (through
+``Estimator``, or its arrays); it is numba because the headless loop calls it inside its compiled
+loop (docs/sensing.md §2 says why not filterpy).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import kernel_view, njit
+from .actuators import SATURATION_MODES, saturate, wrench_from_motors
+from .model import vehicle_derivative
+from .sensing import GRAVITY, SensingProfile
+from .step import STEP_EVALUATED, STEP_REPEATED, STEP_STALE, motor_response
+
+N_X = 24
+BUFFER = 128            # ticks of the past kept (1.28 s at 100 Hz): a fix older than that is rejected
+I_D, I_BG, I_BA = 12, 18, 21
+
+ESTIMATOR_OPTIONS = np.dtype([
+    ("period_ns", "i8"), ("saturation", "i8"), ("delay_ticks", "i8"),
+    ("model_tau_up", "f8"), ("model_tau_down", "f8"),
+    ("q", "f8", (N_X,)),                 # process noise variance per tick
+    ("sigma0", "f8", (N_X,)),            # initial σ
+    ("x0", "f8", (12,)),                 # initial estimate of the vehicle state
+    ("gyro_sigma", "f8"), ("accel_sigma", "f8"), ("depth_sigma", "f8"), ("rho_g", "f8"), ("p_atm", "f8"),
+    ("fix_sigma_position", "f8"), ("fix_sigma_angle", "f8"),
+])
+ESTIMATOR_STATE = np.dtype([
+    ("x", "f8", (N_X,)), ("P", "f8", (N_X, N_X)), ("motor", "f8", (4,)), ("last_k", "i8"), ("first_k", "i8"),
+    ("buf_x", "f8", (BUFFER, N_X)), ("buf_P", "f8", (BUFFER, N_X, N_X)), ("buf_motor", "f8", (BUFFER, 4)),
+    ("buf_cmd", "f8", (BUFFER, 4)),
+    ("buf_imu", "u1", (BUFFER,)), ("buf_gyro", "f8", (BUFFER, 3)), ("buf_accel", "f8", (BUFFER, 3)),
+    ("buf_depth", "u1", (BUFFER,)), ("buf_z", "f8", (BUFFER,)),
+    ("buf_fix", "u1", (BUFFER,)), ("buf_fix_full", "u1", (BUFFER,)), ("buf_pose", "f8", (BUFFER, 6)),
+    ("fixes_used", "i8"), ("rejected", "i8"), ("replayed", "i8"),
+])
+ESTIMATOR_OUTPUT = np.dtype([("x", "f8", (12,)), ("cov", "f8", (12, 12)), ("t_ns", "i8")])
+
+# the process noise (σ_a m/s², σ_ḋ m/s³, σ_α rad/s², σ_ḋω rad/s³), docs/sensing.md §2: "nominal" for a
+# model that is the plant up to the paper's d(t) (the best tracking and estimate measured), "robust" for a
+# plant known to be off the model (mismatch, a motor lag taken wrong): the disturbance states free to
+# follow the accelerometer
+ESTIMATOR_PROCESS_PRESETS = {"nominal": (0.01, 0.2, 0.01, 0.1), "robust": (0.01, 20.0, 0.01, 50.0)}
+ESTIMATOR_PROCESS = ESTIMATOR_PROCESS_PRESETS["nominal"]
+
+
+def estimator_process(spec) -> tuple:
+    """The process noise of a preset name or of four numbers 'A,J,AW,JW' (each > 0)."""
+    if isinstance(spec, str) and spec.strip() in ESTIMATOR_PROCESS_PRESETS:
+        return ESTIMATOR_PROCESS_PRESETS[spec.strip()]
+    try:
+        vals = tuple(float(v) for v in (spec.split(",") if isinstance(spec, str) else spec))
+    except (TypeError, ValueError):
+        vals = ()
+    if len(vals) != 4 or not all(math.isfinite(v) and v > 0 for v in vals):
+        raise ValueError(f"estimator process noise '{spec}': give {' or '.join(ESTIMATOR_PROCESS_PRESETS)} or four "
+                         "numbers 'σa,σj,σα,σjω' > 0 (m/s², m/s³, rad/s², rad/s³)")
+    return vals
+
+
+def estimator_options(profile: SensingProfile, period: float, saturation: str = "clip", delay_ticks: int = 0,
+                      model_motor_lag=(0.0, 0.0), process=ESTIMATOR_PROCESS, x0=None) -> np.ndarray:
+    """The estimator's record for a sensing profile (the sensors' σ it assumes), the tick period (s), the
+    actuators' saturation and command latency, the motors' lag it assumes and its process noise
+    ``process`` = (σ_a m/s², σ_ḋ m/s³, σ_α rad/s², σ_ḋω rad/s³), the robust design's
+    ``estimator_process`` convention: per tick (σ·Ts)² on ν, ω and on d."""
+    if saturation not in SATURATION_MODES:
+        raise ValueError(f"unknown saturation mode '{saturation}'; valid: {', '.join(SATURATION_MODES)}")
+    if profile.ideal:
+        raise ValueError("the estimator needs a sensing profile other than 'ideal' (ideal: the odometry itself)")
+    profile.validate(1.0 / period)
+    o = np.zeros(1, dtype=ESTIMATOR_OPTIONS).view(np.recarray)
+    r = o[0]
+    ts = float(period)
+    r["period_ns"] = int(round(ts * 1e9))
+    r["saturation"] = SATURATION_MODES[saturation]
+    r["delay_ticks"] = int(delay_ticks)
+    r["model_tau_up"], r["model_tau_down"] = (float(v) for v in model_motor_lag)
+    sa, sj, sw, swj = estimator_process(process)
+    q = np.zeros(N_X)
+    q[0:3] = 0.0
+    q[3:6] = 0.0
+    q[6:9] = (sa * ts) ** 2
+    q[9:12] = (sw * ts) ** 2
+    q[12:15] = (sj * ts) ** 2
+    q[15:18] = (swj * ts) ** 2
+    q[18:21] = profile.gyro_bias_walk ** 2 * ts
+    q[21:24] = profile.accel_bias_walk ** 2 * ts
+    r["q"][:] = q
+    s0 = np.zeros(N_X)
+    s0[0:3] = 0.5
+    s0[3:5] = 0.1
+    s0[5] = 0.2
+    s0[6:9] = 0.1
+    s0[9:12] = 0.1
+    s0[12:15] = 0.2
+    s0[15:18] = 0.2
+    s0[18:21] = max(profile.gyro_bias_initial, 1e-4)
+    s0[21:24] = max(profile.accel_bias_initial, 1e-3)
+    r["sigma0"][:] = s0
+    if x0 is not None:
+        r["x0"][:] = np.asarray(x0, dtype=float)
+    r["gyro_sigma"], r["accel_sigma"] = profile.gyro_noise, profile.accel_noise
+    r["rho_g"], r["p_atm"] = profile.rho_g, profile.p_atm
+    r["depth_sigma"] = max(profile.pressure_noise / profile.rho_g, 1e-4)
+    r["fix_sigma_position"] = max(profile.fix_sigma_position, 1e-5)
+    r["fix_sigma_angle"] = max(math.radians(profile.fix_sigma_angle), 1e-5)
+    for name in ("gyro_sigma", "accel_sigma"):
+        r[name] = max(float(r[name]), 1e-6)
+    return o
+
+
+def estimator_state() -> np.ndarray:
+    s = np.zeros(1, dtype=ESTIMATOR_STATE).view(np.recarray)
+    s[0]["last_k"] = -1
+    return s
+
+
+def estimator_output() -> np.ndarray:
+    return np.zeros(1, dtype=ESTIMATOR_OUTPUT).view(np.recarray)
+
+
+@njit
+def _derivative(x, f, tr, tp, ty, P, out):
+    """ẋ of the estimator's state: the model (spec §3) on x[0:12] plus d on ν̇, ω̇; d and b constant."""
+    vehicle_derivative(x[0:12], f, tr, tp, ty, P, out[0:12])
+    for i in range(6):
+        out[6 + i] += x[I_D + i]
+    for i in range(12, N_X):
+        out[i] = 0.0
+
+
+@njit
+def _accel_model(x, f, tr, tp, ty, P, out):
+    """The accelerometer reading the estimator predicts: ν̇ + d_ν + ω × ν − Rᵀ(0, 0, g) + b_a."""
+    xd = np.empty(N_X)
+    _derivative(x, f, tr, tp, ty, P, xd)
+    u, v, w, p, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
+    phi, theta = x[3], x[4]
+    out[0] = xd[6] + (q * w - r * v) + math.sin(theta) * GRAVITY + x[I_BA]
+    out[1] = xd[7] + (r * u - p * w) - math.cos(theta) * math.sin(phi) * GRAVITY + x[I_BA + 1]
+    out[2] = xd[8] + (p * v - q * u) - math.cos(theta) * math.cos(phi) * GRAVITY + x[I_BA + 2]
+
+
+@njit
+def _propagate(x, Pc, torque, ts, P, q):
+    """x, P over one tick under the mean motor torques ``torque`` (4,): RK4 for x, the linearised F for P."""
+    f, tr, tp, ty = wrench_from_motors(torque, P)
+    # A = ∂f/∂x at x by forward differences (the vehicle states; d enters ν̇, ω̇ with 1, b not at all)
+    f0 = np.empty(N_X)
+    _derivative(x, f, tr, tp, ty, P, f0)
+    A = np.zeros((N_X, N_X))
+    xp = x.copy()
+    fp = np.empty(N_X)
+    for j in range(12):
+        dx = 1e-6 * max(1.0, abs(x[j]))
+        xp[j] = x[j] + dx
+        _derivative(xp, f, tr, tp, ty, P, fp)
+        for i in range(12):
+            A[i, j] = (fp[i] - f0[i]) / dx
+        xp[j] = x[j]
+    for i in range(6):
+        A[6 + i, I_D + i] = 1.0
+    # the mean: one RK4 step
+    k1 = f0
+    k2 = np.empty(N_X)
+    k3 = np.empty(N_X)
+    k4 = np.empty(N_X)
+    xs = np.empty(N_X)
+    for i in range(N_X):
+        xs[i] = x[i] + 0.5 * ts * k1[i]
+    _derivative(xs, f, tr, tp, ty, P, k2)
+    for i in range(N_X):
+        xs[i] = x[i] + 0.5 * ts * k2[i]
+    _derivative(xs, f, tr, tp, ty, P, k3)
+    for i in range(N_X):
+        xs[i] = x[i] + ts * k3[i]
+    _derivative(xs, f, tr, tp, ty, P, k4)
+    for i in range(N_X):
+        x[i] += ts / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    # the covariance: F = I + A Ts + (A Ts)²/2
+    At = A * ts
+    F = np.eye(N_X) + At + 0.5 * (At @ At)
+    Pn = F @ Pc @ F.T
+    for i in range(N_X):
+        for j in range(N_X):
+            Pc[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+        Pc[i, i] += q[i]
+
+
+@njit
+def _update(x, Pc, H, y, R):
+    """The measurement update with innovation y (m,), H (m, N_X), R diagonal (m,): Joseph form."""
+    m = y.shape[0]
+    PHt = Pc @ H.T
+    S = H @ PHt
+    for i in range(m):
+        S[i, i] += R[i]
+    K = PHt @ np.linalg.inv(S)
+    dx = K @ y
+    for i in range(N_X):
+        x[i] += dx[i]
+    IKH = np.eye(N_X) - K @ H
+    KRK = (K * R) @ K.T
+    Pn = IKH @ Pc @ IKH.T + KRK
+    for i in range(N_X):
+        for j in range(N_X):
+            Pc[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
+
+
+@njit
+def _wrap(a):
+    return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+
+
+@njit
+def _apply_slot(x, Pc, slot, motor, P, o, s):
+    """The measurements stored in ``slot`` applied to x, P (the prior of that tick); ``motor``: the
+    motors' torques at that instant (for the accelerometer's ν̇)."""
+    if s.buf_imu[slot]:
+        H = np.zeros((6, N_X))
+        y = np.empty(6)
+        R = np.empty(6)
+        for i in range(3):
+            H[i, 9 + i] = 1.0
+            H[i, I_BG + i] = 1.0
+            y[i] = s.buf_gyro[slot, i] - (x[9 + i] + x[I_BG + i])
+            R[i] = o.gyro_sigma ** 2
+        f, tr, tp, ty = wrench_from_motors(motor, P)
+        h0 = np.empty(3)
+        _accel_model(x, f, tr, tp, ty, P, h0)
+        xp = x.copy()
+        hp = np.empty(3)
+        for j in range(12):
+            dx = 1e-6 * max(1.0, abs(x[j]))
+            xp[j] = x[j] + dx
+            _accel_model(xp, f, tr, tp, ty, P, hp)
+            for i in range(3):
+                H[3 + i, j] = (hp[i] - h0[i]) / dx
+            xp[j] = x[j]
+        for i in range(3):
+            H[3 + i, I_D + i] = 1.0
+            H[3 + i, I_BA + i] = 1.0
+            y[3 + i] = s.buf_accel[slot, i] - h0[i]
+            R[3 + i] = o.accel_sigma ** 2
+        _update(x, Pc, H, y, R)
+    if s.buf_depth[slot]:
+        H = np.zeros((1, N_X))
+        H[0, 2] = 1.0
+        y = np.array([s.buf_z[slot] - x[2]])
+        R = np.array([o.depth_sigma ** 2])
+        _update(x, Pc, H, y, R)
+    if s.buf_fix[slot]:
+        full = s.buf_fix_full[slot] != 0
+        m = 6 if full else 4
+        H = np.zeros((m, N_X))
+        y = np.empty(m)
+        R = np.empty(m)
+        for i in range(3):
+            H[i, i] = 1.0
+            y[i] = s.buf_pose[slot, i] - x[i]
+            R[i] = o.fix_sigma_position ** 2
+        if full:
+            for i in range(3):
+                H[3 + i, 3 + i] = 1.0
+                y[3 + i] = _wrap(s.buf_pose[slot, 3 + i] - x[3 + i])
+                R[3 + i] = o.fix_sigma_angle ** 2
+        else:
+            H[3, 5] = 1.0
+            y[3] = _wrap(s.buf_pose[slot, 5] - x[5])
+            R[3] = o.fix_sigma_angle ** 2
+        _update(x, Pc, H, y, R)
+
+
+@njit
+def _advance(k, P, o, s):
+    """From the prior of tick k − 1 with its measurements (in s.x, s.P, s.motor) to the prior of tick k:
+    the motors' lag over the tick under the command acting, the time update; stores the prior in slot k
+    (its samples stay)."""
+    ts = o.period_ns / 1e9
+    acting = np.empty(4)
+    j = k - 1 - o.delay_ticks
+    if j < s.first_k:
+        for i in range(4):
+            acting[i] = 0.0
+    else:
+        saturate(s.buf_cmd[j % BUFFER], P, o.saturation, acting)
+    mean = np.empty(4)
+    motor_response(acting, s.motor, o.model_tau_up, o.model_tau_down, ts, mean)
+    _propagate(s.x, s.P, mean, ts, P, o.q)
+    slot = k % BUFFER
+    for i in range(N_X):
+        s.buf_x[slot, i] = s.x[i]
+    s.buf_P[slot] = s.P
+    for i in range(4):
+        s.buf_motor[slot, i] = s.motor[i]
+
+
+@njit
+def _clear_slot(slot, s):
+    s.buf_imu[slot] = 0
+    s.buf_depth[slot] = 0
+    s.buf_fix[slot] = 0
+
+
+@njit
+def _store_tick_samples(slot, sample, o, s):
+    r = sample[0]
+    if r.imu:
+        ok = True
+        for i in range(3):
+            if not (math.isfinite(r.gyro[i]) and math.isfinite(r.accel[i])):
+                ok = False
+        if ok:
+            s.buf_imu[slot] = 1
+            for i in range(3):
+                s.buf_gyro[slot, i] = r.gyro[i]
+                s.buf_accel[slot, i] = r.accel[i]
+        else:
+            s.rejected += 1
+    if r.has_pressure:
+        if math.isfinite(r.pressure):
+            s.buf_depth[slot] = 1
+            s.buf_z[slot] = (r.pressure - o.p_atm) / o.rho_g
+        else:
+            s.rejected += 1
+
+
+@njit
+def estimator_step(t_ns, sample, command, P, opts, state, out):
+    """One tick of the estimator at stamp t_ns: ``sample`` (a SENSOR_SAMPLE record of the tick: IMU,
+    pressure, a fix delivered now with the stamp it was taken at), ``command`` (4,): the motor torque
+    command published since the last tick (it acts over the tick that ended now). Writes the estimate
+    of the tick into ``out``. Returns STEP_EVALUATED, STEP_REPEATED (the tick done last: ``out`` holds
+    its answer) or STEP_STALE (older: not evaluated)."""
+    o = opts[0]
+    s = state[0]
+    k = t_ns // o.period_ns
+    if s.last_k < 0:
+        s.first_k = k
+        for i in range(N_X):
+            s.x[i] = o.x0[i] if i < 12 else 0.0
+            for j in range(N_X):
+                s.P[i, j] = 0.0
+            s.P[i, i] = o.sigma0[i] ** 2
+        for i in range(4):
+            s.motor[i] = 0.0
+        slot = k % BUFFER
+        for i in range(N_X):
+            s.buf_x[slot, i] = s.x[i]
+        s.buf_P[slot] = s.P
+        for i in range(4):
+            s.buf_motor[slot, i] = 0.0
+        _clear_slot(slot, s)
+    else:
+        if k == s.last_k:
+            return STEP_REPEATED
+        if k < s.last_k:
+            return STEP_STALE
+        for i in range(4):
+            s.buf_cmd[s.last_k % BUFFER, i] = command[i]
+        # s.x, s.P hold the posterior of last_k; ticks without samples in between are propagated with the
+        # last command held
+        for kk in range(s.last_k + 1, k + 1):
+            if kk > s.last_k + 1:
+                for i in range(4):
+                    s.buf_cmd[(kk - 1) % BUFFER, i] = command[i]
+            _advance(kk, P, o, s)
+            _clear_slot(kk % BUFFER, s)
+    slot = k % BUFFER
+    _store_tick_samples(slot, sample, o, s)
+    _apply_slot(s.x, s.P, slot, s.motor, P, o, s)
+    s.last_k = k
+    r = sample[0]
+    if r.fix:
+        j = r.fix_stamp_ns // o.period_ns
+        ok = True
+        for i in range(6):
+            if not math.isfinite(r.fix_position[i % 3] if i < 3 else r.fix_attitude[i - 3]):
+                ok = False
+        if not ok:
+            s.rejected += 1
+        elif j > k or r.fix_stamp_ns > t_ns:
+            s.rejected += 1
+        elif k - j >= BUFFER - 1 or j < s.first_k:
+            s.rejected += 1
+        else:
+            js = j % BUFFER
+            s.buf_fix[js] = 1
+            s.buf_fix_full[js] = r.fix_full
+            for i in range(3):
+                s.buf_pose[js, i] = r.fix_position[i]
+                s.buf_pose[js, 3 + i] = r.fix_attitude[i]
+            s.fixes_used += 1
+            # rerun from the fix's tick: its prior, all its measurements, then tick by tick to now
+            for i in range(N_X):
+                s.x[i] = s.buf_x[js, i]
+            s.P[:, :] = s.buf_P[js]
+            for i in range(4):
+                s.motor[i] = s.buf_motor[js, i]
+            _apply_slot(s.x, s.P, js, s.motor, P, o, s)
+            for kk in range(j + 1, k + 1):
+                _advance(kk, P, o, s)
+                _apply_slot(s.x, s.P, kk % BUFFER, s.motor, P, o, s)
+            s.replayed += k - j
+    w = out[0]
+    for i in range(12):
+        w.x[i] = s.x[i]
+        for jj in range(12):
+            w.cov[i, jj] = s.P[i, jj]
+    w.t_ns = t_ns
+    return STEP_EVALUATED
+
+
+class Estimator:
+    """The estimator with its state: ``step(t_ns, sample, command)`` once per tick (``estimator_step``)."""
+
+    def __init__(self, profile: SensingProfile, period: float, vehicle=None, saturation: str = "clip",
+                 delay_ticks: int = 0, model_motor_lag=(0.0, 0.0), process=ESTIMATOR_PROCESS, x0=None):
+        from .params import load_vehicle
+
+        self.profile = profile
+        self.vehicle = vehicle or load_vehicle()
+        self._P = self.vehicle.packed()
+        self._opts = estimator_options(profile, period, saturation, delay_ticks, model_motor_lag, process, x0)
+        self._state = estimator_state()
+        self._out = estimator_output()
+        self._kopts, self._kstate, self._kout = kernel_view(self._opts), kernel_view(self._state), kernel_view(self._out)
+        self._period_ns = int(self._opts[0]["period_ns"])
+
+    @property
+    def period_ns(self) -> int:
+        return self._period_ns
+
+    def kernel_args(self):
+        """(P, options, state, out): what ``estimator_step`` takes after (t_ns, sample, command)."""
+        return self._P, self._kopts, self._kstate, self._kout
+
+    def step(self, t_ns: int, sample, command) -> int:
+        """One tick; ``sample``: a SENSOR_SAMPLE record (``hippo_core.sensing.sensor_sample``),
+        ``command`` (4,): the torques commanded since the last tick. Returns the step status."""
+        cmd = np.ascontiguousarray(command, dtype=float)
+        if cmd.shape != (4,):
+            raise ValueError(f"a motor command has 4 torques, got shape {cmd.shape}")
+        return int(estimator_step(int(t_ns), kernel_view(sample), cmd, *self.kernel_args()))
+
+    @property
+    def x(self) -> np.ndarray:
+        """The estimate of the vehicle state (12,) at the last tick."""
+        return self._out[0]["x"].copy()
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """Its covariance (12, 12)."""
+        return self._out[0]["cov"].copy()
+
+    @property
+    def full_state(self) -> np.ndarray:
+        """x̂ (24,): the vehicle state, the disturbance accelerations d_ν, d_ω and the biases b_g, b_a."""
+        return self._state[0]["x"].copy()
+
+    @property
+    def counts(self) -> dict:
+        s = self._state[0]
+        return {"fixes_used": int(s["fixes_used"]), "rejected": int(s["rejected"]), "replayed": int(s["replayed"])}
+
+    def restart(self) -> None:
+        """Forget everything (a clock that jumped back): the next tick starts from the initial estimate."""
+        self._state[0] = estimator_state()[0]
+
+
+
+
+def estimate_quality(profile: SensingProfile, period: float, vehicle=None, duration: float = 20.0,
+                     seed: int = 0) -> tuple:
+    """The σ of the estimate a profile gives (position m, attitude rad, velocity m/s, rate rad/s): the
+    filter's own covariance, √(mean of its diagonal) per group, over ``duration`` s of the vehicle at rest
+    (sensed by ``hippo_core.sensing.sense``), its first quarter left out. The robust design takes these
+    instead of an assumed noise profile (docs/sensing.md §3)."""
+    from .params import load_vehicle
+    from .sensing import sense, sensor_options, sensor_sample, sensor_state
+
+    vehicle = vehicle or load_vehicle()
+    est = Estimator(profile, period, vehicle=vehicle)
+    P = vehicle.packed()
+    so, ss, sample = (kernel_view(a) for a in (sensor_options(profile, period, seed), sensor_state(), sensor_sample()))
+    x, motor, cmd = np.zeros(12), np.zeros(4), np.zeros(4)
+    n = int(round(duration / period))
+    acc = np.zeros(12)
+    count = 0
+    for k in range(n):
+        t_ns = k * est.period_ns
+        sense(t_ns, x, motor, P, 0.0, 0, so, ss, sample)
+        estimator_step(t_ns, sample, cmd, *est.kernel_args())
+        if k >= n // 4:
+            acc += np.diag(est._out[0]["cov"])
+            count += 1
+    var = acc / max(count, 1)
+    return tuple(float(np.sqrt(var[3 * g:3 * g + 3].mean())) for g in range(4))
+
+
+__all__ = ["Estimator", "estimate_quality", "estimator_step", "estimator_options", "estimator_state", "estimator_output", "N_X", "BUFFER", "ESTIMATOR_PROCESS", "ESTIMATOR_PROCESS_PRESETS", "estimator_process",
+           "ESTIMATOR_OPTIONS", "ESTIMATOR_STATE", "ESTIMATOR_OUTPUT"]

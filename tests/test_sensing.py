@@ -1,0 +1,316 @@
+"""The vehicle's own senses and the estimator (issue 19, docs/sensing.md): each sensor's statistics,
+rates, delays and outages, seeded determinism, the estimator against the truth, its consistency
+(NEES), the delayed fix handled exactly, rejected bad fixes, and the closed loop on the estimate."""
+import math
+
+import numpy as np
+import pytest
+
+from hippo_core.controller import Controller
+from hippo_core.design import design_for_estimate, make_design
+from hippo_core.estimator import BUFFER, Estimator, estimate_quality
+from hippo_core.plant import Plant
+from hippo_core.reference import InfinityReference
+from hippo_core.sensing import GRAVITY, HISTORY, SENSING_PROFILES, load_sensing, sensing_overrides
+from hippo_experiments.headless import Scenario, ScenarioError, controller_design, run
+
+TS = 0.01
+NS = 10_000_000
+VISION = SENSING_PROFILES["vision"]
+MOCAP = SENSING_PROFILES["mocap"]
+QUIET = VISION.replace(gyro_bias_walk=0.0, gyro_bias_initial=0.0, accel_bias_walk=0.0, accel_bias_initial=0.0,
+                       outage_every=0.0, outage_length=0.0)
+
+
+def _samples(profile, n, x=None, seed=0, moving=False):
+    """The samples of n ticks of a plant at rest (or moved by hand each tick with ``moving``)."""
+    plant = Plant(TS, sensing=profile, seed=seed)
+    if x is not None:
+        plant.x[:] = x
+    out = []
+    for k in range(n):
+        if moving:
+            plant.x[0] = 0.01 * k
+            plant.x[5] = 0.001 * k
+        out.append(plant.sense(k * NS)[0].copy())
+    return plant, out
+
+
+@pytest.mark.unit
+def test_each_sensor_has_its_sigma_over_1e5_draws():
+    prof = QUIET.replace(fix_rate=100.0, fix_delay=0.0)
+    _, s = _samples(prof, 100_000)
+    gyro = np.array([r["gyro"] for r in s])
+    accel = np.array([r["accel"] for r in s])
+    p = np.array([r["pressure"] for r in s])
+    fixes = np.array([np.r_[r["fix_position"], r["fix_attitude"]] for r in s if r["fix"]])
+    assert len(fixes) == 100_000
+    for got, want in ((gyro.std(axis=0), prof.gyro_noise), (accel.std(axis=0), prof.accel_noise),
+                      (p.std(), prof.pressure_noise), (fixes[:, 0:3].std(axis=0), prof.fix_sigma_position),
+                      (fixes[:, 5].std(), math.radians(prof.fix_sigma_angle))):
+        assert np.all(np.abs(np.atleast_1d(got) / want - 1.0) < 0.05), (got, want)
+    # the means: the truth (rates 0; specific force of a vehicle at rest (0, 0, −g) in FRD; p_atm at depth 0)
+    assert np.all(np.abs(gyro.mean(axis=0)) < 4 * prof.gyro_noise / math.sqrt(1e5))
+    assert np.allclose(accel.mean(axis=0), [0.0, 0.0, -GRAVITY], atol=4 * prof.accel_noise / math.sqrt(1e5))
+    assert abs(p.mean() - prof.p_atm) < 4 * prof.pressure_noise / math.sqrt(1e5)
+
+
+@pytest.mark.unit
+def test_the_biases_walk_with_their_sigma_per_root_second():
+    prof = VISION.replace(gyro_noise=0.0, accel_noise=0.0, gyro_bias_initial=0.0, accel_bias_initial=0.0,
+                          gyro_bias_walk=1e-3, accel_bias_walk=2e-3)
+    _, s = _samples(prof, 100_001)
+    g = np.diff(np.array([r["gyro"] for r in s]), axis=0)
+    a = np.diff(np.array([r["accel"] for r in s]), axis=0)
+    assert np.all(np.abs(g.std(axis=0) / (1e-3 * math.sqrt(TS)) - 1) < 0.05)
+    assert np.all(np.abs(a.std(axis=0) / (2e-3 * math.sqrt(TS)) - 1) < 0.05)
+    # the turn-on biases: seeded draws of σ = gyro_bias_initial, constant without a walk
+    prof0 = VISION.replace(gyro_noise=0.0, gyro_bias_walk=0.0)
+    b = np.array([_samples(prof0, 2, seed=sd)[1][1]["gyro"] for sd in range(300)]).ravel()
+    assert abs(b.std() / prof0.gyro_bias_initial - 1.0) < 0.1
+
+
+@pytest.mark.unit
+def test_rates_and_the_delay_of_a_fix():
+    prof = QUIET.replace(imu_rate=50.0, pressure_rate=25.0, fix_rate=10.0, fix_delay=0.1, fix_sigma_position=0.0,
+                         fix_sigma_angle=0.0)
+    plant, s = _samples(prof, 200, moving=True)
+    assert [k for k, r in enumerate(s) if r["imu"]] == list(range(0, 200, 2))
+    assert [k for k, r in enumerate(s) if r["has_pressure"]] == list(range(0, 200, 4))
+    fixes = [(k, r) for k, r in enumerate(s) if r["fix"]]
+    assert [k for k, _ in fixes] == list(range(10, 200, 10))
+    for k, r in fixes:      # stamped when taken, delivered 100 ms (10 ticks) later, the pose of its stamp
+        assert r["fix_stamp_ns"] == (k - 10) * NS
+        assert r["fix_position"][0] == pytest.approx(0.01 * (k - 10))
+        assert r["fix_attitude"][2] == pytest.approx(0.001 * (k - 10))
+        assert r["fix_full"] == 0
+    with pytest.raises(ValueError, match="divide the tick rate"):
+        Plant(TS, sensing=VISION.replace(imu_rate=30.0))
+    with pytest.raises(ValueError, match="whole number of ticks"):
+        Plant(TS, sensing=VISION.replace(fix_delay=0.015))
+    with pytest.raises(ValueError, match="longer than"):
+        Plant(TS, sensing=VISION.replace(fix_delay=HISTORY * TS))
+
+
+@pytest.mark.unit
+def test_outages_scripted_and_random():
+    prof = QUIET.replace(fix_rate=100.0, fix_delay=0.0, outage_window=(0.5, 0.25))
+    _, s = _samples(prof, 100)
+    missing = [k for k, r in enumerate(s) if not r["fix"]]
+    assert missing == list(range(50, 75))
+    # the seeded on/off chain: mean time between outages 2 s, mean length 0.5 s → 20 % of the fixes lost
+    prof = QUIET.replace(fix_rate=100.0, fix_delay=0.0, outage_every=2.0, outage_length=0.5)
+    plant, s = _samples(prof, 100_000)
+    have = np.array([r["fix"] for r in s], dtype=int)
+    lost = 1.0 - have.mean()
+    assert lost == pytest.approx(0.5 / 2.5, abs=0.03)
+    runs = np.diff(np.r_[0, (have == 0).astype(int), 0])
+    lengths = (np.flatnonzero(runs == -1) - np.flatnonzero(runs == 1)) * TS
+    assert lengths.mean() == pytest.approx(0.5, rel=0.15)
+    assert plant.fixes_lost == int((have == 0).sum())
+
+
+@pytest.mark.unit
+def test_the_samples_are_a_function_of_the_seed():
+    a = _samples(VISION, 300, seed=3, moving=True)[1]
+    b = _samples(VISION, 300, seed=3, moving=True)[1]
+    c = _samples(VISION, 300, seed=4, moving=True)[1]
+    assert all(x.tobytes() == y.tobytes() for x, y in zip(a, b))
+    assert any(x.tobytes() != y.tobytes() for x, y in zip(a, c))
+
+
+@pytest.mark.unit
+def test_specific_force_of_a_rolled_vehicle_at_rest():
+    prof = QUIET.replace(accel_noise=0.0)
+    phi, theta = 0.3, -0.2
+    x = np.zeros(12)
+    x[3], x[4] = phi, theta
+    plant = Plant(TS, sensing=prof)
+    plant.x[:] = x
+    f = plant.sense(0)[0]["accel"]
+    # f = ν̇ − Rᵀ(0, 0, g); ν̇ = 0 at rest (translation; the restoring moment acts on ω only)
+    want = -GRAVITY * np.array([-math.sin(theta), math.cos(theta) * math.sin(phi), math.cos(theta) * math.cos(phi)])
+    assert np.allclose(f, want, atol=1e-12)
+
+
+@pytest.mark.unit
+def test_profiles_files_and_overrides(tmp_path):
+    assert load_sensing("vision") is VISION and load_sensing("ideal").ideal
+    f = tmp_path / "tags.yaml"
+    f.write_text("base: vision\nfix_rate: 5\nfix_sigma_position: 0.02\noutage_window: [10, 2]\n")
+    p = load_sensing(str(f))
+    assert (p.name, p.fix_rate, p.fix_sigma_position, p.outage_window, p.fix_delay) == ("tags", 5.0, 0.02, (10.0, 2.0), 0.1)
+    f.write_text("fix_rat: 5\n")
+    with pytest.raises(ValueError, match="unknown field.*fix_rat"):
+        load_sensing(str(f))
+    with pytest.raises(ValueError, match="give one of ideal, mocap, vision"):
+        load_sensing("sonar")
+    q = sensing_overrides(VISION, vision_rate=20, vision_delay=0.05, vision_sigma="0.01,1", vision_outage="0,0")
+    assert (q.fix_rate, q.fix_delay, q.fix_sigma_position, q.fix_sigma_angle, q.outage_every) == (20, 0.05, 0.01, 1, 0)
+    with pytest.raises(ValueError, match="two numbers|2 numbers"):
+        sensing_overrides(VISION, vision_sigma="0.01")
+    with pytest.raises(ValueError, match="other than 'ideal'"):
+        sensing_overrides(load_sensing("ideal"), vision_rate=5)
+    with pytest.raises(ScenarioError, match="sampled mode"):
+        Scenario(mode="paper", sensing="vision").validate()
+
+
+# ---- the estimator ------------------------------------------------------------------------------
+
+def _loop(profile, n, seed=0, disturbance=0.0, law="concave_passive", design=None):
+    """The closed loop tick by tick through the classes the nodes use: plant → sensors → estimator →
+    controller (the robust design made for the estimate). Returns (truths, estimates, covs, est)."""
+    if design is None:
+        design = design_for_estimate(make_design("robust"), estimate_quality(profile, TS))
+    ctrl = Controller(law, sample_period=TS, design=design)
+    plant = Plant(TS, sensing=profile, seed=seed, disturbance_scale=disturbance)
+    est = Estimator(profile, TS)
+    ref = InfinityReference()
+    cmd = np.zeros(4)
+    xs, xh, covs = [], [], []
+    for k in range(n):
+        t_ns = k * NS
+        s = plant.sense(t_ns)
+        est.step(t_ns, s, cmd)
+        cmd = ctrl.step(t_ns, est.x, np.concatenate(ref.sample(t_ns / 1e9))).torque
+        xs.append(plant.x.copy())
+        xh.append(est.x)
+        covs.append(est.covariance)
+        plant.step(t_ns, cmd)
+    return np.array(xs), np.array(xh), np.array(covs), est
+
+
+def _nees(xs, xh, covs):
+    e = xs - xh
+    e[:, 5] = (e[:, 5] + np.pi) % (2 * np.pi) - np.pi
+    return np.einsum("ki,ki->k", e, np.linalg.solve(covs, e[..., None])[..., 0])
+
+
+@pytest.mark.closed_loop
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_estimate_follows_the_truth_with_vision(seed):
+    """Issue 19's estimator targets with vision, disturbance on (100 s, after 20 s): position RMS <= 2 cm,
+    velocity RMS <= 3 cm/s; every fix delivered was used or lost to an outage."""
+    r = run(Scenario(law="concave_passive", mode="sampled", duration=100.0, disturbance=True,
+                     design=make_design("robust"), sensing="vision", seed=seed, log_rate_hz=10.0))
+    m = r.estimator_metrics()
+    assert m["est_position_rms_m"] <= 0.02 and m["est_velocity_rms_mps"] <= 0.03, m
+    c = r.sensor_counts
+    assert c["rejected"] == 0 and c["fixes_used"] + c["lost"] == 1000, c   # stamps 0, 0.1, ..., 99.9 s
+
+
+@pytest.mark.closed_loop
+def test_the_estimator_is_consistent_nees_in_its_band():
+    """The average NEES over N seeded runs (Bar-Shalom's consistency test), after the first 5 s: its mean
+    within a factor 1.5 of its expectation 12 (the filter neither over- nor underconfident by more than
+    that), and inside the band of a factor 2 at 95 % of the ticks. The two-sided 95 % χ²(12 N)/N band
+    itself is measured in docs/sensing.md §2 (bench/estimator_nees.py): it is not met."""
+    N = 16
+    nees = np.array([_nees(*_loop(VISION, 1500, seed=sd)[:3]) for sd in range(N)])[:, 500:]
+    anees = nees.mean(axis=0)
+    assert 12 / 1.5 <= anees.mean() <= 12 * 1.5, anees.mean()
+    assert np.mean((anees >= 6) & (anees <= 24)) >= 0.95
+    # the NEES of one run is χ²-like, not degenerate: its spread across the runs is that of 12 dof
+    assert 0.3 < nees.std(axis=0).mean() / math.sqrt(2 * 12) < 3.0
+
+
+@pytest.mark.unit
+def test_a_late_fix_gives_the_estimate_of_a_fix_on_time():
+    """The buffer reruns the filter from the fix's stamp: at the tick of its arrival the estimate is the one
+    of a filter that had the fix on time, bit for bit."""
+    prof = QUIET.replace(fix_delay=0.0)
+    plant = Plant(TS, sensing=prof, seed=1)
+    samples = []
+    for k in range(120):
+        plant.x[6] = 0.2                       # the truth moves (the estimator's model does not know why)
+        plant.x[0] += 0.2 * TS
+        samples.append(plant.sense(k * NS).copy())
+    on_time, late = Estimator(prof, TS), Estimator(prof, TS)
+    cmd = np.zeros(4)
+    held = None
+    for k, s in enumerate(samples):
+        on_time.step(k * NS, s, cmd)
+        s2 = s.copy()
+        if s[0]["fix"] and k == 50:            # the fix of tick 50 reaches the late estimator at tick 57
+            held = s.copy()
+            s2[0]["fix"] = 0
+        if k == 57:
+            s2[0]["fix"], s2[0]["fix_full"], s2[0]["fix_stamp_ns"] = 1, 0, held[0]["fix_stamp_ns"]
+            s2[0]["fix_position"], s2[0]["fix_attitude"] = held[0]["fix_position"], held[0]["fix_attitude"]
+        late.step(k * NS, s2, cmd)
+        if 50 <= k < 57:
+            assert not np.array_equal(late.x, on_time.x)
+        if k == 57:
+            assert np.array_equal(late.x, on_time.x) and np.array_equal(late.covariance, on_time.covariance)
+    assert late.counts["replayed"] == 7
+
+
+@pytest.mark.unit
+def test_bad_fixes_are_rejected_and_counted_the_estimate_unharmed():
+    """A fix with a NaN, a stamp from the future or one older than the buffer: rejected and counted, and the
+    estimate is bit for bit the one of an estimator that never got it."""
+    prof = QUIET.replace(fix_delay=0.0)
+    plant = Plant(TS, sensing=prof)
+    ref, bad = Estimator(prof, TS), Estimator(prof, TS)
+    cmd = np.zeros(4)
+    old = 10 * (BUFFER // 10 + 1)             # a fix tick whose stamp 0 is older than the buffer
+    spoil = {20: lambda r: r["fix_position"].__setitem__(1, np.nan),    # not finite
+             30: lambda r: r.__setitem__("fix_stamp_ns", 31 * NS),      # from the future
+             old: lambda r: r.__setitem__("fix_stamp_ns", 0)}           # from before the buffer
+    for k in range(old + 20):
+        s = plant.sense(k * NS)
+        s_bad, s_ref = s.copy(), s.copy()
+        if k in spoil:
+            assert s[0]["fix"]
+            spoil[k](s_bad[0])
+            s_ref[0]["fix"] = 0
+        ref.step(k * NS, s_ref, cmd)
+        bad.step(k * NS, s_bad, cmd)
+        assert np.array_equal(ref.x, bad.x) and np.array_equal(ref.covariance, bad.covariance)
+    assert bad.counts["rejected"] == 3 and ref.counts["rejected"] == 0
+    assert bad.counts["fixes_used"] == ref.counts["fixes_used"]
+
+
+@pytest.mark.closed_loop
+def test_vision_today_loses_the_reference_the_estimator_keeps_it():
+    """Today's design fed held 10 Hz fixes, 100 ms late (the rest of the state as today, tank noise) tracks
+    several times worse than the same sensors through the estimator (issue 19's table had it lose the curve
+    over 100 s; here, over 60 s, it stays near it at about 0.12 m: docs/sensing.md §4)."""
+    n = 6000
+    xs, xh, _, _ = _loop(VISION, n)
+    ref = InfinityReference()
+    t = np.arange(n) * TS
+    X_ref = np.array([ref.sample(tt)[0] for tt in t])
+    err_est = np.linalg.norm(xs[2000:, 0:3] - X_ref[2000:], axis=1).mean()
+    # today's: the controller sees the true attitude, velocities and rates and the last fix's position
+    ctrl = Controller("concave_passive", sample_period=TS, design=make_design("robust"))
+    plant = Plant(TS, sensing=VISION, noise="tank")
+    held = np.zeros(3)
+    err = []
+    for k in range(n):
+        s = plant.sense(k * NS)[0]
+        if s["fix"]:
+            held = s["fix_position"].copy()
+        z = plant.measure(k * NS)
+        z[0:3] = held
+        cmd = ctrl.step(k * NS, z, np.concatenate(ref.sample(k * TS))).torque
+        if k >= 2000:
+            err.append(np.linalg.norm(plant.x[0:3] - X_ref[k]))
+        if not plant.step(k * NS, cmd):
+            err.append(np.inf)
+            break
+    assert err_est < 0.05, err_est
+    assert np.mean(err) > 3 * err_est, (np.mean(err), err_est)
+
+
+@pytest.mark.closed_loop
+def test_headless_sensed_run_is_the_tick_loop_of_the_classes():
+    """The compiled headless loop with a sensing profile computes what the classes do tick by tick (the
+    nodes' path): the same truth and estimate, bit for bit."""
+    n = 600
+    sc = Scenario(law="concave_passive", mode="sampled", duration=n * TS, design=make_design("robust"),
+                  sensing="vision", seed=2, disturbance=True)
+    r = run(sc)
+    xs, xh, _, _ = _loop(VISION, n + 1, seed=2, disturbance=1.0, design=controller_design(sc))
+    assert np.array_equal(r.state[:n], xs[:n]) and np.array_equal(r.estimate[:n], xh[:n])
+    assert r.summary()["sensing"] == "vision" and np.isfinite(r.nees).all()
