@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# Benchmarks (not timed tests): scripts/bench.sh [headless|ros|ticks|any_source|crash|campaign|all] [ARGS...]
+# Benchmarks (not timed tests): scripts/bench.sh [headless|ros|ticks|any_source|crash|nees|campaign|all] [ARGS...]
 #   headless    bench/headless_compare.py   the paper-mode comparison's wall time
 #   ros         bench/ros_rtf.py            real-time factors: three processes (plain, recorded), one process
 #   ticks       bench/tick_profile.py       where one lockstep tick's time goes (cProfile, one process)
 #   any_source  bench/any_source.py         the any_source controller against a wall-paced source: error, latency
 #   crash       bench/crash_loss.py         what a SIGKILL of the recorder costs a bag, in wall time
+#   nees        bench/estimator_nees.py     the estimator's consistency (ANEES over 50 seeded vision runs)
 #   campaign    bench/campaign_bench.py     Dask against the local pool, 2 workers over 1 (ARGS go to it)
 # (default: all but campaign's long options)
 set -euo pipefail
@@ -18,7 +19,8 @@ case "$what" in
   ticks) python "$ROOT/bench/tick_profile.py" ;;
   any_source) python "$ROOT/bench/any_source.py" ;;
   crash) python "$ROOT/bench/crash_loss.py" ;;
+  nees) python "$ROOT/bench/estimator_nees.py" ;;
   campaign) shift; python "$ROOT/bench/campaign_bench.py" "$@" ;;
-  all) for b in headless_compare ros_rtf tick_profile any_source crash_loss campaign_bench; do python "$ROOT/bench/$b.py"; done ;;
-  *) echo "bench.sh: unknown benchmark '$what' (known: headless, ros, ticks, any_source, crash, campaign, all)" >&2; exit 2 ;;
+  all) for b in headless_compare ros_rtf tick_profile any_source crash_loss estimator_nees campaign_bench; do python "$ROOT/bench/$b.py"; done ;;
+  *) echo "bench.sh: unknown benchmark '$what' (known: headless, ros, ticks, any_source, crash, nees, campaign, all)" >&2; exit 2 ;;
 esac

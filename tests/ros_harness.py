@@ -166,7 +166,7 @@ class Suite:
     """simulator + controller + reference (+ probe) in one context and executor."""
 
     def __init__(self, sim=None, ctl=None, ref=None, nodes=("simulator", "controller", "reference"), probe=True,
-                 rec=None, domain=None):
+                 rec=None, domain=None, est=None):
         from hippo_controller.controller_node import ControllerNode
         from hippo_controller.reference_node import ReferenceNode
         from hippo_sim.simulator_node import SimulatorNode
@@ -193,6 +193,13 @@ class Suite:
             # (no sim time: the reference reads its stamps from /clock itself, as launch.sh starts it)
             self.ref = ReferenceNode(context=self.ctx, parameter_overrides=params({**tick, **ahead, **(ref or {})}))
             self.nodes.append(self.ref)
+        self.est = None
+        if est is not None:                      # est: the estimator's parameters (a sensing profile)
+            from hippo_estimation.estimator_node import EstimatorNode
+
+            period = {"control_period": (sim or {})["control_period"]} if "control_period" in (sim or {}) else {}
+            self.est = EstimatorNode(context=self.ctx, parameter_overrides=params({**period, **est}))
+            self.nodes.append(self.est)
         self.rec = None
         if rec is not None:                      # rec: the recorder's parameters (at least 'path')
             from hippo_bag.recorder_node import RecorderNode

@@ -9,6 +9,7 @@
   <exec_depend>hippo_core</exec_depend>
   <exec_depend>hippo_sim</exec_depend>
   <exec_depend>hippo_controller</exec_depend>
+  <exec_depend>hippo_estimation</exec_depend>
   <exec_depend>hippo_bag</exec_depend>
   <export>
     <build_type>ament_python</build_type>

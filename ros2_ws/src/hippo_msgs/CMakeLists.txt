@@ -10,6 +10,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/MotorCommands.msg"
   "msg/TrajectorySetpoint.msg"
   "msg/ControllerState.msg"
+  "msg/SensorTick.msg"
   DEPENDENCIES std_msgs geometry_msgs
 )
 

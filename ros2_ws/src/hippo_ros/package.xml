@@ -11,6 +11,9 @@
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>hippo_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <export>
     <build_type>ament_python</build_type>

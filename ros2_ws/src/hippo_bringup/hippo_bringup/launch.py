@@ -34,7 +34,9 @@ import time
 from typing import Dict, List, Optional, Sequence, Tuple
 
 from hippo_core.design import DESIGN_PRESETS, design_for, motor_lag, noise_sigmas
+from hippo_core.estimator import estimator_process
 from hippo_core.laws import LAW_IDS
+from hippo_core.sensing import load_sensing
 
 PROG = "launch.sh"
 STOP_GRACE_S = 5.0          # SIGINT, then SIGKILL after this long
@@ -45,7 +47,7 @@ MAX_DELAY_TICKS = 100       # the simulator's command_delay_ticks and the contro
 MAX_DOMAIN_ID = 232         # the largest ROS_DOMAIN_ID rmw implementations accept
 DISTURBANCES = ("on", "off")
 MODES = ("lockstep", "realtime")
-PEERS = ("controller", "reference", "recorder")    # the nodes the simulator needs; one that dies first fails the run
+PEERS = ("controller", "reference", "recorder", "estimator")    # the nodes the simulator needs; one that dies first fails the run
 
 # options that take a value: the value is the next argument, whatever it looks like (``--ax -1e3``,
 # ``--law --quiet`` is the unknown law '--quiet'), as the shell version took it
@@ -164,6 +166,13 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--mismatch", metavar="F", default="0",
                       help="seeded random factors on the plant's parameters, F in [0, 0.6) (default: 0)")
     real.add_argument("--seed", metavar="N", default="0", help="seed of the noise and the mismatch (default: 0)")
+    sens = p.add_argument_group("sensing (issue 19, docs/sensing.md)")
+    sens.add_argument("--sensing", metavar="PROFILE", default="ideal",
+                      help="what the vehicle measures: ideal (the full odometry), mocap, vision or a profile YAML; not "
+                           "ideal: the simulator publishes imu, pressure and vision_pose, and an estimator node makes "
+                           "the odometry (default: ideal)")
+    sens.add_argument("--estimator-process", metavar="NAME", default="nominal",
+                      help="the estimator's process noise: nominal, robust or 'sa,sj,sw,swj' (default: nominal)")
     ros = p.add_argument_group("ROS, recording, output")
     ros.add_argument("--domain", metavar="N", default="",
                      help=f"ROS_DOMAIN_ID of the run, 0..{MAX_DOMAIN_ID} (default: the environment's)")
@@ -266,6 +275,8 @@ class Settings:
     plant_vehicle: str = ""
     mismatch: str = "0.0"
     seed: int = 0
+    sensing: str = "ideal"
+    estimator_process: str = "nominal"
 
     @property
     def period(self) -> str:
@@ -306,6 +317,13 @@ def settings_from(args: argparse.Namespace) -> Settings:
     if not 0.0 <= float(mismatch) < 0.6:
         raise UsageError(f"--mismatch must be in [0, 0.6), got '{args.mismatch}'")
     seed = check_whole("--seed", args.seed, 2 ** 31 - 1)
+    try:
+        prof = load_sensing(args.sensing)
+        prof.validate(float(rate))
+        estimator_process(args.estimator_process)
+    except ValueError as exc:
+        raise UsageError(f"--sensing: {exc}") from None
+    sensing = os.path.abspath(args.sensing) if os.path.isfile(args.sensing) else args.sensing
     if args.plant_vehicle and not os.path.isfile(args.plant_vehicle):
         raise UsageError(f"--plant-vehicle: no such file '{args.plant_vehicle}'")
     nice = os.environ.get("HIPPO_RECORDER_NICE") or "19"
@@ -317,7 +335,8 @@ def settings_from(args: argparse.Namespace) -> Settings:
                     recorder_nice=int(nice), odom_noise=args.odom_noise, motor_lag=lag,
                     plant_vehicle=os.path.abspath(args.plant_vehicle) if args.plant_vehicle else "",
                     mismatch=mismatch, seed=seed, design=design, estimator_noise=args.estimator_noise,
-                    model_motor_lag=motor_lag(args.model_motor_lag))
+                    model_motor_lag=motor_lag(args.model_motor_lag), sensing=sensing,
+                    estimator_process=args.estimator_process)
 
 
 # ---- starting nodes ----
@@ -401,7 +420,8 @@ def run_info(s: Settings, domain: str) -> str:
         "saturation_governor": _ros_literal(s.governor), "delay_ticks": str(s.delay),
         "predict_ticks": str(s.predict_ticks), "real_time_factor": s.rtf, "domain": domain,
         "namespace": s.namespace or "/", "odom_noise": s.odom_noise, "motor_lag": ",".join(map(repr, s.motor_lag)),
-        "plant_vehicle": s.plant_vehicle, "mismatch": s.mismatch, "seed": str(s.seed)})
+        "plant_vehicle": s.plant_vehicle, "mismatch": s.mismatch, "seed": str(s.seed), "sensing": s.sensing,
+        "estimator_process": s.estimator_process})
 
 
 def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Node]:
@@ -420,12 +440,19 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("summary_file", os.path.join(run_dir, "summary.json")), ("wait_for_recorder", bool(bag)),
         ("command_delay_ticks", s.delay), ("odometry_noise", yaml_string(s.odom_noise)),
         ("motor_lag", "[" + ", ".join(map(repr, s.motor_lag)) + "]"), ("vehicle_file", s.plant_vehicle or "''"),
-        ("mismatch", s.mismatch), ("seed", s.seed), ("lazy_publishers", not bag)]))
+        ("mismatch", s.mismatch), ("seed", s.seed), ("lazy_publishers", not bag), ("sensing", yaml_string(s.sensing))]))
+    if s.sensing != "ideal":
+        nodes.append(Node("estimator", "hippo_estimation", "estimator", [
+            ("sensing", yaml_string(s.sensing)), ("control_period", s.period),
+            ("sync", "lockstep" if s.mode == "lockstep" else "any_source"),
+            ("estimator_process", yaml_string(s.estimator_process)), ("command_delay_ticks", s.delay),
+            ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]")]))
     nodes.append(Node("controller", "hippo_controller", "controller", [
         ("control_law", s.law), ("use_sim_time", sim_time), ("control_period", s.period),
         ("sampled_design", s.sampled_design), ("saturation_governor", s.governor),
         ("predict_ticks", s.predict_ticks), ("design", s.design), ("estimator_noise", yaml_string(s.estimator_noise)),
-        ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]"), ("lazy_publishers", not bag)]))
+        ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]"), ("lazy_publishers", not bag),
+        ("sensing", yaml_string(s.sensing))]))
     nodes.append(Node("reference", "hippo_controller", "reference", [
         ("ax", s.ax), ("ay", s.ay), ("lookahead_ticks", max(s.delay, 1)),
         ("tick_period", s.period), ("lazy_publishers", not bag)]))
@@ -526,7 +553,8 @@ class Launch:
         except (OSError, ValueError):
             out = {"sim_time_s": None, "wall_time_s": None, "real_time_factor": None, "ticks": None,
                    "rejected_commands": None}
-        names = ["simulator", "controller", "reference"] + (["recorder"] if self.bag else [])
+        names = ["simulator", "controller", "reference"] + (["recorder"] if self.bag else []) + \
+            (["estimator"] if "estimator" in self.procs else [])
         if self.bag:        # the recorder's own count: messages and missing ticks per topic
             try:
                 with open(os.path.join(self.run_dir, "recording.json")) as fh:
@@ -543,7 +571,7 @@ class Launch:
                     "exit_codes": {n: self.codes.get(n) for n in names}})
         info = json.loads(run_info(self.s, ""))      # every design and reality setting of the run
         for k in ("design", "estimator_noise", "model_motor_lag", "odom_noise", "motor_lag", "plant_vehicle",
-                  "mismatch", "seed", "delay_ticks", "predict_ticks"):
+                  "mismatch", "seed", "delay_ticks", "predict_ticks", "sensing"):
             out.setdefault(k, info[k])
         print(json.dumps(out), flush=True)
 

@@ -110,7 +110,9 @@ from hippo_controller.reference_node import PARAMS as REFERENCE_PARAMS
 from hippo_core import frames
 from hippo_core.controller import Controller, StaleTick
 from hippo_core.conventions import YawUnwrapper, odometry_problem, state_from_values
-from hippo_core.design import DESIGN_PRESETS, SampledDesign, make_design, noise_sigmas
+from hippo_core.design import DESIGN_PRESETS, SampledDesign, design_for_estimate, make_design, noise_sigmas
+from hippo_core.estimator import estimate_quality
+from hippo_ros.sensors import profile_from_params, sensing_parameters
 from hippo_core.gains import (CHANNELS, GainError, channel_spec, channel_values, default_gain_table, gain_table,
                               is_concave_channel, load_gains)
 from hippo_core.laws import LAW_IDS
@@ -168,13 +170,28 @@ def table_from_params(law, values):
     return gain_table(law, {name: channel_spec(law, name, values[f"{law}.{name}"]) for name, _ in CHANNELS[law]})
 
 
-def _design(values) -> SampledDesign:
+def _design(values, vehicle=None) -> SampledDesign:
     """The design of the parameters, through ``hippo_core.design.make_design`` (the builder the headless
     command line uses too): ``sampled_design`` false is the law as published; else the preset ``design``
     with the governor settings, the noise and motor lag the controller assumes, and the overrides
-    (-1 / '': the preset's value)."""
+    (-1 / '': the preset's value); with a ``sensing`` profile other than ideal the robust design made for
+    the estimator's output (``design_for_estimate``, as the headless runner's ``controller_design``)."""
     if not values["sampled_design"]:
         return make_design(published=True)
+    d = _preset_design(values)
+    prof = profile_from_params(values)
+    if prof.ideal:
+        return d
+    key = (prof, float(values["control_period"]), values["vehicle_file"])
+    if key not in _QUALITY:              # (0.5 s of the filter at rest: once per profile and period)
+        _QUALITY[key] = estimate_quality(prof, values["control_period"], vehicle)
+    return design_for_estimate(d, _QUALITY[key])
+
+
+_QUALITY = {}
+
+
+def _preset_design(values) -> SampledDesign:
     d = make_design(values["design"], False, values["saturation_governor"], values["estimator_noise"] or None,
                     tuple(values["model_motor_lag"]),
                     guidance=values["guidance"] or None,
@@ -290,12 +307,12 @@ class ControllerNode(Node):
                           "last evaluated tick is answered with the last command instead of evaluated (a difference "
                           "over a short interval amplifies noise; a faster source is decimated)", low=0.0, high=1.0),
             LAZY_PUBLISHERS,
-        ] + reference_parameters() + gain_parameters(gf)
+        ] + reference_parameters() + gain_parameters(gf) + sensing_parameters()
         p = declare_parameters(self, specs, validate=self._validate, apply=self._apply)
         self._values = dict(p)
-        self._ctrl = Controller(p["control_law"], gains=table_from_params(p["control_law"], p),
-                                vehicle=load_vehicle(p["vehicle_file"] or None),
-                                sample_period=p["control_period"], design=_design(p),
+        vehicle = load_vehicle(p["vehicle_file"] or None)
+        self._ctrl = Controller(p["control_law"], gains=table_from_params(p["control_law"], p), vehicle=vehicle,
+                                sample_period=p["control_period"], design=_design(p, vehicle),
                                 predict_ticks=int(p["predict_ticks"]))
         self._any_source = p["sync"] == "any_source"
         self._lazy = bool(p["lazy_publishers"])

@@ -346,6 +346,52 @@ def _store_tick_samples(slot, sample, o, s):
 
 
 @njit
+def _take_fix(k, sample, P, o, s):
+    """The fix of ``sample`` (if any), delivered at tick k: stored in the slot of its stamp and the filter
+    rerun from there to k; rejected (counted) when not finite, from the future or older than the buffer."""
+    r = sample[0]
+    if r.fix == 0:
+        return
+    t_ns = k * o.period_ns
+    j = r.fix_stamp_ns // o.period_ns
+    ok = True
+    for i in range(3):
+        if not (math.isfinite(r.fix_position[i]) and math.isfinite(r.fix_attitude[i])):
+            ok = False
+    if not ok or j > k or r.fix_stamp_ns > t_ns or k - j >= BUFFER - 1 or j < s.first_k:
+        s.rejected += 1
+        return
+    js = j % BUFFER
+    s.buf_fix[js] = 1
+    s.buf_fix_full[js] = r.fix_full
+    for i in range(3):
+        s.buf_pose[js, i] = r.fix_position[i]
+        s.buf_pose[js, 3 + i] = r.fix_attitude[i]
+    s.fixes_used += 1
+    # rerun from the fix's tick: its prior, all its measurements, then tick by tick to now
+    for i in range(N_X):
+        s.x[i] = s.buf_x[js, i]
+    s.P[:, :] = s.buf_P[js]
+    for i in range(4):
+        s.motor[i] = s.buf_motor[js, i]
+    _apply_slot(s.x, s.P, js, s.motor, P, o, s)
+    for kk in range(j + 1, k + 1):
+        _advance(kk, P, o, s)
+        _apply_slot(s.x, s.P, kk % BUFFER, s.motor, P, o, s)
+    s.replayed += k - j
+
+
+@njit
+def _write_output(t_ns, s, out):
+    w = out[0]
+    for i in range(12):
+        w.x[i] = s.x[i]
+        for j in range(12):
+            w.cov[i, j] = s.P[i, j]
+    w.t_ns = t_ns
+
+
+@njit
 def estimator_step(t_ns, sample, command, P, opts, state, out):
     """One tick of the estimator at stamp t_ns: ``sample`` (a SENSOR_SAMPLE record of the tick: IMU,
     pressure, a fix delivered now with the stamp it was taken at), ``command`` (4,): the motor torque
@@ -355,6 +401,14 @@ def estimator_step(t_ns, sample, command, P, opts, state, out):
     o = opts[0]
     s = state[0]
     k = t_ns // o.period_ns
+    if s.last_k >= 0 and k == s.last_k:
+        # the tick done last: its answer again, or a further fix delivered at it (taken at its own stamp;
+        # the same fix twice is stored once, so a retransmission changes nothing)
+        if sample[0].fix == 0:
+            return STEP_REPEATED
+        _take_fix(k, sample, P, o, s)
+        _write_output(t_ns, s, out)
+        return STEP_EVALUATED
     if s.last_k < 0:
         s.first_k = k
         for i in range(N_X):
@@ -372,8 +426,6 @@ def estimator_step(t_ns, sample, command, P, opts, state, out):
             s.buf_motor[slot, i] = 0.0
         _clear_slot(slot, s)
     else:
-        if k == s.last_k:
-            return STEP_REPEATED
         if k < s.last_k:
             return STEP_STALE
         for i in range(4):
@@ -390,44 +442,8 @@ def estimator_step(t_ns, sample, command, P, opts, state, out):
     _store_tick_samples(slot, sample, o, s)
     _apply_slot(s.x, s.P, slot, s.motor, P, o, s)
     s.last_k = k
-    r = sample[0]
-    if r.fix:
-        j = r.fix_stamp_ns // o.period_ns
-        ok = True
-        for i in range(6):
-            if not math.isfinite(r.fix_position[i % 3] if i < 3 else r.fix_attitude[i - 3]):
-                ok = False
-        if not ok:
-            s.rejected += 1
-        elif j > k or r.fix_stamp_ns > t_ns:
-            s.rejected += 1
-        elif k - j >= BUFFER - 1 or j < s.first_k:
-            s.rejected += 1
-        else:
-            js = j % BUFFER
-            s.buf_fix[js] = 1
-            s.buf_fix_full[js] = r.fix_full
-            for i in range(3):
-                s.buf_pose[js, i] = r.fix_position[i]
-                s.buf_pose[js, 3 + i] = r.fix_attitude[i]
-            s.fixes_used += 1
-            # rerun from the fix's tick: its prior, all its measurements, then tick by tick to now
-            for i in range(N_X):
-                s.x[i] = s.buf_x[js, i]
-            s.P[:, :] = s.buf_P[js]
-            for i in range(4):
-                s.motor[i] = s.buf_motor[js, i]
-            _apply_slot(s.x, s.P, js, s.motor, P, o, s)
-            for kk in range(j + 1, k + 1):
-                _advance(kk, P, o, s)
-                _apply_slot(s.x, s.P, kk % BUFFER, s.motor, P, o, s)
-            s.replayed += k - j
-    w = out[0]
-    for i in range(12):
-        w.x[i] = s.x[i]
-        for jj in range(12):
-            w.cov[i, jj] = s.P[i, jj]
-    w.t_ns = t_ns
+    _take_fix(k, sample, P, o, s)
+    _write_output(t_ns, s, out)
     return STEP_EVALUATED
 
 

@@ -42,11 +42,12 @@ import math
 import time
 
 import numpy as np
-from geometry_msgs.msg import PoseStamped, TransformStamped
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, TransformStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import FluidPressure, Imu
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -61,6 +62,8 @@ from hippo_core.design import noise_sigmas
 from hippo_core.params import load_vehicle, mismatched, vehicle_file_problem
 from hippo_core.plant import Plant
 from hippo_ros.cdr import CdrError, ClockWriter, MotorCommandsWriter, OdometryWriter, read_motor_commands
+from hippo_msgs.msg import SensorTick
+from hippo_ros.sensors import SensorMessages, profile_from_params, sensing_parameters
 from hippo_ros.common import (LATCHED, LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters,
                               ns_from_stamp, run_node, stamp_from_ns, wanted)
 
@@ -152,7 +155,7 @@ PARAMS = [
     ParameterSpec("frame_prefix", "", "prefix of the body frame <prefix>/base_link_frd ('': the node's namespace "
                   "without its leading slash, none in '/'; '/': no prefix)", read_only=True,
                   validate=fv.frame_prefix_problem),
-]
+] + sensing_parameters()
 
 
 def _static_world_transform() -> TFMessage:
@@ -195,15 +198,19 @@ class SimulatorNode(Node):
         self._dist_on = bool(p["disturbance"])
         self._dist_scale = float(p["disturbance_scale"])
         vehicle = mismatched(load_vehicle(p["vehicle_file"] or None), p["mismatch"], p["seed"])
+        self.sensing = profile_from_params(p)
+        self._sensed = not self.sensing.ideal
         self.plant = Plant(p["control_period"], vehicle=vehicle, x0=p["initial_state"],
                            max_substep=p["physics_step"], disturbance_scale=self._dist_scale if self._dist_on else 0.0,
                            injection=p["disturbance_injection"], saturation=p["saturation"],
                            delay_ticks=int(p["command_delay_ticks"]), motor_lag=tuple(p["motor_lag"]),
-                           noise=p["odometry_noise"], bias_walk=tuple(p["odometry_bias_walk"]), seed=int(p["seed"]))
+                           noise=p["odometry_noise"], bias_walk=tuple(p["odometry_bias_walk"]), seed=int(p["seed"]),
+                           sensing=self.sensing)
         sp, sa, sv, sr = (float(v) for v in self.plant.noise_sigma)
         self._pose_cov = np.diag([sp * sp] * 3 + [sa * sa] * 3).reshape(-1)   # 0: ground truth (no noise)
         self._twist_cov = np.diag([sv * sv] * 3 + [sr * sr] * 3).reshape(-1)
         self._measured = (-1, None)     # (tick, measured state): one draw per tick, retransmissions reuse it
+        self._sample = (-1, None)       # (tick, sensor samples): the same for the sensors
         self._period_ns = self.plant.period_ns
         self._future_ns = int(p["future_tolerance"]) * self._period_ns
         self._Ts = self._period_ns / 1e9
@@ -254,6 +261,13 @@ class SimulatorNode(Node):
         self._pub_markers = self.create_publisher(MarkerArray, "markers", PUBLISHED)
         self._pub_tf_static = self.create_publisher(TFMessage, "/tf_static", LATCHED)
         self._pub_tf_static.publish(_static_world_transform())
+        if self._sensed:                # the vehicle's senses instead of the odometry (docs/sensing.md §5)
+            self._pub_imu = self.create_publisher(Imu, "imu", PUBLISHED)
+            self._pub_pressure = self.create_publisher(FluidPressure, "pressure", PUBLISHED)
+            self._pub_fix = self.create_publisher(PoseWithCovarianceStamped, "vision_pose", PUBLISHED)
+            self._pub_sensor_tick = self.create_publisher(SensorTick, "sensor_tick", PUBLISHED)
+            self._sensor_msgs = SensorMessages(self.sensing, fv.WORLD_NED, self.body_frame)
+            self._sensor_tick = SensorTick()
         # the tick's messages written as CDR bytes (hippo_ros.cdr; docs/reliability.md §4)
         self._odom_w = OdometryWriter(fv.WORLD_NED, self.body_frame, self._pose_cov, self._twist_cov)
         self._truth_w = OdometryWriter(fv.WORLD_NED, self.body_frame)
@@ -324,9 +338,12 @@ class SimulatorNode(Node):
         ns = self.k * self._period_ns
         if clock:
             self._publish_clock()
-        if self._measured[0] != self.k:
-            self._measured = (self.k, self.plant.measure(ns))
-        self._pub_odom.publish(self._odom_w.pack(ns, values_from_state(self._measured[1])))
+        if self._sensed:
+            self._publish_sensors(ns)
+        else:
+            if self._measured[0] != self.k:
+                self._measured = (self.k, self.plant.measure(ns))
+            self._pub_odom.publish(self._odom_w.pack(ns, values_from_state(self._measured[1])))
         self._wait_since = time.monotonic()
         if wanted(self._pub_truth, self._lazy):
             self._pub_truth.publish(self._truth_w.pack(ns, values_from_state(self.x)))
@@ -334,6 +351,24 @@ class SimulatorNode(Node):
         if self._vis_k != self.k and fv.visualization_due(self.k, self._period_ns, self._vis_ns):
             self._vis_k = self.k            # once per tick: a retransmitted tick does not repeat it
             self._publish_visualization(stamp_from_ns(ns))
+
+    def _publish_sensors(self, ns):
+        """The samples of tick k (drawn once; a retransmitted tick repeats them): the fix delivered now,
+        the pressure, the IMU, then the tick's SensorTick saying how many of each."""
+        if self._sample[0] != self.k:
+            self._sample = (self.k, self.plant.sense(ns)[0].copy())
+        r = self._sample[1]
+        m = self._sensor_msgs
+        if r["fix"]:
+            self._pub_fix.publish(m.fix_msg(r))
+        if r["has_pressure"]:
+            self._pub_pressure.publish(m.pressure_msg(r, ns))
+        if r["imu"]:
+            self._pub_imu.publish(m.imu_msg(r, ns))
+        t = self._sensor_tick
+        t.header.stamp = stamp_from_ns(ns)
+        t.imu, t.pressure, t.fixes = int(r["imu"]), int(r["has_pressure"]), int(r["fix"])
+        self._pub_sensor_tick.publish(t)
 
     def _publish_visualization(self, stamp):
         """pose, /tf and markers of the true state x(t_k) (after the odometry: off the critical path),
@@ -501,7 +536,8 @@ class SimulatorNode(Node):
         now = time.monotonic()
         if not self._started:
             recorder_ok = not self._wait_for_recorder or self._recorder_subscribed()
-            if self._pub_odom.get_subscription_count() >= 1 and self._sub_cmd.get_publisher_count() >= 1 and recorder_ok:
+            reader = self._pub_sensor_tick if self._sensed else self._pub_odom     # the estimator, or the controller
+            if reader.get_subscription_count() >= 1 and self._sub_cmd.get_publisher_count() >= 1 and recorder_ok:
                 self._started = True
                 self._t_wall0 = now
                 self._publish_tick()

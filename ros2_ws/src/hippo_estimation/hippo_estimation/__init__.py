@@ -1,0 +1,1 @@
+"""hippo_estimation: the navigation estimator node (issue 19, docs/sensing.md)."""
