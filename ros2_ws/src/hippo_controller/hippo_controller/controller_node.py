@@ -119,7 +119,8 @@ from hippo_core.laws import LAW_IDS
 from hippo_core.params import load_vehicle, vehicle_file_problem
 from hippo_core.reference import InfinityReference, infinity_reference
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
-from hippo_ros.common import LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, run_node, wanted
+from hippo_ros.common import (LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, reason_of,
+                              run_node, wanted)
 from hippo_ros.cdr import (CdrError, ControllerStateWriter, MotorCommandsWriter, WrenchWriter, read_odometry,
                            read_setpoint)
 from hippo_ros.time_guard import FUTURE, RESTART, STALE, StampGuard, clock_ns, watch_clock
@@ -202,14 +203,6 @@ def _preset_design(values) -> SampledDesign:
                                governor_tau_up=values["governor_tau_up"])
 
 
-def _check_noise(text):
-    try:
-        noise_sigmas(text)
-    except ValueError as exc:
-        return str(exc)
-    return None
-
-
 SYNC_MODES = ("lockstep", "any_source")
 TIME_ORIGINS = ("stamp", "first_odometry")
 REFERENCE_NAMES = ("ax", "ay", "z_rate", "period")
@@ -264,7 +257,7 @@ class ControllerNode(Node):
                           "the model; what a vehicle needs)", choices=DESIGN_PRESETS),
             ParameterSpec("estimator_noise", "", "the odometry noise the controller assumes (none, good, tank, harsh or "
                           "'sp,sa_deg,sv,sr_deg'; '' = the design's: none for sampled, tank for robust); not none: "
-                          "the estimator", validate=lambda v: None if v == "" else _check_noise(v)),
+                          "the estimator", validate=lambda v: None if v == "" else reason_of(noise_sigmas)(v)),
             ParameterSpec("model_motor_lag", [0.0, 0.0], "the motors' lag the controller assumes: spin-up and "
                           "spin-down time constants (the simulator's motor_lag, if known; robust design and "
                           "predict_ticks use it)", length=2, low=0.0, high=10.0, unit="s"),

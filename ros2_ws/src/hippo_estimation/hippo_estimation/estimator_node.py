@@ -33,18 +33,11 @@ from hippo_core.params import load_vehicle, vehicle_file_problem
 from hippo_core.step import STEP_REPEATED
 from hippo_msgs.msg import MotorCommands, SensorTick
 from hippo_ros.cdr import CdrError, read_motor_commands
-from hippo_ros.common import PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp, run_node, stamp_from_ns
+from hippo_ros.common import (PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp, reason_of,
+                              run_node, stamp_from_ns)
 from hippo_ros.sensors import profile_from_params, sample_from_messages, sensing_parameters
 
 SYNC_MODES = ("lockstep", "any_source")
-
-
-def _check_process(v):
-    try:
-        estimator_process(v)
-    except ValueError as exc:
-        return str(exc)
-    return None
 
 
 PARAMS = [
@@ -54,7 +47,7 @@ PARAMS = [
     ParameterSpec("control_period", 0.01, "the tick period (the simulator's, the controller's)", low=1e-4, high=1.0,
                   unit="s", read_only=True),
     ParameterSpec("estimator_process", "nominal", "process noise: nominal (the model is the plant), robust (a plant "
-                  "known to be off the model) or 'sa,sj,sw,swj'", read_only=True, validate=_check_process),
+                  "known to be off the model) or 'sa,sj,sw,swj'", read_only=True, validate=reason_of(estimator_process)),
     ParameterSpec("saturation", "clip", "the actuators' saturation the model applies to the commands",
                   choices=tuple(SATURATION_MODES), read_only=True),
     ParameterSpec("command_delay_ticks", 0, "a command acts this many ticks after its stamp", low=0, high=100,

@@ -136,6 +136,17 @@ def declare_parameters(node, specs: Sequence[ParameterSpec], validate: Optional[
     return dict(values)
 
 
+def reason_of(parse: Callable[[Any], Any]) -> Callable[[Any], Optional[str]]:
+    """A ParameterSpec ``validate`` from a parser that raises ValueError: its message, or None."""
+    def check(value):
+        try:
+            parse(value)
+        except ValueError as exc:
+            return str(exc)
+        return None
+    return check
+
+
 def wanted(pub, lazy: bool = True) -> bool:
     """A lazy publisher's test, the ROS idiom (image_transport's lazy publishers): build and publish a
     message only while some subscription is matched (a viewer, a recorder: a subscriber like any

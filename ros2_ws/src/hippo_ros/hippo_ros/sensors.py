@@ -15,17 +15,9 @@ from sensor_msgs.msg import FluidPressure, Imu
 from hippo_core.conventions import euler_from_quaternion, quaternion_from_euler
 from hippo_core.sensing import SensingProfile, load_sensing, sensing_overrides, sensor_sample
 
-from .common import ParameterSpec, ns_from_stamp, stamp_from_ns
+from .common import ParameterSpec, ns_from_stamp, reason_of, stamp_from_ns
 
 UNKNOWN = 1e6      # the variance of what a fix does not measure (vision: roll and pitch), rad²
-
-
-def _check_sensing(v):
-    try:
-        load_sensing(v)
-    except ValueError as exc:
-        return str(exc)
-    return None
 
 
 def sensing_parameters():
@@ -34,7 +26,7 @@ def sensing_parameters():
         ParameterSpec("sensing", "ideal", "what the vehicle measures: ideal (the full odometry), mocap, vision or a "
                       "profile YAML (docs/sensing.md); not ideal: the simulator publishes imu, pressure and "
                       "vision_pose instead of odometry, and the estimator makes the odometry", read_only=True,
-                      validate=_check_sensing),
+                      validate=reason_of(load_sensing)),
         ParameterSpec("vision_rate", 0.0, "rate of the pose fixes (0: the profile's)", low=0.0, high=1000.0,
                       unit="Hz", read_only=True),
         ParameterSpec("vision_delay", -1.0, "delay of a fix from when it was taken (-1: the profile's)", low=-1.0,
