@@ -317,12 +317,12 @@ def settings_from(args: argparse.Namespace) -> Settings:
     if not 0.0 <= float(mismatch) < 0.6:
         raise UsageError(f"--mismatch must be in [0, 0.6), got '{args.mismatch}'")
     seed = check_whole("--seed", args.seed, 2 ** 31 - 1)
-    try:
-        prof = load_sensing(args.sensing)
-        prof.validate(float(rate))
-        estimator_process(args.estimator_process)
-    except ValueError as exc:
-        raise UsageError(f"--sensing: {exc}") from None
+    for option, check in (("--sensing", lambda: load_sensing(args.sensing).validate(float(rate))),
+                          ("--estimator-process", lambda: estimator_process(args.estimator_process))):
+        try:
+            check()
+        except ValueError as exc:
+            raise UsageError(f"{option}: {exc}") from None
     sensing = os.path.abspath(args.sensing) if os.path.isfile(args.sensing) else args.sensing
     if args.plant_vehicle and not os.path.isfile(args.plant_vehicle):
         raise UsageError(f"--plant-vehicle: no such file '{args.plant_vehicle}'")
