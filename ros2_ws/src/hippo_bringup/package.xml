@@ -9,6 +9,7 @@
   <exec_depend>hippo_core</exec_depend>
   <exec_depend>hippo_sim</exec_depend>
   <exec_depend>hippo_controller</exec_depend>
+  <exec_depend>hippo_estimation</exec_depend>
   <exec_depend>hippo_bag</exec_depend>
   <!-- the live node (launch.sh's live option) -->
   <exec_depend>hippo_viewer</exec_depend>
