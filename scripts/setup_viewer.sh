@@ -23,7 +23,8 @@ done
 say() { printf '[setup-viewer] %s\n' "$*" >&2; }
 
 missing=()
-dpkg -s chromium >/dev/null 2>&1 || missing+=(chromium)
+# (installed, not merely known to dpkg: a removed package keeps its config files and `dpkg -s` still succeeds)
+dpkg-query -W -f='${Status}' chromium 2>/dev/null | grep -q "install ok installed" || missing+=(chromium)
 command -v node >/dev/null 2>&1 || missing+=(nodejs)
 command -v npm >/dev/null 2>&1 || missing+=(npm)
 if [ ${#missing[@]} -gt 0 ]; then
