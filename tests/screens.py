@@ -1,6 +1,6 @@
 """Reading the viewer's screenshots (tests/test_viewer.py, tests/test_live.py): a panel's pixels, and the
 pixels of the colours the suite draws in (hull: the simulator's marker, (1, 0.85, 0); reference path:
-the layout's #4caf50), told apart by hue and saturation so that the 3D panel's lighting does not matter."""
+the layout's #4caf50; the map grid: the layout's #248eff80), told apart by hue and saturation so that the 3D panel's lighting does not matter."""
 import json
 import os
 import subprocess
@@ -47,6 +47,12 @@ def path_mask(rgb):
     more saturated, the TF axes' green fully)."""
     h, s, v = hsv(rgb)
     return (h > 110) & (h < 135) & (s > 0.4) & (s < 0.72) & (v > 0.45)
+
+
+def grid_mask(rgb):
+    """The map grid's lines (#248eff at half opacity over the panel's light grey: hue about 212 degrees)."""
+    h, s, v = hsv(rgb)
+    return (h > 200) & (h < 225) & (s > 0.2) & (v > 0.6)
 
 
 def curve_columns(rgb):

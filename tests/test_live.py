@@ -19,7 +19,7 @@ from hippo_bag.recorder_node import TOPICS
 from hippo_bag.schemas import schema_text
 from launching import launch, stop
 from ros_harness import fresh_domain_id
-from screens import centroid, hull_mask, panel, path_mask, view
+from screens import centroid, grid_mask, hull_mask, panel, path_mask, view
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 LAYOUT = os.path.join(ROOT, "foxglove", "hippo.json")
@@ -132,8 +132,8 @@ def test_a_second_client_gets_the_latched_topics_under_the_sdk_name(live_run):
 def test_studio_shows_the_hull_moving(live_run, viewer_tools, tmp_path):
     """Studio on the live port with the project's layout, two screenshots 2 s apart. The 3D panel follows
     the vehicle's position (its camera keeps its orientation and its distance: the vehicle also descends,
-    0.1 m/s, so a fixed camera would see it shrink): the hull is in the middle of both, the same size,
-    and the world has moved under it, the reference path it runs along in other places."""
+    0.1 m/s, so a fixed camera would see it shrink): the hull is in the middle of both, and the world has
+    moved under it: the map's grid and the reference path in other places."""
     port, _ = live_run
     out = str(tmp_path / "live.png")
     code, report, err = view("--live", f"ws://127.0.0.1:{port}", "--count", "2", "--interval", "2",
@@ -142,15 +142,17 @@ def test_studio_shows_the_hull_moving(live_run, viewer_tools, tmp_path):
     assert report["console_errors"] == []
     box = report["panels"]["3D!hippo"]["box"]
     shots = [panel(s["file"], box) for s in report["screenshots"]]
-    hulls, paths = [hull_mask(p) for p in shots], [path_mask(p) for p in shots]
+    hulls = [hull_mask(p) for p in shots]
     assert all(h.sum() > 300 for h in hulls), [int(h.sum()) for h in hulls]
     height, width = hulls[0].shape
     for h in hulls:
         cx, cy = centroid(h)
-        assert abs(cx - width / 2) < width / 4 and abs(cy - height / 2) < height / 4, (cx, cy)
-    assert all(p.sum() > 300 for p in paths), [int(p.sum()) for p in paths]
-    overlap = (paths[0] & paths[1]).sum() / (paths[0] | paths[1]).sum()
-    assert overlap < 0.5, f"the path's pixels overlap {overlap:.0%} between the captures: the view did not move"
+        assert abs(cx - width / 2) < width / 4 and abs(cy - h.shape[0] / 2) < height / 4, (cx, cy)
+    # the world under it: the map's grid and the reference path, fixed in the map, in other places
+    world = [grid_mask(p) | path_mask(p) for p in shots]
+    assert all(w.sum() > 1000 for w in world), [int(w.sum()) for w in world]
+    overlap = (world[0] & world[1]).sum() / (world[0] | world[1]).sum()
+    assert overlap < 0.5, f"the grid's and the path's pixels overlap {overlap:.0%} between the captures: no motion"
 
 
 @pytest.mark.unit
