@@ -120,7 +120,7 @@ def build_parser() -> argparse.ArgumentParser:
                       "                 [--mode lockstep|realtime] [--rtf X] [--ax M --ay M] [--domain N]\n"
                       "                 [--namespace NS] [--record PATH] [--published] [--no-governor]\n"
                       "                 [--design sampled|robust] [--estimator-noise P] [--model-motor-lag S]\n"
-                      "                 [--delay N [--predict]] [--quiet]")
+                      "                 [--delay N [--predict]] [--sensing P [--estimator-process P]] [--quiet]")
     run = p.add_argument_group("the run")
     run.add_argument("--law", metavar="L", default="passive", help=f"control law: {laws} (default: passive)")
     run.add_argument("--disturbance", metavar="on|off", default="off",
