@@ -44,3 +44,20 @@ def test_sweep_rejects_unknown_law():
     out = subprocess.run([sys.executable, "-m", "hippo_experiments.sweep", "--law", "pd,lqr"], capture_output=True,
                          text=True, timeout=60)
     assert out.returncode == 2 and "unknown control law 'lqr'" in out.stderr
+
+
+def test_sweep_takes_the_sensing_profile():
+    """--sensing reaches every run of the grid (the summary names it); a bad profile is an error first."""
+    class Serial:
+        def map(self, fn, items, chunksize=1):
+            return map(fn, items)
+
+    from hippo_core.design import make_design
+
+    sc = grid([4.0], [8.0], [False], [100.0], ["concave_passive"], duration=25.0, design=make_design("robust"),
+              sensing="vision", log_rate_hz=1.0)
+    res = run_sweep(sc, executor=Serial())
+    assert res[0]["sensing"] == "vision" and res[0]["mean_after_20s"] < 0.1
+    out = subprocess.run([sys.executable, "-m", "hippo_experiments.sweep", "--sensing", "sonar"], capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode == 2 and "sensing 'sonar'" in out.stderr

@@ -27,7 +27,7 @@ from hippo_core.reference import InfinityReference
 
 from .campaign import add_engine_options, check_engine_options, run_or_report
 from .headless import Scenario, ScenarioError, run, warm_up
-from .headless_cli import add_design_options, design_from_args
+from .headless_cli import add_design_options, add_sensing_options, design_from_args, sensing_from_args
 from hippo_core.metrics import METRIC_KEYS
 
 DEFAULT_LAWS = ("pd", "passive", "concave_passive")
@@ -167,6 +167,7 @@ def main(argv=None) -> int:
     ap.add_argument("--motor-lag", default="0", metavar="S", help="the motors' lag in s, or 'UP,DOWN' (default: 0)")
     ap.add_argument("--mismatch", type=float, default=0.0, metavar="F", help="model mismatch fraction (default: 0)")
     ap.add_argument("--seed", type=int, default=0, metavar="N", help="seed of noise and mismatch (default: 0)")
+    add_sensing_options(ap)
     ap.add_argument("--out", metavar="DIR", default=None, help="write sweep.csv, sweep.jsonl and heat maps here")
     ap.add_argument("--json", action="store_true", help="one JSON object per run on stdout (the table on stderr)")
     add_engine_options(ap)
@@ -188,12 +189,14 @@ def main(argv=None) -> int:
     dists = {"off": [False], "on": [True], "both": [False, True]}[args.disturbance]
     try:
         design = design_from_args(args)          # the builder headless.sh and the controller node use
+        sensing = sensing_from_args(args)        # the vehicle's own senses (docs/sensing.md)
     except ValueError as exc:
         print(f"sweep.sh: error: {exc}", file=sys.stderr)
         return 2
     scen = grid(args.ax, args.ay, dists, args.rate, laws, duration=args.duration,
                 design=design, log_rate_hz=1.0,
-                odom_noise=args.odom_noise, motor_lag=args.motor_lag, mismatch=args.mismatch, seed=args.seed)
+                odom_noise=args.odom_noise, motor_lag=args.motor_lag, mismatch=args.mismatch, seed=args.seed,
+                sensing=sensing, estimator_process=args.estimator_process)
     try:
         for sc in scen:
             sc.validate()
