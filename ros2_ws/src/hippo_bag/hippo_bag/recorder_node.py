@@ -1,38 +1,7 @@
 """Recorder node: every topic of a run into one bag directory (rosbag2's layout: ``metadata.yaml`` +
 ``<name>_0.mcap``, as ``ros2 bag record -s mcap`` writes it), see ``writer`` and ``rosbag2``.
 
-The parameter ``path`` names the bag directory (``x.mcap`` names the directory ``x``; an existing bag
-directory is replaced, an existing other directory or file is an error). Each topic's channel is made
-as soon as the topic's publishers are known (with their offered QoS and type hash from
-``get_publishers_info_by_topic``, as rosbag2 records them), at its first message at the latest, and at the
-end for a topic that never had a publisher (QoS []): every subscribed topic has its channel and its
-entry in metadata.yaml, with or without messages.
-
-Subscriptions are raw (the CDR bytes rosbag2 stores). Log and publish times are sim time: the
-stamp that leads every message of the suite (header.stamp, or Clock.clock); parameter events get
-the last recorded /clock time. (So the recorder needs no use_sim_time and its extra /clock callback.) The run's parameters go into MCAP metadata: ``hippo_run`` (what launch.sh passes
-in ``run_info``, plus the software version) and ``parameters:/<node>`` (every parameter of the
-simulator, controller and reference, fetched through their services at start); ``/parameter_events``
-is recorded too, so a law switched mid-run is in the bag.
-
-Start-up handshake: the recorder subscribes to ``motor_torques`` only after its other
-subscriptions have matched their publishers (the adaptive ones, ``TOPICS``, made once their
-publishers are known); a simulator with ``wait_for_recorder`` starts its first tick only when
-``motor_torques`` has a subscriber, so nothing of tick 0 is missed (what a writer sent before it
-counted the recorder comes from its history: the nodes of a recorded run publish every topic,
-``lazy_publishers`` false).
-
-Pace (lockstep): the recorder publishes ``recorder_progress`` (rosgraph_msgs/Clock): the stamp up
-to which every per-tick topic has been written. A simulator with ``wait_for_recorder`` publishes tick
-k only when that is at least tick k − recorder_window, so a recorder that falls behind (busy cores,
-SIGSTOP) slows the run and never loses a message; the bag of a stalled run equals an unstalled one.
-Loss accounting (any mode): per topic, the ticks missing between the run's first tick (the earliest
-stamp of any per-tick topic) and the topic's last stamp written (at the period of /clock) go into the metadata ``hippo_recording`` at the end and into
-``summary_file``; in realtime mode, where the run cannot wait, that is where a loss shows.
-
-SIGINT and SIGTERM finalize the bag (the .mcap's summary, index, footer, then metadata.yaml); the file
-is flushed every ``flush_period`` s, so after a SIGKILL at most about that much is lost (and metadata.yaml
-is missing: ``hippo_bag.reader`` then reads the directory's .mcap directly).
+Topics, parameters, modes and formats in full: docs/modules.md#recorder-node.
 """
 from __future__ import annotations
 

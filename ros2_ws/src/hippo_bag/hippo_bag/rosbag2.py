@@ -1,28 +1,7 @@
 """rosbag2's bag layout (Jazzy), without rosbag2: the bag directory, ``metadata.yaml``, the ``rosbag2``
 MCAP metadata record and the QoS text of the channels. Pure (PyYAML only, no rclpy).
 
-What rosbag2 Jazzy writes (read from ros2/rosbag2, branch ``jazzy``):
-
-* ``ros2 bag record -s mcap -o DIR``: the directory DIR (rosbag2 refuses an existing one) with
-  ``DIR/<basename(DIR)>_0.mcap`` (``SequentialWriter::open``, ``format_storage_uri``) and, when the bag
-  closes, ``DIR/metadata.yaml`` = ``{rosbag2_bagfile_information: BagMetadata}``
-  (``rosbag2_storage/src/rosbag2_storage/metadata_io.cpp``).
-* ``BagMetadata`` version 9 (``rosbag2_storage/include/rosbag2_storage/bag_metadata.hpp``; encoded in
-  ``rosbag2_storage/yaml.hpp``): version, storage_identifier, duration {nanoseconds}, starting_time
-  {nanoseconds_since_epoch}, message_count, topics_with_message_count [{topic_metadata: {name, type,
-  serialization_format, offered_qos_profiles, type_description_hash}, message_count}],
-  compression_format, compression_mode, relative_file_paths, files [{path, starting_time, duration,
-  message_count}], custom_data, ros_distro. In version 9 ``offered_qos_profiles`` is a YAML sequence
-  (older versions: a string).
-* A QoS profile (``rosbag2_storage/src/rosbag2_storage/qos.cpp``, version 9): history, reliability,
-  durability and liveliness as rmw's strings (``keep_last``, ``reliable``, ``transient_local``,
-  ``automatic``, ... and ``unknown``), depth, deadline/lifespan/liveliness_lease_duration as
-  {sec, nsec}, avoid_ros_namespace_conventions. Before version 9 the policies were numbers.
-* The MCAP storage plugin (``rosbag2_storage_mcap/src/mcap_storage.cpp``): per channel the metadata
-  ``offered_qos_profiles`` (the profiles as a YAML string, ``serialize_rclcpp_qos_vector``) and
-  ``topic_type_hash`` (the REP-2011 hash ``RIHS01_...`` or ""), and a metadata record ``rosbag2`` with
-  one key ``serialized_metadata`` (the BagMetadata as YAML), written when the bag opens and again when
-  it closes (``update_metadata``).
+Topics, parameters, modes and formats in full: docs/modules.md#rosbag2-layout.
 """
 from __future__ import annotations
 

@@ -1,97 +1,6 @@
 """Controller node: runs one of the laws of ``hippo_core.laws`` on every tick.
 
-Subscribes ``odometry`` (nav_msgs/Odometry) and ``setpoint`` (hippo_msgs/TrajectorySetpoint);
-publishes ``motor_commands`` (the requested motor torques T = L⁻¹U, before saturation),
-``wrench_setpoint`` (geometry_msgs/WrenchStamped: the requested wrench U itself, also before
-saturation, in the body frame: force.x = the thrust f, force.y = force.z = 0, torque = the roll,
-pitch and yaw torques; frame ``<ns>/base_link_frd``, or ``<ns>/base_link_flu`` with
-``frame_convention`` enu_flu, ns = the node's namespace without the leading slash) for a vehicle
-whose own mixer allocates and saturates, and ``controller_state`` (diagnostics, in the core's
-NED/FRD whatever the convention; its ``saturated`` holds the core's saturated torques). The wrench
-is the one before saturation, like the motor commands (which are L⁻¹ of it): a vehicle's mixer
-saturates with its own allocation and limits, which need not be the core's L and motor limits, so
-the core's clipped wrench L·T_sat would hand it a second, foreign saturation. A zero-torque answer
-publishes a zero wrench. A tick is the odometry of one stamp.
-
-``sync`` = lockstep (default, the suite's simulator and reference node): the law is evaluated once
-the setpoint with the same stamp is there too, at t = the stamp (sim time), so the result does not
-depend on the order in which the two arrive. A repeated odometry stamp (a lockstep retransmission)
-is answered with the command already computed for it.
-
-``sync`` = any_source (any odometry source: a Gazebo simulation, a vehicle's state estimator, at
-any rate, with jittered stamps): the law is evaluated on every odometry message, with the reference
-evaluated at that message's stamp from the analytic curve of ``hippo_core.reference`` with the
-controller's own ``ax``, ``ay``, ``z_rate``, ``period`` (the reference node's parameters of the same
-names, so one YAML section ``/**`` sets both). Why analytic and not the setpoint nearest in time:
-the reference is a pure function of time, so the controller's sample at the stamp is exact
-(identical to the reference node's setpoint for that stamp, bit for bit: the same kernel, the same
-t = ns/1e9), needs no setpoint stream (the reference node publishes only on /clock, which a vehicle
-on wall time does not have), adds no latency and no tolerance to tune (a nearest setpoint 10 ms off
-is about 1 cm off on this curve), and a missing setpoint cannot stall a tick. Setpoints that still
-arrive are compared with the controller's own curve and a mismatch is warned about once.
-``reference_time_origin`` = first_odometry puts the curve's t = 0 at the first valid odometry (a
-source stamped with wall-clock time; default ``stamp``: t = the stamp, as the reference node on sim
-time).
-
-Jittered stamps (any_source): the backward differences of the law's derivative blocks divide by the
-*measured* stamp difference t_k − t_(k−1) (the core's Derivative-block semantics, unchanged: the
-stamp is the time the state is valid, so the measured difference is the true one; dividing by the
-nominal Ts would misstate every feed-forward derivative by (Δt − Ts)/Ts, up to ±20 % with ±2 ms on
-50 Hz), while the sampled-data design (the discretely exact loop rates, the roll-rate cap, the
-governor's steps, the derivative filter and the estimator's prediction) stays made for the nominal
-``control_period``: those are gains designed for a rate, and recomputing them from each jittered
-interval would make the gains jitter too. (On the paper's curve the choice hardly shows in the
-tracking: C-Passive at 50 Hz, ±2 ms, mean error after 20 s 0.0177 m either way, as in lockstep;
-what shows is where the reference is sampled: at the nominal grid instead of the stamp, 0.051 m.)
-Set ``control_period`` to the source's nominal period. Odometry that comes less than
-``min_interval``·control_period after the last evaluated tick is not evaluated (a difference over a
-very short interval amplifies noise; a faster source is decimated to the design rate): it is
-answered with the last command, restamped. A source slower than 1.5 control periods is warned about
-once.
-
-Parameters: ``sync`` ∈ {lockstep, any_source}, ``frame_convention`` ∈ {ned_frd, enu_flu} (both
-read-only); ``control_law`` ∈ {pd, passive, concave_passive, concave_pd}, switchable at run time;
-the gains of every law as ``<law>.<gain>`` double arrays, settable at run time and validated
-(defaults from ``gains_file``, else ``gains.yaml``: the paper's; a constant gain is one value per
-channel, a concave factor four: k_min, k_max, beta, eta).
-
-Law hand-over: a switch takes effect on the next tick, and the derivative memory (the stored
-samples of ν_f2, Θ_d, ω_f) is *reset*, so the new law's first derivatives are 0, exactly as at
-t = 0; the samples of the old law's internal signals mean nothing to the new one.
-
-Bad input: odometry with a non-finite value or a zero quaternion never reaches the law (that tick
-gets zero torque, a warning, and counts in ``invalid_inputs``); a tick whose setpoint was rejected
-(not finite) is answered at once with zero torque; a tick whose setpoint does not come within
-``setpoint_timeout`` (wall) gets zero torque with one warning; when odometry stops for longer than
-``odometry_timeout`` the node commands zero torque once and warns once. Every tick answered, by the
-law or with zero torque, is remembered (``answer_memory`` ticks), so a repeated stamp gets the same
-answer again whatever path produced it; a stamp older than the last one the law ran for gets zero
-torque (its derivatives would go back in time). The same holds in any_source mode (there is no
-setpoint to wait for, so no setpoint timeout); the zero answer carries the stale stamp, so a consumer
-that holds the newest command ignores it.
-
-Time that jumps, stamps that lie (``hippo_ros.time_guard``, docs/reliability.md §1): odometry stamped
-more than ``future_tolerance`` periods ahead of the node's clock (sim time: /clock), or of the last
-tick when that is later, is rejected (zero torque, a warning, counted in ``future_stamps``) and never
-becomes the last tick; so is a setpoint further ahead than the reference may publish. The node's
-clock jumping back (rclpy's jump callback), or ``restart_after`` odometry stamps in a row older than
-the last tick (a restarted source), make the controller start over on the new time base, with one
-warning (``restarts``).
-
-Lazy publishers: ``wrench_setpoint`` and ``controller_state`` go out only while somebody subscribes
-(``lazy_publishers``; docs/reliability.md §3); ``motor_commands`` always.
-
-Frames: ``frame_convention`` = ned_frd (default: the core's world NED, body FRD) or enu_flu (REP-103:
-world ENU, body FLU, as the HippoCampus stack's ``map`` and ``base_link``): the odometry's pose and
-body twist and the setpoints are converted to NED/FRD on arrival and the wrench back to FLU on the way
-out (``hippo_core.frames``); the motor commands are in motor space and need no conversion. The
-analytic reference of any_source mode is the reference node's curve, in NED, in both conventions.
-
-Parameters follow the ros2/demos pattern: the on-set callback validates (ranges, every law's gain
-table, active or not, entry by entry), the post-set callback applies; a switch or a new design
-takes effect on the next tick. The science is ``hippo_core.controller.Controller`` (the one
-controller step the headless loop runs too); this node converts messages and handles parameters
-and time.
+Topics, parameters, modes and formats in full: docs/modules.md#controller-node.
 """
 from __future__ import annotations
 
@@ -183,13 +92,7 @@ def _design(values, vehicle=None) -> SampledDesign:
     prof = profile_from_params(values)
     if prof.ideal:
         return d
-    key = (prof, float(values["control_period"]), values["vehicle_file"])
-    if key not in _QUALITY:              # (0.5 s of the filter at rest: once per profile and period)
-        _QUALITY[key] = estimate_quality(prof, values["control_period"], vehicle)
-    return design_for_estimate(d, _QUALITY[key])
-
-
-_QUALITY = {}
+    return design_for_estimate(d, estimate_quality(prof, values["control_period"], vehicle))
 
 
 def _preset_design(values) -> SampledDesign:

@@ -21,7 +21,7 @@ from ._jit import njit
 from .actuators import motors_from_wrench, saturate, wrench_from_motors
 from .integrators import ODE3_B1, ODE3_B2, ODE3_B3, ODE3_C2, ODE3_C3, plant_derivative
 from .laws import D_SIZE, MEM_SIZE, evaluate_law
-from .estimator import estimator_step
+from .estimator import _wrap, estimator_step
 from .reference import infinity_reference
 from .sensing import sense
 from .step import _all_finite, controller_step, measure, plant_step
@@ -124,7 +124,7 @@ def _nees(xh, cov, x):
     e = np.empty(12)
     for i in range(12):
         e[i] = x[i] - xh[i]
-    e[5] = e[5] - 2.0 * math.pi * math.floor((e[5] + math.pi) / (2.0 * math.pi))
+    e[5] = _wrap(e[5])
     return float(e @ np.linalg.solve(cov, e))
 
 

@@ -1,36 +1,6 @@
 """Named option and state records of the controller step and the plant step (``hippo_core.step``).
 
-The kernels take one-element numpy record arrays (numba passes a record by reference, so a kernel
-reads ``o.ts`` and updates ``s.lam`` in place; as ``np.recarray`` the same attribute access works
-in the interpreted kernels of ``HIPPO_JIT=0``). This module defines their fields, builds
-them from Python values (``controller_options``, ``plant_options``: the one place where a design,
-a latency compensation or a plant setting becomes kernel data) and makes fresh states.
-
-Controller options (``CONTROLLER_OPTIONS``)
-    ts                sample period the sampled-data design is made for [s] (0: the law as published)
-    period_ns         the controller's tick period in integer ns (prediction, reference time)
-    map_position, map_surge, map_attitude, map_rate
-                      which Σ1..Σ4 loops use the discretely exact rate (docs/sampled-data-design.md §3)
-    wrap_yaw          backward difference of ψ_d wrapped to (−π, π], V3 of the wrapped yaw error
-    rate_cap          cap of a·Ts of the capped Σ4 axes (0: none; docs §8)
-    cap_axes (3)      which Σ4 axes (roll, pitch, yaw) are capped
-    governed (8)      gain-table rows under the saturation governor (docs §9)
-    gov_tau_down, gov_tau_up   the governor's fall and recovery time constants [s]
-    predict_ticks     latency compensation: the law runs on the state predicted this many ticks ahead
-    predict_substeps  RK4 substeps per tick of that prediction
-Controller state (``CONTROLLER_STATE``)
-    mem (9)           Derivative-block memory: ν_f2 (3), Θ_d (3), ω_f (3) (spec §2)
-    t_mem, has_mem    time of the stored samples and whether there are any
-    lam               the saturation governor's λ ∈ [0, 1]
-    last_ns           stamp of the last tick the law ran for (−1: none): a repeat gets that answer
-    head              oldest slot of the prediction queue (the commands already sent, not yet acting)
-Plant options (``PLANT_OPTIONS``) and state (``PLANT_STATE``)
-    period_ns, n_sub, dist_scale, injection, saturation, delay_ticks; motor_tau_up, motor_tau_down
-    (first-order lag of each motor's torque, spin-up and spin-down time constants [s], 0: instant);
-    noise_sigma (4): white Gaussian σ of the measured position [m], attitude [rad], linear velocity
-    [m/s] and angular rate [rad/s]; bias_walk (4): σ of their random-walk biases [unit/√s]; seed.
-    State: head of the delay queue, the torques applied over the last period, the motors' torques,
-    the measurement biases (12).
+Topics, parameters, modes and formats in full: docs/modules.md#design-records.
 """
 from __future__ import annotations
 

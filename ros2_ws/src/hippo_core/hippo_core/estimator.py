@@ -511,11 +511,23 @@ def estimate_quality(profile: SensingProfile, period: float, vehicle=None, durat
     """The σ of the estimate a profile gives (position m, attitude rad, velocity m/s, rate rad/s): the
     filter's own covariance, √(mean of its diagonal) per group, over ``duration`` s of the vehicle at rest
     (sensed by ``hippo_core.sensing.sense``), its first quarter left out. The robust design takes these
-    instead of an assumed noise profile (docs/sensing.md §3)."""
+    instead of an assumed noise profile (docs/sensing.md §3). Computed once per (profile, period,
+    vehicle, duration, seed) in a process (the controller node validates every parameter change with it)."""
     from .params import load_vehicle
-    from .sensing import sense, sensor_options, sensor_sample, sensor_state
 
     vehicle = vehicle or load_vehicle()
+    key = (profile, float(period), vehicle.packed().tobytes(), float(duration), int(seed))
+    if key not in _QUALITY:
+        _QUALITY[key] = _estimate_quality(profile, period, vehicle, duration, seed)
+    return _QUALITY[key]
+
+
+_QUALITY = {}
+
+
+def _estimate_quality(profile, period, vehicle, duration, seed):
+    from .sensing import sense, sensor_options, sensor_sample, sensor_state
+
     est = Estimator(profile, period, vehicle=vehicle)
     P = vehicle.packed()
     so, ss, sample = (kernel_view(a) for a in (sensor_options(profile, period, seed), sensor_state(), sensor_sample()))

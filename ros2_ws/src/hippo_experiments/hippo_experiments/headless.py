@@ -325,17 +325,7 @@ def controller_design(scenario: Scenario, vehicle: VehicleParams | None = None) 
     prof = scenario.sensing_profile
     if prof.ideal:
         return scenario.design
-    return design_for_estimate(scenario.design, _quality(prof, scenario.sample_period, vehicle or load_vehicle()))
-
-
-_QUALITY = {}
-
-
-def _quality(profile, period, vehicle):
-    key = (profile, period, vehicle.packed().tobytes())
-    if key not in _QUALITY:
-        _QUALITY[key] = estimate_quality(profile, period, vehicle)
-    return _QUALITY[key]
+    return design_for_estimate(scenario.design, estimate_quality(prof, scenario.sample_period, vehicle))
 
 
 def build_estimator(scenario: Scenario, vehicle: VehicleParams | None = None) -> Optional[Estimator]:

@@ -1,32 +1,6 @@
 """Robustness campaign (issue 10): Monte Carlo draws of a plant that is not the model, per law.
 
-A *condition* is one setting of the imperfections: odometry-noise profile, the plant's motor lag,
-the motor lag the controller assumes (``model_motor_lag``), the mismatch fraction F, the
-disturbance and the control rate. A *draw* is one seed of a condition: the seed fixes the noise
-sequence and the mismatch draw, and every law runs the same draw, so the laws are compared draw by
-draw (C-Passive's *win fraction*: the share of draws in which it has the lowest error). Conditions
-without randomness (no noise, no bias walk, no mismatch) have one draw. Every (condition, seed, law)
-is one independent job of ``campaign.run_campaign`` (local pool, ``--workers N``, ``--scheduler``;
-resumable store, ``--fresh``, ``--retry-failed``, ``--report-only``), the same runner as
-``scripts/sweep.sh``.
-
-The metric is the headless runner's ``mean_after_20s`` (mean position error over t >= 20 s; a run
-that failed or diverged before 20 s counts as an infinite error). Per law and condition the report
-gives the median, p90 and max of it over the draws, the median saturation fraction, and
-C-Passive's win fraction; ``--preset targets`` adds issue 10's targets, each with the measured
-figure and PASS/FAIL. Outputs in ``--out`` (default ``runs/robustness/PRESET``): ``robustness.csv``
-(one row per condition and law), ``draws.csv`` (one row per job), ``robustness.md`` (the table in Markdown), ``robustness.json`` (all of it,
-with the targets and the campaign summary), ``robustness.png`` (box plots, one panel per
-condition) and the store ``store/results.jsonl``.
-
-The controller's design options (``--design``, ``--published``, ``--no-governor``, ``--guidance``,
-``--guidance-gain``, ``--derivative-filter``, ``--estimator-noise``, and any further option of
-``headless.sh`` named like a ``SampledDesign`` field) and the scenario's reference and plant options
-are the headless runner's own argparse actions (taken from ``headless_cli.build_parser``), so they
-parse, validate and document exactly as there, and the design is built by headless_cli's own
-``design_from_args`` (per condition, with the condition's ``model_motor_lag`` as headless.sh's
-``--model-motor-lag``). The flag ``--preset`` here names the campaign's conditions; the design
-preset is headless.sh's ``--design`` (e.g. ``--design robust``).
+Topics, parameters, modes and formats in full: docs/modules.md#robustness-campaign.
 """
 from __future__ import annotations
 

@@ -1,39 +1,6 @@
 """Simulator node: integrates the core model and publishes odometry, applied torques and /clock.
 
-Topics (relative names, so a namespace works): subscribes ``motor_commands``
-(hippo_msgs/MotorCommands, requested motor torques); publishes ``odometry`` (nav_msgs/Odometry:
-pose in ``map_ned``, twist in ``<prefix>/base_link_frd``, see ``hippo_core.conventions`` and
-``hippo_core.frames_viz``; with
-``odometry_noise`` the measured state, its covariance the diagonal σ², zero meaning ground truth),
-``ground_truth/odometry`` (the true state), ``motor_torques`` (the applied torques after per-motor
-saturation, stamped with the tick they act from) and ``/clock``. Only ``/clock`` and ``odometry`` go out
-whatever happens; every other topic only while somebody subscribes (lazy publishers,
-``hippo_ros.common.wanted``, docs/reliability.md §3: a recorder or a viewer is a subscriber like any
-other; ``lazy_publishers`` false: always, as launch.sh --record sets it).
-A command stamped more than ``future_tolerance`` periods ahead of the simulation time is rejected
-(counted in ``future_commands`` and ``rejected_commands``, never applied).
-
-Visualisation (issue 13), at ``visualization_rate`` Hz of sim time (0: off), of the true state:
-``pose`` (geometry_msgs/PoseStamped in ``map_ned``), its transform ``map_ned`` →
-``<prefix>/base_link_frd`` on ``/tf`` and ``markers`` (visualization_msgs/MarkerArray: the hull, a
-cylinder along body x, and an arrow at its nose, in the body frame, frame-locked). Once, on
-``/tf_static`` (transient local, depth 1): ``map`` (ENU, REP-103) → ``map_ned``, so viewers draw
-z up. ``<prefix>`` is the namespace without its leading slash (none in ``/``), or ``frame_prefix``.
-
-Modes (parameter ``mode``):
-
-* ``lockstep`` (default): deterministic, as fast as the computer allows. At tick k the simulator
-  publishes /clock = t_k and the odometry of x(t_k), then waits for the command stamped t_k, applies
-  it over [t_k, t_{k+1}) with the one plant step of hippo_core (``hippo_core.plant.Plant``: latency,
-  saturation, RK4 substeps, disturbance; the headless sampled loop runs the same step) and moves on.
-  If that command does not come within ``retransmit_timeout`` (wall), tick k is published again
-  (peers answer duplicates idempotently). A rejected command (NaN, ±inf, not 4 values) is counted,
-  warned about and never applied: the tick runs with zero torque.
-* ``realtime``: paced by the wall clock at ``real_time_factor``; the latest valid command is held;
-  a command older than ``command_timeout`` (wall) is replaced by zero torque with a warning.
-
-The node exits cleanly after ``duration`` s of sim time (0: run until stopped). A non-finite state
-stops it with an error (exit code 1) instead of publishing garbage.
+Topics, parameters, modes and formats in full: docs/modules.md#simulator-node.
 """
 from __future__ import annotations
 
