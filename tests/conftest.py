@@ -95,8 +95,9 @@ SHARED_FIXTURE_MODULES = ("test_recording_pace.py", "test_closed_loop.py", "test
 
 def pytest_collection_modifyitems(config, items):
     untiered = set()
+    xdist = config.pluginmanager.hasplugin("xdist")     # (not with -p no:xdist: its marker is unknown then)
     for item in items:
-        if item.path.name in SHARED_FIXTURE_MODULES:
+        if xdist and item.path.name in SHARED_FIXTURE_MODULES:
             item.add_marker(pytest.mark.xdist_group(name=item.path.stem))
         if any(item.get_closest_marker(t) for t in TIERS):
             continue

@@ -13,7 +13,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from hippo_experiments.headless import Scenario, run
 from hippo_msgs.msg import MotorCommands, TrajectorySetpoint
 from hippo_ros.common import RELIABLE, ns_from_stamp, stamp_from_ns
-from ros_harness import domain_id
+from ros_harness import domain_id, params
 
 
 def test_lockstep_suite_tracks(suite_factory):
@@ -171,11 +171,26 @@ def test_nan_odometry_never_reaches_the_law(suite_factory):
 
 def test_missing_setpoint_gives_zero_torque(suite_factory):
     """Without a reference node the controller answers each tick with zero torque after its timeout."""
-    s = suite_factory(sim={"duration": 0.05, "retransmit_timeout": 5.0}, ctl={"setpoint_timeout": 0.05},
-                      nodes=("simulator", "controller"))
+    s = suite_factory(sim={"duration": 0.05, "retransmit_timeout": 5.0},
+                      ctl={"setpoint_timeout": 0.05, "setpoint_discovery_timeout": 0.05}, nodes=("simulator", "controller"))
     s.run_to_end(timeout=30.0)
     assert s.sim.k == 5 and all(not valid for _, _, valid, _ in s.probe.state)
     assert s.ctl.invalid_inputs == 6            # 5 ticks and the final state (run_to_end waits for its answer)
+
+
+def test_setpoint_source_not_yet_discovered_is_waited_for(suite_factory):
+    """While no setpoint publisher is matched, a tick waits setpoint_discovery_timeout, not setpoint_timeout:
+    a reference discovered late (a loaded machine) still answers tick 0, so a lockstep run stays the same."""
+    from hippo_controller.reference_node import ReferenceNode
+
+    s = suite_factory(sim={"duration": 0.05}, ctl={"setpoint_timeout": 0.6}, nodes=("simulator", "controller"))
+    s.spin_until(lambda: s.sim.started, timeout=30.0, what="the simulator's first tick")
+    t_end = time.monotonic() + 2.0                  # over three setpoint timeouts
+    s.spin_until(lambda: time.monotonic() > t_end, timeout=5.0)
+    assert s.sim.k == 0 and not s.probe.state and s.ctl.invalid_inputs == 0
+    s.add(ReferenceNode(context=s.ctx, parameter_overrides=params({"tick_period": 0.01})))
+    s.run_to_end(timeout=60.0)
+    assert s.sim.k == 5 and all(valid for _, _, valid, _ in s.probe.state) and s.ctl.invalid_inputs == 0
 
 
 def test_realtime_mode_holds_and_times_out_commands(suite_factory):

@@ -140,6 +140,9 @@ class ControllerNode(Node):
             ParameterSpec("setpoint_timeout", 5.0, "a tick whose setpoint is this late gets zero torque (long enough "
                           "that a reference stalled for a moment does not change a lockstep run)",
                           low=1e-3, high=60.0, unit="s (wall)"),
+            ParameterSpec("setpoint_discovery_timeout", 60.0, "while no setpoint publisher is matched, a tick "
+                          "waits this long instead (discovery on a loaded machine takes seconds; a lockstep run "
+                          "stays the same)", low=1e-3, high=600.0, unit="s (wall)"),
             ParameterSpec("odometry_timeout", 1.0, "without odometry for this long, command zero torque",
                           low=1e-3, high=60.0, unit="s (wall)"),
             ParameterSpec("vehicle_file", "", "vehicle parameter YAML the law's model uses ('' = paper's)",
@@ -236,6 +239,7 @@ class ControllerNode(Node):
         self._last_odom_wall = None
         self._odom_stale_sent = False
         self._setpoint_warned = False
+        self._setpoint_unmatched_at = -math.inf     # the watchdog's last sight of no setpoint publisher
         self.ticks = 0
         self.invalid_inputs = 0
         self.future_stamps = 0
@@ -253,7 +257,8 @@ class ControllerNode(Node):
         # volatile, so any reliable publisher matches (a transient-local subscription would refuse a volatile
         # one); a setpoint lost before this subscription matched is published again when the simulator
         # retransmits its tick (the reference node answers a repeated /clock)
-        self.create_subscription(TrajectorySetpoint, "setpoint", self._on_setpoint, RELIABLE, raw=True)
+        sub = self.create_subscription(TrajectorySetpoint, "setpoint", self._on_setpoint, RELIABLE, raw=True)
+        self._setpoint_topic = sub.topic_name
         self.create_timer(0.05, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._jump_handle = watch_clock(self._clock, self._guard.tolerance_ns or self._ctrl.period_ns,
                                         self._on_time_jump)
@@ -624,8 +629,17 @@ class ControllerNode(Node):
     def _watchdog(self):
         now = time.monotonic()
         timeout = float(self._values["setpoint_timeout"])
+        matched = None                         # (asked of the graph only when a tick is late)
         for ns, (_, since) in list(self._odom.items()):
             if now - since > timeout:
+                if matched is None:
+                    matched = self.count_publishers(self._setpoint_topic) > 0
+                    if not matched:
+                        self._setpoint_unmatched_at = now
+                if not matched and now - since <= float(self._values["setpoint_discovery_timeout"]):
+                    continue
+                if matched and now - self._setpoint_unmatched_at <= timeout:
+                    continue                   # just matched: the tick's setpoint is on its way
                 del self._odom[ns]
                 if not self._setpoint_warned:
                     self._setpoint_warned = True
