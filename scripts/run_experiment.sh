@@ -5,6 +5,8 @@
 #                             [--ax M --ay M] [--out DIR] [--published | --no-governor]
 #                             [--odom-noise P] [--motor-lag S] [--plant-vehicle FILE] [--mismatch F] [--seed N]
 #                             [--design sampled|robust] [--estimator-noise P] [--model-motor-lag S]
+#                             [--sensing ideal|mocap|vision|FILE] [--vision-rate HZ] [--vision-delay S]
+#                             [--vision-sigma M,DEG] [--vision-outage S_EVERY,S_LONG] [--estimator-process P]
 #
 # With no arguments: PD, Passive and C-Passive, each without and with disturbance, 100 s of sim time
 # at 100 Hz in lockstep, six bag directories in runs/<timestamp>/, the metrics table on stdout, and
@@ -12,11 +14,12 @@
 # comma-separated (pd, passive, concave_passive, concave_pd). Passive and C-Passive run the
 # sampled-data design (--published: as published; --no-governor: without C-Passive's saturation
 # governor; --design robust: the robust design of docs §10). The reality options go to every run's
-# simulator, the design options to its controller (see scripts/launch.sh --help). Exit status non-zero
-# if a run failed.
+# simulator, the design options to its controller; --sensing starts the estimator too, and the bags
+# hold imu, pressure, vision_pose and the estimate as odometry, the analysis the truth (docs/sensing.md;
+# see scripts/launch.sh --help). Exit status non-zero if a run failed.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; }
 LAWS=() DIST=both DURATION=100 RATE=100 AX=4 AY=8 OUT="" EXTRA=()
 source "$ROOT/scripts/_common.sh"
 while [ $# -gt 0 ]; do
@@ -30,7 +33,8 @@ while [ $# -gt 0 ]; do
     --out) need "$@"; OUT="$2"; shift 2 ;;
     --published) EXTRA+=(--published); shift ;;
     --no-governor) EXTRA+=(--no-governor); shift ;;
-    --odom-noise|--motor-lag|--plant-vehicle|--mismatch|--seed|--design|--estimator-noise|--model-motor-lag)
+    --odom-noise|--motor-lag|--plant-vehicle|--mismatch|--seed|--design|--estimator-noise|--model-motor-lag|\
+    --sensing|--vision-rate|--vision-delay|--vision-sigma|--vision-outage|--estimator-process)
       need "$@"; EXTRA+=("$1" "$2"); shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;

@@ -93,6 +93,56 @@ def test_rates_and_the_delay_of_a_fix():
 
 
 @pytest.mark.unit
+def test_an_imu_faster_than_the_tick_samples_the_plant_between_ticks():
+    """imu_rate 400 Hz on the 100 Hz tick: four samples per tick, three of them between the ticks, stamped
+    when taken, each the IMU of the plant's state at its instant: the same as the samples of a plant
+    ticking at 400 Hz under the same command, noise-free (the plant records its state at each quarter
+    of its step). Then their noise: σ per sample within 5 % over 10⁵ samples."""
+    exact = QUIET.replace(imu_rate=400.0, gyro_noise=0.0, accel_noise=0.0)
+    cmd = np.array([0.08, 0.02, -0.03, 0.05])
+    fast, slow = Plant(TS, sensing=exact, disturbance_scale=1.0), Plant(TS / 4, sensing=exact, disturbance_scale=1.0)
+    fine = {}
+    for k in range(81):
+        r = slow.sense(k * NS // 4)[0]
+        fine[k * NS // 4] = (r["gyro"].copy(), r["accel"].copy())
+        slow.step(k * NS // 4, cmd)
+    for k in range(21):
+        r = fast.sense(k * NS)[0]
+        n = int(r["n_sub"])
+        assert n == (0 if k == 0 else 3) and r["imu"] == 1
+        got = [(int(r["sub_stamp_ns"][j]), r["sub_gyro"][j], r["sub_accel"][j]) for j in range(n)]
+        got.append((k * NS, r["gyro"], r["accel"]))
+        assert [ns for ns, _, _ in got] == [k * NS - i * NS // 4 for i in range(n, -1, -1)]
+        for ns, g, a in got:
+            assert np.max(np.abs(g - fine[ns][0])) < 1e-9 and np.max(np.abs(a - fine[ns][1])) < 1e-9, (k, ns)
+        fast.step(k * NS, cmd)
+    noisy = Plant(TS, sensing=QUIET.replace(imu_rate=400.0))
+    gyro = []
+    for k in range(25_001):
+        r = noisy.sense(k * NS)[0]
+        gyro.extend(r["sub_gyro"][:int(r["n_sub"])].copy())
+        gyro.append(r["gyro"].copy())
+    gyro = np.array(gyro)
+    assert len(gyro) == 100_001
+    assert np.all(np.abs(gyro.std(axis=0) / QUIET.gyro_noise - 1.0) < 0.05)
+    with pytest.raises(ValueError, match="whole multiple"):
+        Plant(TS, sensing=VISION.replace(imu_rate=250.0))
+
+
+@pytest.mark.closed_loop
+def test_50_hz_control_with_a_100_hz_imu_tracks_on_vision():
+    """Issue 19's "beyond": the controller at 50 Hz, the IMU at 100 Hz (two samples per tick, the
+    estimator's time update split at the one between), vision fixes, disturbance on: the vision targets
+    (mean error after 20 s <= 0.05 m with disturbance) and the estimator's (position RMS <= 2 cm, velocity
+    RMS <= 3 cm/s) hold."""
+    r = run(Scenario(law="concave_passive", mode="sampled", rate_hz=50.0, duration=60.0, disturbance=True,
+                     design=make_design("robust"), sensing="vision", seed=2, log_rate_hz=10.0))
+    m = r.estimator_metrics()
+    assert r.metrics["mean_after_20s"] <= 0.05, r.metrics
+    assert m["est_position_rms_m"] <= 0.02 and m["est_velocity_rms_mps"] <= 0.03, m
+
+
+@pytest.mark.unit
 def test_outages_scripted_and_random():
     prof = QUIET.replace(fix_rate=100.0, fix_delay=0.0, outage_window=(0.5, 0.25))
     _, s = _samples(prof, 100)

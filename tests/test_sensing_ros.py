@@ -16,9 +16,9 @@ from ros_harness import Suite
 DURATION = 6.0
 
 
-def _sensed_lockstep(seed, sensing="vision"):
+def _sensed_lockstep(seed, sensing="vision", duration=DURATION):
     shared = {"sensing": sensing}
-    s = Suite(sim={"duration": DURATION, "disturbance": True, "seed": seed, **shared},
+    s = Suite(sim={"duration": duration, "disturbance": True, "seed": seed, **shared},
               ctl={"control_law": "concave_passive", "design": "robust", **shared}, est=dict(shared))
     truth, got = [], {"imu": [], "pressure": [], "vision_pose": []}
     node = s.probe.node
@@ -28,7 +28,7 @@ def _sensed_lockstep(seed, sensing="vision"):
         node.create_subscription(typ, topic, lambda m, t=topic: got[t].append(ns_from_stamp(m.header.stamp)), RELIABLE)
     try:
         s.run_to_end()
-        n = int(round(DURATION / 0.01)) + 1
+        n = int(round(duration / 0.01)) + 1
         s.spin_until(lambda: len({ns for ns, _ in truth}) >= n, timeout=30, what="every true state")
         yaw, seen = YawUnwrapper(), {}
         for ns, m in sorted(truth, key=lambda p: p[0]):
@@ -53,3 +53,51 @@ def test_lockstep_with_vision_equals_headless():
     fixes = sorted(set(got["vision_pose"]))
     assert fixes and fixes[0] == 0 and all(b - a >= 100_000_000 for a, b in zip(fixes, fixes[1:]))
     assert est_ticks >= T.shape[0] - 1 and summary["zero_torque_ticks"] == 0
+
+
+@pytest.mark.ros
+def test_lockstep_with_an_imu_faster_than_the_tick_equals_headless(tmp_path):
+    """An IMU at 200 Hz on the 100 Hz tick: two samples per tick, the one between the ticks stamped when
+    it was taken, and the lockstep run still the headless one (the estimator splits its time update)."""
+    profile = tmp_path / "vision_imu200.yaml"
+    profile.write_text("base: vision\nimu_rate: 200.0\n")
+    duration = 2.0
+    T, X, got, summary, _ = _sensed_lockstep(5, str(profile), duration)
+    r = run(Scenario(law="concave_passive", mode="sampled", duration=duration, disturbance=True, seed=5,
+                     design=make_design("robust"), sensing=str(profile)))
+    assert np.max(np.abs(T[:, :3] - r.state[:, :3])) < 1e-9
+    assert np.max(np.abs(X[:, :3] - r.estimate[:, :3])) < 1e-9
+    imu = sorted(set(got["imu"]))
+    n = T.shape[0]
+    assert len(imu) == 2 * n - 1 and np.all(np.diff(imu) == 5_000_000)      # every 5 ms from t = 0
+
+
+@pytest.mark.ros
+def test_a_recorded_sensed_run_keeps_the_senses_and_is_analysed_on_the_truth(tmp_path):
+    """A recorded lockstep run with vision: the bag holds imu, pressure, vision_pose and sensor_tick
+    beside the estimator's odometry and the truth, and the analysis's states are the truth (the headless
+    run's to 1e-9 m), not the estimate."""
+    from hippo_bag.analysis import load_run
+    from hippo_bag.reader import read_bag
+
+    bag, duration = str(tmp_path / "sensed"), 2.0
+    shared = {"sensing": "vision"}
+    s = Suite(sim={"duration": duration, "disturbance": True, "seed": 4, "wait_for_recorder": True, **shared},
+              ctl={"control_law": "concave_passive", "design": "robust", **shared}, est=dict(shared),
+              rec={"path": bag})
+    try:
+        s.run_to_end()
+    finally:
+        s.close()                                   # the recorder finalizes its bag
+    data = read_bag(bag)
+    stamps = {t: sorted({ns for ns, _ in m}) for t, m in data.messages.items()}
+    n = int(round(duration / 0.01)) + 1
+    assert len(stamps["/imu"]) == len(stamps["/pressure"]) == len(stamps["/sensor_tick"]) == n
+    fixes = stamps["/vision_pose"]
+    assert fixes[0] == 0 and all(b - a >= 100_000_000 for a, b in zip(fixes, fixes[1:]))
+    assert len(stamps["/odometry"]) == len(stamps["/ground_truth/odometry"]) == n
+    r = run(Scenario(law="concave_passive", mode="sampled", duration=duration, disturbance=True, seed=4,
+                     design=make_design("robust"), sensing="vision"))
+    run_data = load_run(bag)
+    assert np.max(np.abs(run_data.state[:, :3] - r.state[:, :3])) < 1e-9
+    assert np.max(np.abs(run_data.state[:, :3] - r.estimate[:, :3])) > 1e-4      # (the estimate is not the truth)

@@ -380,17 +380,19 @@ def _check_path(topic_types, path):
 @pytest.fixture(scope="module")
 def suite_topics():
     """{topic: 'pkg/msg/Type'} of everything the simulator, controller and reference publish (the
-    nodes are built, not run): the layout may use these only."""
-    s = Suite(probe=False)
-    try:
-        out = {}
-        for node in s.nodes:
-            for pub in node.publishers:
-                t = pub.msg_type
-                out[pub.topic_name] = f"{t.__module__.split('.')[0]}/msg/{t.__name__}"
-        return out
-    finally:
-        s.close()
+    nodes are built, not run), with the full odometry and with the vehicle's own senses (the simulator's
+    imu, pressure, vision_pose; the estimator's odometry): the layout may use these only."""
+    out = {}
+    for kw in ({}, {"sim": {"sensing": "vision"}, "est": {"sensing": "vision"}}):
+        s = Suite(probe=False, **kw)
+        try:
+            for node in s.nodes:
+                for pub in node.publishers:
+                    t = pub.msg_type
+                    out[pub.topic_name] = f"{t.__module__.split('.')[0]}/msg/{t.__name__}"
+        finally:
+            s.close()
+    return out
 
 
 def _layout_references(layout):
@@ -417,7 +419,8 @@ def test_foxglove_layout_references_only_real_topics_and_fields(suite_topics):
     with open(LAYOUT) as fh:
         layout = json.load(fh)                                   # valid JSON
     for topic in ("/pose", "/tf", "/tf_static", "/markers", "/reference_marker", "/reference_path",
-                  "/controller_state", "/motor_torques", "/odometry", "/setpoint"):
+                  "/controller_state", "/motor_torques", "/odometry", "/setpoint", "/ground_truth/odometry",
+                  "/vision_pose"):
         assert topic in suite_topics, f"{topic} is not published by the suite"
     # the user scripts: their inputs are real topics, their outputs are what the panels may add
     script_outputs = {}

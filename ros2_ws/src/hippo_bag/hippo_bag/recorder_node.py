@@ -10,7 +10,7 @@ import os
 import time
 
 import rclpy
-from geometry_msgs.msg import PoseStamped, WrenchStamped
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, WrenchStamped
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import ParameterEvent
 from rclpy.clock import Clock, ClockType
@@ -18,10 +18,11 @@ from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import FluidPressure, Imu
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker, MarkerArray
 
-from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
+from hippo_msgs.msg import ControllerState, MotorCommands, SensorTick, TrajectorySetpoint
 from hippo_ros.common import LATCHED, RELIABLE, ParameterSpec, declare_parameters, parameter_value
 
 
@@ -46,6 +47,12 @@ TOPICS = {
     "controller_state": (ControllerState, "hippo_msgs/msg/ControllerState", "deep"),
     "reference_path": (Path, "nav_msgs/msg/Path", "latched"),
     "/clock": (ClockMsg, "rosgraph_msgs/msg/Clock", "deep"),
+    # the vehicle's senses (a sensing other than ideal, docs/sensing.md §5); a fix is logged at its stamp,
+    # the time it was taken
+    "imu": (Imu, "sensor_msgs/msg/Imu", "deep"),
+    "pressure": (FluidPressure, "sensor_msgs/msg/FluidPressure", "deep"),
+    "vision_pose": (PoseWithCovarianceStamped, "geometry_msgs/msg/PoseWithCovarianceStamped", "deep"),
+    "sensor_tick": (SensorTick, "hippo_msgs/msg/SensorTick", "deep"),
     "/parameter_events": (ParameterEvent, "rcl_interfaces/msg/ParameterEvent", "volatile"),
     # for viewers (Foxglove's 3D panel) and a vehicle's own mixer
     "pose": (PoseStamped, "geometry_msgs/msg/PoseStamped", "adaptive"),

@@ -168,7 +168,8 @@ def sampled_chunk(k0, k1, n_samples, ref, x, law_id, G, Pc, c_opts, c_state, c_q
         t_ns = k * period_ns
         infinity_reference((t_ns + ahead_ns) / 1e9, ref[0], ref[1], ref[2], ref[3], rbuf)
         if sensed:
-            sense(t_ns, x, pst.motor, Pp, p_opts[0].dist_scale, p_opts[0].injection, s_opts, s_state, sample)
+            sense(t_ns, x, pst.motor, pst.sub_x, pst.sub_motor, Pp, p_opts[0].dist_scale, p_opts[0].injection,
+                  s_opts, s_state, sample)
             estimator_step(t_ns, sample, command, Pc, e_opts, e_state, e_out)
             for i in range(12):
                 z[i] = e_out[0].x[i]

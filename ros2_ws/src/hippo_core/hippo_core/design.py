@@ -35,8 +35,11 @@ PLANT_OPTIONS = np.dtype([
     ("period_ns", "i8"), ("n_sub", "i8"), ("dist_scale", "f8"), ("injection", "i8"), ("saturation", "i8"),
     ("delay_ticks", "i8"), ("motor_tau_up", "f8"), ("motor_tau_down", "f8"),
     ("noise_sigma", "f8", (4,)), ("bias_walk", "f8", (4,)), ("seed", "u8"),
+    ("record_every", "i8"),          # > 0: record x and the motors every that many substeps (a sub-tick IMU)
 ])
-PLANT_STATE = np.dtype([("head", "i8"), ("applied", "f8", (4,)), ("motor", "f8", (4,)), ("bias", "f8", (12,))])
+MAX_IMU_PER_TICK = 20   # IMU samples per tick at most (1 kHz at a 50 Hz tick): the plant's sub-tick records
+PLANT_STATE = np.dtype([("head", "i8"), ("applied", "f8", (4,)), ("motor", "f8", (4,)), ("bias", "f8", (12,)),
+                        ("sub_x", "f8", (MAX_IMU_PER_TICK, 12)), ("sub_motor", "f8", (MAX_IMU_PER_TICK, 4))])
 
 # odometry noise profiles (issue 10): σ of position [m], attitude [deg], linear velocity [m/s], rate [deg/s]
 NOISE_PROFILES = {
@@ -333,11 +336,14 @@ def controller_state() -> np.ndarray:
 
 def plant_options(period: float, max_substep: float = DEFAULT_MAX_SUBSTEP, disturbance_scale: float = 0.0,
                   injection: str = "acceleration", saturation: str = "clip", delay_ticks: int = 0,
-                  lag=(0.0, 0.0), noise="none", bias_walk=(0.0, 0.0, 0.0, 0.0), seed: int = 0) -> np.ndarray:
+                  lag=(0.0, 0.0), noise="none", bias_walk=(0.0, 0.0, 0.0, 0.0), seed: int = 0,
+                  imu_per_tick: int = 1) -> np.ndarray:
     """The plant step's options: tick period (s), RK4 substep bound, scale of d(t) (0: off), its
     injection (spec §5), the actuators' saturation (spec §4), the command latency in ticks, the
     motors' lag (``motor_lag``), the odometry noise (``noise_sigmas``: a profile or four σ), the
-    random-walk biases' σ per √s (position m, attitude rad, velocity m/s, rate rad/s) and the seed."""
+    random-walk biases' σ per √s (position m, attitude rad, velocity m/s, rate rad/s) and the seed.
+    ``imu_per_tick`` m > 1 (an IMU faster than the tick, docs/sensing.md §1): the substeps become a
+    multiple of m and the step records the state at each m-th of the tick for the IMU's samples."""
     if injection not in INJECTIONS:
         raise ValueError(f"unknown disturbance injection '{injection}'; valid: {', '.join(INJECTIONS)}")
     if saturation not in SATURATION_MODES:
@@ -348,6 +354,12 @@ def plant_options(period: float, max_substep: float = DEFAULT_MAX_SUBSTEP, distu
     r = o[0]
     r["period_ns"] = int(round(period * 1e9))
     r["n_sub"] = substeps_for(r["period_ns"] / 1e9, max_substep)
+    m = int(imu_per_tick)
+    if not 1 <= m <= MAX_IMU_PER_TICK:
+        raise ValueError(f"imu_per_tick must be in [1, {MAX_IMU_PER_TICK}], got {imu_per_tick!r}")
+    if m > 1:
+        r["n_sub"] = -(-int(r["n_sub"]) // m) * m
+        r["record_every"] = int(r["n_sub"]) // m
     r["dist_scale"] = float(disturbance_scale)
     r["injection"] = INJECTIONS[injection]
     r["saturation"] = SATURATION_MODES[saturation]
@@ -374,6 +386,6 @@ def step_output() -> np.ndarray:
     return out
 
 
-__all__ = ["CONTROLLER_OPTIONS", "CONTROLLER_STATE", "PLANT_OPTIONS", "PLANT_STATE", "STEP_OUTPUT", "SampledDesign",
+__all__ = ["CONTROLLER_OPTIONS", "CONTROLLER_STATE", "PLANT_OPTIONS", "PLANT_STATE", "MAX_IMU_PER_TICK", "STEP_OUTPUT", "SampledDesign",
            "PUBLISHED", "design_for", "design_for_estimate", "robust_design", "make_design", "DESIGN_PRESETS", "ROBUST", "controller_options", "velocity_gains", "estimator_gains", "NOISE_PROFILES", "noise_sigmas", "motor_lag", "controller_state", "plant_options", "plant_state", "step_output",
            "SIGMA_LOOPS", "RATE_AXES", "GAIN_ROWS"]

@@ -28,7 +28,8 @@ import numpy as np
 from ._jit import kernel_view, njit
 from .actuators import SATURATION_MODES, saturate, wrench_from_motors
 from .model import vehicle_derivative
-from .sensing import GRAVITY, SensingProfile
+from .design import MAX_IMU_PER_TICK
+from .sensing import GRAVITY, SensingProfile, imu_timing
 from .step import STEP_EVALUATED, STEP_REPEATED, STEP_STALE, motor_response
 
 N_X = 24
@@ -43,12 +44,16 @@ ESTIMATOR_OPTIONS = np.dtype([
     ("x0", "f8", (12,)),                 # initial estimate of the vehicle state
     ("gyro_sigma", "f8"), ("accel_sigma", "f8"), ("depth_sigma", "f8"), ("rho_g", "f8"), ("p_atm", "f8"),
     ("fix_sigma_position", "f8"), ("fix_sigma_angle", "f8"),
+    ("imu_per_tick", "i8"),              # m > 1: an IMU faster than the tick (its samples split the time update)
 ])
 ESTIMATOR_STATE = np.dtype([
     ("x", "f8", (N_X,)), ("P", "f8", (N_X, N_X)), ("motor", "f8", (4,)), ("last_k", "i8"), ("first_k", "i8"),
     ("buf_x", "f8", (BUFFER, N_X)), ("buf_P", "f8", (BUFFER, N_X, N_X)), ("buf_motor", "f8", (BUFFER, 4)),
     ("buf_cmd", "f8", (BUFFER, 4)),
     ("buf_imu", "u1", (BUFFER,)), ("buf_gyro", "f8", (BUFFER, 3)), ("buf_accel", "f8", (BUFFER, 3)),
+    # the IMU samples between a tick and the one before (an IMU faster than the tick), oldest first
+    ("buf_sub_n", "i8", (BUFFER,)), ("buf_sub_ok", "u1", (BUFFER, MAX_IMU_PER_TICK - 1)),
+    ("buf_sub_gyro", "f8", (BUFFER, MAX_IMU_PER_TICK - 1, 3)), ("buf_sub_accel", "f8", (BUFFER, MAX_IMU_PER_TICK - 1, 3)),
     ("buf_depth", "u1", (BUFFER,)), ("buf_z", "f8", (BUFFER,)),
     ("buf_fix", "u1", (BUFFER,)), ("buf_fix_full", "u1", (BUFFER,)), ("buf_pose", "f8", (BUFFER, 6)),
     ("fixes_used", "i8"), ("rejected", "i8"), ("replayed", "i8"),
@@ -120,6 +125,7 @@ def estimator_options(profile: SensingProfile, period: float, saturation: str = 
     if x0 is not None:
         r["x0"][:] = np.asarray(x0, dtype=float)
     r["gyro_sigma"], r["accel_sigma"] = profile.gyro_noise, profile.accel_noise
+    r["imu_per_tick"] = imu_timing(profile, ts)[1]
     r["rho_g"], r["p_atm"] = profile.rho_g, profile.p_atm
     r["depth_sigma"] = max(profile.pressure_noise / profile.rho_g, 1e-4)
     r["fix_sigma_position"] = max(profile.fix_sigma_position, 1e-5)
@@ -233,36 +239,42 @@ def _wrap(a):
 
 
 @njit
+def _imu_update(x, Pc, gyro, accel, motor, P, o):
+    """The update with one IMU sample (gyro, accel (3,)) under the motors' torques ``motor`` at its instant."""
+    H = np.zeros((6, N_X))
+    y = np.empty(6)
+    R = np.empty(6)
+    for i in range(3):
+        H[i, 9 + i] = 1.0
+        H[i, I_BG + i] = 1.0
+        y[i] = gyro[i] - (x[9 + i] + x[I_BG + i])
+        R[i] = o.gyro_sigma ** 2
+    f, tr, tp, ty = wrench_from_motors(motor, P)
+    h0 = np.empty(3)
+    _accel_model(x, f, tr, tp, ty, P, h0)
+    xp = x.copy()
+    hp = np.empty(3)
+    for j in range(12):
+        dx = 1e-6 * max(1.0, abs(x[j]))
+        xp[j] = x[j] + dx
+        _accel_model(xp, f, tr, tp, ty, P, hp)
+        for i in range(3):
+            H[3 + i, j] = (hp[i] - h0[i]) / dx
+        xp[j] = x[j]
+    for i in range(3):
+        H[3 + i, I_D + i] = 1.0
+        H[3 + i, I_BA + i] = 1.0
+        y[3 + i] = accel[i] - h0[i]
+        R[3 + i] = o.accel_sigma ** 2
+    _update(x, Pc, H, y, R)
+
+
+@njit
 def _apply_slot(x, Pc, slot, motor, P, o, s):
     """The measurements stored in ``slot`` applied to x, P (the prior of that tick); ``motor``: the
     motors' torques at that instant (for the accelerometer's ν̇)."""
     if s.buf_imu[slot]:
-        H = np.zeros((6, N_X))
-        y = np.empty(6)
-        R = np.empty(6)
-        for i in range(3):
-            H[i, 9 + i] = 1.0
-            H[i, I_BG + i] = 1.0
-            y[i] = s.buf_gyro[slot, i] - (x[9 + i] + x[I_BG + i])
-            R[i] = o.gyro_sigma ** 2
-        f, tr, tp, ty = wrench_from_motors(motor, P)
-        h0 = np.empty(3)
-        _accel_model(x, f, tr, tp, ty, P, h0)
-        xp = x.copy()
-        hp = np.empty(3)
-        for j in range(12):
-            dx = 1e-6 * max(1.0, abs(x[j]))
-            xp[j] = x[j] + dx
-            _accel_model(xp, f, tr, tp, ty, P, hp)
-            for i in range(3):
-                H[3 + i, j] = (hp[i] - h0[i]) / dx
-            xp[j] = x[j]
-        for i in range(3):
-            H[3 + i, I_D + i] = 1.0
-            H[3 + i, I_BA + i] = 1.0
-            y[3 + i] = s.buf_accel[slot, i] - h0[i]
-            R[3 + i] = o.accel_sigma ** 2
-        _update(x, Pc, H, y, R)
+        _imu_update(x, Pc, s.buf_gyro[slot], s.buf_accel[slot], motor, P, o)
     if s.buf_depth[slot]:
         H = np.zeros((1, N_X))
         H[0, 2] = 1.0
@@ -305,9 +317,20 @@ def _advance(k, P, o, s):
     else:
         saturate(s.buf_cmd[j % BUFFER], P, o.saturation, acting)
     mean = np.empty(4)
-    motor_response(acting, s.motor, o.model_tau_up, o.model_tau_down, ts, mean)
-    _propagate(s.x, s.P, mean, ts, P, o.q)
     slot = k % BUFFER
+    n = s.buf_sub_n[slot]
+    if n == 0:
+        motor_response(acting, s.motor, o.model_tau_up, o.model_tau_down, ts, mean)
+        _propagate(s.x, s.P, mean, ts, P, o.q)
+    else:
+        # an IMU faster than the tick: the time update in n + 1 pieces, each sub-tick sample at its instant
+        h = ts / (n + 1)
+        qh = o.q / (n + 1)
+        for j in range(n + 1):
+            motor_response(acting, s.motor, o.model_tau_up, o.model_tau_down, h, mean)
+            _propagate(s.x, s.P, mean, h, P, qh)
+            if j < n and s.buf_sub_ok[slot, j]:
+                _imu_update(s.x, s.P, s.buf_sub_gyro[slot, j], s.buf_sub_accel[slot, j], s.motor, P, o)
     for i in range(N_X):
         s.buf_x[slot, i] = s.x[i]
     s.buf_P[slot] = s.P
@@ -318,8 +341,30 @@ def _advance(k, P, o, s):
 @njit
 def _clear_slot(slot, s):
     s.buf_imu[slot] = 0
+    s.buf_sub_n[slot] = 0
     s.buf_depth[slot] = 0
     s.buf_fix[slot] = 0
+
+
+@njit
+def _store_sub_samples(slot, sample, o, s):
+    """The tick's sub-tick IMU samples (an IMU faster than the tick) into ``slot``; a non-finite one is
+    rejected (counted) and its instant gets no update."""
+    r = sample[0]
+    n = min(r.n_sub, o.imu_per_tick - 1)
+    s.buf_sub_n[slot] = n
+    for j in range(n):
+        ok = True
+        for i in range(3):
+            if not (math.isfinite(r.sub_gyro[j, i]) and math.isfinite(r.sub_accel[j, i])):
+                ok = False
+        s.buf_sub_ok[slot, j] = 1 if ok else 0
+        if ok:
+            for i in range(3):
+                s.buf_sub_gyro[slot, j, i] = r.sub_gyro[j, i]
+                s.buf_sub_accel[slot, j, i] = r.sub_accel[j, i]
+        else:
+            s.rejected += 1
 
 
 @njit
@@ -436,8 +481,10 @@ def estimator_step(t_ns, sample, command, P, opts, state, out):
             if kk > s.last_k + 1:
                 for i in range(4):
                     s.buf_cmd[(kk - 1) % BUFFER, i] = command[i]
-            _advance(kk, P, o, s)
             _clear_slot(kk % BUFFER, s)
+            if kk == k and o.imu_per_tick > 1:
+                _store_sub_samples(kk % BUFFER, sample, o, s)
+            _advance(kk, P, o, s)
     slot = k % BUFFER
     _store_tick_samples(slot, sample, o, s)
     _apply_slot(s.x, s.P, slot, s.motor, P, o, s)
@@ -532,12 +579,13 @@ def _estimate_quality(profile, period, vehicle, duration, seed):
     P = vehicle.packed()
     so, ss, sample = (kernel_view(a) for a in (sensor_options(profile, period, seed), sensor_state(), sensor_sample()))
     x, motor, cmd = np.zeros(12), np.zeros(4), np.zeros(4)
+    sub_x, sub_motor = np.zeros((MAX_IMU_PER_TICK, 12)), np.zeros((MAX_IMU_PER_TICK, 4))     # at rest
     n = int(round(duration / period))
     acc = np.zeros(12)
     count = 0
     for k in range(n):
         t_ns = k * est.period_ns
-        sense(t_ns, x, motor, P, 0.0, 0, so, ss, sample)
+        sense(t_ns, x, motor, sub_x, sub_motor, P, 0.0, 0, so, ss, sample)
         estimator_step(t_ns, sample, cmd, *est.kernel_args())
         if k >= n // 4:
             acc += np.diag(est._out[0]["cov"])

@@ -28,8 +28,10 @@ class Plant:
         or a SensingProfile). The rest: ``hippo_core.design.plant_options``."""
         self.vehicle = vehicle or load_vehicle()
         self._P = self.vehicle.packed()
+        self.sensing = SENSING_PROFILES["ideal"] if sensing is None else load_sensing(sensing)
+        self._s_opts, self._s_state, self._sample = sensor_options(self.sensing, period, seed), sensor_state(), sensor_sample()
         self._opts = plant_options(period, max_substep, disturbance_scale, injection, saturation, delay_ticks,
-                                   motor_lag, noise, bias_walk, seed)
+                                   motor_lag, noise, bias_walk, seed, imu_per_tick=int(self._s_opts[0]["imu_per_tick"]) or 1)
         self._state = plant_state()
         self._kopts, self._kstate = kernel_view(self._opts), kernel_view(self._state)
         self._applied = self._state["applied"].view(np.ndarray)[0]    # a view of the field (no record look-up)
@@ -37,8 +39,6 @@ class Plant:
         self._queue = np.zeros((max(1, int(delay_ticks)), 4))
         self._work = tuple(np.empty(12) for _ in range(5))
         self.x = np.zeros(12) if x0 is None else np.array(x0, dtype=float)
-        self.sensing = SENSING_PROFILES["ideal"] if sensing is None else load_sensing(sensing)
-        self._s_opts, self._s_state, self._sample = sensor_options(self.sensing, period, seed), sensor_state(), sensor_sample()
         self._ksense = tuple(kernel_view(a) for a in (self._s_opts, self._s_state, self._sample))
 
     @property
@@ -68,9 +68,9 @@ class Plant:
     def sense(self, t_ns: int) -> np.ndarray:
         """The sensor samples of tick t_ns (a SENSOR_SAMPLE record: IMU, pressure, the fix delivered
         now); once per tick, before ``step`` of that tick. Empty with the ideal sensing."""
-        o = self._opts[0]
-        sense(int(t_ns), self.x, self._state[0]["motor"].view(np.ndarray), self._P, float(o["dist_scale"]),
-              int(o["injection"]), *self._ksense)
+        o, st = self._opts[0], self._state[0]
+        sense(int(t_ns), self.x, st["motor"].view(np.ndarray), st["sub_x"].view(np.ndarray),
+              st["sub_motor"].view(np.ndarray), self._P, float(o["dist_scale"]), int(o["injection"]), *self._ksense)
         return self._sample
 
     def sensor_args(self):

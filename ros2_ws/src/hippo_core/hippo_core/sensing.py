@@ -5,7 +5,8 @@ A :class:`SensingProfile` says what the vehicle measures (``ideal``: today's ful
 reads, and ``sense`` (a numba kernel, called by ``Plant.sense`` in the simulator node and by the
 headless loop alike) writes the samples of one tick into a ``SENSOR_SAMPLE`` record:
 
-* IMU (every ``imu_every`` ticks): gyro ω + b_g + σ n and accelerometer, the specific force in the
+* IMU (every ``imu_every`` ticks, or ``imu_per_tick`` samples per tick: an IMU faster than the tick, its
+  samples at t_k − (m − 1 − j)·Ts/m of the plant's states recorded by ``plant_step``): gyro ω + b_g + σ n and accelerometer, the specific force in the
   body frame f = ν̇ + ω × ν − Rᵀ(0, 0, g) + b_a + σ n, ν̇ from the plant's own derivative under the
   motors' torques at the tick (spec §3) and the disturbance; the biases start from a seeded turn-on
   draw and walk (σ per √s);
@@ -28,6 +29,7 @@ import numpy as np
 
 from ._jit import njit
 from .actuators import wrench_from_motors
+from .design import MAX_IMU_PER_TICK
 from .integrators import plant_derivative
 from .step import _uniform, gaussian
 
@@ -35,7 +37,7 @@ GRAVITY = 9.81          # m/s² (the vehicle's restoring moment uses the same g,
 
 SENSOR_OPTIONS = np.dtype([
     ("enabled", "u1"), ("period_ns", "i8"), ("seed", "u8"),
-    ("imu_every", "i8"), ("gyro_sigma", "f8"), ("gyro_walk", "f8"), ("gyro_bias0", "f8"),
+    ("imu_every", "i8"), ("imu_per_tick", "i8"), ("gyro_sigma", "f8"), ("gyro_walk", "f8"), ("gyro_bias0", "f8"),
     ("accel_sigma", "f8"), ("accel_walk", "f8"), ("accel_bias0", "f8"),
     ("pressure_every", "i8"), ("pressure_sigma", "f8"), ("rho_g", "f8"), ("p_atm", "f8"),
     ("fix_every", "i8"), ("fix_delay_ticks", "i8"), ("fix_full", "u1"),
@@ -49,6 +51,9 @@ SENSOR_STATE = np.dtype([
 ])
 SENSOR_SAMPLE = np.dtype([
     ("imu", "u1"), ("gyro", "f8", (3,)), ("accel", "f8", (3,)),
+    # an IMU faster than the tick: the n_sub samples before the tick's own (oldest first), at sub_stamp_ns
+    ("n_sub", "i8"), ("sub_stamp_ns", "i8", (MAX_IMU_PER_TICK - 1,)),
+    ("sub_gyro", "f8", (MAX_IMU_PER_TICK - 1, 3)), ("sub_accel", "f8", (MAX_IMU_PER_TICK - 1, 3)),
     ("has_pressure", "u1"), ("pressure", "f8"),
     ("fix", "u1"), ("fix_full", "u1"), ("fix_stamp_ns", "i8"), ("fix_position", "f8", (3,)),
     ("fix_attitude", "f8", (3,)),
@@ -57,6 +62,7 @@ SENSOR_SAMPLE = np.dtype([
 # streams of the counter-based random numbers (``measure`` uses 0..23)
 _S_GYRO, _S_ACCEL, _S_GYRO_WALK, _S_ACCEL_WALK, _S_BIAS0 = 100, 103, 106, 109, 112
 _S_PRESSURE, _S_FIX, _S_OUTAGE = 118, 120, 130
+_S_SUB = 140            # the sub-tick IMU samples: 140..151 (gyro, accel, their walks), counter k·m + j
 
 
 @dataclasses.dataclass(frozen=True)
@@ -115,11 +121,19 @@ class SensingProfile:
             raise ValueError(f"sensing 'outage_window' must be (start, length) >= 0 in s, got {self.outage_window!r}")
         if rate_hz is None or self.ideal:
             return
-        for name in ("imu_rate", "pressure_rate", "fix_rate"):
+        m = self.imu_rate / rate_hz
+        if m > 1.0 + 1e-9:
+            if abs(m - round(m)) > 1e-9 * m or round(m) > MAX_IMU_PER_TICK:
+                raise ValueError(f"sensing 'imu_rate' = {self.imu_rate:g} Hz must divide the tick rate {rate_hz:g} Hz "
+                                 f"or be a whole multiple of it, at most {MAX_IMU_PER_TICK}×")
+        for name in (("imu_rate",) if m <= 1.0 + 1e-9 else ()) + ("pressure_rate", "fix_rate"):
             v = getattr(self, name)
             n = rate_hz / v
+            if name != "imu_rate" and n < 1.0:      # faster than the tick: one sample per tick is taken
+                n = v / rate_hz
             if abs(n - round(n)) > 1e-9 * n or round(n) < 1:
-                raise ValueError(f"sensing '{name}' = {v:g} Hz must divide the tick rate {rate_hz:g} Hz")
+                raise ValueError(f"sensing '{name}' = {v:g} Hz must divide the tick rate {rate_hz:g} Hz"
+                                 + ("" if name == "imu_rate" else " or be a whole multiple of it (one sample per tick)"))
         d = self.fix_delay * rate_hz
         if abs(d - round(d)) > 1e-6:
             raise ValueError(f"sensing 'fix_delay' = {self.fix_delay:g} s must be a whole number of ticks "
@@ -220,18 +234,18 @@ def sensor_options(profile: SensingProfile, period: float, seed: int = 0) -> np.
     r["enabled"] = 1
     r["period_ns"] = int(round(period * 1e9))
     r["seed"] = int(seed)
-    r["imu_every"] = int(round(rate / profile.imu_rate))
+    r["imu_every"], r["imu_per_tick"] = imu_timing(profile, period)
     r["gyro_sigma"], r["gyro_walk"], r["gyro_bias0"] = profile.gyro_noise, profile.gyro_bias_walk, profile.gyro_bias_initial
     r["accel_sigma"], r["accel_walk"], r["accel_bias0"] = (profile.accel_noise, profile.accel_bias_walk,
                                                            profile.accel_bias_initial)
-    r["pressure_every"] = int(round(rate / profile.pressure_rate))
+    r["pressure_every"] = max(1, int(round(rate / profile.pressure_rate)))
     r["pressure_sigma"], r["rho_g"], r["p_atm"] = profile.pressure_noise, profile.rho_g, profile.p_atm
-    r["fix_every"] = 0 if profile.fix == "none" else int(round(rate / profile.fix_rate))
+    r["fix_every"] = 0 if profile.fix == "none" else max(1, int(round(rate / profile.fix_rate)))
     r["fix_delay_ticks"] = int(round(profile.fix_delay * rate))
     r["fix_full"] = 1 if profile.fix == "mocap" else 0
     r["fix_sigma_position"], r["fix_sigma_angle"] = profile.fix_sigma_position, math.radians(profile.fix_sigma_angle)
     if profile.outage_every > 0:
-        dt = 1.0 / profile.fix_rate
+        dt = max(1.0 / profile.fix_rate, period)      # (one fix per tick at most)
         r["outage_start_p"] = min(1.0, dt / profile.outage_every)
         r["outage_end_p"] = min(1.0, dt / profile.outage_length)
     start, length = profile.outage_window
@@ -239,6 +253,17 @@ def sensor_options(profile: SensingProfile, period: float, seed: int = 0) -> np.
         r["window_start_ns"] = int(round(start * 1e9))
         r["window_end_ns"] = int(round((start + length) * 1e9))
     return o
+
+
+def imu_timing(profile: SensingProfile, period: float) -> tuple:
+    """(imu_every, imu_per_tick): an IMU at a divisor of the tick rate samples every imu_every ticks, one at a
+    whole multiple m of it takes m samples per tick (1 for ideal)."""
+    if profile.ideal:
+        return 1, 1
+    m = profile.imu_rate * period
+    if m > 1.0 + 1e-9:
+        return 1, int(round(m))
+    return int(round(1.0 / m)), 1
 
 
 def sensor_state() -> np.ndarray:
@@ -268,16 +293,33 @@ def specific_force(t, x, motor, P, dist_scale, injection, out):
 
 
 @njit
-def sense(t_ns, x, motor, P, dist_scale, injection, so, ss, out):
+def _imu_sample(t, x, motor, P, dist_scale, injection, dt, seed, c, base, walk_base, gyro_sigma, accel_sigma,
+                gyro_walk, accel_walk, s, gyro, accel):
+    """One IMU sample at time t of the state x under ``motor``: the biases walk over dt, then the gyro and
+    the accelerometer with their noise (counter c, streams base.., walk_base..)."""
+    sf = np.empty(3)
+    specific_force(t, x, motor, P, dist_scale, injection, sf)
+    for i in range(3):
+        s.gyro_bias[i] += gyro_walk * math.sqrt(dt) * gaussian(seed, c, walk_base + i)
+        s.accel_bias[i] += accel_walk * math.sqrt(dt) * gaussian(seed, c, walk_base + 3 + i)
+        gyro[i] = x[9 + i] + s.gyro_bias[i] + gyro_sigma * gaussian(seed, c, base + i)
+        accel[i] = sf[i] + s.accel_bias[i] + accel_sigma * gaussian(seed, c, base + 3 + i)
+
+
+@njit
+def sense(t_ns, x, motor, sub_x, sub_motor, P, dist_scale, injection, so, ss, out):
     """The sensor samples of the tick at t_ns of the true state x (12,), with the motors' torques
-    ``motor`` (4,) acting at that instant; writes ``out`` (a SENSOR_SAMPLE record). Call once per
-    tick, in order (the biases, the outage chain and the pose history are state)."""
+    ``motor`` (4,) acting at that instant; writes ``out`` (a SENSOR_SAMPLE record). ``sub_x``,
+    ``sub_motor``: the plant's states and torques at the sub-tick instants of the tick before (the
+    records of ``plant_step``, design.PLANT_STATE), read when the IMU takes several samples per tick.
+    Call once per tick, in order (the biases, the outage chain and the pose history are state)."""
     o = so[0]
     s = ss[0]
     r = out[0]
     r.imu = 0
     r.has_pressure = 0
     r.fix = 0
+    r.n_sub = 0
     if o.enabled == 0:
         return
     k = t_ns // o.period_ns
@@ -291,8 +333,18 @@ def sense(t_ns, x, motor, P, dist_scale, injection, so, ss, out):
     slot = k % HISTORY
     for i in range(6):
         s.history[slot, i] = x[i]
+    m = o.imu_per_tick
+    if m > 1 and k > 0:
+        # the samples between the last tick and this one, from the plant's records of its last step
+        dt = ts / m
+        for j in range(m - 1):
+            r.sub_stamp_ns[j] = t_ns - (m - 1 - j) * (o.period_ns // m)
+            _imu_sample(r.sub_stamp_ns[j] / 1e9, sub_x[j], sub_motor[j], P, dist_scale, injection, dt, o.seed,
+                        k * m + j, _S_SUB, _S_SUB + 6, o.gyro_sigma, o.accel_sigma, o.gyro_walk, o.accel_walk, s,
+                        r.sub_gyro[j], r.sub_accel[j])
+        r.n_sub = m - 1
     if k % o.imu_every == 0:
-        dt = o.imu_every * ts
+        dt = o.imu_every * ts / m
         sf = np.empty(3)
         specific_force(t, x, motor, P, dist_scale, injection, sf)
         for i in range(3):
@@ -331,5 +383,5 @@ def sense(t_ns, x, motor, P, dist_scale, injection, so, ss, out):
 
 
 __all__ = ["SensingProfile", "SENSING_PROFILES", "FIX_KINDS", "load_sensing", "sensing_overrides", "sensor_options",
-           "sensor_state", "sensor_sample", "sense", "specific_force", "SENSOR_OPTIONS", "SENSOR_STATE",
+           "sensor_state", "sensor_sample", "sense", "imu_timing", "MAX_IMU_PER_TICK", "specific_force", "SENSOR_OPTIONS", "SENSOR_STATE",
            "SENSOR_SAMPLE", "GRAVITY", "HISTORY"]

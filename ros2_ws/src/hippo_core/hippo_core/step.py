@@ -274,8 +274,19 @@ def plant_step(t_ns, x, command, P, opts, state, queue, k1, k2, k3, k4, xs):
         saturate(command, P, o.saturation, s.applied)
     if o.motor_tau_up <= 0.0 and o.motor_tau_down <= 0.0:
         f, tr, tp, ty = wrench_from_motors(s.applied, P)
-        advance_plant(t_ns / 1e9, x, o.period_ns / 1e9, o.n_sub, f, tr, tp, ty, P, o.dist_scale, o.injection,
-                      k1, k2, k3, k4, xs)
+        if o.record_every > 0:
+            # an IMU faster than the tick: the state at each m-th of it (the same substeps in chunks)
+            h = o.period_ns / 1e9 / o.n_sub
+            for c in range(o.n_sub // o.record_every):
+                advance_plant(t_ns / 1e9 + c * o.record_every * h, x, o.record_every * h, o.record_every,
+                              f, tr, tp, ty, P, o.dist_scale, o.injection, k1, k2, k3, k4, xs)
+                for i in range(12):
+                    s.sub_x[c, i] = x[i]
+                for i in range(4):
+                    s.sub_motor[c, i] = s.applied[i]
+        else:
+            advance_plant(t_ns / 1e9, x, o.period_ns / 1e9, o.n_sub, f, tr, tp, ty, P, o.dist_scale, o.injection,
+                          k1, k2, k3, k4, xs)
         for i in range(4):
             s.motor[i] = s.applied[i]
         return _all_finite(x)
@@ -294,6 +305,12 @@ def plant_step(t_ns, x, command, P, opts, state, queue, k1, k2, k3, k4, xs):
             acted[i] += mean[i] / o.n_sub
         f, tr, tp, ty = wrench_from_motors(mean, P)
         rk4_plant_step(t_ns / 1e9 + j * h, x, h, f, tr, tp, ty, P, o.dist_scale, o.injection, k1, k2, k3, k4, xs)
+        if o.record_every > 0 and (j + 1) % o.record_every == 0:
+            c = (j + 1) // o.record_every - 1
+            for i in range(12):
+                s.sub_x[c, i] = x[i]
+            for i in range(4):
+                s.sub_motor[c, i] = s.motor[i]
     for i in range(4):
         s.applied[i] = acted[i]
     return _all_finite(x)

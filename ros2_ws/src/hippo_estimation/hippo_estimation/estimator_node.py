@@ -108,8 +108,10 @@ class EstimatorNode(Node):
             return
         self._imu[ns] = m
         if not self._lockstep:
+            if ns % self._period_ns:
+                return                   # a sub-tick sample (an IMU faster than the tick): taken with the next tick
             self._process(ns, self._imu.pop(ns), self._pressure.pop(ns, None), self._take_fixes(len(self._fixes)),
-                          self._last_cmd)
+                          self._last_cmd, self._sub_imu(ns))
         else:
             self._try()
 
@@ -147,6 +149,10 @@ class EstimatorNode(Node):
         self._ticks[ns] = m
         self._try()
 
+    def _sub_imu(self, ns):
+        """The IMU samples between the last tick and tick ns (an IMU faster than the tick), oldest first."""
+        return [self._imu.pop(k) for k in sorted(k for k in self._imu if k < ns and k % self._period_ns)]
+
     def _take_fixes(self, n):
         taken, self._fixes = self._fixes[:n], self._fixes[n:]
         return taken
@@ -158,7 +164,10 @@ class EstimatorNode(Node):
             ns = min(self._ticks)
             t = self._ticks[ns]
             prev = None if self._last_ns is None else ns - self._period_ns
+            n_sub = t.imu - 1 if t.imu > 1 else 0         # an IMU faster than the tick: its samples since the last
             if (t.imu and ns not in self._imu) or (t.pressure and ns not in self._pressure) or len(self._fixes) < t.fixes:
+                return
+            if n_sub and sum(1 for k in self._imu if k < ns and (prev is None or k > prev)) < n_sub:
                 return
             if prev is not None and prev not in self._cmds:
                 return
@@ -166,12 +175,13 @@ class EstimatorNode(Node):
             cmd = self._cmds.pop(prev) if prev is not None else np.zeros(4)
             for old in [k for k in self._cmds if prev is not None and k < prev]:
                 del self._cmds[old]
-            self._process(ns, self._imu.pop(ns, None), self._pressure.pop(ns, None), self._take_fixes(t.fixes), cmd)
+            self._process(ns, self._imu.pop(ns, None), self._pressure.pop(ns, None), self._take_fixes(t.fixes), cmd,
+                          self._sub_imu(ns) if n_sub else ())
 
-    def _process(self, ns, imu, pressure, fixes, cmd):
+    def _process(self, ns, imu, pressure, fixes, cmd, sub_imu=()):
         before = self.est.counts["rejected"]
         fixes = fixes or [None]
-        status = self.est.step(ns, sample_from_messages(imu, pressure, fixes[0], self._full), cmd)
+        status = self.est.step(ns, sample_from_messages(imu, pressure, fixes[0], self._full, sub_imu), cmd)
         for fix in fixes[1:]:            # a further fix delivered at this tick: taken at its own stamp
             status = self.est.step(ns, sample_from_messages(None, None, fix, self._full), cmd)
         for fix in fixes:

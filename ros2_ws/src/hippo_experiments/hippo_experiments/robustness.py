@@ -61,8 +61,6 @@ class Condition:
         if prof.ideal:
             return prof
         ch = {"outage_window": tuple(float(v) for v in self.outage_window)}
-        # the plant samples its sensors at ticks: a slower control rate samples the IMU and the depth at it
-        ch["imu_rate"], ch["pressure_rate"] = min(prof.imu_rate, self.rate_hz), min(prof.pressure_rate, self.rate_hz)
         if not self.outages:
             ch.update(outage_every=0.0, outage_length=0.0)
         return prof.replace(**ch)

@@ -65,12 +65,18 @@ class SensorMessages:
         att = [sa] * 3 if profile.fix == "mocap" else [UNKNOWN, UNKNOWN, sa]
         self.fix.pose.covariance = np.diag([profile.fix_sigma_position ** 2] * 3 + att).reshape(-1).tolist()
 
-    def imu_msg(self, r, ns: int) -> Imu:
+    def imu_msg(self, r, ns: int, j: int = -1) -> Imu:
+        """The tick's own IMU sample (j = -1, stamped ns), or its j-th sub-tick sample (an IMU faster than
+        the tick, stamped when it was taken)."""
         m = self.imu
+        if j < 0:
+            gyro, accel = r["gyro"], r["accel"]
+        else:
+            gyro, accel, ns = r["sub_gyro"][j], r["sub_accel"][j], int(r["sub_stamp_ns"][j])
         m.header.stamp = stamp_from_ns(ns)
-        m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = (float(v) for v in r["gyro"])
+        m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = (float(v) for v in gyro)
         a = m.linear_acceleration
-        a.x, a.y, a.z = (float(v) for v in r["accel"])
+        a.x, a.y, a.z = (float(v) for v in accel)
         return m
 
     def pressure_msg(self, r, ns: int) -> FluidPressure:
@@ -88,10 +94,18 @@ class SensorMessages:
         return m
 
 
-def sample_from_messages(imu=None, pressure=None, fix=None, full_pose: bool = False):
-    """A SENSOR_SAMPLE record of a tick's messages (any of them None: not in the tick)."""
+def sample_from_messages(imu=None, pressure=None, fix=None, full_pose: bool = False, sub_imu=()):
+    """A SENSOR_SAMPLE record of a tick's messages (any of them None: not in the tick); ``sub_imu``: the
+    IMU messages between the last tick and this one, oldest first (an IMU faster than the tick)."""
     s = sensor_sample()
     r = s[0]
+    n = min(len(sub_imu), len(r["sub_stamp_ns"]))
+    r["n_sub"] = n
+    for j, m in enumerate(sub_imu[:n]):
+        w, a = m.angular_velocity, m.linear_acceleration
+        r["sub_stamp_ns"][j] = ns_from_stamp(m.header.stamp)
+        r["sub_gyro"][j] = (w.x, w.y, w.z)
+        r["sub_accel"][j] = (a.x, a.y, a.z)
     if imu is not None:
         r["imu"] = 1
         w, a = imu.angular_velocity, imu.linear_acceleration

@@ -330,11 +330,13 @@ class SimulatorNode(Node):
             self._pub_fix.publish(m.fix_msg(r))
         if r["has_pressure"]:
             self._pub_pressure.publish(m.pressure_msg(r, ns))
+        for j in range(int(r["n_sub"])):            # an IMU faster than the tick: the samples since the last
+            self._pub_imu.publish(m.imu_msg(r, ns, j))
         if r["imu"]:
             self._pub_imu.publish(m.imu_msg(r, ns))
         t = self._sensor_tick
         t.header.stamp = stamp_from_ns(ns)
-        t.imu, t.pressure, t.fixes = int(r["imu"]), int(r["has_pressure"]), int(r["fix"])
+        t.imu, t.pressure, t.fixes = int(r["imu"]) + int(r["n_sub"]), int(r["has_pressure"]), int(r["fix"])
         self._pub_sensor_tick.publish(t)
 
     def _publish_visualization(self, stamp):
