@@ -41,6 +41,8 @@ from ros_harness import bag_content, fresh_domain_id, params
 PAIRS = int(os.environ.get("HIPPO_DETERMINISM_PAIRS", "20"))
 DURATION = 0.5                      # 50 ticks: what differs, differs from tick 0
 ROLES = ("simulator", "reference", "controller", "recorder")
+SENSED_ROLES = ROLES + ("estimator",)
+SENSED_PAIRS = int(os.environ.get("HIPPO_DETERMINISM_SENSED_PAIRS", "4"))
 
 
 class Participants:
@@ -51,7 +53,7 @@ class Participants:
     def __init__(self):
         domain = fresh_domain_id()
         self.ctx, self.ex = {}, {}
-        for role in ROLES:
+        for role in SENSED_ROLES:
             ctx = rclpy.Context()
             rclpy.init(context=ctx, domain_id=domain)
             self.ctx[role] = ctx
@@ -80,37 +82,45 @@ class Participants:
             ctx.try_shutdown()
 
 
-def _make(role, parts, bag):
+def _make(role, parts, bag, sensing="ideal"):
     ctx = parts.ctx[role]
+    sensed = {} if sensing == "ideal" else {"sensing": sensing}
     if role == "simulator":
         node = SimulatorNode(context=ctx, parameter_overrides=params({"duration": DURATION, "wait_for_recorder": True,
-                                                                     "lazy_publishers": False}))
+                                                                     "lazy_publishers": False, "disturbance": True,
+                                                                     **sensed}))
     elif role == "reference":
         node = ReferenceNode(context=ctx, parameter_overrides=params({"tick_period": 0.01,
                                                                      "lazy_publishers": False}))
     elif role == "controller":
         node = ControllerNode(context=ctx, parameter_overrides=params({"use_sim_time": True, "lazy_publishers": False,
-                                                                      "control_law": "concave_passive"}))
+                                                                      "control_law": "concave_passive", **sensed}))
+    elif role == "estimator":
+        from hippo_estimation.estimator_node import EstimatorNode
+
+        node = EstimatorNode(context=ctx, parameter_overrides=params(sensed))
     else:
         node = RecorderNode(context=ctx, parameter_overrides=params({"path": bag}))
     parts.ex[role].add_node(node)
     return node
 
 
-def record(parts, bag, late=None, delay=0.0, load=False):
-    """One recorded run: the nodes made in ROLES order, ``late`` one ``delay`` s after the others, with
-    one CPU-bound process per core during the start-up when ``load``. Returns the simulator's summary."""
+def record(parts, bag, late=None, delay=0.0, load=False, sensing="ideal"):
+    """One recorded run: the nodes made in ROLES order (SENSED_ROLES with a sensing: the estimator
+    too), ``late`` one ``delay`` s after the others, with one CPU-bound process per core during the
+    start-up when ``load``. Returns the simulator's summary."""
+    roles = ROLES if sensing == "ideal" else SENSED_ROLES
     burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(os.cpu_count() or 1)] \
         if load else []
     nodes = {}
     parts.new_run()
     try:
-        for role in ROLES:
+        for role in roles:
             if role != late:
-                nodes[role] = _make(role, parts, bag)
+                nodes[role] = _make(role, parts, bag, sensing)
         if late is not None:
             parts.spin(seconds=delay)
-            nodes[late] = _make(late, parts, bag)
+            nodes[late] = _make(late, parts, bag, sensing)
         sim = nodes["simulator"]
         parts.spin(until=lambda: sim.started)
     finally:
@@ -120,7 +130,7 @@ def record(parts, bag, late=None, delay=0.0, load=False):
     parts.spin(until=lambda: sim.done, timeout=120.0)    # (the recorder has every per-tick topic by then)
     summary = sim.summary()
     parts.spin(seconds=0.05)                     # and the last 20 Hz visualisation messages
-    for role in ROLES:
+    for role in roles:
         nodes[role].destroy_node()             # the recorder writes its bag here
     return summary
 
@@ -160,3 +170,31 @@ def test_lockstep_runs_are_identical_under_any_start_up(parts, tmp_path):
         assert summary["zero_torque_ticks"] == 0, why
     print(f"{PAIRS} runs with a slowed start equal to the undisturbed run ({reference['retransmissions']} "
           f"retransmissions); {retransmitted} of them had retransmitted ticks")
+
+
+def test_sensed_lockstep_runs_are_identical_under_any_start_up(parts, tmp_path):
+    """The same with the vehicle's own senses (vision: imu, pressure, vision_pose and sensor_tick from the
+    simulator, the estimator's odometry): SENSED_PAIRS (4) pairs, the estimator, the controller, the
+    reference or the recorder up to 0.5 s late, every second pair under load; every bag equal to the
+    undisturbed run's on every topic, the senses' included."""
+    reference = record(parts, str(tmp_path / "reference"), sensing="vision")
+    want = content(str(tmp_path / "reference"))
+    ticks = int(round(DURATION * 100)) + 1
+    assert len(want["/odometry"]) == len(want["/imu"]) == len(want["/sensor_tick"]) == ticks, \
+        {t: len(v) for t, v in want.items()}
+    assert want["/vision_pose"]
+    rng = random.Random(19)
+    for i in range(SENSED_PAIRS):
+        late = ("estimator", "controller", "reference", "recorder")[i % 4]
+        delay = rng.uniform(0.0, 0.5)
+        bag = str(tmp_path / f"run{i}")
+        summary = record(parts, bag, late=late, delay=delay, load=i % 2 == 1, sensing="vision")
+        got = content(bag)
+        why = (f"pair {i}: {late} {delay:.2f} s late, load {i % 2 == 1}; "
+               f"{summary['retransmissions']} retransmissions")
+        assert set(got) == set(want), why
+        for topic in want:
+            assert got[topic] == want[topic], f"{why}: {topic} differs"
+        assert summary["zero_torque_ticks"] == 0, why
+    print(f"{SENSED_PAIRS} sensed runs with a slowed start equal to the undisturbed run "
+          f"({reference['retransmissions']} retransmissions)")
