@@ -207,14 +207,15 @@ def test_profiles_files_and_overrides(tmp_path):
 
 # ---- the estimator ------------------------------------------------------------------------------
 
-def _loop(profile, n, seed=0, disturbance=0.0, law="concave_passive", design=None):
+def _loop(profile, n, seed=0, disturbance=0.0, law="concave_passive", design=None, motor_lag=0.0):
     """The closed loop tick by tick through the classes the nodes use: plant → sensors → estimator →
-    controller (the robust design made for the estimate). Returns (truths, estimates, covs, est)."""
+    controller (the robust design made for the estimate); ``motor_lag``: the motors' τ, known to the
+    estimator (a given ``design`` must assume it too). Returns (truths, estimates, covs, est)."""
     if design is None:
-        design = design_for_estimate(make_design("robust"), estimate_quality(profile, TS))
+        design = design_for_estimate(make_design("robust", model_motor_lag=motor_lag), estimate_quality(profile, TS))
     ctrl = Controller(law, sample_period=TS, design=design)
-    plant = Plant(TS, sensing=profile, seed=seed, disturbance_scale=disturbance)
-    est = Estimator(profile, TS)
+    plant = Plant(TS, sensing=profile, seed=seed, disturbance_scale=disturbance, motor_lag=(motor_lag, motor_lag))
+    est = Estimator(profile, TS, model_motor_lag=(motor_lag, motor_lag))
     ref = InfinityReference()
     cmd = np.zeros(4)
     xs, xh, covs = [], [], []
@@ -364,3 +365,28 @@ def test_headless_sensed_run_is_the_tick_loop_of_the_classes():
     xs, xh, _, _ = _loop(VISION, n + 1, seed=2, disturbance=1.0, design=controller_design(sc))
     assert np.array_equal(r.state[:n], xs[:n]) and np.array_equal(r.estimate[:n], xh[:n])
     assert r.summary()["sensing"] == "vision" and np.isfinite(r.nees).all()
+
+
+@pytest.mark.closed_loop
+def test_with_slow_motors_the_guidance_cap_follows_their_lag():
+    """design_for_estimate caps the guidance gain at 1/(2τ) of the motors' lag it assumes (uncapped with
+    instant motors). Motion capture, motors of 50 ms known to the controller and the estimator,
+    disturbance, 40 s: with the cap C-Passive tracks and beats Passive; uncapped (the design before) it
+    saturates the slow motors and does worse than with the cap by more than twice."""
+    import dataclasses
+
+    q = estimate_quality(MOCAP, TS)
+    assert design_for_estimate(make_design("robust"), q).guidance_gain == 0.0
+    capped = design_for_estimate(make_design("robust", model_motor_lag=0.05), q)
+    assert capped.guidance_gain == pytest.approx(10.0)
+    ref = InfinityReference()
+    X_ref = np.array([ref.sample(k * TS)[0] for k in range(4000)])
+
+    def err(law, design=None):
+        xs = _loop(MOCAP, 4000, seed=1, disturbance=1.0, law=law, design=design, motor_lag=0.05)[0]
+        return np.linalg.norm(xs[2000:, 0:3] - X_ref[2000:], axis=1).mean()
+
+    cp, pa = err("concave_passive"), err("passive")
+    cp_uncapped = err("concave_passive", dataclasses.replace(capped, guidance_gain=0.0))
+    assert cp < pa and cp < 0.08, (cp, pa)
+    assert cp_uncapped > 2 * cp, (cp_uncapped, cp)
