@@ -5,7 +5,7 @@
 #                             [--ax M --ay M] [--out DIR] [--published | --no-governor]
 #                             [--odom-noise P] [--motor-lag S] [--plant-vehicle FILE] [--mismatch F] [--seed N]
 #                             [--design sampled|robust] [--estimator-noise P] [--model-motor-lag S]
-#                             [--sensing ideal|mocap|vision|FILE] [--vision-rate HZ] [--vision-delay S]
+#                             [--sensing ideal|mocap|vision|apriltag|FILE] [--vision-rate HZ] [--vision-delay S]
 #                             [--vision-sigma M,DEG] [--vision-outage S_EVERY,S_LONG] [--estimator-process P]
 #
 # With no arguments: PD, Passive and C-Passive, each without and with disturbance, 100 s of sim time

@@ -186,6 +186,11 @@ def test_specific_force_of_a_rolled_vehicle_at_rest():
 @pytest.mark.unit
 def test_profiles_files_and_overrides(tmp_path):
     assert load_sensing("vision") is VISION and load_sensing("ideal").ideal
+    # the lab's AprilTag setup, a data file named like a profile (hippo_core/data/sensing_apriltag.yaml)
+    tags = load_sensing("apriltag")
+    assert (tags.name, tags.fix, tags.fix_rate, tags.fix_delay, tags.fix_sigma_position) == ("apriltag", "vision", 10.0,
+                                                                                              0.1, 0.1)
+    assert tags.fix_sigma_angle == pytest.approx(math.degrees(0.1), abs=0.01) and tags.imu_rate == VISION.imu_rate
     f = tmp_path / "tags.yaml"
     f.write_text("base: vision\nfix_rate: 5\nfix_sigma_position: 0.02\noutage_window: [10, 2]\n")
     p = load_sensing(str(f))

@@ -171,7 +171,7 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--seed", metavar="N", default="0", help="seed of the noise and the mismatch (default: 0)")
     sens = p.add_argument_group("sensing (issue 19, docs/sensing.md)")
     sens.add_argument("--sensing", metavar="PROFILE", default="ideal",
-                      help="what the vehicle measures: ideal (the full odometry), mocap, vision or a profile YAML; not "
+                      help="what the vehicle measures: ideal (the full odometry), mocap, vision, apriltag or a profile YAML; not "
                            "ideal: the simulator publishes imu, pressure and vision_pose, and an estimator node makes "
                            "the odometry (default: ideal)")
     sens.add_argument("--estimator-process", metavar="NAME", default="nominal",

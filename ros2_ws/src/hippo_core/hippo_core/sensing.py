@@ -153,6 +153,7 @@ SENSING_PROFILES = {
     # fake_vision 100 ms and 5 cm), yaw 2°, an outage of 1 s on average every 20 s
     "vision": SensingProfile(name="vision"),
 }
+PROFILE_FILES = {"apriltag": "sensing_apriltag.yaml"}     # named profiles that are data files (hippo_core/data)
 
 
 def load_sensing(spec) -> SensingProfile:
@@ -166,8 +167,12 @@ def load_sensing(spec) -> SensingProfile:
         return SENSING_PROFILES[text]
     import os
 
+    if text in PROFILE_FILES:
+        return load_sensing(os.path.join(os.path.dirname(__file__), "data", PROFILE_FILES[text]))
+
     if not os.path.isfile(text):
-        raise ValueError(f"sensing '{spec}': give one of {', '.join(SENSING_PROFILES)} or a YAML file of a profile")
+        raise ValueError(f"sensing '{spec}': give one of {', '.join([*SENSING_PROFILES, *PROFILE_FILES])} or a YAML "
+                         "file of a profile")
     import yaml
 
     with open(text) as fh:
@@ -382,6 +387,6 @@ def sense(t_ns, x, motor, sub_x, sub_motor, P, dist_scale, injection, so, ss, ou
     r.fix_stamp_ns = t_fix
 
 
-__all__ = ["SensingProfile", "SENSING_PROFILES", "FIX_KINDS", "load_sensing", "sensing_overrides", "sensor_options",
+__all__ = ["SensingProfile", "SENSING_PROFILES", "PROFILE_FILES", "FIX_KINDS", "load_sensing", "sensing_overrides", "sensor_options",
            "sensor_state", "sensor_sample", "sense", "imu_timing", "MAX_IMU_PER_TICK", "specific_force", "SENSOR_OPTIONS", "SENSOR_STATE",
            "SENSOR_SAMPLE", "GRAVITY", "HISTORY"]

@@ -643,7 +643,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--rate", nargs="+", type=headless_cli.positive_float("--rate"), metavar="HZ",
                    help="control rates (default: 100)")
     g.add_argument("--sensing", nargs="+", metavar="PROFILE",
-                   help="what the vehicle measures: ideal, mocap, vision or a profile YAML (default: ideal; "
+                   help="what the vehicle measures: ideal, mocap, vision, apriltag or a profile YAML (default: ideal; "
                         "docs/sensing.md)")
     ap.add_argument("--draws", type=int, metavar="N", default=None,
                     help="seeds per random condition (default: the preset's; 10 for a custom grid)")
