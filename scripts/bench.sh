@@ -10,6 +10,7 @@
 #   live        bench/live_cost.py          the live node's cost on the lockstep: plain, --live, --live watched
 # (default: all but campaign's long options)
 set -euo pipefail
+case "${1:-}" in -h|--help) sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$ROOT/scripts/setup.sh" >&2
 source "$ROOT/scripts/env.sh"

@@ -2,6 +2,7 @@
 # Re-resolve requirements/requirements.in into the pinned requirements/pypi.lock (needs network to PyPI).
 # pip freeze cannot be used: the ROS wheels carry egg-info dists (action_msgs, ...) that are not on PyPI.
 set -euo pipefail
+case "${1:-}" in -h|--help) sed -n '2,3p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 tmp="$(mktemp -d)"; trap 'rm -rf "$tmp"' EXIT
 "${HIPPO_PYTHON:-python3}" -m venv "$tmp/venv"

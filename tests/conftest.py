@@ -75,7 +75,7 @@ TIERS = ("unit", "closed_loop", "ros", "launch", "viewer")
 MODULE_TIERS = {
     "test_launch.py": "launch", "test_bag.py": "launch", "test_rosbags.py": "launch",
     "test_ros_inprocess.py": "ros", "test_controller_node.py": "ros", "test_faults.py": "ros",
-    "test_recording_pace.py": "launch", "test_reality.py": "ros", "test_visualization.py": "ros",
+    "test_recording_pace.py": "launch", "test_readme.py": "launch", "test_reality.py": "ros", "test_visualization.py": "ros",
     "test_closed_loop.py": "closed_loop", "test_robust_design.py": "closed_loop", "test_sweep.py": "closed_loop", "test_robustness.py": "closed_loop", "test_cli.py": "closed_loop",
     "test_laws.py": "unit", "test_model.py": "unit",
     "test_actuators.py": "unit", "test_geometry.py": "unit", "test_params.py": "unit", "test_reference.py": "unit",

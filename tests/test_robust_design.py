@@ -1,6 +1,6 @@
 """The robust design (docs/sampled-data-design.md §10, issue 10): its estimator, and the closed-loop
 targets of the issue it meets, at the issue's conditions (100 Hz, paper scenario, 100 s, mean error
-after 20 s). Each figure asserted here is one the README's robustness table reports."""
+after 20 s). Each figure asserted here is one docs/reality.md's robustness table reports."""
 import math
 
 import numpy as np

@@ -41,7 +41,7 @@ def test_quick_preset_end_to_end_report_only_and_changes(tmp_path):
     for lab in LABELS:
         assert law_col.count(lab) == len(QUICK)
     # the verdicts of today's (sampled) design on the quick preset, each for a reason: tank noise drives
-    # it into saturation and off the curve, a known 50 ms motor lag is beyond it (README, issue 10)
+    # it into saturation and off the curve, a known 50 ms motor lag is beyond it (docs/reality.md, issue 10)
     verdicts = _verdicts(table)
     assert verdicts[("none", "median")] and verdicts[("mismatch0.2_dist", "max")]
     assert not any(verdicts[(c, k)] for c, k in (("tank", "median"), ("tank", "sat_median"), ("tank_dist", "median"),
