@@ -10,6 +10,8 @@
 # pytest.ini and given to each test by tests/conftest.py. No test collected is an error.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+case " $* " in *" -h "*|*" --help "*) sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//'
+  echo "pytest's own options: source scripts/env.sh; python -m pytest --help"; exit 0 ;; esac
 args=()
 workers=yes
 for a in "$@"; do
