@@ -190,3 +190,14 @@ def test_conditions_jobs_and_the_assumed_motor_lag():
     targets = {c.name: c for c in rb.TARGET_CONDITIONS}
     assert targets["all_dist"].model_motor_lag == 0.025 and targets["all_dist_50Hz"].rate_hz == 50.0
     assert sum(3 * len(c.seeds()) for c in rb.TARGET_CONDITIONS) == 798
+
+
+def test_the_estimator_process_option_reaches_every_sensed_run():
+    """--estimator-process was accepted and ignored by a custom grid (its runs took 'nominal'): it reaches
+    the custom grid's runs, and replaces a preset's where the vehicle senses for itself."""
+    ns = rb.build_parser().parse_args(["--sensing", "vision", "--estimator-process", "robust"])
+    (c,) = rb.custom_conditions(ns)
+    (j,) = rb.jobs([c], ("passive",), {"duration": 25.0})[:1]
+    assert c.estimator_process == "robust" and j.scenario.estimator_process == "robust"
+    assert rb.custom_conditions(rb.build_parser().parse_args(["--sensing", "vision"]))[0].estimator_process == "nominal"
+

@@ -618,7 +618,8 @@ def custom_conditions(ns) -> List[Condition]:
                             name += ("_dist" if d else "") + f"_{rate:g}Hz"
                             out.append(Condition(name, odom_noise=noise, motor_lag=lag, model_motor_lag=m,
                                                  mismatch=f, disturbance=d, rate_hz=rate, draws=ns.draws or 10,
-                                                 sensing=sensing))
+                                                 sensing=sensing,
+                                                 estimator_process=getattr(ns, "estimator_process", None) or "nominal"))
     return out
 
 
@@ -679,6 +680,10 @@ def main(argv=None) -> int:
             conditions, duration, _ = PRESETS[preset]
             if args.draws is not None:
                 conditions = [dataclasses.replace(c, draws=args.draws) for c in conditions]
+            if getattr(args, "estimator_process", "nominal") not in (None, "nominal"):
+                # a process noise asked for on the command line replaces the preset's, where there is an estimator
+                conditions = [dataclasses.replace(c, estimator_process=args.estimator_process) if c.sensing != "ideal"
+                              else c for c in conditions]
         if args.duration is not None:
             duration = args.duration
         args.out = args.out or os.path.join("runs", "robustness", preset)
