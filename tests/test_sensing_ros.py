@@ -1,6 +1,8 @@
 """The vehicle's senses through ROS (issue 19, docs/sensing.md §5): the simulator publishes imu,
 pressure, vision_pose and sensor_tick instead of odometry, the estimator node makes the odometry, and
 a lockstep run with vision equals the headless run of the same seed to 1e-9 m."""
+import time
+
 import numpy as np
 import pytest
 from geometry_msgs.msg import PoseWithCovarianceStamped
@@ -101,3 +103,48 @@ def test_a_recorded_sensed_run_keeps_the_senses_and_is_analysed_on_the_truth(tmp
     run_data = load_run(bag)
     assert np.max(np.abs(run_data.state[:, :3] - r.state[:, :3])) < 1e-9
     assert np.max(np.abs(run_data.state[:, :3] - r.estimate[:, :3])) > 1e-4      # (the estimate is not the truth)
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize("imu_rate", [100.0, 200.0])
+def test_any_source_estimator_ticks_on_a_vehicles_imu(tmp_path, imu_rate):
+    """sync:=any_source, the IMU's stamps not on the ticks' (a vehicle's IMU, 3 ms off the 10 ms grid): an
+    IMU at the tick rate makes one odometry per sample, one twice as fast one per second sample (the
+    sample between is the one before the tick's in its time update)."""
+    import rclpy
+    from hippo_estimation.estimator_node import EstimatorNode
+    from hippo_ros.common import PUBLISHED, make_executor, stamp_from_ns
+    from ros_harness import close, domain_id, params
+
+    profile = tmp_path / "imu.yaml"
+    profile.write_text(f"base: vision\nimu_rate: {imu_rate}\n")
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=domain_id())
+    ex = make_executor(ctx)
+    est = EstimatorNode(context=ctx, parameter_overrides=params({"sensing": str(profile), "sync": "any_source"}))
+    node = rclpy.create_node("vehicle_imu", context=ctx)
+    got = []
+    node.create_subscription(Odometry, "odometry", lambda m: got.append(ns_from_stamp(m.header.stamp)), RELIABLE)
+    pub = node.create_publisher(Imu, "imu", PUBLISHED)
+    for n in (est, node):
+        ex.add_node(n)
+    try:
+        deadline = time.monotonic() + 20.0
+        while pub.get_subscription_count() == 0 or est.count_publishers("/odometry") == 0 or \
+                node.count_subscribers("/odometry") == 0:
+            assert time.monotonic() < deadline, "discovery"
+            ex.spin_once(timeout_sec=0.05)
+        step = int(round(1e9 / imu_rate))
+        stamps = [3_000_000 + i * step for i in range(20)]
+        for ns in stamps:
+            m = Imu()
+            m.header.stamp = stamp_from_ns(ns)
+            m.linear_acceleration.z = -9.81
+            pub.publish(m)
+        want = stamps if imu_rate == 100.0 else stamps[1::2]
+        deadline = time.monotonic() + 20.0
+        while len(got) < len(want) and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+        assert got == want and est.rejected == 0
+    finally:
+        close(ctx, ex, [est, node])

@@ -30,6 +30,7 @@ from hippo_core.actuators import SATURATION_MODES
 from hippo_core.conventions import values_from_state
 from hippo_core.estimator import Estimator, estimator_process
 from hippo_core.params import load_vehicle, vehicle_file_problem
+from hippo_core.sensing import imu_timing
 from hippo_core.step import STEP_REPEATED
 from hippo_msgs.msg import MotorCommands, SensorTick
 from hippo_ros.cdr import CdrError, read_motor_commands
@@ -77,6 +78,7 @@ class EstimatorNode(Node):
         self._lockstep = p["sync"] == "lockstep"
         self._period_ns = self.est.period_ns
         self._full = self.profile.fix == "mocap"
+        self._imu_per_tick = imu_timing(self.profile, p["control_period"])[1]
         prefix = fv.frame_prefix(self.get_namespace(), p["frame_prefix"])
         self._odom = Odometry()
         self._odom.header.frame_id = fv.WORLD_NED
@@ -108,8 +110,10 @@ class EstimatorNode(Node):
             return
         self._imu[ns] = m
         if not self._lockstep:
-            if ns % self._period_ns:
-                return                   # a sub-tick sample (an IMU faster than the tick): taken with the next tick
+            # an IMU faster than the tick: a sample between ticks waits for the next tick's (a tick's stamp, or
+            # the m-th sample since the last tick of an IMU whose stamps are not the ticks')
+            if self._imu_per_tick > 1 and ns % self._period_ns and len(self._imu) < self._imu_per_tick:
+                return
             self._process(ns, self._imu.pop(ns), self._pressure.pop(ns, None), self._take_fixes(len(self._fixes)),
                           self._last_cmd, self._sub_imu(ns))
         else:
@@ -151,7 +155,9 @@ class EstimatorNode(Node):
 
     def _sub_imu(self, ns):
         """The IMU samples between the last tick and tick ns (an IMU faster than the tick), oldest first."""
-        return [self._imu.pop(k) for k in sorted(k for k in self._imu if k < ns and k % self._period_ns)]
+        if self._imu_per_tick == 1:
+            return []
+        return [self._imu.pop(k) for k in sorted(k for k in self._imu if k < ns)]
 
     def _take_fixes(self, n):
         taken, self._fixes = self._fixes[:n], self._fixes[n:]
