@@ -1,0 +1,557 @@
+"""The trajectory library: X_ref, Ẋ_ref, Ẍ_ref of any mission at any t (docs/trajectories.md).
+
+A trajectory is a *description*: one float64 array ``d`` whose ``d[0]`` is the family's kernel id,
+evaluated by the numba kernel ``trajectory_reference(t, d, out)`` into the layout of the reference
+buffer the laws read, ``out`` (9,) = [X_ref(3), Ẋ_ref(3), Ẍ_ref(3)] (NED, m, m/s, m/s²). So the
+closed loops, the reference node and the controller's any-source mode evaluate one function.
+
+* ``infinity`` (id 0): d = [0, a_x, a_y, ż, P], ``hippo_core.reference.infinity_reference`` itself;
+* ``circle``/``helix`` (id 1): analytic, d = [1, R, ω, ż, c_x, c_y, z_0, φ_0];
+* ``lawnmower`` (id 2): straight legs and circular turns at constant speed, a table of segments;
+* ``waypoints`` (id 3): a C² cubic spline in time through the points (clamped, or periodic for a
+  closed list), a table of cubic pieces; the knot times are stretched until the speed and
+  acceleration limits hold (docs/trajectories.md §3).
+
+``Trajectory`` holds a family's parameters and its description; ``make_trajectory(name, params,
+file)`` builds one from the CLI/node form ``NAME[:FILE]`` plus ``k=v`` parameters;
+``Trajectory.feasibility()`` compares its peaks with ``vehicle_limits`` (measured, docs §4).
+"""
+from __future__ import annotations
+
+import csv
+import functools
+import math
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._jit import njit
+from .reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE, infinity_reference
+
+KIND_INFINITY, KIND_HELIX, KIND_SEGMENTS, KIND_SPLINE = 0, 1, 2, 3
+TABLE_HEADER = 4          # tables: [kind, n, period (0: not repeating), t_end]
+SEG_WIDTH = 8             # segment record: [t_start, type, a0..a5]
+SEG_LINE, SEG_ARC = 0, 1
+PIECE_WIDTH = 13          # spline piece: [t_start, 4 coefficients of x, of y, of z]
+FAMILIES = ("infinity", "circle", "helix", "lawnmower", "waypoints")
+
+
+class TrajectoryError(ValueError):
+    """A trajectory description is invalid; the message names the file or parameter and the entry."""
+
+
+# ---------------------------------------------------------------------------------------------- kernels
+
+@njit
+def _helix(t, d, out):
+    R, w, zr, cx, cy, z0, phi0 = d[1], d[2], d[3], d[4], d[5], d[6], d[7]
+    a = phi0 + w * t
+    c, s = math.cos(a), math.sin(a)
+    out[0] = cx + R * c
+    out[1] = cy + R * s
+    out[2] = z0 + zr * t
+    out[3] = -R * w * s
+    out[4] = R * w * c
+    out[5] = zr
+    out[6] = -R * w * w * c
+    out[7] = -R * w * w * s
+    out[8] = 0.0
+
+
+@njit
+def _find(t, d, width, n):
+    """Index of the last record whose start time is ≤ t (0 before the first)."""
+    lo, hi = 0, n - 1
+    if t <= d[TABLE_HEADER]:
+        return 0
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if d[TABLE_HEADER + mid * width] <= t:
+            lo = mid
+        else:
+            hi = mid - 1
+    return lo
+
+
+@njit
+def _segments(t, d, out):
+    n = int(d[1])
+    i = _find(t, d, SEG_WIDTH, n)
+    b = TABLE_HEADER + i * SEG_WIDTH
+    tau = t - d[b]
+    a = d[b + 2:b + 8]
+    if int(d[b + 1]) == SEG_LINE:      # p0 + v τ
+        for j in range(3):
+            out[j] = a[j] + a[3 + j] * tau
+            out[3 + j] = a[3 + j]
+            out[6 + j] = 0.0
+    else:                              # centre (a0, a1), depth a2, radius a3, angle a4 + a5 τ
+        R, w = a[3], a[5]
+        ang = a[4] + w * tau
+        c, s = math.cos(ang), math.sin(ang)
+        out[0] = a[0] + R * c
+        out[1] = a[1] + R * s
+        out[2] = a[2]
+        out[3] = -R * w * s
+        out[4] = R * w * c
+        out[5] = 0.0
+        out[6] = -R * w * w * c
+        out[7] = -R * w * w * s
+        out[8] = 0.0
+
+
+@njit
+def _spline(t, d, out):
+    n = int(d[1])
+    period, t_end = d[2], d[3]
+    hold = False
+    if period > 0.0:
+        t = t - period * math.floor(t / period)
+    elif t >= t_end:
+        t = t_end
+        hold = True
+    elif t < 0.0:
+        t = 0.0
+    i = _find(t, d, PIECE_WIDTH, n)
+    b = TABLE_HEADER + i * PIECE_WIDTH
+    tau = t - d[b]
+    for j in range(3):
+        c0, c1, c2, c3 = d[b + 1 + 4 * j], d[b + 2 + 4 * j], d[b + 3 + 4 * j], d[b + 4 + 4 * j]
+        out[j] = c0 + tau * (c1 + tau * (c2 + tau * c3))
+        out[3 + j] = c1 + tau * (2.0 * c2 + 3.0 * c3 * tau)
+        out[6 + j] = 2.0 * c2 + 6.0 * c3 * tau
+        if hold:
+            out[3 + j] = 0.0
+            out[6 + j] = 0.0
+
+
+@njit
+def trajectory_reference(t, d, out):
+    """Write [X_ref(3), Ẋ_ref(3), Ẍ_ref(3)] of the trajectory described by ``d`` at t into ``out`` (9,)."""
+    kind = int(d[0])
+    if kind == KIND_INFINITY:
+        infinity_reference(t, d[1], d[2], d[3], d[4], out)
+    elif kind == KIND_HELIX:
+        _helix(t, d, out)
+    elif kind == KIND_SEGMENTS:
+        _segments(t, d, out)
+    else:
+        _spline(t, d, out)
+
+
+@njit
+def sample_trajectory(ts, d, out):
+    """``trajectory_reference`` at every time of ``ts`` into the rows of ``out`` (n, 9)."""
+    buf = np.empty(9)
+    for k in range(ts.shape[0]):
+        trajectory_reference(ts[k], d, buf)
+        for j in range(9):
+            out[k, j] = buf[j]
+
+
+# ------------------------------------------------------------------------------------ vehicle limits
+
+@dataclass(frozen=True)
+class VehicleLimits:
+    """The vehicle's peak speed and its lateral-acceleration envelope a_max(V) (docs/trajectories.md §4)."""
+
+    speed: float                 # m/s, steady surge speed at full thrust, √(4T̄/d_u)
+    speeds: np.ndarray = field(repr=False)      # grid of V (m/s)
+    laterals: np.ndarray = field(repr=False)    # a_max at each V (m/s²)
+
+    def lateral_at(self, v) -> np.ndarray:
+        """a_max(V): the largest v²/r the vehicle holds in a steady turn at speed V (0 beyond ``speed``)."""
+        return np.interp(np.abs(v), self.speeds, self.laterals, right=0.0)
+
+
+def turn_utilisation(V, a, P) -> np.ndarray:
+    """The motor utilisation max_i |T_i|/T̄ of the steady horizontal turn at speed V with v²/r = a
+    (docs/trajectories.md §4): yaw rate r = a/V; the sideslip v from the sway balance
+    d_v|v|v = −M_11 u r (u = √(V² − v²); its one root in (−V, 0], by bisection); then
+    f = d_u u² − M_22 v r (surge), τ_ψ = d_r r|r| − (M_11 − M_22) u v (yaw), φ = θ = 0, and
+    the utilisation (f/4 + |τ_ψ|/(4h_a))/T̄ of T = L⁻¹[f, 0, 0, τ_ψ]."""
+    from .params import P_D, P_HA, P_M, P_TMAX
+
+    V = np.abs(np.asarray(V, dtype=float))
+    r = np.asarray(a, dtype=float) / np.maximum(V, 1e-12)
+    m0, m1, du, dv, dr = P[P_M], P[P_M + 1], P[P_D], P[P_D + 1], P[P_D + 5]
+    lo, hi = -V, np.zeros_like(V)
+    for _ in range(60):
+        v = 0.5 * (lo + hi)
+        g = -dv * v * v + m0 * np.sqrt(np.maximum(V * V - v * v, 0.0)) * r
+        lo, hi = np.where(g > 0, lo, v), np.where(g > 0, v, hi)
+    v = 0.5 * (lo + hi)
+    u = np.sqrt(np.maximum(V * V - v * v, 0.0))
+    f = du * u * u - m1 * v * r
+    ty = dr * r * np.abs(r) - (m0 - m1) * u * v
+    return (np.abs(f) / 4 + np.abs(ty) / (4 * P[P_HA])) / P[P_TMAX]
+
+
+@functools.lru_cache(maxsize=8)
+def _limits(P_bytes: bytes) -> VehicleLimits:
+    """a_max(V) on a grid of V: the first a (scanning up from straight running) whose steady turn needs
+    more than the motors have; the tight spins of the high-yaw-rate branch beyond it, where the
+    yaw damping outgrows the Munk moment, are no mission's turns."""
+    from .params import P_D, P_TMAX
+
+    P = np.frombuffer(P_bytes, dtype=float).copy()
+    speed = math.sqrt(4.0 * P[P_TMAX] / P[P_D])
+    speeds = np.linspace(0.0, speed, 163)
+    acc = np.linspace(0.0, 5.0, 2001)
+    lat = np.zeros_like(speeds)
+    for i, V in enumerate(speeds[1:], start=1):
+        over = turn_utilisation(np.full_like(acc, V), acc, P) > 1.0
+        lat[i] = acc[np.argmax(over)] if over.any() else acc[-1]
+    lat[-1] = 0.0
+    return VehicleLimits(speed=float(speed), speeds=speeds, laterals=lat)
+
+
+def vehicle_limits(vehicle=None) -> VehicleLimits:
+    """The limits of a vehicle (default: the project's), kept per process."""
+    from .params import load_vehicle
+
+    P = (vehicle or load_vehicle()).packed()
+    return _limits(np.ascontiguousarray(P, dtype=float).tobytes())
+
+
+# ----------------------------------------------------------------------------------- the Python side
+
+@dataclass(frozen=True)
+class Feasibility:
+    """Peaks of a trajectory beside the vehicle's limits: the speed against ``limits.speed``, and v²/r
+    against a_max at the sample's own speed (the worst ratio over the horizon)."""
+
+    peak_speed: float
+    peak_lateral: float          # max v²/r (m/s²)
+    lateral_fraction: float      # max over samples of (v²/r) / a_max(V)
+    worst_speed: float           # V of that sample
+    limits: VehicleLimits
+
+    @property
+    def speed_fraction(self) -> float:
+        return self.peak_speed / self.limits.speed
+
+    @property
+    def feasible(self) -> bool:
+        return self.speed_fraction <= 1.0 and self.lateral_fraction <= 1.0
+
+    def report(self) -> str:
+        verdict = "feasible" if self.feasible else "INFEASIBLE: it will be followed into saturation"
+        a_w = float(self.limits.lateral_at(self.worst_speed))
+        return (f"peak speed {self.peak_speed:.3f} m/s ({100 * self.speed_fraction:.0f} % of {self.limits.speed:.2f} m/s "
+                f"at full thrust), peak v^2/r {self.peak_lateral:.3f} m/s^2; worst turn at {self.worst_speed:.2f} m/s: "
+                f"{100 * self.lateral_fraction:.0f} % of the vehicle's {a_w:.3f} m/s^2 at that speed: {verdict}")
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A named trajectory: its family, parameters, source file, and its kernel description ``d``."""
+
+    name: str
+    params: dict
+    description: np.ndarray = field(repr=False, compare=False)
+    file: str | None = None
+    horizon: float = 60.0      # s, the span over which its peaks are taken (a period, or its end)
+
+    def sample(self, t: float):
+        out = np.empty(9)
+        trajectory_reference(float(t), self.description, out)
+        return out[0:3], out[3:6], out[6:9]
+
+    def sample_many(self, ts) -> np.ndarray:
+        ts = np.ascontiguousarray(ts, dtype=float)
+        out = np.empty((ts.size, 9))
+        sample_trajectory(ts, self.description, out)
+        return out
+
+    def spec(self) -> str:
+        """The CLI form ``NAME[:FILE]`` (parameters apart: ``param_args``)."""
+        return self.name + (f":{self.file}" if self.file else "")
+
+    def param_args(self) -> list:
+        return [f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in sorted(self.params.items())]
+
+    def metadata(self) -> dict:
+        return {"name": self.name, "file": self.file, "params": dict(self.params)}
+
+    def feasibility(self, vehicle=None, n: int = 20001) -> Feasibility:
+        s = self.sample_many(np.linspace(0.0, self.horizon, n))
+        v, a = s[:, 3:6], s[:, 6:9]
+        sp = np.linalg.norm(v, axis=1)
+        lat = np.linalg.norm(np.cross(v, a), axis=1) / np.maximum(sp, 1e-9)
+        lim = vehicle_limits(vehicle)
+        ratio = np.where(lat > 1e-9, lat / np.maximum(lim.lateral_at(sp), 1e-12), 0.0)
+        k = int(np.argmax(ratio))
+        return Feasibility(float(sp.max()), float(lat.max()), float(ratio[k]), float(sp[k]), lim)
+
+
+DEFAULTS = {
+    "infinity": {"ax": PAPER_AX, "ay": PAPER_AY, "z_rate": PAPER_Z_RATE, "period": PAPER_PERIOD},
+    "circle": {"radius": 3.0, "speed": 0.8, "direction": 1.0, "depth": 0.0},
+    "helix": {"radius": 2.0, "speed": 0.6, "pitch": 0.5, "direction": 1.0, "depth": 0.0},
+    "lawnmower": {"legs": 4.0, "leg": 8.0, "spacing": 3.0, "depth": 0.0, "speed": 0.7, "turn_radius": 1.5,
+                  "side": 1.0},
+    "waypoints": {"speed": 0.7, "accel": 0.3},
+}
+UNITS = {"ax": "m", "ay": "m", "z_rate": "m/s", "period": "s", "radius": "m", "speed": "m/s", "direction": "+1 right, -1 left",
+         "depth": "m (NED z)", "pitch": "m per turn, + down", "legs": "count", "leg": "m (straight part)", "spacing": "m",
+         "turn_radius": "m", "side": "+1 east, -1 west", "accel": "m/s^2 (|X_ref''| bound)"}
+
+
+def _params(name: str, given: dict) -> dict:
+    p = dict(DEFAULTS[name])
+    for k, v in given.items():
+        if k not in p:
+            raise TrajectoryError(f"trajectory '{name}' has no parameter '{k}'; its parameters: "
+                                  + ", ".join(f"{n} ({UNITS[n]})" for n in p))
+        try:
+            v = float(v)
+        except (TypeError, ValueError):
+            raise TrajectoryError(f"trajectory parameter '{k}' must be a number, got {v!r}") from None
+        if not math.isfinite(v):
+            raise TrajectoryError(f"trajectory parameter '{k}' must be finite, got {v!r}")
+        p[k] = v
+    return p
+
+
+def _positive(name, p, *keys):
+    for k in keys:
+        if not p[k] > 0:
+            raise TrajectoryError(f"trajectory '{name}': '{k}' must be > 0 ({UNITS[k]}), got {p[k]!r}")
+
+
+def _sign(name, p, key):
+    if p[key] not in (1.0, -1.0):
+        raise TrajectoryError(f"trajectory '{name}': '{key}' must be 1 or -1 ({UNITS[key]}), got {p[key]!r}")
+
+
+def helix_description(radius, speed, z_rate, direction=1.0, depth=0.0) -> np.ndarray:
+    """A circle (ż = 0) or helix starting at (0, 0, depth) heading north, turning to ``direction``."""
+    w = direction * speed / radius
+    return np.array([KIND_HELIX, radius, w, z_rate, 0.0, direction * radius, depth, -direction * math.pi / 2])
+
+
+class _Pen:
+    """A turtle that lays straight and circular segments at constant speed (the lawnmower's table)."""
+
+    def __init__(self, z, speed):
+        self.p = np.array([0.0, 0.0])
+        self.h = 0.0
+        self.z, self.v, self.t = z, speed, 0.0
+        self.rows = []
+
+    def line(self, length):
+        if length <= 0.0:
+            return
+        d = np.array([math.cos(self.h), math.sin(self.h)])
+        self.rows.append([self.t, SEG_LINE, self.p[0], self.p[1], self.z, self.v * d[0], self.v * d[1], 0.0])
+        self.p = self.p + length * d
+        self.t += length / self.v
+
+    def arc(self, radius, angle):
+        """Turn by ``angle`` (rad; + toward +y from +x) on a circle of ``radius``."""
+        s = 1.0 if angle > 0 else -1.0
+        nrm = np.array([-math.sin(self.h), math.cos(self.h)])
+        c = self.p + s * radius * nrm
+        th0 = math.atan2(self.p[1] - c[1], self.p[0] - c[0])
+        w = s * self.v / radius
+        self.rows.append([self.t, SEG_ARC, c[0], c[1], self.z, radius, th0, w])
+        th1 = th0 + angle
+        self.p = c + radius * np.array([math.cos(th1), math.sin(th1)])
+        self.h += angle
+        self.t += abs(angle) * radius / self.v
+
+    def table(self, tail) -> np.ndarray:
+        self.line(tail)        # the last leg goes on: the reference never stops under the vehicle
+        rows = np.array(self.rows, dtype=float)
+        return np.concatenate([[KIND_SEGMENTS, len(rows), 0.0, self.t], rows.ravel()])
+
+
+def lawnmower_description(p: dict):
+    """Legs along north (alternating), stepping ``side`` by ``spacing``, joined by turns of
+    ``turn_radius``: a quarter turn, a straight of spacing − 2r, a quarter turn. Returns (d, t_end)."""
+    legs = int(p["legs"])
+    r, s = p["turn_radius"], p["spacing"]
+    pen = _Pen(p["depth"], p["speed"])
+    for i in range(legs):
+        pen.line(p["leg"])
+        if i == legs - 1:
+            break
+        sigma = p["side"] * (1.0 if i % 2 == 0 else -1.0)
+        pen.arc(r, sigma * math.pi / 2)
+        pen.line(s - 2 * r)
+        pen.arc(r, sigma * math.pi / 2)
+    t_end = pen.t
+    return pen.table(1e4 * p["speed"]), t_end
+
+
+# ------------------------------------------------------------------------------------------ waypoints
+
+def read_waypoints(path: str) -> np.ndarray:
+    """Points (n, 3) in map_ned (m) from a YAML list ([[x, y, z], ...] or {waypoints: [...]}, entries also
+    {x:, y:, z:}) or a CSV with the header x,y,z. Errors name the file and the entry."""
+    if not os.path.isfile(path):
+        raise TrajectoryError(f"waypoint file '{path}' does not exist")
+    pts = []
+    if path.lower().endswith(".csv"):
+        with open(path, newline="") as fh:
+            rows = list(csv.reader(fh))
+        rows = [r for r in rows if any(c.strip() for c in r)]
+        if not rows or [c.strip().lower() for c in rows[0]] != ["x", "y", "z"]:
+            raise TrajectoryError(f"waypoint file '{path}': a CSV needs the header x,y,z (m, map_ned), got {rows[0] if rows else 'nothing'}")
+        for i, r in enumerate(rows[1:], start=2):
+            try:
+                pts.append([float(c) for c in r])
+            except ValueError:
+                raise TrajectoryError(f"waypoint file '{path}', line {i}: not three numbers: {','.join(r)}") from None
+            if len(r) != 3:
+                raise TrajectoryError(f"waypoint file '{path}', line {i}: needs 3 values x,y,z, got {len(r)}")
+    else:
+        import yaml
+
+        try:
+            with open(path) as fh:
+                data = yaml.safe_load(fh)
+        except yaml.YAMLError as exc:
+            raise TrajectoryError(f"waypoint file '{path}' is not valid YAML: {exc}") from None
+        if isinstance(data, dict):
+            data = data.get("waypoints")
+        if not isinstance(data, list):
+            raise TrajectoryError(f"waypoint file '{path}': expected a list of [x, y, z] (or 'waypoints:' holding one)")
+        for i, e in enumerate(data):
+            if isinstance(e, dict):
+                e = [e.get(k) for k in ("x", "y", "z")]
+            try:
+                row = [float(c) for c in e]
+            except (TypeError, ValueError):
+                raise TrajectoryError(f"waypoint file '{path}', entry {i}: not three numbers x, y, z: {e!r}") from None
+            if len(row) != 3:
+                raise TrajectoryError(f"waypoint file '{path}', entry {i}: needs 3 values x, y, z, got {len(row)}")
+            pts.append(row)
+    return check_waypoints(np.array(pts, dtype=float).reshape(-1, 3), path)
+
+
+def check_waypoints(pts: np.ndarray, source: str) -> np.ndarray:
+    """Reject fewer than two points, non-finite values and repeated consecutive points (naming the entry)."""
+    entry = "line" if source.lower().endswith(".csv") else "entry"
+    first = 2 if entry == "line" else 0      # a CSV's first point is on line 2
+    if pts.shape[0] < 2:
+        raise TrajectoryError(f"waypoint file '{source}': {pts.shape[0]} point(s); a trajectory needs at least 2")
+    for i, p in enumerate(pts):
+        if not np.all(np.isfinite(p)):
+            raise TrajectoryError(f"waypoint file '{source}', {entry} {i + first}: not finite: {p.tolist()}")
+    for i in range(1, pts.shape[0]):
+        if np.linalg.norm(pts[i] - pts[i - 1]) < 1e-3:
+            raise TrajectoryError(f"waypoint file '{source}', {entry} {i + first}: repeats the point before it "
+                                  f"({pts[i].tolist()}); consecutive points must be at least 1 mm apart")
+    return pts
+
+
+def spline_description(pts: np.ndarray, speed: float, accel: float, source: str = "waypoints"):
+    """The C² cubic spline in time through ``pts`` under |Ẋ| ≤ speed and |Ẍ| ≤ accel (docs §3).
+
+    Closed list (last point = first, within 1 mm): periodic spline, repeating; open: clamped (at rest
+    at both ends), holding the last point after its end. Knot times start at chord/speed and each
+    piece's duration is stretched by max(v̂/v, √(â/a)) until every piece holds both limits.
+    Returns (d, duration)."""
+    from scipy.interpolate import CubicSpline
+
+    closed = pts.shape[0] >= 3 and np.linalg.norm(pts[-1] - pts[0]) < 1e-3
+    if closed:
+        pts = pts.copy()
+        pts[-1] = pts[0]
+    elif pts.shape[0] >= 3 and len({tuple(p) for p in pts}) < 2:
+        raise TrajectoryError(f"waypoint file '{source}': all points coincide")
+    chord = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    dt = chord / speed
+    bc = "periodic" if closed else "clamped"
+    u = np.linspace(0.0, 1.0, 41)
+    for _ in range(200):
+        knots = np.concatenate([[0.0], np.cumsum(dt)])
+        cs = CubicSpline(knots, pts, bc_type=bc)
+        tt = (knots[:-1, None] + u[None, :] * dt[:, None]).ravel()
+        vp = np.linalg.norm(cs(tt, 1), axis=1).reshape(dt.size, -1).max(axis=1)
+        ap = np.linalg.norm(cs(tt, 2), axis=1).reshape(dt.size, -1).max(axis=1)
+        stretch = np.maximum(vp / speed, np.sqrt(ap / accel))
+        if np.all(stretch <= 1.0 + 1e-9):
+            break
+        dt = dt * np.maximum(1.0, np.minimum(stretch, 1.5) * 1.01 ** (stretch > 1.0))
+    else:
+        raise TrajectoryError(f"waypoint file '{source}': no time parameterisation holds speed {speed} m/s and "
+                              f"acceleration {accel} m/s^2 (peak stretch {stretch.max():.3f} left)")
+    c = cs.c                                   # (4, pieces, 3), highest power first
+    rows = np.empty((dt.size, PIECE_WIDTH))
+    rows[:, 0] = knots[:-1]
+    for j in range(3):
+        for p in range(4):
+            rows[:, 1 + 4 * j + p] = c[3 - p, :, j]
+    T = float(knots[-1])
+    d = np.concatenate([[KIND_SPLINE, dt.size, T if closed else 0.0, T], rows.ravel()])
+    return d, T, closed
+
+
+def parse_params(items) -> dict:
+    """``["k=v", ...]`` (or a dict) → {k: v}."""
+    if isinstance(items, dict):
+        return dict(items)
+    out = {}
+    for it in items or ():
+        k, sep, v = str(it).partition("=")
+        if not sep or not k.strip():
+            raise TrajectoryError(f"a trajectory parameter is written k=v, got {it!r}")
+        out[k.strip()] = v.strip()
+    return out
+
+
+def parse_spec(spec: str):
+    """``NAME[:FILE]`` → (name, file or None)."""
+    name, _, f = str(spec).partition(":")
+    return name.strip(), (f.strip() or None)
+
+
+def make_trajectory(spec: str = "infinity", params=None, file: str | None = None) -> Trajectory:
+    """The trajectory of ``NAME[:FILE]`` with parameters (``k=v`` strings or a dict)."""
+    name, f = parse_spec(spec)
+    file = file or f
+    if name not in FAMILIES:
+        raise TrajectoryError(f"unknown trajectory '{name}'; families: {', '.join(FAMILIES)} (waypoints:FILE)")
+    p = _params(name, parse_params(params))
+    if name != "waypoints" and file:
+        raise TrajectoryError(f"trajectory '{name}' takes no file (only waypoints:FILE does)")
+    if name == "infinity":
+        _positive(name, p, "period")
+        d = np.array([KIND_INFINITY, p["ax"], p["ay"], p["z_rate"], p["period"]])
+        return Trajectory(name, p, d, None, p["period"])
+    if name in ("circle", "helix"):
+        _positive(name, p, "radius", "speed")
+        _sign(name, p, "direction")
+        pitch = p.get("pitch", 0.0)
+        turn = 2 * math.pi * p["radius"] / p["speed"]
+        d = helix_description(p["radius"], p["speed"], pitch / turn, p["direction"], p["depth"])
+        return Trajectory(name, p, d, None, turn)
+    if name == "lawnmower":
+        _positive(name, p, "legs", "leg", "spacing", "speed", "turn_radius")
+        _sign(name, p, "side")
+        if p["legs"] != int(p["legs"]):
+            raise TrajectoryError(f"trajectory 'lawnmower': 'legs' must be a whole number, got {p['legs']!r}")
+        if p["spacing"] < 2 * p["turn_radius"] - 1e-9:
+            raise TrajectoryError(f"trajectory 'lawnmower': 'spacing' {p['spacing']} m is less than twice 'turn_radius' "
+                                  f"{p['turn_radius']} m; its U-turns need spacing >= 2 r")
+        d, t_end = lawnmower_description(p)
+        return Trajectory(name, p, d, None, t_end)
+    if not file:
+        raise TrajectoryError("trajectory 'waypoints' needs a file: waypoints:FILE (YAML list or CSV x,y,z)")
+    _positive(name, p, "speed", "accel")
+    lim = vehicle_limits()
+    if p["speed"] > lim.speed:
+        raise TrajectoryError(f"waypoint file '{file}': speed {p['speed']} m/s is beyond the vehicle's "
+                              f"{lim.speed:.2f} m/s at full thrust")
+    a_lim = float(lim.lateral_at(p["speed"]))
+    if p["accel"] > a_lim:
+        raise TrajectoryError(f"waypoint file '{file}': accel {p['accel']} m/s^2 is beyond the vehicle's lateral "
+                              f"limit {a_lim:.3f} m/s^2 at speed {p['speed']} m/s (docs/trajectories.md §4)")
+    pts = read_waypoints(file)
+    d, T, _closed = spline_description(pts, p["speed"], p["accel"], file)
+    return Trajectory(name, p, d, file, T)
+
