@@ -122,7 +122,7 @@ def test_switch_law_from_a_shell(root):
 OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", "--ax", "--ay", "--domain",
            "--namespace", "--record", "--published", "--no-governor", "--delay", "--predict", "--quiet",
            "--odom-noise", "--motor-lag", "--plant-vehicle", "--mismatch", "--seed", "--design", "--estimator-noise",
-           "--model-motor-lag", "--sensing", "--estimator-process", "--live")
+           "--model-motor-lag", "--sensing", "--estimator-process", "--live", "--trajectory", "--trajectory-param")
 BAD = [
     (("--law", "lqr"), "--law: unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd"),
     (("--delay", "1.5"), "--delay must be a whole number of periods in 0..100, got '1.5'"),
@@ -147,6 +147,10 @@ BAD = [
     (("--sensing", "vision", "--estimator-process", "fast"), "--estimator-process: estimator process noise 'fast': give "
                                                              "nominal or robust or four numbers 'σa,σj,σα,σjω' > 0 "
                                                              "(m/s², m/s³, rad/s², rad/s³)"),
+    (("--trajectory", "spiral"), "--trajectory: unknown trajectory 'spiral'; families: infinity, circle, helix, "
+                                 "lawnmower, waypoints (waypoints:FILE)"),
+    (("--trajectory", "circle", "--trajectory-param", "radius=-1"), "--trajectory: trajectory 'circle': 'radius' must "
+                                                                     "be > 0 (m), got -1.0"),
     (("--rate",), "option --rate needs a value"),
     (("--frob",), "unknown option '--frob' (see --help)"),
 ]
@@ -192,6 +196,22 @@ def test_design_options_reach_the_controller():
     assert (ctl["design"], ctl["estimator_noise"], ctl["model_motor_lag"]) == ("robust", "'good'", "[0.05, 0.03]")
     info = json.loads(launcher.run_info(s, "7"))
     assert (info["design"], info["estimator_noise"], info["model_motor_lag"]) == ("robust", "good", "0.05,0.03")
+
+
+def test_trajectory_reaches_both_nodes_and_the_metadata(tmp_path):
+    """--trajectory and --trajectory-param become the reference's and the controller's trajectory parameters
+    (a file made absolute) and the run's metadata."""
+    from hippo_bringup import launch as launcher
+
+    wp = tmp_path / "w.yaml"
+    wp.write_text("- [0, 0, 0]\n- [3, 1, 0]\n- [5, 0, 0.5]\n")
+    s = launcher.settings_from(launcher.build_parser().parse_args(
+        ["--trajectory", f"waypoints:{wp}", "--trajectory-param", "speed=0.5", "--trajectory-param", "accel=0.2"]))
+    nodes = {n.name: dict(n.params) for n in launcher.plan(s, "/tmp/x", None, "7")}
+    for name in ("controller", "reference"):
+        assert (nodes[name]["trajectory"], nodes[name]["trajectory_params"]) == (f"'waypoints:{wp}'", "'speed=0.5,accel=0.2'")
+    info = json.loads(launcher.run_info(s, "7"))
+    assert (info["trajectory"], info["trajectory_params"]) == (f"waypoints:{wp}", "speed=0.5,accel=0.2")
 
 
 def test_check_law(root):

@@ -54,7 +54,7 @@ LIVE_PORT = 8765            # --live without a port (foxglove_bridge's default)
 # options that take a value: the value is the next argument, whatever it looks like (``--ax -1e3``,
 # ``--law --quiet`` is the unknown law '--quiet'), as the shell version took it
 VALUE_OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", "--ax", "--ay",
-                 "--domain", "--namespace", "--record", "--delay")
+                 "--domain", "--namespace", "--record", "--delay", "--trajectory", "--trajectory-param")
 
 DESCRIPTION = """\
 Start the hippo suite (simulator, controller, reference; with --record also the recorder) as
@@ -120,6 +120,7 @@ def build_parser() -> argparse.ArgumentParser:
                 formatter_class=argparse.RawDescriptionHelpFormatter,
                 usage="%(prog)s [--law L] [--disturbance on|off] [--duration S] [--rate HZ]\n"
                       "                 [--mode lockstep|realtime] [--rtf X] [--ax M --ay M] [--domain N]\n"
+                      "                 [--trajectory NAME[:FILE] [--trajectory-param K=V ...]]\n"
                       "                 [--namespace NS] [--record PATH] [--published] [--no-governor]\n"
                       "                 [--design sampled|robust] [--estimator-noise P] [--model-motor-lag S]\n"
                       "                 [--delay N [--predict]] [--sensing P [--estimator-process P]]\n"
@@ -138,6 +139,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--rtf", metavar="X", default="1", help="real-time factor of --mode realtime, > 0 (default: 1)")
     run.add_argument("--ax", metavar="M", default="4", help="a_x of the infinity-shaped reference in m (default: 4)")
     run.add_argument("--ay", metavar="M", default="8", help="a_y of the infinity-shaped reference in m (default: 8)")
+    run.add_argument("--trajectory", metavar="NAME[:FILE]", default="infinity",
+                     help="the mission: infinity (default), circle, helix, lawnmower, waypoints:FILE (docs/trajectories.md)")
+    run.add_argument("--trajectory-param", metavar="K=V", action="append", default=[],
+                     help="a parameter of the trajectory (repeat), e.g. radius=3")
     law = p.add_argument_group("design and latency")
     law.add_argument("--published", action="store_true",
                      help="run Passive/C-Passive as published (continuous-time design) instead of the "
@@ -292,6 +297,8 @@ class Settings:
     seed: int = 0
     sensing: str = "ideal"
     estimator_process: str = "nominal"
+    trajectory: str = "infinity"
+    trajectory_params: str = ""      # "k=v,k=v", the nodes' trajectory_params
 
     @property
     def period(self) -> str:
@@ -339,6 +346,7 @@ def settings_from(args: argparse.Namespace) -> Settings:
         except ValueError as exc:
             raise UsageError(f"{option}: {exc}") from None
     sensing = os.path.abspath(args.sensing) if os.path.isfile(args.sensing) else args.sensing
+    trajectory, trajectory_params = check_trajectory(args, ax, ay)
     if args.plant_vehicle and not os.path.isfile(args.plant_vehicle):
         raise UsageError(f"--plant-vehicle: no such file '{args.plant_vehicle}'")
     nice = os.environ.get("HIPPO_RECORDER_NICE") or "19"
@@ -356,7 +364,26 @@ def settings_from(args: argparse.Namespace) -> Settings:
                     plant_vehicle=os.path.abspath(args.plant_vehicle) if args.plant_vehicle else "",
                     mismatch=mismatch, seed=seed, design=design, estimator_noise=args.estimator_noise,
                     model_motor_lag=motor_lag(args.model_motor_lag), sensing=sensing,
-                    estimator_process=args.estimator_process)
+                    estimator_process=args.estimator_process, trajectory=trajectory,
+                    trajectory_params=trajectory_params)
+
+
+def check_trajectory(args: argparse.Namespace, ax: str, ay: str) -> Tuple[str, str]:
+    """--trajectory and --trajectory-param as the nodes' trajectory, trajectory_params (a file made absolute:
+    the nodes run elsewhere); built once here so a bad one is a usage error before any node starts."""
+    from hippo_core.reference import PAPER_PERIOD, PAPER_Z_RATE
+    from hippo_core.trajectories import TrajectoryError, build_trajectory, parse_spec
+
+    name, f = parse_spec(args.trajectory)
+    spec = f"{name}:{os.path.abspath(f)}" if f else name
+    params = ",".join(args.trajectory_param or [])
+    if any("," in p for p in args.trajectory_param or []):
+        raise UsageError("--trajectory-param takes one K=V each (repeat the option)")
+    try:
+        build_trajectory(spec, params, (float(ax), float(ay), PAPER_Z_RATE, PAPER_PERIOD))
+    except (TrajectoryError, ValueError, OSError) as exc:
+        raise UsageError(f"--trajectory: {exc}") from None
+    return spec, params
 
 
 # ---- starting nodes ----
@@ -441,7 +468,8 @@ def run_info(s: Settings, domain: str) -> str:
         "predict_ticks": str(s.predict_ticks), "real_time_factor": s.rtf, "domain": domain,
         "namespace": s.namespace or "/", "odom_noise": s.odom_noise, "motor_lag": ",".join(map(repr, s.motor_lag)),
         "plant_vehicle": s.plant_vehicle, "mismatch": s.mismatch, "seed": str(s.seed), "sensing": s.sensing,
-        "estimator_process": s.estimator_process})
+        "estimator_process": s.estimator_process, "trajectory": s.trajectory,
+        "trajectory_params": s.trajectory_params})
 
 
 def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Node]:
@@ -476,9 +504,11 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("sampled_design", s.sampled_design), ("saturation_governor", s.governor),
         ("predict_ticks", s.predict_ticks), ("design", s.design), ("estimator_noise", yaml_string(s.estimator_noise)),
         ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]"), ("lazy_publishers", not bag),
-        ("sensing", yaml_string(s.sensing))]))
+        ("sensing", yaml_string(s.sensing)), ("trajectory", yaml_string(s.trajectory)),
+        ("trajectory_params", yaml_string(s.trajectory_params)), ("ax", s.ax), ("ay", s.ay)]))
     nodes.append(Node("reference", "hippo_controller", "reference", [
         ("ax", s.ax), ("ay", s.ay), ("lookahead_ticks", max(s.delay, 1)),
+        ("trajectory", yaml_string(s.trajectory)), ("trajectory_params", yaml_string(s.trajectory_params)),
         ("tick_period", s.period), ("lazy_publishers", not bag)]))
     return nodes
 

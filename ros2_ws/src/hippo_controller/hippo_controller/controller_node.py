@@ -16,6 +16,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from hippo_controller.reference_node import PARAMS as REFERENCE_PARAMS
+from hippo_controller.reference_node import trajectory_of
 from hippo_core import frames
 from hippo_core.controller import Controller, StaleTick
 from hippo_core.conventions import YawUnwrapper, odometry_problem, state_from_values
@@ -26,7 +27,8 @@ from hippo_core.gains import (CHANNELS, GainError, channel_spec, channel_values,
                               is_concave_channel, load_gains)
 from hippo_core.laws import LAW_IDS
 from hippo_core.params import load_vehicle, vehicle_file_problem
-from hippo_core.reference import InfinityReference, infinity_reference
+from hippo_core.reference import InfinityReference
+from hippo_core.trajectories import Trajectory, TrajectoryError, trajectory_reference
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
 from hippo_ros.common import (LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, reason_of,
                               run_node, wanted)
@@ -108,7 +110,7 @@ def _preset_design(values) -> SampledDesign:
 
 SYNC_MODES = ("lockstep", "any_source")
 TIME_ORIGINS = ("stamp", "first_odometry")
-REFERENCE_NAMES = ("ax", "ay", "z_rate", "period")
+REFERENCE_NAMES = ("trajectory", "trajectory_params", "ax", "ay", "z_rate", "period")
 
 
 def reference_parameters():
@@ -121,7 +123,7 @@ def reference_parameters():
 
 
 def _reference(values) -> InfinityReference:
-    return InfinityReference(*(float(values[n]) for n in REFERENCE_NAMES))
+    return InfinityReference(*(float(values[n]) for n in ("ax", "ay", "z_rate", "period")))
 
 
 DESIGN_PARAMETERS = ("sampled_design", "control_period", "saturation_governor", "governor_tau_down", "governor_tau_up",
@@ -216,6 +218,7 @@ class ControllerNode(Node):
         self._converts = self._convention != "ned_frd"
         self._body_frame = frames.body_frame_id(self.get_namespace(), self._convention)
         self._reference = _reference(p)
+        self._trajectory = trajectory_of(p)
         self._ref_buf = np.empty(9)
         self._first_odometry = p["reference_time_origin"] == "first_odometry"
         self._origin_ns = None if self._first_odometry else 0
@@ -273,8 +276,13 @@ class ControllerNode(Node):
 
     @property
     def reference(self) -> InfinityReference:
-        """any_source: the curve the law samples (ax, ay, z_rate, period as set)."""
+        """The infinity curve of ax, ay, z_rate, period as set (the trajectory's when it is ``infinity``)."""
         return self._reference
+
+    @property
+    def trajectory(self) -> Trajectory:
+        """any_source: the trajectory the law samples (trajectory, trajectory_params and ax.. as set)."""
+        return self._trajectory
 
     @property
     def frames_mismatch(self) -> bool:
@@ -292,7 +300,8 @@ class ControllerNode(Node):
         try:
             _design(values).validate()
             _reference(values)
-        except ValueError as exc:
+            trajectory_of(values)
+        except (TrajectoryError, ValueError, OSError) as exc:
             return str(exc)
         return None
 
@@ -306,6 +315,7 @@ class ControllerNode(Node):
             self._pending_design = (float(v["control_period"]), _design(v))
         if any(k in changes for k in REFERENCE_NAMES):
             self._reference = _reference(v)        # any_source: the next tick samples the new curve
+            self._trajectory = trajectory_of(v)
             self._reference_warned = False
         if "control_law" in changes or any(k.startswith(law + ".") for k in changes):
             self._pending_switch = (law, table_from_params(law, v), "control_law" in changes and law != self._ctrl.law)
@@ -484,8 +494,7 @@ class ControllerNode(Node):
     # ---- any_source -------------------------------------------------------------------------
     def _sample_reference(self, t_ns):
         """[X_ref, Ẋ_ref, Ẍ_ref] (9,) at reference time t_ns (the reference node's kernel and float time)."""
-        r = self._reference
-        infinity_reference(t_ns / 1e9, r.ax, r.ay, r.z_rate, r.period, self._ref_buf)
+        trajectory_reference(t_ns / 1e9, self._trajectory.description, self._ref_buf)
         return self._ref_buf.copy()
 
     def _compare_setpoint(self, ns, pos):
@@ -497,7 +506,7 @@ class ControllerNode(Node):
             self._reference_warned = True
             self.get_logger().warning(
                 f"setpoint at t = {ns / 1e9:.4f} s is {pos[0:3].round(4).tolist()}, the controller's own reference "
-                f"(ax, ay, z_rate, period) gives {own[0:3].round(4).tolist()}: give both nodes the same parameters")
+                f"(trajectory, trajectory_params, ax, ay, z_rate, period) gives {own[0:3].round(4).tolist()}: give both nodes the same parameters")
 
     def _tick_any_source(self, ns, x):
         """Evaluate the law for the odometry of stamp ns with the reference at that stamp (or at

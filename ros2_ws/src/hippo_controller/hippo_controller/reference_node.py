@@ -1,4 +1,9 @@
-"""Reference node: the infinity trajectory of ``hippo_core.reference`` on sim time.
+"""Reference node: a trajectory of ``hippo_core.trajectories`` (default: the paper's infinity curve) on sim time.
+
+``trajectory`` (NAME[:FILE]) and ``trajectory_params`` ("k=v,k=v") name the mission, as the headless
+runner's --trajectory and --trajectory-param do (docs/trajectories.md); the infinity curve takes ax,
+ay, z_rate, period. Its feasibility against the vehicle's limits is logged when it is loaded, with a
+warning when it asks for more than the vehicle has.
 
 On every /clock message it publishes ``setpoint`` (hippo_msgs/TrajectorySetpoint, stamped with that
 clock time: position, analytic velocity and acceleration, world frame NED). With ``lookahead_ticks``
@@ -30,9 +35,26 @@ from hippo_ros.cdr import CdrError, SetpointWriter, read_clock
 from hippo_ros.common import (LATCHED, LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, run_node,
                               seconds_from_ns, stamp_from_ns, wanted)
 
-from hippo_core.reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE, InfinityReference, infinity_reference
+from hippo_core.reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE
+from hippo_core.trajectories import Trajectory, TrajectoryError, build_trajectory, trajectory_reference
 
-PARAMS = [
+TRAJECTORY_PARAMS = ("trajectory", "trajectory_params", "ax", "ay", "z_rate", "period")
+
+
+def trajectory_of(values) -> Trajectory:
+    """The trajectory of a node's parameters (the reference node's and the controller's, which share the names)."""
+    return build_trajectory(values["trajectory"], values["trajectory_params"],
+                            (values["ax"], values["ay"], values["z_rate"], values["period"]))
+
+
+TRAJECTORY_SPECS = [
+    ParameterSpec("trajectory", "infinity", "the mission: NAME[:FILE] of hippo_core.trajectories (infinity, circle, "
+                  "helix, lawnmower, waypoints:FILE; docs/trajectories.md)"),
+    ParameterSpec("trajectory_params", "", "its parameters, 'k=v,k=v' (e.g. 'radius=3,speed=0.8'; infinity: ax, ay, "
+                  "z_rate, period below)"),
+]
+
+PARAMS = TRAJECTORY_SPECS + [
     ParameterSpec("ax", PAPER_AX, "amplitude of x_ref = ax sin(4 pi t / period)", low=-100.0, high=100.0, unit="m"),
     ParameterSpec("ay", PAPER_AY, "amplitude of y_ref = ay sin(2 pi t / period)", low=-100.0, high=100.0, unit="m"),
     ParameterSpec("z_rate", PAPER_Z_RATE, "descent rate, z_ref = z_rate t", low=-10.0, high=10.0, unit="m/s"),
@@ -58,7 +80,8 @@ class ReferenceNode(Node):
         p = declare_parameters(self, PARAMS, validate=self._validate, apply=self._apply)
         self._p = dict(p)
         self._lazy = bool(p["lazy_publishers"])
-        self._ref = InfinityReference(p["ax"], p["ay"], p["z_rate"], p["period"])
+        self._ref = trajectory_of(p)
+        self._report()
         self._buf = np.empty(9)
         self.published = 0
         self._last_clock_ns = None
@@ -81,15 +104,20 @@ class ReferenceNode(Node):
         self._publish_path()
 
     @property
-    def reference(self) -> InfinityReference:
-        """The curve in use (its parameters as set)."""
+    def reference(self) -> Trajectory:
+        """The trajectory in use (its parameters as set)."""
         return self._ref
+
+    def _report(self):
+        feas = self._ref.feasibility()
+        log = self.get_logger()
+        (log.info if feas.feasible else log.warning)(f"trajectory {self._ref.spec()}: {feas.report()}")
 
     @staticmethod
     def _validate(values):
         try:
-            InfinityReference(values["ax"], values["ay"], values["z_rate"], values["period"])
-        except ValueError as exc:
+            trajectory_of(values)
+        except (TrajectoryError, ValueError, OSError) as exc:
             return str(exc)
         return None
 
@@ -97,7 +125,9 @@ class ReferenceNode(Node):
         self._p.update(changes)
         p = self._p
         self._lazy = bool(p["lazy_publishers"])
-        self._ref = InfinityReference(p["ax"], p["ay"], p["z_rate"], p["period"])
+        if changes.keys() & set(TRAJECTORY_PARAMS):
+            self._ref = trajectory_of(p)
+            self._report()
         if "visualization_rate" in changes:
             self._vis_ns = fv.visualization_period_ns(float(p["visualization_rate"]))
         if changes.keys() - {"visualization_rate", "marker_diameter", "lazy_publishers"}:
@@ -160,8 +190,7 @@ class ReferenceNode(Node):
 
     def _publish_setpoint(self, ns):
         """The setpoint for stamp ``ns``: a pure function of the stamp, so publishing it ahead is exact."""
-        r = self._ref
-        infinity_reference(seconds_from_ns(ns), r.ax, r.ay, r.z_rate, r.period, self._buf)
+        trajectory_reference(seconds_from_ns(ns), self._ref.description, self._buf)
         self._pub_sp.publish(self._sp_writer.pack(ns, self._buf.tolist()))
         self.published += 1
 

@@ -8,6 +8,8 @@
   controller step and the one plant step of ``hippo_core.step``, the very functions the controller
   and simulator nodes call, with the reference of the time the controller evaluates for.
 
+``ref`` is a trajectory description (``hippo_core.trajectories``), evaluated in the loop.
+
 Both work on a range of steps so the Python side can report progress and resume; they log the
 tracking error ‖X_ref − X‖ and the saturation flag at every step, and the full state, reference,
 commands and diagnostics every ``log_every`` steps. A non-finite state stops the loop and returns
@@ -22,9 +24,9 @@ from .actuators import motors_from_wrench, saturate, wrench_from_motors
 from .integrators import ODE3_B1, ODE3_B2, ODE3_B3, ODE3_C2, ODE3_C3, plant_derivative
 from .laws import D_SIZE, MEM_SIZE, evaluate_law
 from .estimator import _wrap, estimator_step
-from .reference import infinity_reference
 from .sensing import sense
 from .step import _all_finite, controller_step, measure, plant_step
+from .trajectories import trajectory_reference
 
 LOG_COLUMNS = {"state": 12, "ref": 3, "wrench": 4, "torque": 4, "torque_sat": 4, "diag": D_SIZE}
 
@@ -36,7 +38,7 @@ def closed_loop_derivative(t, x, law_id, G, P, ref, dist_scale, injection, sat_m
 
     Returns whether any motor command exceeded its limit. ``rbuf`` receives the reference.
     """
-    infinity_reference(t, ref[0], ref[1], ref[2], ref[3], rbuf)
+    trajectory_reference(t, ref, rbuf)
     evaluate_law(law_id, t, x, rbuf, G, P, o, s, dnew, U, diag)
     motors_from_wrench(U[0], U[1], U[2], U[3], P, T)
     sat = saturate(T, P, sat_mode, Tsat)
@@ -166,7 +168,7 @@ def sampled_chunk(k0, k1, n_samples, ref, x, law_id, G, Pc, c_opts, c_state, c_q
     sensed = s_opts[0].enabled != 0
     for k in range(k0, k1):
         t_ns = k * period_ns
-        infinity_reference((t_ns + ahead_ns) / 1e9, ref[0], ref[1], ref[2], ref[3], rbuf)
+        trajectory_reference((t_ns + ahead_ns) / 1e9, ref, rbuf)
         if sensed:
             sense(t_ns, x, pst.motor, Pp, p_opts[0].dist_scale, p_opts[0].injection, s_opts, s_state, sample)
             estimator_step(t_ns, sample, command, Pc, e_opts, e_state, e_out)
@@ -183,7 +185,7 @@ def sampled_chunk(k0, k1, n_samples, ref, x, law_id, G, Pc, c_opts, c_state, c_q
                 for i in range(12):
                     El[k // log_every, i] = z[i]
         satf[k] = r.saturated
-        infinity_reference(t_ns / 1e9, ref[0], ref[1], ref[2], ref[3], rbuf)
+        trajectory_reference(t_ns / 1e9, ref, rbuf)
         err[k] = _error_norm(x, rbuf)
         logged = k % log_every == 0
         if k == n_samples:

@@ -555,3 +555,17 @@ def make_trajectory(spec: str = "infinity", params=None, file: str | None = None
     d, T, _closed = spline_description(pts, p["speed"], p["accel"], file)
     return Trajectory(name, p, d, file, T)
 
+
+
+def build_trajectory(spec: str = "infinity", params=None, infinity=None) -> Trajectory:
+    """The one builder of the nodes and the headless runner: ``spec`` NAME[:FILE], ``params`` k=v strings,
+    a dict, or one string "k=v,k=v"; ``infinity`` = (a_x, a_y, ż, P), the base of the infinity curve's
+    parameters (the reference node's ax, ay, z_rate, period), which ``params`` may override."""
+    if isinstance(params, str):
+        params = [p for p in params.split(",") if p.strip()]
+    given = parse_params(params)
+    if parse_spec(spec)[0] == "infinity" and infinity is not None:
+        base = dict(zip(("ax", "ay", "z_rate", "period"), (float(v) for v in infinity)))
+        base.update(given)
+        given = base
+    return make_trajectory(spec, given)

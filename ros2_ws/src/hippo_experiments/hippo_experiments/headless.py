@@ -33,7 +33,7 @@ from hippo_core.params import VehicleParams, load_vehicle, mismatched
 from hippo_core.plant import Plant
 from hippo_core.estimator import Estimator, estimate_quality, estimator_process
 from hippo_core.model import rotation_matrix as _rotation
-from hippo_core.reference import InfinityReference
+from hippo_core.trajectories import Trajectory, TrajectoryError, build_trajectory, parse_spec
 from hippo_core.sensing import SensingProfile, load_sensing
 
 MODES = ("paper", "sampled")
@@ -80,6 +80,10 @@ class Scenario:
     # mocap|vision|a YAML file|a SensingProfile: the controller then sees the estimator's output
     sensing: object = "ideal"
     estimator_process: object = "nominal"   # the estimator's process noise: nominal|robust|'σa,σj,σα,σjω'
+    # the mission (issue 22, docs/trajectories.md): NAME[:FILE] of hippo_core.trajectories and its k=v
+    # parameters; ``infinity`` takes ax, ay, z_rate, period from the fields above
+    trajectory: str = "infinity"
+    trajectory_params: tuple = ()
 
     def validate(self) -> None:
         check_law_s(self.law)
@@ -130,6 +134,10 @@ class Scenario:
             estimator_process(self.estimator_process)
         except ValueError as exc:
             raise ScenarioError(str(exc)) from None
+        try:
+            self.reference
+        except (TrajectoryError, OSError) as exc:
+            raise ScenarioError(str(exc)) from None
         if self.mode == "paper" and not prof.ideal:
             raise ScenarioError("a sensing profile other than 'ideal' belongs to the sampled mode")
         if self.mode == "paper" and (self.reality or self.plant_vehicle_file):
@@ -142,6 +150,11 @@ class Scenario:
         """Whether the plant differs from the ideal one (noise, lag, mismatch)."""
         return (any(noise_sigmas(self.odom_noise)) or any(self.bias_walk) or any(motor_lag(self.motor_lag))
                 or self.mismatch > 0.0)
+
+    @property
+    def reference(self) -> Trajectory:
+        """The trajectory of this scenario (``hippo_core.trajectories``; built once per scenario)."""
+        return _trajectory(self.trajectory, tuple(self.trajectory_params), self.ax, self.ay, self.z_rate, self.period)
 
     @property
     def sensing_profile(self) -> SensingProfile:
@@ -189,6 +202,9 @@ class Scenario:
             lat += f"_lag{self.motor_lag}"
         if self.mismatch > 0.0:
             lat += f"_mismatch{self.mismatch:g}"
+        if self.trajectory != "infinity":
+            name, f = parse_spec(self.trajectory)
+            lat += "_" + name + ("-" + os.path.splitext(os.path.basename(f))[0] if f else "")
         sensing = self.sensing_profile.name
         if sensing != "ideal":
             lat += f"_sensing-{sensing}"
@@ -196,6 +212,17 @@ class Scenario:
             lat += f"_seed{self.seed}"
         pub = "_published" if self.mode == "sampled" and not self.design.enabled and self.law in ("passive", "concave_passive") else ""
         return f"{self.law}_{d}_{self.mode}{rate}{pub}{lat}"
+
+
+_TRAJECTORIES = {}
+
+
+def _trajectory(spec, params, ax, ay, z_rate, period) -> Trajectory:
+    """The scenario's trajectory, kept per process (a campaign builds the same few many times)."""
+    key = (spec, params, ax, ay, z_rate, period)
+    if key not in _TRAJECTORIES:
+        _TRAJECTORIES[key] = build_trajectory(spec, params, (ax, ay, z_rate, period))
+    return _TRAJECTORIES[key]
 
 
 def check_law_s(law: str) -> None:
@@ -254,6 +281,7 @@ class RunResult:
                "duration_s": float(s.duration)}
         out.update(self.metrics)
         out.update({"ax": s.ax, "ay": s.ay, "z_rate": s.z_rate, "period_s": s.period,
+                    "trajectory": s.reference.metadata(),
                     "integrator": (f"ode3 h={s.step:g} s, law in every stage" if s.mode == "paper"
                                    else f"ZOH + RK4 substeps h<={s.max_substep:g} s"),
                     "design": ("published (continuous time)" if s.mode == "paper" else
@@ -344,7 +372,7 @@ def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,
     """Simulate one scenario; ``progress(fraction)`` is called after each of ``chunks`` parts."""
     scenario.validate()
     ctrl, plant = build(scenario, vehicle, gains)
-    ref = InfinityReference(scenario.ax, scenario.ay, scenario.z_rate, scenario.period).as_array()
+    ref = scenario.reference.description
     n = scenario.n_steps
     every = scenario.log_every
     m = n // every + 1

@@ -152,6 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ay", type=finite_float("--ay"), default=8.0, metavar="M", help="reference amplitude in y, m (default: 8)")
     p.add_argument("--z-rate", type=finite_float("--z-rate"), default=0.1, metavar="M_S", help="reference descent rate, m/s (default: 0.1)")
     p.add_argument("--period", type=positive_float("--period"), default=60.0, metavar="S", help="figure-eight period, s (default: 60)")
+    add_trajectory_options(p)
     p.add_argument("--step", type=positive_float("--step"), default=1e-4, metavar="S", help="paper mode: ode3 step h, s (default: 1e-4)")
     p.add_argument("--substep", type=positive_float("--substep"), default=1e-3, metavar="S",
                    help="sampled mode: largest RK4 plant substep, s (default: 1e-3)")
@@ -192,6 +193,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="machine-readable output: JSON object(s) on stdout, the table on stderr")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     return p
+
+
+def add_trajectory_options(parser) -> None:
+    """--trajectory NAME[:FILE] and --trajectory-param k=v (docs/trajectories.md); read by ``trajectory_from_args``."""
+    parser.add_argument("--trajectory", default="infinity", metavar="NAME[:FILE]",
+                        help="the mission: infinity (default; --ax/--ay/--z-rate/--period), circle, helix, lawnmower, "
+                             "waypoints:FILE (YAML list or CSV x,y,z, map_ned)")
+    parser.add_argument("--trajectory-param", action="append", default=[], metavar="K=V",
+                        help="a parameter of the trajectory (repeat), e.g. radius=3 speed=0.8 (docs/trajectories.md)")
+
+
+def trajectory_from_args(ns) -> dict:
+    """The Scenario fields of --trajectory / --trajectory-param (infinity's parameters go to ax, ay, z_rate,
+    period, so both spellings give one scenario)."""
+    from hippo_core.trajectories import parse_params, parse_spec
+
+    spec = getattr(ns, "trajectory", "infinity") or "infinity"
+    params = parse_params(getattr(ns, "trajectory_param", None) or [])
+    if parse_spec(spec)[0] == "infinity":
+        out = {}
+        for k, v in params.items():
+            if k not in ("ax", "ay", "z_rate", "period"):
+                raise ScenarioError(f"trajectory 'infinity' has no parameter '{k}'; its parameters: ax, ay, z_rate, period")
+            try:
+                out[k] = float(v)
+            except ValueError:
+                raise ScenarioError(f"trajectory parameter '{k}' must be a number, got {v!r}") from None
+        return out
+    return {"trajectory": spec, "trajectory_params": tuple(f"{k}={v}" for k, v in params.items())}
 
 
 def _fmt(v, width=9):
@@ -252,6 +282,7 @@ def main(argv=None) -> int:
                       delay_ticks=args.delay, predict=args.predict, odom_noise=args.odom_noise, bias_walk=_bias_walk(args.bias_walk),
                       motor_lag=args.motor_lag, plant_vehicle_file=args.plant_vehicle, mismatch=args.mismatch,
                       seed=args.seed, sensing=sensing_from_args(args), estimator_process=args.estimator_process)
+        common.update(trajectory_from_args(args))
         if args.compare:
             scenarios = paper_comparison(mode=args.mode, **common)
         else:
@@ -263,6 +294,10 @@ def main(argv=None) -> int:
         for s in scenarios:
             s.validate()
             _ = s.n_steps
+        feas = scenarios[0].reference.feasibility(vehicle)
+        note(f"trajectory {scenarios[0].reference.spec()}: {feas.report()}")
+        if not feas.feasible and args.quiet:
+            print(f"headless.sh: warning: trajectory {scenarios[0].reference.spec()}: {feas.report()}", file=err)
         if gains is not None:
             missing = [s.law for s in scenarios if s.law not in gains]
             if missing:

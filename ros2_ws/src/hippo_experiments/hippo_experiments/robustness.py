@@ -528,7 +528,8 @@ command to compute the rest).
 SHARED_SCENARIO_OPTIONS = {"duration": "duration", "ax": "ax", "ay": "ay", "z_rate": "z_rate", "period": "period",
                            "substep": "max_substep", "injection": "injection", "saturation": "saturation",
                            "delay": "delay_ticks", "predict": "predict", "bias_walk": "bias_walk",
-                           "plant_vehicle": "plant_vehicle_file"}
+                           "plant_vehicle": "plant_vehicle_file", "trajectory": "trajectory",
+                           "trajectory_param": "trajectory_params"}
 DESIGN_SWITCHES = ("preset", "published", "no_governor")   # preset: headless.sh's --design
 # this command line's own options (grid axes): a headless option of the same name is not taken over
 GRID_DESTS = ("law", "disturbance", "rate", "odom_noise", "motor_lag", "model_motor_lag", "mismatch", "seed", "sensing")
@@ -575,6 +576,9 @@ def base_from_args(ns) -> dict:
     base = {field: getattr(ns, dest) for dest, field in SHARED_SCENARIO_OPTIONS.items() if hasattr(ns, dest)}
     if isinstance(base.get("bias_walk"), str):
         base["bias_walk"] = headless_cli._bias_walk(base["bias_walk"])
+    base.pop("trajectory", None)
+    base.pop("trajectory_params", None)
+    base.update(headless_cli.trajectory_from_args(ns))     # infinity's parameters go to ax, ay, z_rate, period
     base["design"] = design_from_args(ns)
     return base
 

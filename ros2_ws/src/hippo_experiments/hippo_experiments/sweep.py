@@ -27,7 +27,8 @@ from hippo_core.reference import InfinityReference
 
 from .campaign import add_engine_options, check_engine_options, run_or_report
 from .headless import Scenario, ScenarioError, run, warm_up
-from .headless_cli import add_design_options, add_sensing_options, design_from_args, sensing_from_args
+from .headless_cli import (add_design_options, add_sensing_options, add_trajectory_options, design_from_args,
+                           sensing_from_args, trajectory_from_args)
 from hippo_core.metrics import METRIC_KEYS
 
 DEFAULT_LAWS = ("pd", "passive", "concave_passive")
@@ -36,7 +37,8 @@ DEFAULT_LAWS = ("pd", "passive", "concave_passive")
 def _job(s: Scenario) -> dict:
     r = run(s)
     out = r.summary()
-    out["peak_ref_speed"] = InfinityReference(s.ax, s.ay, s.z_rate, s.period).peak_speed()
+    out["peak_ref_speed"] = (InfinityReference(s.ax, s.ay, s.z_rate, s.period).peak_speed() if s.trajectory == "infinity"
+                             else s.reference.feasibility().peak_speed)
     return out
 
 
@@ -162,6 +164,7 @@ def main(argv=None) -> int:
     ap.add_argument("--law", default=",".join(DEFAULT_LAWS), help="comma-separated laws (default pd,passive,concave_passive)")
     ap.add_argument("--duration", type=float, default=100.0, help="s per run (default 100)")
     add_design_options(ap)                       # headless.sh's: --design, --published, --estimator-noise, ...
+    add_trajectory_options(ap)                   # another mission: the a_x, a_y axes are the infinity curve's
     ap.add_argument("--odom-noise", default="none", metavar="PROFILE",
                     help="odometry noise of every run: none, good, tank, harsh or 'sp,sa_deg,sv,sr_deg' (default: none)")
     ap.add_argument("--motor-lag", default="0", metavar="S", help="the motors' lag in s, or 'UP,DOWN' (default: 0)")
@@ -190,10 +193,16 @@ def main(argv=None) -> int:
     try:
         design = design_from_args(args)          # the builder headless.sh and the controller node use
         sensing = sensing_from_args(args)        # the vehicle's own senses (docs/sensing.md)
+        mission = trajectory_from_args(args)
     except ValueError as exc:
         print(f"sweep.sh: error: {exc}", file=sys.stderr)
         return 2
-    scen = grid(args.ax, args.ay, dists, args.rate, laws, duration=args.duration,
+    if "trajectory" in mission:                  # another mission: one cell of the a_x, a_y axes
+        args.ax, args.ay = args.ax[:1], args.ay[:1]
+    for k in ("ax", "ay"):                       # --trajectory-param ax=... of the infinity curve: that one value
+        if k in mission:
+            setattr(args, k, [mission.pop(k)])
+    scen = grid(args.ax, args.ay, dists, args.rate, laws, duration=args.duration, **mission,
                 design=design, log_rate_hz=1.0,
                 odom_noise=args.odom_noise, motor_lag=args.motor_lag, mismatch=args.mismatch, seed=args.seed,
                 sensing=sensing, estimator_process=args.estimator_process)

@@ -1,0 +1,95 @@
+"""Missions other than the infinity curve (docs/trajectories.md): headless closed loops per family, the
+command line, and the reference node publishing one."""
+import json
+
+import numpy as np
+import pytest
+
+from hippo_core.design import make_design
+from hippo_experiments.headless import Scenario, ScenarioError, run
+from hippo_experiments.headless_cli import main as headless_main
+
+ROBUST = make_design("robust")
+FAMILIES = {
+    "circle": ("circle", ("radius=3", "speed=0.8")),
+    "helix": ("helix", ("radius=2", "speed=0.6", "pitch=0.6")),
+    "lawnmower": ("lawnmower", ("legs=3", "leg=6", "spacing=3", "turn_radius=1.5", "speed=0.7")),
+    "waypoints": None,
+}
+
+
+def _wp_file(tmp_path):
+    f = tmp_path / "box.csv"
+    f.write_text("x,y,z\n0,0,0\n5,1,0.3\n6,5,0.6\n1,4,0.3\n0,0,0\n")      # closed: repeats
+    return str(f)
+
+
+@pytest.mark.parametrize("family", list(FAMILIES))
+def test_each_family_is_followed_in_closed_loop(tmp_path, family):
+    """C-Passive, robust design, tank noise, 100 Hz, 30 s: the error after 20 s is a few cm, as on the
+    infinity curve; and the reference the loop logged is the trajectory's."""
+    spec, params = FAMILIES[family] or (f"waypoints:{_wp_file(tmp_path)}", ("speed=0.6", "accel=0.3"))
+    s = Scenario(law="concave_passive", mode="sampled", duration=30.0, design=ROBUST, odom_noise="tank",
+                 trajectory=spec, trajectory_params=params, log_rate_hz=10.0)
+    r = run(s)
+    assert r.diverged_at is None
+    assert r.metrics["mean_after_20s"] < 0.05, r.metrics
+    ref = s.reference.sample_many(r.t_log)[:, 0:3]
+    assert np.array_equal(ref, r.ref)
+    assert r.summary()["trajectory"]["name"] == spec.split(":")[0]
+
+
+def test_cli_trajectory_options(tmp_path, capsys):
+    code = headless_main(["--mode", "sampled", "--duration", "2", "--law", "pd", "--json", "--trajectory", "circle",
+                          "--trajectory-param", "radius=2", "--trajectory-param", "speed=0.5"])
+    assert code == 0
+    out = capsys.readouterr()
+    summary = json.loads(out.out.strip().splitlines()[-1])
+    assert summary["trajectory"] == {"name": "circle", "file": None,
+                                     "params": {"radius": 2.0, "speed": 0.5, "direction": 1.0, "depth": 0.0}}
+    assert "peak speed 0.500 m/s" in out.err and "feasible" in out.err
+    # infinity's parameters are the scenario's a_x, a_y: one scenario either way
+    assert headless_main(["--mode", "sampled", "--duration", "1", "--law", "pd", "--json",
+                          "--trajectory-param", "ax=3"]) == 0
+    assert json.loads(capsys.readouterr().out.strip())["ax"] == 3.0
+    bad = tmp_path / "one.yaml"
+    bad.write_text("- [1, 2, 3]\n")
+    assert headless_main(["--mode", "sampled", "--duration", "1", "--trajectory", f"waypoints:{bad}"]) == 2
+    assert f"waypoint file '{bad}': 1 point(s)" in capsys.readouterr().err
+    with pytest.raises(ScenarioError, match="no parameter 'radius'"):
+        Scenario(mode="sampled", trajectory="lawnmower", trajectory_params=("radius=1",)).validate()
+
+
+@pytest.mark.ros
+def test_reference_node_publishes_a_lawnmower_and_lockstep_equals_headless(suite_factory):
+    """The reference node on a lawnmower: its setpoints and reference_path are the trajectory's, the
+    controller built from the same description holds the same one, and the lockstep run equals the
+    headless run of the scenario to 1e-9 m."""
+    from nav_msgs.msg import Path
+
+    from hippo_msgs.msg import TrajectorySetpoint
+    from hippo_ros.common import LATCHED, RELIABLE, ns_from_stamp
+
+    params = "legs=2,leg=1,spacing=2,turn_radius=1,speed=0.8"
+    desc = {"trajectory": "lawnmower", "trajectory_params": params}
+    s = suite_factory(sim={"duration": 4.0}, ctl={"control_law": "passive", **desc}, ref=desc)
+    paths, sps = [], []
+    s.probe.node.create_subscription(Path, "reference_path", paths.append, LATCHED)
+    s.probe.node.create_subscription(TrajectorySetpoint, "setpoint", sps.append, RELIABLE)
+    s.run_to_end()
+    s.spin_until(lambda: len(paths) == 1, timeout=10.0, what="reference_path")
+    tr = s.ref.reference
+    assert tr.name == "lawnmower" and np.array_equal(tr.description, s.ctl.trajectory.description)
+    for m in sps[::50]:
+        t = ns_from_stamp(m.header.stamp) / 1e9
+        p, v, a = tr.sample(t)
+        assert np.array_equal([m.position.x, m.position.y, m.position.z], p)
+        assert np.array_equal([m.velocity.x, m.velocity.y, m.velocity.z], v)
+    for ps in paths[0].poses[::20]:
+        t = ps.header.stamp.sec + ps.header.stamp.nanosec / 1e9
+        assert np.allclose([ps.pose.position.x, ps.pose.position.y, ps.pose.position.z], tr.sample(t)[0], atol=1e-9)
+    t, X = s.probe.odometry_array()
+    r = run(Scenario(law="passive", mode="sampled", duration=4.0, trajectory="lawnmower",
+                     trajectory_params=tuple(params.split(","))))
+    assert np.array_equal(t, r.t)
+    assert np.max(np.abs(X[:, :3] - r.state[:, :3])) < 1e-9
