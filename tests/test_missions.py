@@ -93,3 +93,38 @@ def test_reference_node_publishes_a_lawnmower_and_lockstep_equals_headless(suite
                      trajectory_params=tuple(params.split(","))))
     assert np.array_equal(t, r.t)
     assert np.max(np.abs(X[:, :3] - r.state[:, :3])) < 1e-9
+
+
+@pytest.mark.ros
+def test_lockstep_waypoints_in_a_current_equal_headless(suite_factory, tmp_path):
+    """A waypoint mission in a Gauss–Markov current: the lockstep ROS run equals the headless run to 1e-9 m,
+    and the simulator's ``current`` topic carries the current that acted over each tick."""
+    from geometry_msgs.msg import Vector3Stamped
+
+    from hippo_core.currents import current_vector, current_walk
+    from hippo_core.step import current_update
+    from hippo_ros.common import RELIABLE, ns_from_stamp
+
+    spec = f"waypoints:{_wp_file(tmp_path)}"
+    cur, walk = "0.2,135", "0.5,0.05"
+    s = suite_factory(sim={"duration": 3.0, "current": cur, "current_walk": walk, "seed": 4},
+                      ctl={"control_law": "concave_passive"},
+                      ref={"trajectory": spec, "trajectory_params": "speed=0.6,accel=0.3"})
+    got = []
+    s.probe.node.create_subscription(Vector3Stamped, "current", got.append, RELIABLE)
+    s.run_to_end()
+    s.spin_until(lambda: len(got) >= 300, timeout=10.0, what="the current topic")
+    t, X = s.probe.odometry_array()
+    r = run(Scenario(law="concave_passive", mode="sampled", duration=3.0, trajectory=spec, seed=4,
+                     trajectory_params=("speed=0.6", "accel=0.3"), current=cur, current_walk=walk))
+    assert np.array_equal(t, r.t)
+    assert np.max(np.abs(X[:, :3] - r.state[:, :3])) < 1e-9
+    mu, sigma = current_walk(walk)
+    vc, want = np.empty(3), {}
+    for k in range(300):
+        current_update(k, 10_000_000, 4, current_vector(cur), mu, sigma, 1.0, k == 0, vc)
+        want[k * 10_000_000] = vc.copy()
+    for m in got:
+        ns = ns_from_stamp(m.header.stamp)
+        assert m.header.frame_id == "map_ned"
+        assert np.array_equal([m.vector.x, m.vector.y, m.vector.z], want[ns])

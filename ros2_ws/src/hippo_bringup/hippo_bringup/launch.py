@@ -54,7 +54,8 @@ LIVE_PORT = 8765            # --live without a port (foxglove_bridge's default)
 # options that take a value: the value is the next argument, whatever it looks like (``--ax -1e3``,
 # ``--law --quiet`` is the unknown law '--quiet'), as the shell version took it
 VALUE_OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", "--ax", "--ay",
-                 "--domain", "--namespace", "--record", "--delay", "--trajectory", "--trajectory-param")
+                 "--domain", "--namespace", "--record", "--delay", "--trajectory", "--trajectory-param",
+                 "--current", "--current-walk")
 
 DESCRIPTION = """\
 Start the hippo suite (simulator, controller, reference; with --record also the recorder) as
@@ -121,6 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
                 usage="%(prog)s [--law L] [--disturbance on|off] [--duration S] [--rate HZ]\n"
                       "                 [--mode lockstep|realtime] [--rtf X] [--ax M --ay M] [--domain N]\n"
                       "                 [--trajectory NAME[:FILE] [--trajectory-param K=V ...]]\n"
+                      "                 [--current SPEED,HEADING[,ELEVATION] [--current-walk MU,SIGMA]]\n"
                       "                 [--namespace NS] [--record PATH] [--published] [--no-governor]\n"
                       "                 [--design sampled|robust] [--estimator-noise P] [--model-motor-lag S]\n"
                       "                 [--delay N [--predict]] [--sensing P [--estimator-process P]]\n"
@@ -174,6 +176,10 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--mismatch", metavar="F", default="0",
                       help="seeded random factors on the plant's parameters, F in [0, 0.6) (default: 0)")
     real.add_argument("--seed", metavar="N", default="0", help="seed of the noise and the mismatch (default: 0)")
+    real.add_argument("--current", metavar="SPEED,HEADING_DEG[,ELEVATION_DEG]", default="",
+                      help="the water's current, world NED (heading it flows toward; docs/currents.md)")
+    real.add_argument("--current-walk", metavar="MU,SIGMA", default="",
+                      help="a seeded Gauss-Markov current about --current (1/s, m/s)")
     sens = p.add_argument_group("sensing (issue 19, docs/sensing.md)")
     sens.add_argument("--sensing", metavar="PROFILE", default="ideal",
                       help="what the vehicle measures: ideal (the full odometry), mocap, vision or a profile YAML; not "
@@ -299,6 +305,8 @@ class Settings:
     estimator_process: str = "nominal"
     trajectory: str = "infinity"
     trajectory_params: str = ""      # "k=v,k=v", the nodes' trajectory_params
+    current: str = ""
+    current_walk: str = ""
 
     @property
     def period(self) -> str:
@@ -339,6 +347,14 @@ def settings_from(args: argparse.Namespace) -> Settings:
     if not 0.0 <= float(mismatch) < 0.6:
         raise UsageError(f"--mismatch must be in [0, 0.6), got '{args.mismatch}'")
     seed = check_whole("--seed", args.seed, 2 ** 31 - 1)
+    from hippo_core.currents import current_vector, current_walk
+
+    for option, parse, value in (("--current", current_vector, args.current),
+                                 ("--current-walk", current_walk, args.current_walk)):
+        try:
+            parse(value)
+        except ValueError as exc:
+            raise UsageError(f"{option}: {exc}") from None
     for option, check in (("--sensing", lambda: load_sensing(args.sensing).validate(float(rate))),
                           ("--estimator-process", lambda: estimator_process(args.estimator_process))):
         try:
@@ -365,7 +381,7 @@ def settings_from(args: argparse.Namespace) -> Settings:
                     mismatch=mismatch, seed=seed, design=design, estimator_noise=args.estimator_noise,
                     model_motor_lag=motor_lag(args.model_motor_lag), sensing=sensing,
                     estimator_process=args.estimator_process, trajectory=trajectory,
-                    trajectory_params=trajectory_params)
+                    trajectory_params=trajectory_params, current=args.current, current_walk=args.current_walk)
 
 
 def check_trajectory(args: argparse.Namespace, ax: str, ay: str) -> Tuple[str, str]:
@@ -469,7 +485,7 @@ def run_info(s: Settings, domain: str) -> str:
         "namespace": s.namespace or "/", "odom_noise": s.odom_noise, "motor_lag": ",".join(map(repr, s.motor_lag)),
         "plant_vehicle": s.plant_vehicle, "mismatch": s.mismatch, "seed": str(s.seed), "sensing": s.sensing,
         "estimator_process": s.estimator_process, "trajectory": s.trajectory,
-        "trajectory_params": s.trajectory_params})
+        "trajectory_params": s.trajectory_params, "current": s.current, "current_walk": s.current_walk})
 
 
 def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Node]:
@@ -492,7 +508,8 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("summary_file", os.path.join(run_dir, "summary.json")), ("wait_for_recorder", bool(bag)),
         ("command_delay_ticks", s.delay), ("odometry_noise", yaml_string(s.odom_noise)),
         ("motor_lag", "[" + ", ".join(map(repr, s.motor_lag)) + "]"), ("vehicle_file", s.plant_vehicle or "''"),
-        ("mismatch", s.mismatch), ("seed", s.seed), ("lazy_publishers", not bag), ("sensing", yaml_string(s.sensing))]))
+        ("mismatch", s.mismatch), ("seed", s.seed), ("lazy_publishers", not bag), ("sensing", yaml_string(s.sensing)),
+        ("current", yaml_string(s.current)), ("current_walk", yaml_string(s.current_walk))]))
     if s.sensing != "ideal":
         nodes.append(Node("estimator", "hippo_estimation", "estimator", [
             ("sensing", yaml_string(s.sensing)), ("control_period", s.period),

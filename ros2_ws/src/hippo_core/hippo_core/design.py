@@ -10,6 +10,8 @@ from typing import Tuple
 import numpy as np
 
 from .actuators import SATURATION_MODES
+from .currents import DEFAULT_CURRENT_MAX, current_vector
+from .currents import current_walk as walk_parameters
 from .disturbance import INJECTIONS
 from .integrators import DEFAULT_MAX_SUBSTEP, substeps_for
 from .laws import G_PASSIVE_ROWS, G_Q3, MEM_SIZE
@@ -35,8 +37,11 @@ PLANT_OPTIONS = np.dtype([
     ("period_ns", "i8"), ("n_sub", "i8"), ("dist_scale", "f8"), ("injection", "i8"), ("saturation", "i8"),
     ("delay_ticks", "i8"), ("motor_tau_up", "f8"), ("motor_tau_down", "f8"),
     ("noise_sigma", "f8", (4,)), ("bias_walk", "f8", (4,)), ("seed", "u8"),
+    ("current_on", "i8"), ("current_mean", "f8", (3,)), ("current_mu", "f8"), ("current_sigma", "f8"),
+    ("current_max", "f8"),
 ])
-PLANT_STATE = np.dtype([("head", "i8"), ("applied", "f8", (4,)), ("motor", "f8", (4,)), ("bias", "f8", (12,))])
+PLANT_STATE = np.dtype([("head", "i8"), ("applied", "f8", (4,)), ("motor", "f8", (4,)), ("bias", "f8", (12,)),
+                        ("current", "f8", (3,)), ("current_drawn", "i8")])
 
 # odometry noise profiles (issue 10): σ of position [m], attitude [deg], linear velocity [m/s], rate [deg/s]
 NOISE_PROFILES = {
@@ -333,11 +338,14 @@ def controller_state() -> np.ndarray:
 
 def plant_options(period: float, max_substep: float = DEFAULT_MAX_SUBSTEP, disturbance_scale: float = 0.0,
                   injection: str = "acceleration", saturation: str = "clip", delay_ticks: int = 0,
-                  lag=(0.0, 0.0), noise="none", bias_walk=(0.0, 0.0, 0.0, 0.0), seed: int = 0) -> np.ndarray:
+                  lag=(0.0, 0.0), noise="none", bias_walk=(0.0, 0.0, 0.0, 0.0), seed: int = 0,
+                  current=None, current_walk=None, current_max: float = DEFAULT_CURRENT_MAX) -> np.ndarray:
     """The plant step's options: tick period (s), RK4 substep bound, scale of d(t) (0: off), its
     injection (spec §5), the actuators' saturation (spec §4), the command latency in ticks, the
     motors' lag (``motor_lag``), the odometry noise (``noise_sigmas``: a profile or four σ), the
-    random-walk biases' σ per √s (position m, attitude rad, velocity m/s, rate rad/s) and the seed."""
+    random-walk biases' σ per √s (position m, attitude rad, velocity m/s, rate rad/s), the seed, and
+    the water's current (``hippo_core.currents``: 'SPEED,HEADING_DEG[,ELEVATION_DEG]' or a NED vector,
+    the Gauss–Markov 'MU,SIGMA', the bound on its speed in m/s)."""
     if injection not in INJECTIONS:
         raise ValueError(f"unknown disturbance injection '{injection}'; valid: {', '.join(INJECTIONS)}")
     if saturation not in SATURATION_MODES:
@@ -361,6 +369,15 @@ def plant_options(period: float, max_substep: float = DEFAULT_MAX_SUBSTEP, distu
     if not (isinstance(seed, (int, np.integer)) and 0 <= int(seed) < 2 ** 63):
         raise ValueError(f"seed must be a whole number in [0, 2^63), got {seed!r}")
     r["seed"] = int(seed)
+    mean = np.asarray(current, dtype=float) if isinstance(current, np.ndarray) else current_vector(current)
+    mu, sigma = walk_parameters(current_walk)
+    if not (np.isfinite(current_max) and current_max > 0.0):
+        raise ValueError(f"current_max must be a speed > 0 (m/s), got {current_max!r}")
+    if np.linalg.norm(mean) > current_max:
+        raise ValueError(f"current speed {np.linalg.norm(mean):.3f} m/s is above current_max {current_max} m/s")
+    r["current_mean"][:] = mean
+    r["current_mu"], r["current_sigma"], r["current_max"] = mu, sigma, float(current_max)
+    r["current_on"] = int(bool(np.any(mean != 0.0) or sigma > 0.0))
     return o
 
 

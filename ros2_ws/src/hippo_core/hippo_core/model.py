@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from ._jit import njit
-from .params import P_D, P_M, P_W
+from .params import P_D, P_M, P_VC, P_W
 
 
 @njit
@@ -138,6 +138,7 @@ def vehicle_derivative(x, f, tau_roll, tau_pitch, tau_yaw, P, xdot):
 
     (f, τ_roll, τ_pitch, τ_yaw) is the *applied* (saturated) input; τ = [f, 0, 0, τ_roll, τ_pitch, τ_yaw].
         Ẋ = R(Θ) ν,   Θ̇ = T(Θ) ω,   M v̇ = τ + n(x)   (``body_forces``)
+    With a current v_c in P (the plant's, docs/currents.md) n takes the relative velocity ν − Rᵀv_c.
     """
     phi, theta, psi = x[3], x[4], x[5]
     u, v, w = x[6], x[7], x[8]
@@ -154,6 +155,23 @@ def vehicle_derivative(x, f, tau_roll, tau_pitch, tau_yaw, P, xdot):
     xdot[3] = p + sf * tt * q + cf * tt * r
     xdot[4] = cf * q - sf * r
     xdot[5] = (sf * q + cf * r) / ct
+    vc0, vc1, vc2 = P[P_VC], P[P_VC + 1], P[P_VC + 2]
+    if vc0 != 0.0 or vc1 != 0.0 or vc2 != 0.0:
+        # a current (docs/currents.md §1): n(x) of the relative velocity ν_r = ν − Rᵀv_c, and
+        # ν̇ = ν̇_r + d/dt(Rᵀv_c) = ν̇_r − ω × Rᵀv_c (v_c held over the tick)
+        c0 = cp * ct * vc0 + sp * ct * vc1 - st * vc2
+        c1 = (cp * st * sf - sp * cf) * vc0 + (sp * st * sf + cp * cf) * vc1 + ct * sf * vc2
+        c2 = (cp * cf * st + sp * sf) * vc0 + (sp * cf * st - cp * sf) * vc1 + ct * cf * vc2
+        xr = x.copy()
+        xr[6], xr[7], xr[8] = u - c0, v - c1, w - c2
+        g0, g1, g2, g3, g4, g5 = body_forces(xr, P, f, tau_roll, tau_pitch, tau_yaw)
+        xdot[6] = g0 / P[P_M] - (q * c2 - r * c1)
+        xdot[7] = g1 / P[P_M + 1] - (r * c0 - p * c2)
+        xdot[8] = g2 / P[P_M + 2] - (p * c1 - q * c0)
+        xdot[9] = g3 / P[P_M + 3]
+        xdot[10] = g4 / P[P_M + 4]
+        xdot[11] = g5 / P[P_M + 5]
+        return
     # kinetics M v̇ = τ + n
     g0, g1, g2, g3, g4, g5 = body_forces(x, P, f, tau_roll, tau_pitch, tau_yaw)
     xdot[6] = g0 / P[P_M]

@@ -22,7 +22,9 @@ P_W = 12         # restoring moment z_g g m                                     
 P_HA = 13        # rotor arm h_a                                                         [m]
 P_CD = 14        # rotor drag-torque coefficient C_d                                     [-]
 P_TMAX = 15      # motor limit T̄                                                        [motor units]
-P_SIZE = 16
+P_VC = 16        # 16..18 the water's current v_c (NED) acting over the tick: 0 but in the plant's own P,
+                 # where plant_step writes it (docs/currents.md)                        [m/s]
+P_SIZE = 19
 
 
 class ParameterError(ValueError):

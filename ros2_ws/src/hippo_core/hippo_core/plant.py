@@ -9,6 +9,7 @@ import numpy as np
 
 from ._jit import kernel_view
 from .design import plant_options, plant_state
+from .currents import DEFAULT_CURRENT_MAX
 from .integrators import DEFAULT_MAX_SUBSTEP
 from .params import VehicleParams, load_vehicle
 from .sensing import SENSING_PROFILES, load_sensing, sense, sensor_options, sensor_sample, sensor_state
@@ -22,14 +23,15 @@ class Plant:
                  max_substep: float = DEFAULT_MAX_SUBSTEP, disturbance_scale: float = 0.0,
                  injection: str = "acceleration", saturation: str = "clip", delay_ticks: int = 0,
                  motor_lag=(0.0, 0.0), noise="none", bias_walk=(0.0, 0.0, 0.0, 0.0), seed: int = 0,
-                 sensing="ideal"):
+                 sensing="ideal", current=None, current_walk=None, current_max: float = DEFAULT_CURRENT_MAX):
         """``vehicle``: the plant's parameters (with model mismatch, not the controller's); ``sensing``:
         what the vehicle measures (``hippo_core.sensing.load_sensing``: ideal, mocap, vision, a YAML file
-        or a SensingProfile). The rest: ``hippo_core.design.plant_options``."""
+        or a SensingProfile); ``current``, ``current_walk``, ``current_max``: the water's current
+        (docs/currents.md). The rest: ``hippo_core.design.plant_options``."""
         self.vehicle = vehicle or load_vehicle()
         self._P = self.vehicle.packed()
         self._opts = plant_options(period, max_substep, disturbance_scale, injection, saturation, delay_ticks,
-                                   motor_lag, noise, bias_walk, seed)
+                                   motor_lag, noise, bias_walk, seed, current, current_walk, current_max)
         self._state = plant_state()
         self._kopts, self._kstate = kernel_view(self._opts), kernel_view(self._state)
         self._applied = self._state["applied"].view(np.ndarray)[0]    # a view of the field (no record look-up)
@@ -53,6 +55,11 @@ class Plant:
     def applied(self) -> np.ndarray:
         """The motor torques that acted over the last tick (after latency and saturation)."""
         return self._applied.copy()
+
+    @property
+    def current(self) -> np.ndarray:
+        """The water's current v_c (NED, m/s) over the last tick (ground truth)."""
+        return self._state[0]["current"].copy()
 
     @property
     def noise_sigma(self) -> np.ndarray:

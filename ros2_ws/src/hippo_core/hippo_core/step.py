@@ -23,7 +23,9 @@ from ._jit import njit
 from .actuators import motors_from_wrench, saturate, wrench_from_motors
 from .integrators import rk4_plant_step
 from .laws import MEM_SIZE, evaluate_law
+from .currents import CURRENT_STREAM
 from .model import euler_rate_matrix, rotation_matrix
+from .params import P_VC
 
 STEP_EVALUATED = 0   # the law ran for this tick
 STEP_REPEATED = 1    # the tick the law ran for last: ``out`` still holds its answer
@@ -60,6 +62,28 @@ def gaussian(seed, k, j):
     u1 = _uniform(seed, k, 2 * j)
     u2 = _uniform(seed, k, 2 * j + 1)
     return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+
+
+@njit
+def current_update(k, period_ns, seed, mean, mu, sigma, vmax, first, vc):
+    """The current over tick k into ``vc`` (3,), docs/currents.md: the mean (μ = 0 or σ = 0), else one
+    Gauss–Markov step from ``vc``, v̄ + a(vc − v̄) + σ√(1 − a²)·n, a = e^(−μTs) (or, ``first``, a draw
+    from the stationary distribution, v̄ + σ·n); then ‖vc‖ ≤ vmax (scaled back)."""
+    if mu <= 0.0 or sigma <= 0.0:
+        for i in range(3):
+            vc[i] = mean[i]
+    elif first:
+        for i in range(3):
+            vc[i] = mean[i] + sigma * gaussian(seed, k, CURRENT_STREAM + i)
+    else:
+        a = math.exp(-mu * period_ns / 1e9)
+        b = sigma * math.sqrt(1.0 - a * a)
+        for i in range(3):
+            vc[i] = mean[i] + a * (vc[i] - mean[i]) + b * gaussian(seed, k, CURRENT_STREAM + i)
+    n = math.sqrt(vc[0] * vc[0] + vc[1] * vc[1] + vc[2] * vc[2])
+    if n > vmax:
+        for i in range(3):
+            vc[i] *= vmax / n
 
 
 @njit
@@ -257,11 +281,18 @@ def plant_step(t_ns, x, command, P, opts, state, queue, k1, k2, k3, k4, xs):
     The requested motor torques act ``o.delay_ticks`` ticks late (zero torque until the queue has
     filled; ``queue`` holds the waiting commands, oldest at ``s.head``), saturated by the actuators
     (``o.saturation``, spec §4), as the wrench L·T_sat held over the tick, with ``o.dist_scale``·d(t)
-    (spec §5) and ``o.n_sub`` RK4 substeps. ``s.applied`` receives the torques that acted.
+    (spec §5), the current ``s.current`` of this tick (``current_update``, written into P's v_c entries:
+    the plant's own P) and ``o.n_sub`` RK4 substeps. ``s.applied`` receives the torques that acted.
     k1..k4, xs are (12,) work arrays. Returns False when the state became non-finite.
     """
     o = opts[0]
     s = state[0]
+    if o.current_on != 0:                 # the current over this tick: P's v_c entries (docs/currents.md)
+        current_update(t_ns // o.period_ns, o.period_ns, o.seed, o.current_mean, o.current_mu, o.current_sigma,
+                       o.current_max, s.current_drawn == 0, s.current)
+        s.current_drawn = 1
+        for i in range(3):
+            P[P_VC + i] = s.current[i]
     n = o.delay_ticks
     if n > 0:
         for i in range(4):
@@ -299,4 +330,4 @@ def plant_step(t_ns, x, command, P, opts, state, queue, k1, k2, k3, k4, xs):
     return _all_finite(x)
 
 
-__all__ = ["controller_step", "plant_step", "measure", "gaussian", "advance_plant", "STEP_EVALUATED", "STEP_REPEATED", "STEP_STALE"]
+__all__ = ["controller_step", "plant_step", "measure", "gaussian", "current_update", "advance_plant", "STEP_EVALUATED", "STEP_REPEATED", "STEP_STALE"]

@@ -24,6 +24,7 @@ from hippo_core.actuators import SATURATION_MODES
 from hippo_core.closed_loop import paper_chunk, sampled_chunk
 from hippo_core.controller import Controller
 from hippo_core.design import PUBLISHED, SampledDesign, design_for_estimate, motor_lag, noise_sigmas
+from hippo_core.currents import DEFAULT_CURRENT_MAX, current_vector, current_walk
 from hippo_core.disturbance import INJECTIONS
 from hippo_core.gains import check_law
 from hippo_core.integrators import DEFAULT_MAX_SUBSTEP, period_ns_for
@@ -84,6 +85,11 @@ class Scenario:
     # parameters; ``infinity`` takes ax, ay, z_rate, period from the fields above
     trajectory: str = "infinity"
     trajectory_params: tuple = ()
+    # the water's current (issue 22, docs/currents.md), sampled mode: 'SPEED,HEADING_DEG[,ELEVATION_DEG]',
+    # a Gauss–Markov walk about it 'MU,SIGMA', the bound on its speed (m/s)
+    current: str = ""
+    current_walk: str = ""
+    current_max: float = DEFAULT_CURRENT_MAX
 
     def validate(self) -> None:
         check_law_s(self.law)
@@ -138,6 +144,15 @@ class Scenario:
             self.reference
         except (TrajectoryError, OSError) as exc:
             raise ScenarioError(str(exc)) from None
+        try:
+            current_vector(self.current)
+            current_walk(self.current_walk)
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from None
+        if self.has_current and self.mode == "paper":
+            raise ScenarioError("a current belongs to the sampled mode")
+        if not (isinstance(self.current_max, (int, float)) and math.isfinite(self.current_max) and self.current_max > 0):
+            raise ScenarioError(f"'current_max' must be a speed > 0 (m/s), got {self.current_max!r}")
         if self.mode == "paper" and not prof.ideal:
             raise ScenarioError("a sensing profile other than 'ideal' belongs to the sampled mode")
         if self.mode == "paper" and (self.reality or self.plant_vehicle_file):
@@ -150,6 +165,10 @@ class Scenario:
         """Whether the plant differs from the ideal one (noise, lag, mismatch)."""
         return (any(noise_sigmas(self.odom_noise)) or any(self.bias_walk) or any(motor_lag(self.motor_lag))
                 or self.mismatch > 0.0)
+
+    @property
+    def has_current(self) -> bool:
+        return bool(str(self.current).strip() or str(self.current_walk).strip())
 
     @property
     def reference(self) -> Trajectory:
@@ -202,6 +221,9 @@ class Scenario:
             lat += f"_lag{self.motor_lag}"
         if self.mismatch > 0.0:
             lat += f"_mismatch{self.mismatch:g}"
+        if self.has_current:
+            lat += "_current" + "-".join(v for v in (str(self.current).replace(",", "_"),
+                                                     str(self.current_walk).replace(",", "_")) if v)
         if self.trajectory != "infinity":
             name, f = parse_spec(self.trajectory)
             lat += "_" + name + ("-" + os.path.splitext(os.path.basename(f))[0] if f else "")
@@ -281,7 +303,7 @@ class RunResult:
                "duration_s": float(s.duration)}
         out.update(self.metrics)
         out.update({"ax": s.ax, "ay": s.ay, "z_rate": s.z_rate, "period_s": s.period,
-                    "trajectory": s.reference.metadata(),
+                    "trajectory": s.reference.metadata(), "current": s.current, "current_walk": s.current_walk,
                     "integrator": (f"ode3 h={s.step:g} s, law in every stage" if s.mode == "paper"
                                    else f"ZOH + RK4 substeps h<={s.max_substep:g} s"),
                     "design": ("published (continuous time)" if s.mode == "paper" else
@@ -342,7 +364,8 @@ def build(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None):
                   disturbance_scale=float(scenario.disturbance_scale) if scenario.disturbance else 0.0,
                   injection=scenario.injection, saturation=scenario.saturation, delay_ticks=scenario.delay_ticks,
                   motor_lag=scenario.motor_lag, noise=scenario.odom_noise, bias_walk=scenario.bias_walk,
-                  seed=scenario.seed, sensing=scenario.sensing_profile if sampled else "ideal")
+                  seed=scenario.seed, sensing=scenario.sensing_profile if sampled else "ideal",
+                  current=scenario.current, current_walk=scenario.current_walk, current_max=scenario.current_max)
     return ctrl, plant
 
 

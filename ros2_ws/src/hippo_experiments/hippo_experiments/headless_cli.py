@@ -180,6 +180,14 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--mismatch", type=number("--mismatch"), default=0.0, metavar="F",
                       help="seeded random factors on the plant: mass, inertia, added mass ×U(1−F,1+F), damping "
                            "×U(1−1.5F,1+1.5F), restoring moment ×U(1−F,1+F) (default: 0)")
+    real.add_argument("--current", default="", metavar="SPEED,HEADING_DEG[,ELEVATION_DEG]",
+                      help="the water's current (world NED; heading it flows toward, 0 north, 90 east; elevation + up; "
+                           "docs/currents.md)")
+    real.add_argument("--current-walk", default="", metavar="MU,SIGMA",
+                      help="a seeded Gauss-Markov current about --current: MU = 1/correlation time (1/s), SIGMA the "
+                           "stationary sigma per component (m/s)")
+    real.add_argument("--current-max", type=positive_float("--current-max"), default=1.0, metavar="M_S",
+                      help="bound on the current's speed, m/s (default: 1)")
     real.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the noise and the mismatch (default: 0)")
     add_sensing_options(p)
     p.add_argument("--gains", metavar="FILE", help="gain YAML (default: the authors' gains)")
@@ -283,6 +291,7 @@ def main(argv=None) -> int:
                       motor_lag=args.motor_lag, plant_vehicle_file=args.plant_vehicle, mismatch=args.mismatch,
                       seed=args.seed, sensing=sensing_from_args(args), estimator_process=args.estimator_process)
         common.update(trajectory_from_args(args))
+        common.update(current=args.current, current_walk=args.current_walk, current_max=args.current_max)
         if args.compare:
             scenarios = paper_comparison(mode=args.mode, **common)
         else:

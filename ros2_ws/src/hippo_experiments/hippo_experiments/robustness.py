@@ -529,7 +529,8 @@ SHARED_SCENARIO_OPTIONS = {"duration": "duration", "ax": "ax", "ay": "ay", "z_ra
                            "substep": "max_substep", "injection": "injection", "saturation": "saturation",
                            "delay": "delay_ticks", "predict": "predict", "bias_walk": "bias_walk",
                            "plant_vehicle": "plant_vehicle_file", "trajectory": "trajectory",
-                           "trajectory_param": "trajectory_params"}
+                           "trajectory_param": "trajectory_params", "current": "current",
+                           "current_walk": "current_walk", "current_max": "current_max"}
 DESIGN_SWITCHES = ("preset", "published", "no_governor")   # preset: headless.sh's --design
 # this command line's own options (grid axes): a headless option of the same name is not taken over
 GRID_DESTS = ("law", "disturbance", "rate", "odom_noise", "motor_lag", "model_motor_lag", "mismatch", "seed", "sensing")

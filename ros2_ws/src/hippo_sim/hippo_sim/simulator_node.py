@@ -9,7 +9,7 @@ import math
 import time
 
 import numpy as np
-from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, TransformStamped
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, TransformStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -23,6 +23,7 @@ from hippo_msgs.msg import MotorCommands
 from hippo_core.actuators import SATURATION_MODES
 from hippo_core.conventions import quaternion_from_euler, values_from_state
 from hippo_core import frames_viz as fv
+from hippo_core.currents import DEFAULT_CURRENT_MAX, current_vector, current_walk
 from hippo_core.disturbance import INJECTIONS
 from hippo_core.integrators import sample_time
 from hippo_core.design import noise_sigmas
@@ -55,6 +56,14 @@ def _check_state(v):
         return f"'initial_state' needs 12 values (x y z phi theta psi u v w p q r), got {len(v)}"
     if abs(v[4]) >= math.pi / 2:
         return "'initial_state' pitch must satisfy |theta| < pi/2 (Euler singularity)"
+    return None
+
+
+def _problem(parse, value):
+    try:
+        parse(value)
+    except ValueError as exc:
+        return str(exc)
     return None
 
 
@@ -101,6 +110,14 @@ PARAMS = [
                   high=0.59, read_only=True),
     ParameterSpec("seed", 0, "seed of the odometry noise and of the mismatch draw", low=0, high=2 ** 31 - 1,
                   read_only=True),
+    ParameterSpec("current", "", "the water's current (docs/currents.md): 'SPEED,HEADING_DEG[,ELEVATION_DEG]' (m/s; "
+                  "heading the direction it flows toward, 0 north, 90 east; elevation + up); '': none", read_only=True,
+                  validate=lambda v: _problem(current_vector, v)),
+    ParameterSpec("current_walk", "", "a seeded first-order Gauss-Markov current about that mean: 'MU,SIGMA' (1/s: one "
+                  "over the correlation time; m/s: the stationary sigma per component); '': constant", read_only=True,
+                  validate=lambda v: _problem(current_walk, v)),
+    ParameterSpec("current_max", DEFAULT_CURRENT_MAX, "bound on the current's speed", low=0.0, low_exclusive=True,
+                  high=10.0, unit="m/s", read_only=True),
     ParameterSpec("command_delay_ticks", 0, "a command acts this many control periods after its tick "
                   "(zero torque until then): command latency, deterministic in lockstep", low=0, high=100,
                   read_only=True),
@@ -172,7 +189,9 @@ class SimulatorNode(Node):
                            injection=p["disturbance_injection"], saturation=p["saturation"],
                            delay_ticks=int(p["command_delay_ticks"]), motor_lag=tuple(p["motor_lag"]),
                            noise=p["odometry_noise"], bias_walk=tuple(p["odometry_bias_walk"]), seed=int(p["seed"]),
-                           sensing=self.sensing)
+                           sensing=self.sensing, current=p["current"], current_walk=p["current_walk"],
+                           current_max=float(p["current_max"]))
+        self._current_on = bool(p["current"].strip() or p["current_walk"].strip())
         sp, sa, sv, sr = (float(v) for v in self.plant.noise_sigma)
         self._pose_cov = np.diag([sp * sp] * 3 + [sa * sa] * 3).reshape(-1)   # 0: ground truth (no noise)
         self._twist_cov = np.diag([sv * sv] * 3 + [sr * sr] * 3).reshape(-1)
@@ -227,6 +246,9 @@ class SimulatorNode(Node):
         self._pub_tf = self.create_publisher(TFMessage, "/tf", PUBLISHED)
         self._pub_markers = self.create_publisher(MarkerArray, "markers", PUBLISHED)
         self._pub_tf_static = self.create_publisher(TFMessage, "/tf_static", LATCHED)
+        self._pub_current = self.create_publisher(Vector3Stamped, "current", PUBLISHED) if self._current_on else None
+        self._current_msg = Vector3Stamped()
+        self._current_msg.header.frame_id = fv.WORLD_NED
         self._pub_tf_static.publish(_static_world_transform())
         if self._sensed:                # the vehicle's senses instead of the odometry (docs/sensing.md §5)
             self._pub_imu = self.create_publisher(Imu, "imu", PUBLISHED)
@@ -367,6 +389,11 @@ class SimulatorNode(Node):
             return
         k, torque_sat = self._pending_applied
         self._pending_applied = None
+        if self._pub_current is not None and wanted(self._pub_current, self._lazy):
+            m = self._current_msg                 # the current that acted over the tick (ground truth, NED)
+            m.header.stamp = stamp_from_ns(k * self._period_ns)
+            m.vector.x, m.vector.y, m.vector.z = (float(v) for v in self.plant.current)
+            self._pub_current.publish(m)
         if not wanted(self._pub_torque, self._lazy):
             return
         self._pub_torque.publish(self._torque_w.pack(k * self._period_ns, torque_sat))
