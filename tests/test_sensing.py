@@ -93,6 +93,56 @@ def test_rates_and_the_delay_of_a_fix():
 
 
 @pytest.mark.unit
+def test_an_imu_faster_than_the_tick_samples_the_plant_between_ticks():
+    """imu_rate 400 Hz on the 100 Hz tick: four samples per tick, three of them between the ticks, stamped
+    when taken, each the IMU of the plant's state at its instant: the same as the samples of a plant
+    ticking at 400 Hz under the same command, noise-free (the plant records its state at each quarter
+    of its step). Then their noise: σ per sample within 5 % over 10⁵ samples."""
+    exact = QUIET.replace(imu_rate=400.0, gyro_noise=0.0, accel_noise=0.0)
+    cmd = np.array([0.08, 0.02, -0.03, 0.05])
+    fast, slow = Plant(TS, sensing=exact, disturbance_scale=1.0), Plant(TS / 4, sensing=exact, disturbance_scale=1.0)
+    fine = {}
+    for k in range(81):
+        r = slow.sense(k * NS // 4)[0]
+        fine[k * NS // 4] = (r["gyro"].copy(), r["accel"].copy())
+        slow.step(k * NS // 4, cmd)
+    for k in range(21):
+        r = fast.sense(k * NS)[0]
+        n = int(r["n_sub"])
+        assert n == (0 if k == 0 else 3) and r["imu"] == 1
+        got = [(int(r["sub_stamp_ns"][j]), r["sub_gyro"][j], r["sub_accel"][j]) for j in range(n)]
+        got.append((k * NS, r["gyro"], r["accel"]))
+        assert [ns for ns, _, _ in got] == [k * NS - i * NS // 4 for i in range(n, -1, -1)]
+        for ns, g, a in got:
+            assert np.max(np.abs(g - fine[ns][0])) < 1e-9 and np.max(np.abs(a - fine[ns][1])) < 1e-9, (k, ns)
+        fast.step(k * NS, cmd)
+    noisy = Plant(TS, sensing=QUIET.replace(imu_rate=400.0))
+    gyro = []
+    for k in range(25_001):
+        r = noisy.sense(k * NS)[0]
+        gyro.extend(r["sub_gyro"][:int(r["n_sub"])].copy())
+        gyro.append(r["gyro"].copy())
+    gyro = np.array(gyro)
+    assert len(gyro) == 100_001
+    assert np.all(np.abs(gyro.std(axis=0) / QUIET.gyro_noise - 1.0) < 0.05)
+    with pytest.raises(ValueError, match="whole multiple"):
+        Plant(TS, sensing=VISION.replace(imu_rate=250.0))
+
+
+@pytest.mark.closed_loop
+def test_50_hz_control_with_a_100_hz_imu_tracks_on_vision():
+    """Issue 19's "beyond": the controller at 50 Hz, the IMU at 100 Hz (two samples per tick, the
+    estimator's time update split at the one between), vision fixes, disturbance on: the vision targets
+    (mean error after 20 s <= 0.05 m with disturbance) and the estimator's (position RMS <= 2 cm, velocity
+    RMS <= 3 cm/s) hold."""
+    r = run(Scenario(law="concave_passive", mode="sampled", rate_hz=50.0, duration=60.0, disturbance=True,
+                     design=make_design("robust"), sensing="vision", seed=2, log_rate_hz=10.0))
+    m = r.estimator_metrics()
+    assert r.metrics["mean_after_20s"] <= 0.05, r.metrics
+    assert m["est_position_rms_m"] <= 0.02 and m["est_velocity_rms_mps"] <= 0.03, m
+
+
+@pytest.mark.unit
 def test_outages_scripted_and_random():
     prof = QUIET.replace(fix_rate=100.0, fix_delay=0.0, outage_window=(0.5, 0.25))
     _, s = _samples(prof, 100)
@@ -136,6 +186,11 @@ def test_specific_force_of_a_rolled_vehicle_at_rest():
 @pytest.mark.unit
 def test_profiles_files_and_overrides(tmp_path):
     assert load_sensing("vision") is VISION and load_sensing("ideal").ideal
+    # the lab's AprilTag setup, a data file named like a profile (hippo_core/data/sensing_apriltag.yaml)
+    tags = load_sensing("apriltag")
+    assert (tags.name, tags.fix, tags.fix_rate, tags.fix_delay, tags.fix_sigma_position) == ("apriltag", "vision", 10.0,
+                                                                                              0.1, 0.1)
+    assert tags.fix_sigma_angle == pytest.approx(math.degrees(0.1), abs=0.01) and tags.imu_rate == VISION.imu_rate
     f = tmp_path / "tags.yaml"
     f.write_text("base: vision\nfix_rate: 5\nfix_sigma_position: 0.02\noutage_window: [10, 2]\n")
     p = load_sensing(str(f))
@@ -157,14 +212,15 @@ def test_profiles_files_and_overrides(tmp_path):
 
 # ---- the estimator ------------------------------------------------------------------------------
 
-def _loop(profile, n, seed=0, disturbance=0.0, law="concave_passive", design=None):
+def _loop(profile, n, seed=0, disturbance=0.0, law="concave_passive", design=None, motor_lag=0.0):
     """The closed loop tick by tick through the classes the nodes use: plant → sensors → estimator →
-    controller (the robust design made for the estimate). Returns (truths, estimates, covs, est)."""
+    controller (the robust design made for the estimate); ``motor_lag``: the motors' τ, known to the
+    estimator (a given ``design`` must assume it too). Returns (truths, estimates, covs, est)."""
     if design is None:
-        design = design_for_estimate(make_design("robust"), estimate_quality(profile, TS))
+        design = design_for_estimate(make_design("robust", model_motor_lag=motor_lag), estimate_quality(profile, TS))
     ctrl = Controller(law, sample_period=TS, design=design)
-    plant = Plant(TS, sensing=profile, seed=seed, disturbance_scale=disturbance)
-    est = Estimator(profile, TS)
+    plant = Plant(TS, sensing=profile, seed=seed, disturbance_scale=disturbance, motor_lag=(motor_lag, motor_lag))
+    est = Estimator(profile, TS, model_motor_lag=(motor_lag, motor_lag))
     ref = InfinityReference()
     cmd = np.zeros(4)
     xs, xh, covs = [], [], []
@@ -314,3 +370,28 @@ def test_headless_sensed_run_is_the_tick_loop_of_the_classes():
     xs, xh, _, _ = _loop(VISION, n + 1, seed=2, disturbance=1.0, design=controller_design(sc))
     assert np.array_equal(r.state[:n], xs[:n]) and np.array_equal(r.estimate[:n], xh[:n])
     assert r.summary()["sensing"] == "vision" and np.isfinite(r.nees).all()
+
+
+@pytest.mark.closed_loop
+def test_with_slow_motors_the_guidance_cap_follows_their_lag():
+    """design_for_estimate caps the guidance gain at 1/(2τ) of the motors' lag it assumes (uncapped with
+    instant motors). Motion capture, motors of 50 ms known to the controller and the estimator,
+    disturbance, 40 s: with the cap C-Passive tracks and beats Passive; uncapped (the design before) it
+    saturates the slow motors and does worse than with the cap by more than twice."""
+    import dataclasses
+
+    q = estimate_quality(MOCAP, TS)
+    assert design_for_estimate(make_design("robust"), q).guidance_gain == 0.0
+    capped = design_for_estimate(make_design("robust", model_motor_lag=0.05), q)
+    assert capped.guidance_gain == pytest.approx(10.0)
+    ref = InfinityReference()
+    X_ref = np.array([ref.sample(k * TS)[0] for k in range(4000)])
+
+    def err(law, design=None):
+        xs = _loop(MOCAP, 4000, seed=1, disturbance=1.0, law=law, design=design, motor_lag=0.05)[0]
+        return np.linalg.norm(xs[2000:, 0:3] - X_ref[2000:], axis=1).mean()
+
+    cp, pa = err("concave_passive"), err("passive")
+    cp_uncapped = err("concave_passive", dataclasses.replace(capped, guidance_gain=0.0))
+    assert cp < pa and cp < 0.08, (cp, pa)
+    assert cp_uncapped > 2 * cp, (cp_uncapped, cp)

@@ -37,10 +37,13 @@ PLANT_OPTIONS = np.dtype([
     ("period_ns", "i8"), ("n_sub", "i8"), ("dist_scale", "f8"), ("injection", "i8"), ("saturation", "i8"),
     ("delay_ticks", "i8"), ("motor_tau_up", "f8"), ("motor_tau_down", "f8"),
     ("noise_sigma", "f8", (4,)), ("bias_walk", "f8", (4,)), ("seed", "u8"),
+    ("record_every", "i8"),          # > 0: record x and the motors every that many substeps (a sub-tick IMU)
     ("current_on", "i8"), ("current_mean", "f8", (3,)), ("current_mu", "f8"), ("current_sigma", "f8"),
     ("current_max", "f8"),
 ])
+MAX_IMU_PER_TICK = 20   # IMU samples per tick at most (1 kHz at a 50 Hz tick): the plant's sub-tick records
 PLANT_STATE = np.dtype([("head", "i8"), ("applied", "f8", (4,)), ("motor", "f8", (4,)), ("bias", "f8", (12,)),
+                        ("sub_x", "f8", (MAX_IMU_PER_TICK, 12)), ("sub_motor", "f8", (MAX_IMU_PER_TICK, 4)),
                         ("current", "f8", (3,)), ("current_drawn", "i8")])
 
 # odometry noise profiles (issue 10): σ of position [m], attitude [deg], linear velocity [m/s], rate [deg/s]
@@ -223,15 +226,17 @@ def make_design(preset: str = "sampled", published: bool = False, governor: bool
 def design_for_estimate(design: SampledDesign, sigma) -> SampledDesign:
     """The robust design made for an estimator's output (docs/sensing.md §3): its filter assumes the
     estimate's σ (``hippo_core.estimator.estimate_quality``: position m, attitude rad, velocity m/s,
-    rate rad/s) instead of a noise profile, and the guidance gain is uncapped (the cap Q1 ≤ 10 1/s was
-    set against white odometry noise; an estimate's error is slow and small, and the cap only costs
-    bandwidth: measured in docs/sensing.md §3). Any other design is returned unchanged."""
+    rate rad/s) instead of a noise profile, and the guidance gain's cap follows the motors' lag the
+    design assumes, Q1 ≤ 1/(2τ) (uncapped without a lag: the cap Q1 ≤ 10 1/s was set against white
+    odometry noise, an estimate's error is slow and small; with slow motors an uncapped guidance
+    saturates them: measured in docs/sensing.md §3). Any other design is returned unchanged."""
     if not design.enabled or design.preset != "robust":
         return design
     sig = tuple(float(v) for v in sigma)
     if len(sig) != 4 or not all(np.isfinite(v) and v > 0.0 for v in sig):
         raise ValueError(f"an estimate's σ needs 4 positive numbers (m, rad, m/s, rad/s), got {sigma!r}")
-    d = dataclasses.replace(design, estimator_noise=sig, guidance_gain=0.0)
+    tau = max(motor_lag(design.model_motor_lag))
+    d = dataclasses.replace(design, estimator_noise=sig, guidance_gain=0.5 / tau if tau > 0.0 else 0.0)
     d.validate()
     return d
 
@@ -339,13 +344,16 @@ def controller_state() -> np.ndarray:
 def plant_options(period: float, max_substep: float = DEFAULT_MAX_SUBSTEP, disturbance_scale: float = 0.0,
                   injection: str = "acceleration", saturation: str = "clip", delay_ticks: int = 0,
                   lag=(0.0, 0.0), noise="none", bias_walk=(0.0, 0.0, 0.0, 0.0), seed: int = 0,
-                  current=None, current_walk=None, current_max: float = DEFAULT_CURRENT_MAX) -> np.ndarray:
+                  imu_per_tick: int = 1, current=None, current_walk=None,
+                  current_max: float = DEFAULT_CURRENT_MAX) -> np.ndarray:
     """The plant step's options: tick period (s), RK4 substep bound, scale of d(t) (0: off), its
     injection (spec §5), the actuators' saturation (spec §4), the command latency in ticks, the
     motors' lag (``motor_lag``), the odometry noise (``noise_sigmas``: a profile or four σ), the
-    random-walk biases' σ per √s (position m, attitude rad, velocity m/s, rate rad/s), the seed, and
-    the water's current (``hippo_core.currents``: 'SPEED,HEADING_DEG[,ELEVATION_DEG]' or a NED vector,
-    the Gauss–Markov 'MU,SIGMA', the bound on its speed in m/s)."""
+    random-walk biases' σ per √s (position m, attitude rad, velocity m/s, rate rad/s) and the seed.
+    ``imu_per_tick`` m > 1 (an IMU faster than the tick, docs/sensing.md §1): the substeps become a
+    multiple of m and the step records the state at each m-th of the tick for the IMU's samples.
+    The water's current (``hippo_core.currents``, docs/currents.md): 'SPEED,HEADING_DEG[,ELEVATION_DEG]'
+    or a NED vector, the Gauss–Markov 'MU,SIGMA', the bound on its speed in m/s."""
     if injection not in INJECTIONS:
         raise ValueError(f"unknown disturbance injection '{injection}'; valid: {', '.join(INJECTIONS)}")
     if saturation not in SATURATION_MODES:
@@ -356,6 +364,12 @@ def plant_options(period: float, max_substep: float = DEFAULT_MAX_SUBSTEP, distu
     r = o[0]
     r["period_ns"] = int(round(period * 1e9))
     r["n_sub"] = substeps_for(r["period_ns"] / 1e9, max_substep)
+    m = int(imu_per_tick)
+    if not 1 <= m <= MAX_IMU_PER_TICK:
+        raise ValueError(f"imu_per_tick must be in [1, {MAX_IMU_PER_TICK}], got {imu_per_tick!r}")
+    if m > 1:
+        r["n_sub"] = -(-int(r["n_sub"]) // m) * m
+        r["record_every"] = int(r["n_sub"]) // m
     r["dist_scale"] = float(disturbance_scale)
     r["injection"] = INJECTIONS[injection]
     r["saturation"] = SATURATION_MODES[saturation]
@@ -391,6 +405,6 @@ def step_output() -> np.ndarray:
     return out
 
 
-__all__ = ["CONTROLLER_OPTIONS", "CONTROLLER_STATE", "PLANT_OPTIONS", "PLANT_STATE", "STEP_OUTPUT", "SampledDesign",
+__all__ = ["CONTROLLER_OPTIONS", "CONTROLLER_STATE", "PLANT_OPTIONS", "PLANT_STATE", "MAX_IMU_PER_TICK", "STEP_OUTPUT", "SampledDesign",
            "PUBLISHED", "design_for", "design_for_estimate", "robust_design", "make_design", "DESIGN_PRESETS", "ROBUST", "controller_options", "velocity_gains", "estimator_gains", "NOISE_PROFILES", "noise_sigmas", "motor_lag", "controller_state", "plant_options", "plant_state", "step_output",
            "SIGMA_LOOPS", "RATE_AXES", "GAIN_ROWS"]

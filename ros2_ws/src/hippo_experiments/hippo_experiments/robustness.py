@@ -61,8 +61,6 @@ class Condition:
         if prof.ideal:
             return prof
         ch = {"outage_window": tuple(float(v) for v in self.outage_window)}
-        # the plant samples its sensors at ticks: a slower control rate samples the IMU and the depth at it
-        ch["imu_rate"], ch["pressure_rate"] = min(prof.imu_rate, self.rate_hz), min(prof.pressure_rate, self.rate_hz)
         if not self.outages:
             ch.update(outage_every=0.0, outage_length=0.0)
         return prof.replace(**ch)
@@ -650,7 +648,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--rate", nargs="+", type=headless_cli.positive_float("--rate"), metavar="HZ",
                    help="control rates (default: 100)")
     g.add_argument("--sensing", nargs="+", metavar="PROFILE",
-                   help="what the vehicle measures: ideal, mocap, vision or a profile YAML (default: ideal; "
+                   help="what the vehicle measures: ideal, mocap, vision, apriltag or a profile YAML (default: ideal; "
                         "docs/sensing.md)")
     ap.add_argument("--draws", type=int, metavar="N", default=None,
                     help="seeds per random condition (default: the preset's; 10 for a custom grid)")
