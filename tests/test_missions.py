@@ -128,3 +128,49 @@ def test_lockstep_waypoints_in_a_current_equal_headless(suite_factory, tmp_path)
         ns = ns_from_stamp(m.header.stamp)
         assert m.header.frame_id == "map_ned"
         assert np.array_equal([m.vector.x, m.vector.y, m.vector.z], want[ns])
+
+
+@pytest.mark.ros
+def test_a_received_path_becomes_both_nodes_trajectory(suite_factory):
+    """trajectory 'path': a nav_msgs/Path received at run time becomes the reference node's and the controller's
+    trajectory alike (the same description, from its header stamp on), reference_path shows it; a Path whose
+    poses' stamps go back is rejected by both with a warning and the last valid trajectory kept."""
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+
+    from hippo_core.trajectories import path_trajectory
+    from hippo_ros.common import LATCHED, RELIABLE
+
+    desc = {"trajectory": "path", "trajectory_params": "speed=0.5,accel=0.2"}
+    s = suite_factory(nodes=("controller", "reference"), ctl={"sync": "any_source", **desc}, ref=desc)
+    assert not s.ref.reference.sample(5.0)[0].any()                 # before any Path: at rest at the origin
+    pub = s.probe.node.create_publisher(Path, "path", RELIABLE)
+    shown = []
+    s.probe.node.create_subscription(Path, "reference_path", shown.append, LATCHED)
+    pts = [(0.0, 0.0, 0.0), (3.0, 1.0, 0.2), (5.0, -1.0, 0.5), (8.0, 0.0, 0.5)]
+
+    def path(stamps):
+        m = Path()
+        m.header.frame_id = "map_ned"
+        m.header.stamp.sec = 2
+        for (x, y, z), st in zip(pts, stamps):
+            ps = PoseStamped()
+            ps.header.stamp.sec = st
+            ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = x, y, z
+            m.poses.append(ps)
+        return m
+
+    s.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=10.0, what="the nodes' path subscriptions")
+    pub.publish(path([0, 0, 0, 0]))
+    s.spin_until(lambda: s.ref.paths == 1 and s.ctl.paths == 1, timeout=10.0, what="the Path at both nodes")
+    want = path_trajectory(pts, [0] * 4, 2_000_000_000, {"speed": 0.5, "accel": 0.2})
+    assert np.array_equal(s.ref.reference.description, want.description)
+    assert np.array_equal(s.ctl.trajectory.description, want.description)
+    assert np.allclose(s.ref.reference.sample(2.0)[0], pts[0]) and np.allclose(s.ref.reference.sample(1e4)[0], pts[-1])
+    s.spin_until(lambda: any(m.poses and m.poses[0].header.stamp.sec == 2 for m in shown), timeout=10.0,
+                 what="reference_path from the Path's start")
+    pub.publish(path([0, 3, 2, 4]))                                   # pose 2's stamp goes back
+    s.spin_until(lambda: s.ref.rejected_paths == 1 and s.ctl.rejected_paths == 1, timeout=10.0,
+                 what="the bad Path's rejection")
+    assert np.array_equal(s.ref.reference.description, want.description)
+    assert np.array_equal(s.ctl.trajectory.description, want.description)

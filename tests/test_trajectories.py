@@ -134,3 +134,19 @@ def test_bad_csv_and_infeasible_speed(tmp_path):
         make_trajectory("lawnmower", ["radius=2"])
     with pytest.raises(TrajectoryError, match="twice 'turn_radius'"):
         make_trajectory("lawnmower", ["spacing=1", "turn_radius=1"])
+
+
+def test_path_trajectory_starts_at_its_stamp_and_rejects_stamps_going_back():
+    from hippo_core.trajectories import path_trajectory
+
+    pts = [[0, 0, 0], [3, 1, 0.2], [5, -1, 0.5]]
+    tr = path_trajectory(pts, [0, 0, 0], 5_000_000_000, {"speed": 0.6, "accel": 0.25})
+    assert np.array_equal(tr.sample(5.0)[0], pts[0]) and not tr.sample(4.0)[1].any()   # at rest until it starts
+    assert np.allclose(tr.sample(5.0 + tr.horizon + 1.0)[0], pts[-1])
+    s = tr.sample_many(np.linspace(5.0, 5.0 + tr.horizon, 20001))
+    assert np.linalg.norm(s[:, 3:6], axis=1).max() <= 0.6 * (1 + 1e-6)
+    with pytest.raises(TrajectoryError, match="Path, pose 2: its stamp"):
+        path_trajectory(pts, [0, 2, 1], 0)
+    with pytest.raises(TrajectoryError, match="Path, pose 1: repeats"):
+        path_trajectory([[0, 0, 0], [0, 0, 0]], [0, 0], 0)
+    assert make_trajectory("path").name == "path"

@@ -11,12 +11,12 @@ from collections import OrderedDict
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from hippo_controller.reference_node import PARAMS as REFERENCE_PARAMS
-from hippo_controller.reference_node import trajectory_of
+from hippo_controller.reference_node import trajectory_from_path, trajectory_of
 from hippo_core import frames
 from hippo_core.controller import Controller, StaleTick
 from hippo_core.conventions import YawUnwrapper, odometry_problem, state_from_values
@@ -262,6 +262,8 @@ class ControllerNode(Node):
         # retransmits its tick (the reference node answers a repeated /clock)
         sub = self.create_subscription(TrajectorySetpoint, "setpoint", self._on_setpoint, RELIABLE, raw=True)
         self._setpoint_topic = sub.topic_name
+        self.paths, self.rejected_paths = 0, 0      # trajectory 'path': the Path received, as the reference node
+        self.create_subscription(Path, "path", self._on_path, RELIABLE)
         self.create_timer(0.05, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._jump_handle = watch_clock(self._clock, self._guard.tolerance_ns or self._ctrl.period_ns,
                                         self._on_time_jump)
@@ -497,6 +499,20 @@ class ControllerNode(Node):
                 del self._odom[old]
 
     # ---- any_source -------------------------------------------------------------------------
+    def _on_path(self, msg):
+        """trajectory 'path': the received Path becomes the trajectory the law samples (the reference node's
+        builder, so both hold the same); a bad one is warned about and the last valid one kept."""
+        if self._values["trajectory"] != "path":
+            return
+        try:
+            self._trajectory = trajectory_from_path(msg, self._values["trajectory_params"])
+        except TrajectoryError as exc:
+            self.rejected_paths += 1
+            self.get_logger().warning(f"{exc}; the trajectory in use is kept")
+            return
+        self.paths += 1
+        self._reference_warned = False
+
     def _sample_reference(self, t_ns):
         """[X_ref, Ẋ_ref, Ẍ_ref] (9,) at reference time t_ns (the reference node's kernel and float time)."""
         trajectory_reference(t_ns / 1e9, self._trajectory.description, self._ref_buf)

@@ -36,7 +36,8 @@ from hippo_ros.common import (LATCHED, LAZY_PUBLISHERS, PUBLISHED, RELIABLE, Par
                               seconds_from_ns, stamp_from_ns, wanted)
 
 from hippo_core.reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE
-from hippo_core.trajectories import Trajectory, TrajectoryError, build_trajectory, trajectory_reference
+from hippo_core.trajectories import (Trajectory, TrajectoryError, build_trajectory, parse_params, path_trajectory,
+                                     trajectory_reference)
 
 TRAJECTORY_PARAMS = ("trajectory", "trajectory_params", "ax", "ay", "z_rate", "period")
 
@@ -47,9 +48,23 @@ def trajectory_of(values) -> Trajectory:
                             (values["ax"], values["ay"], values["z_rate"], values["period"]))
 
 
+def trajectory_from_path(msg: Path, params_text: str) -> Trajectory:
+    """The ``path`` trajectory of a received nav_msgs/Path (map_ned; docs/trajectories.md §2): its poses
+    time-parameterised under the trajectory_params' speed and accel, from the Path's header stamp."""
+    start = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+    source = f"Path of stamp {start / 1e9:.3f} s"
+    if msg.header.frame_id not in ("", WORLD_FRAME):
+        raise TrajectoryError(f"{source}: frame '{msg.header.frame_id}'; a path is given in {WORLD_FRAME}")
+    pts = [(p.pose.position.x, p.pose.position.y, p.pose.position.z) for p in msg.poses]
+    stamps = [p.header.stamp.sec * 1_000_000_000 + p.header.stamp.nanosec for p in msg.poses]
+    params = parse_params([q for q in params_text.split(",") if q.strip()])
+    return path_trajectory(pts, stamps, start, params, source)
+
+
 TRAJECTORY_SPECS = [
     ParameterSpec("trajectory", "infinity", "the mission: NAME[:FILE] of hippo_core.trajectories (infinity, circle, "
-                  "helix, lawnmower, waypoints:FILE; docs/trajectories.md)"),
+                  "helix, lawnmower, waypoints:FILE; path: the nav_msgs/Path received on 'path', from its header "
+                  "stamp; docs/trajectories.md)"),
     ParameterSpec("trajectory_params", "", "its parameters, 'k=v,k=v' (e.g. 'radius=3,speed=0.8'; infinity: ax, ay, "
                   "z_rate, period below)"),
 ]
@@ -101,6 +116,8 @@ class ReferenceNode(Node):
         self._marker.color.r, self._marker.color.g, self._marker.color.b, self._marker.color.a = 0.1, 0.9, 0.2, 0.9
         # raw: /clock read from its CDR bytes, setpoints written as such (hippo_ros.cdr, docs/reliability.md §4)
         self.create_subscription(ClockMsg, "/clock", self._on_clock, RELIABLE, raw=True)
+        self.paths, self.rejected_paths = 0, 0
+        self.create_subscription(Path, "path", self._on_path, RELIABLE)
         self._publish_path()
 
     @property
@@ -133,11 +150,28 @@ class ReferenceNode(Node):
         if changes.keys() - {"visualization_rate", "marker_diameter", "lazy_publishers"}:
             self._publish_path()
 
+    def _on_path(self, msg):
+        """trajectory 'path': a received Path becomes the trajectory; a bad one is warned about and the
+        last valid trajectory kept."""
+        if self._p["trajectory"] != "path":
+            return
+        try:
+            tr = trajectory_from_path(msg, self._p["trajectory_params"])
+        except TrajectoryError as exc:
+            self.rejected_paths += 1
+            self.get_logger().warning(f"{exc}; the trajectory in use is kept")
+            return
+        self._ref = tr
+        self.paths += 1
+        self._report()
+        self._publish_path()
+
     def _publish_path(self):
         path = Path()
         path.header.frame_id = WORLD_FRAME
         step, span = self._p["path_step"], self._p["path_duration"]
-        for t in np.arange(0.0, span + 0.5 * step, step):
+        t0 = float(self._ref.description[4]) if self._ref.name == "path" else 0.0   # a received Path's start
+        for t in t0 + np.arange(0.0, span + 0.5 * step, step):
             pos, _, _ = self._ref.sample(t)
             ps = PoseStamped()
             ps.header.frame_id = WORLD_FRAME

@@ -34,7 +34,7 @@ TABLE_HEADER = 4          # tables: [kind, n, period (0: not repeating), t_end]
 SEG_WIDTH = 8             # segment record: [t_start, type, a0..a5]
 SEG_LINE, SEG_ARC = 0, 1
 PIECE_WIDTH = 13          # spline piece: [t_start, 4 coefficients of x, of y, of z]
-FAMILIES = ("infinity", "circle", "helix", "lawnmower", "waypoints")
+FAMILIES = ("infinity", "circle", "helix", "lawnmower", "waypoints", "path")
 
 
 class TrajectoryError(ValueError):
@@ -104,15 +104,16 @@ def _segments(t, d, out):
 @njit
 def _spline(t, d, out):
     n = int(d[1])
-    period, t_end = d[2], d[3]
+    period, t_end, t0 = d[2], d[3], d[TABLE_HEADER]     # t0: the first knot (a received Path's start)
     hold = False
     if period > 0.0:
-        t = t - period * math.floor(t / period)
+        t = t0 + (t - t0) - period * math.floor((t - t0) / period)
     elif t >= t_end:
         t = t_end
         hold = True
-    elif t < 0.0:
-        t = 0.0
+    elif t < t0:
+        t = t0
+        hold = True
     i = _find(t, d, PIECE_WIDTH, n)
     b = TABLE_HEADER + i * PIECE_WIDTH
     tau = t - d[b]
@@ -293,6 +294,7 @@ DEFAULTS = {
     "lawnmower": {"legs": 4.0, "leg": 8.0, "spacing": 3.0, "depth": 0.0, "speed": 0.7, "turn_radius": 1.5,
                   "side": 1.0},
     "waypoints": {"speed": 0.7, "accel": 0.3},
+    "path": {"speed": 0.7, "accel": 0.3},
 }
 UNITS = {"ax": "m", "ay": "m", "z_rate": "m/s", "period": "s", "radius": "m", "speed": "m/s", "direction": "+1 right, -1 left",
          "depth": "m (NED z)", "pitch": "m per turn, + down", "legs": "count", "leg": "m (straight part)", "spacing": "m",
@@ -432,29 +434,32 @@ def read_waypoints(path: str) -> np.ndarray:
     return check_waypoints(np.array(pts, dtype=float).reshape(-1, 3), path)
 
 
-def check_waypoints(pts: np.ndarray, source: str) -> np.ndarray:
-    """Reject fewer than two points, non-finite values and repeated consecutive points (naming the entry)."""
-    entry = "line" if source.lower().endswith(".csv") else "entry"
-    first = 2 if entry == "line" else 0      # a CSV's first point is on line 2
+def check_waypoints(pts: np.ndarray, source: str, label: str | None = None, entry: str | None = None) -> np.ndarray:
+    """Reject fewer than two points, non-finite values and repeated consecutive points (naming the entry).
+    ``label``: how the source is named (default: the waypoint file's path), ``entry``: its entries' name."""
+    csv_file = source.lower().endswith(".csv") and entry is None
+    label = label or f"waypoint file '{source}'"
+    entry = entry or ("line" if csv_file else "entry")
+    first = 2 if csv_file else 0      # a CSV's first point is on line 2
     if pts.shape[0] < 2:
-        raise TrajectoryError(f"waypoint file '{source}': {pts.shape[0]} point(s); a trajectory needs at least 2")
+        raise TrajectoryError(f"{label}: {pts.shape[0]} point(s); a trajectory needs at least 2")
     for i, p in enumerate(pts):
         if not np.all(np.isfinite(p)):
-            raise TrajectoryError(f"waypoint file '{source}', {entry} {i + first}: not finite: {p.tolist()}")
+            raise TrajectoryError(f"{label}, {entry} {i + first}: not finite: {p.tolist()}")
     for i in range(1, pts.shape[0]):
         if np.linalg.norm(pts[i] - pts[i - 1]) < 1e-3:
-            raise TrajectoryError(f"waypoint file '{source}', {entry} {i + first}: repeats the point before it "
+            raise TrajectoryError(f"{label}, {entry} {i + first}: repeats the point before it "
                                   f"({pts[i].tolist()}); consecutive points must be at least 1 mm apart")
     return pts
 
 
-def spline_description(pts: np.ndarray, speed: float, accel: float, source: str = "waypoints"):
+def spline_description(pts: np.ndarray, speed: float, accel: float, source: str = "waypoints", t0: float = 0.0):
     """The C² cubic spline in time through ``pts`` under |Ẋ| ≤ speed and |Ẍ| ≤ accel (docs §3).
 
     Closed list (last point = first, within 1 mm): periodic spline, repeating; open: clamped (at rest
     at both ends), holding the last point after its end. Knot times start at chord/speed and each
-    piece's duration is stretched by max(v̂/v, √(â/a)) until every piece holds both limits.
-    Returns (d, duration)."""
+    piece's duration is stretched by max(v̂/v, √(â/a)) until every piece holds both limits. The
+    spline starts at t0 (s; at rest at the first point before it). Returns (d, duration, closed)."""
     from scipy.interpolate import CubicSpline
 
     closed = pts.shape[0] >= 3 and np.linalg.norm(pts[-1] - pts[0]) < 1e-3
@@ -482,13 +487,50 @@ def spline_description(pts: np.ndarray, speed: float, accel: float, source: str 
                               f"acceleration {accel} m/s^2 (peak stretch {stretch.max():.3f} left)")
     c = cs.c                                   # (4, pieces, 3), highest power first
     rows = np.empty((dt.size, PIECE_WIDTH))
-    rows[:, 0] = knots[:-1]
+    rows[:, 0] = knots[:-1] + t0
     for j in range(3):
         for p in range(4):
             rows[:, 1 + 4 * j + p] = c[3 - p, :, j]
     T = float(knots[-1])
-    d = np.concatenate([[KIND_SPLINE, dt.size, T if closed else 0.0, T], rows.ravel()])
+    d = np.concatenate([[KIND_SPLINE, dt.size, T if closed else 0.0, T + t0], rows.ravel()])
     return d, T, closed
+
+
+def _check_limits(p: dict, source: str) -> None:
+    """A speed beyond the vehicle's, or an acceleration bound beyond its lateral limit at that speed: an error."""
+    lim = vehicle_limits()
+    if p["speed"] > lim.speed:
+        raise TrajectoryError(f"{source}: speed {p['speed']} m/s is beyond the vehicle's {lim.speed:.2f} m/s at full thrust")
+    a_lim = float(lim.lateral_at(p["speed"]))
+    if p["accel"] > a_lim:
+        raise TrajectoryError(f"{source}: accel {p['accel']} m/s^2 is beyond the vehicle's lateral limit {a_lim:.3f} "
+                              f"m/s^2 at speed {p['speed']} m/s (docs/trajectories.md §4)")
+
+
+def hold_trajectory(point, params: dict) -> Trajectory:
+    """The ``path`` trajectory before any Path: at rest at ``point``."""
+    row = np.zeros(PIECE_WIDTH)
+    row[1], row[5], row[9] = point
+    d = np.concatenate([[KIND_SPLINE, 1, 0.0, 0.0], row])
+    return Trajectory("path", dict(params), d, None, 1.0)
+
+
+def path_trajectory(points, pose_stamps_ns, start_ns: int, params=None, source: str = "Path") -> Trajectory:
+    """The ``path`` trajectory of a received nav_msgs/Path (docs/trajectories.md §2): its poses' positions
+    (map_ned) time-parameterised as a waypoint list, starting at the Path's header stamp ``start_ns``.
+    The poses' stamps must not go back (they order the poses; all zero is fine); an error names ``source``
+    and the pose."""
+    p = _params("path", parse_params(params or {}))
+    _positive("path", p, "speed", "accel")
+    _check_limits(p, source)
+    stamps = [int(s) for s in pose_stamps_ns]
+    for i in range(1, len(stamps)):
+        if stamps[i] < stamps[i - 1]:
+            raise TrajectoryError(f"{source}, pose {i}: its stamp {stamps[i] / 1e9:.9f} s is before pose {i - 1}'s "
+                                  f"{stamps[i - 1] / 1e9:.9f} s: the poses' stamps must not go back")
+    pts = check_waypoints(np.asarray(points, dtype=float).reshape(-1, 3), source, label=source, entry="pose")
+    d, T, _closed = spline_description(pts, p["speed"], p["accel"], source, t0=int(start_ns) / 1e9)
+    return Trajectory("path", p, d, None, T)
 
 
 def parse_params(items) -> dict:
@@ -540,17 +582,14 @@ def make_trajectory(spec: str = "infinity", params=None, file: str | None = None
                                   f"{p['turn_radius']} m; its U-turns need spacing >= 2 r")
         d, t_end = lawnmower_description(p)
         return Trajectory(name, p, d, None, t_end)
+    if name == "path":
+        _positive(name, p, "speed", "accel")
+        _check_limits(p, "trajectory 'path'")
+        return hold_trajectory(np.zeros(3), p)
     if not file:
         raise TrajectoryError("trajectory 'waypoints' needs a file: waypoints:FILE (YAML list or CSV x,y,z)")
     _positive(name, p, "speed", "accel")
-    lim = vehicle_limits()
-    if p["speed"] > lim.speed:
-        raise TrajectoryError(f"waypoint file '{file}': speed {p['speed']} m/s is beyond the vehicle's "
-                              f"{lim.speed:.2f} m/s at full thrust")
-    a_lim = float(lim.lateral_at(p["speed"]))
-    if p["accel"] > a_lim:
-        raise TrajectoryError(f"waypoint file '{file}': accel {p['accel']} m/s^2 is beyond the vehicle's lateral "
-                              f"limit {a_lim:.3f} m/s^2 at speed {p['speed']} m/s (docs/trajectories.md §4)")
+    _check_limits(p, f"waypoint file '{file}'")
     pts = read_waypoints(file)
     d, T, _closed = spline_description(pts, p["speed"], p["accel"], file)
     return Trajectory(name, p, d, file, T)
