@@ -34,7 +34,7 @@ def families(tmp):
             "waypoints box v0.6 a0.3": (f"waypoints:{wp}", ("speed=0.6", "accel=0.3"))}
 
 
-WATERS = {"still": ("", ""), **{f"0.2 m/s to {h} deg": (f"0.2,{h}", "") for h in (0, 90, 180, 270)},
+WATERS = {"still": ("", ""), **{f"0.2 m/s to {h} deg": (f"0.2,{h}", "") for h in range(0, 360, 45)},
           "Gauss-Markov about 0.2 m/s to 45 deg": ("0.2,45", "0.1,0.05")}
 
 
