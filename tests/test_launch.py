@@ -143,13 +143,13 @@ BAD = [
     (("--disturbance", "yes"), "--disturbance must be on or off, got 'yes'"),
     (("--mode", "fast"), "--mode must be lockstep or realtime, got 'fast'"),
     (("--domain", "999"), "--domain must be a whole number in 0..232, got '999'"),
-    (("--sensing", "sonar"), "--sensing: sensing 'sonar': give one of ideal, mocap, vision or a YAML file of a profile"),
-    (("--sensing", "vision", "--rate", "30"), "--sensing: sensing 'imu_rate' = 100 Hz must divide the tick rate 30 Hz"),
+    (("--sensing", "sonar"), "--sensing: sensing 'sonar': give one of ideal, mocap, vision, apriltag or a YAML file of a profile"),
+    (("--sensing", "vision", "--rate", "30"), "--sensing: sensing 'imu_rate' = 100 Hz must divide the tick rate 30 Hz or be a whole multiple of it, at most 20×"),
     (("--sensing", "vision", "--estimator-process", "fast"), "--estimator-process: estimator process noise 'fast': give "
                                                              "nominal or robust or four numbers 'σa,σj,σα,σjω' > 0 "
                                                              "(m/s², m/s³, rad/s², rad/s³)"),
     (("--trajectory", "spiral"), "--trajectory: unknown trajectory 'spiral'; families: infinity, circle, helix, "
-                                 "lawnmower, waypoints (waypoints:FILE)"),
+                                 "lawnmower, waypoints, path (waypoints:FILE)"),
     (("--trajectory", "circle", "--trajectory-param", "radius=-1"), "--trajectory: trajectory 'circle': 'radius' must "
                                                                      "be > 0 (m), got -1.0"),
     (("--rate",), "option --rate needs a value"),
