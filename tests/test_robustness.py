@@ -41,7 +41,7 @@ def test_quick_preset_end_to_end_report_only_and_changes(tmp_path):
     for lab in LABELS:
         assert law_col.count(lab) == len(QUICK)
     # the verdicts of today's (sampled) design on the quick preset, each for a reason: tank noise drives
-    # it into saturation and off the curve, a known 50 ms motor lag is beyond it (README, issue 10)
+    # it into saturation and off the curve, a known 50 ms motor lag is beyond it (docs/reality.md, issue 10)
     verdicts = _verdicts(table)
     assert verdicts[("none", "median")] and verdicts[("mismatch0.2_dist", "max")]
     assert not any(verdicts[(c, k)] for c, k in (("tank", "median"), ("tank", "sat_median"), ("tank_dist", "median"),
@@ -190,3 +190,14 @@ def test_conditions_jobs_and_the_assumed_motor_lag():
     targets = {c.name: c for c in rb.TARGET_CONDITIONS}
     assert targets["all_dist"].model_motor_lag == 0.025 and targets["all_dist_50Hz"].rate_hz == 50.0
     assert sum(3 * len(c.seeds()) for c in rb.TARGET_CONDITIONS) == 798
+
+
+def test_the_estimator_process_option_reaches_every_sensed_run():
+    """--estimator-process was accepted and ignored by a custom grid (its runs took 'nominal'): it reaches
+    the custom grid's runs, and replaces a preset's where the vehicle senses for itself."""
+    ns = rb.build_parser().parse_args(["--sensing", "vision", "--estimator-process", "robust"])
+    (c,) = rb.custom_conditions(ns)
+    (j,) = rb.jobs([c], ("passive",), {"duration": 25.0})[:1]
+    assert c.estimator_process == "robust" and j.scenario.estimator_process == "robust"
+    assert rb.custom_conditions(rb.build_parser().parse_args(["--sensing", "vision"]))[0].estimator_process == "nominal"
+
