@@ -54,7 +54,8 @@ LIVE_PORT = 8765            # --live without a port (foxglove_bridge's default)
 # options that take a value: the value is the next argument, whatever it looks like (``--ax -1e3``,
 # ``--law --quiet`` is the unknown law '--quiet'), as the shell version took it
 VALUE_OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", "--ax", "--ay",
-                 "--domain", "--namespace", "--record", "--delay")
+                 "--domain", "--namespace", "--record", "--delay", "--trajectory", "--trajectory-param",
+                 "--current", "--current-walk")
 
 DESCRIPTION = """\
 Start the hippo suite (simulator, controller, reference; with --record also the recorder) as
@@ -120,6 +121,8 @@ def build_parser() -> argparse.ArgumentParser:
                 formatter_class=argparse.RawDescriptionHelpFormatter,
                 usage="%(prog)s [--law L] [--disturbance on|off] [--duration S] [--rate HZ]\n"
                       "                 [--mode lockstep|realtime] [--rtf X] [--ax M --ay M] [--domain N]\n"
+                      "                 [--trajectory NAME[:FILE] [--trajectory-param K=V ...]]\n"
+                      "                 [--current SPEED,HEADING[,ELEVATION] [--current-walk MU,SIGMA]]\n"
                       "                 [--namespace NS] [--record PATH] [--published] [--no-governor]\n"
                       "                 [--design sampled|robust] [--estimator-noise P] [--model-motor-lag S]\n"
                       "                 [--delay N [--predict]] [--sensing P [--estimator-process P]]\n"
@@ -138,6 +141,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--rtf", metavar="X", default="1", help="real-time factor of --mode realtime, > 0 (default: 1)")
     run.add_argument("--ax", metavar="M", default="4", help="a_x of the infinity-shaped reference in m (default: 4)")
     run.add_argument("--ay", metavar="M", default="8", help="a_y of the infinity-shaped reference in m (default: 8)")
+    run.add_argument("--trajectory", metavar="NAME[:FILE]", default="infinity",
+                     help="the mission: infinity (default), circle, helix, lawnmower, waypoints:FILE (docs/trajectories.md)")
+    run.add_argument("--trajectory-param", metavar="K=V", action="append", default=[],
+                     help="a parameter of the trajectory (repeat), e.g. radius=3")
     law = p.add_argument_group("design and latency")
     law.add_argument("--published", action="store_true",
                      help="run Passive/C-Passive as published (continuous-time design) instead of the "
@@ -169,6 +176,10 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--mismatch", metavar="F", default="0",
                       help="seeded random factors on the plant's parameters, F in [0, 0.6) (default: 0)")
     real.add_argument("--seed", metavar="N", default="0", help="seed of the noise and the mismatch (default: 0)")
+    real.add_argument("--current", metavar="SPEED,HEADING_DEG[,ELEVATION_DEG]", default="",
+                      help="the water's current, world NED (heading it flows toward; docs/currents.md)")
+    real.add_argument("--current-walk", metavar="MU,SIGMA", default="",
+                      help="a seeded Gauss-Markov current about --current (1/s, m/s)")
     sens = p.add_argument_group("sensing (issue 19, docs/sensing.md)")
     sens.add_argument("--sensing", metavar="PROFILE", default="ideal",
                       help="what the vehicle measures: ideal (the full odometry), mocap, vision, apriltag or a profile YAML; not "
@@ -292,6 +303,10 @@ class Settings:
     seed: int = 0
     sensing: str = "ideal"
     estimator_process: str = "nominal"
+    trajectory: str = "infinity"
+    trajectory_params: str = ""      # "k=v,k=v", the nodes' trajectory_params
+    current: str = ""
+    current_walk: str = ""
 
     @property
     def period(self) -> str:
@@ -332,6 +347,14 @@ def settings_from(args: argparse.Namespace) -> Settings:
     if not 0.0 <= float(mismatch) < 0.6:
         raise UsageError(f"--mismatch must be in [0, 0.6), got '{args.mismatch}'")
     seed = check_whole("--seed", args.seed, 2 ** 31 - 1)
+    from hippo_core.currents import current_vector, current_walk
+
+    for option, parse, value in (("--current", current_vector, args.current),
+                                 ("--current-walk", current_walk, args.current_walk)):
+        try:
+            parse(value)
+        except ValueError as exc:
+            raise UsageError(f"{option}: {exc}") from None
     for option, check in (("--sensing", lambda: load_sensing(args.sensing).validate(float(rate))),
                           ("--estimator-process", lambda: estimator_process(args.estimator_process))):
         try:
@@ -339,6 +362,7 @@ def settings_from(args: argparse.Namespace) -> Settings:
         except ValueError as exc:
             raise UsageError(f"{option}: {exc}") from None
     sensing = os.path.abspath(args.sensing) if os.path.isfile(args.sensing) else args.sensing
+    trajectory, trajectory_params = check_trajectory(args, ax, ay)
     if args.plant_vehicle and not os.path.isfile(args.plant_vehicle):
         raise UsageError(f"--plant-vehicle: no such file '{args.plant_vehicle}'")
     nice = os.environ.get("HIPPO_RECORDER_NICE") or "19"
@@ -356,7 +380,26 @@ def settings_from(args: argparse.Namespace) -> Settings:
                     plant_vehicle=os.path.abspath(args.plant_vehicle) if args.plant_vehicle else "",
                     mismatch=mismatch, seed=seed, design=design, estimator_noise=args.estimator_noise,
                     model_motor_lag=motor_lag(args.model_motor_lag), sensing=sensing,
-                    estimator_process=args.estimator_process)
+                    estimator_process=args.estimator_process, trajectory=trajectory,
+                    trajectory_params=trajectory_params, current=args.current, current_walk=args.current_walk)
+
+
+def check_trajectory(args: argparse.Namespace, ax: str, ay: str) -> Tuple[str, str]:
+    """--trajectory and --trajectory-param as the nodes' trajectory, trajectory_params (a file made absolute:
+    the nodes run elsewhere); built once here so a bad one is a usage error before any node starts."""
+    from hippo_core.reference import PAPER_PERIOD, PAPER_Z_RATE
+    from hippo_core.trajectories import TrajectoryError, build_trajectory, parse_spec
+
+    name, f = parse_spec(args.trajectory)
+    spec = f"{name}:{os.path.abspath(f)}" if f else name
+    params = ",".join(args.trajectory_param or [])
+    if any("," in p for p in args.trajectory_param or []):
+        raise UsageError("--trajectory-param takes one K=V each (repeat the option)")
+    try:
+        build_trajectory(spec, params, (float(ax), float(ay), PAPER_Z_RATE, PAPER_PERIOD))
+    except (TrajectoryError, ValueError, OSError) as exc:
+        raise UsageError(f"--trajectory: {exc}") from None
+    return spec, params
 
 
 # ---- starting nodes ----
@@ -441,7 +484,8 @@ def run_info(s: Settings, domain: str) -> str:
         "predict_ticks": str(s.predict_ticks), "real_time_factor": s.rtf, "domain": domain,
         "namespace": s.namespace or "/", "odom_noise": s.odom_noise, "motor_lag": ",".join(map(repr, s.motor_lag)),
         "plant_vehicle": s.plant_vehicle, "mismatch": s.mismatch, "seed": str(s.seed), "sensing": s.sensing,
-        "estimator_process": s.estimator_process})
+        "estimator_process": s.estimator_process, "trajectory": s.trajectory,
+        "trajectory_params": s.trajectory_params, "current": s.current, "current_walk": s.current_walk})
 
 
 def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Node]:
@@ -464,7 +508,8 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("summary_file", os.path.join(run_dir, "summary.json")), ("wait_for_recorder", bool(bag)),
         ("command_delay_ticks", s.delay), ("odometry_noise", yaml_string(s.odom_noise)),
         ("motor_lag", "[" + ", ".join(map(repr, s.motor_lag)) + "]"), ("vehicle_file", s.plant_vehicle or "''"),
-        ("mismatch", s.mismatch), ("seed", s.seed), ("lazy_publishers", not bag), ("sensing", yaml_string(s.sensing))]))
+        ("mismatch", s.mismatch), ("seed", s.seed), ("lazy_publishers", not bag), ("sensing", yaml_string(s.sensing)),
+        ("current", yaml_string(s.current)), ("current_walk", yaml_string(s.current_walk))]))
     if s.sensing != "ideal":
         nodes.append(Node("estimator", "hippo_estimation", "estimator", [
             ("sensing", yaml_string(s.sensing)), ("control_period", s.period),
@@ -476,9 +521,11 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("sampled_design", s.sampled_design), ("saturation_governor", s.governor),
         ("predict_ticks", s.predict_ticks), ("design", s.design), ("estimator_noise", yaml_string(s.estimator_noise)),
         ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]"), ("lazy_publishers", not bag),
-        ("sensing", yaml_string(s.sensing))]))
+        ("sensing", yaml_string(s.sensing)), ("trajectory", yaml_string(s.trajectory)),
+        ("trajectory_params", yaml_string(s.trajectory_params)), ("ax", s.ax), ("ay", s.ay)]))
     nodes.append(Node("reference", "hippo_controller", "reference", [
         ("ax", s.ax), ("ay", s.ay), ("lookahead_ticks", max(s.delay, 1)),
+        ("trajectory", yaml_string(s.trajectory)), ("trajectory_params", yaml_string(s.trajectory_params)),
         ("tick_period", s.period), ("lazy_publishers", not bag)]))
     return nodes
 
