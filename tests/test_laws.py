@@ -109,7 +109,7 @@ def test_controller_matches_sampled_loop(vehicle):
 
 def test_set_law_rejects_unknown_and_keeps_old(vehicle):
     c = Controller("pd", vehicle=vehicle)
-    with pytest.raises(GainError, match="valid laws: pd, passive, concave_passive, concave_pd"):
+    with pytest.raises(GainError, match="valid laws: pd, passive, concave_passive, concave_pd, hippocampus"):
         c.set_law("sliding_mode")
     assert c.law == "pd"
     with pytest.raises(ValueError, match="12 entries"):
@@ -121,7 +121,7 @@ def test_compiled_kernels_agree_with_interpreted_python(root):
     """The numba-compiled loop and the same code run as plain Python give the same trajectory."""
     code = ("import json,numpy as np;from hippo_experiments.headless import run,Scenario;"
             "print(json.dumps({l:run(Scenario(law=l,duration=0.01,log_rate_hz=1e4)).state[-1].tolist() "
-            "for l in ['pd','passive','concave_passive','concave_pd']}))")
+            "for l in ['pd','passive','concave_passive','concave_pd','hippocampus']}))")
     env = dict(os.environ, HIPPO_JIT="0")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr

@@ -1,10 +1,13 @@
-"""Actuator model, model-spec §4: allocation L, its inverse, per-motor saturation.
+"""Actuator model, model-spec §4: allocation L, its inverse, per-motor saturation; a thruster's thrust
+curve and the HippoCampus stack's mixer (docs/hippocampus.md §3).
 
     [f, τ_roll, τ_pitch, τ_yaw]ᵀ = L T,   T = L⁻¹ U,
     L = [[1, 1, 1, 1], [−C_d, C_d, −C_d, C_d], [−h_a, −h_a, h_a, h_a], [h_a, −h_a, −h_a, h_a]]
 
 The rows of L are orthogonal, so L⁻¹ = Lᵀ diag(1/4, 1/(4C_d²), 1/(4h_a²), 1/(4h_a²)).
 """
+import math
+
 import numpy as np
 
 from ._jit import njit
@@ -82,3 +85,57 @@ def wrench_from_motors(T, P):
     tp = h * (-T[0] - T[1] + T[2] + T[3])
     ty = h * (T[0] - T[1] - T[2] + T[3])
     return f, tr, tp, ty
+
+
+# thrust curve of a thruster (docs/hippocampus.md §3): the layout of a curve array C (6,)
+C_A, C_B, C_C, C_NMAX, C_ZERO, C_REVERSE, C_SIZE = 0, 1, 2, 3, 4, 5, 6
+# the stack's curve (HippoCampusRobotics/hippo_control config/actuator_mixer/hippocampus_default.yaml:39-44):
+# F(n) = a n² + b n + c [N], n in rev/s up to 50; a zero output below 1e-6 N; its mixer is symmetric
+HIPPOCAMPUS_CURVE = (3.313e-3, 0.1086, -0.8576, 50.0, 1e-6, 1.0)
+
+
+@njit
+def curve_force(n, C):
+    """F(n) = a n² + b n + c of the curve C at the rotor speed n ≥ 0 (rev/s), never below 0 (the dead band)."""
+    F = C[C_A] * n * n + C[C_B] * n + C[C_C]
+    return F if F > 0.0 else 0.0
+
+
+@njit
+def curve_thrust(u, C, limit):
+    """The thrust of a normalised command u ∈ [−1, 1] (rev/s over n_max), scaled so that u = 1 gives
+    ``limit``: limit·F(|u| n_max)/F(n_max), times C_REVERSE for u < 0."""
+    a = u if u >= 0.0 else -u
+    y = limit * curve_force(a * C[C_NMAX], C) / curve_force(C[C_NMAX], C)
+    return y if u >= 0.0 else -C[C_REVERSE] * y
+
+
+@njit
+def curve_command(thrust, C, limit):
+    """The inverse of ``curve_thrust`` (the stack's mixer): the normalised command of a thrust, 0 below the
+    zero threshold (in the curve's N), the rotor speed of F(n) = |thrust| F(n_max)/limit (÷ C_REVERSE for
+    thrust < 0) over n_max otherwise. Not clipped: |u| > 1 asks for more than the thruster has."""
+    a, b, c = C[C_A], C[C_B], C[C_C]
+    F = (thrust if thrust >= 0.0 else -thrust / C[C_REVERSE]) * curve_force(C[C_NMAX], C) / limit
+    if F < C[C_ZERO]:
+        return 0.0
+    if a == 0.0:
+        n = (F - c) / b if b != 0.0 else 0.0
+    else:
+        n = (-b + math.sqrt(b * b - 4.0 * a * (c - F))) / (2.0 * a)
+    u = n / C[C_NMAX]
+    return u if thrust >= 0.0 else -u
+
+
+@njit
+def mix_commands(T, C, limit, u):
+    """The stack's mixer on motor thrusts T (4,): u_i = ``curve_command``(T_i), all four divided by
+    max(max_i |u_i|, 1) (scaled down together); writes u, returns whether it scaled."""
+    worst = 1.0
+    for i in range(4):
+        u[i] = curve_command(T[i], C, limit)
+        if abs(u[i]) > worst:
+            worst = abs(u[i])
+    for i in range(4):
+        u[i] = u[i] / worst
+    return worst > 1.0

@@ -2,7 +2,8 @@
 
 A gain table has one row per gain channel and the columns [k_min, k_max, β, η] of the slider
 concave factor (spec §7). A constant gain k is stored as [k, k, 1, 1]; the kernels then read k_max.
-Row order: Passive/C-Passive [Q1, Q2, Q3(3), Q4(3)]; PD/C-PD [k_pos, k_vel, K_p(3), K_d(3), K_ω(3)].
+Row order: Passive/C-Passive [Q1, Q2, Q3(3), Q4(3)]; PD/C-PD [k_pos, k_vel, K_p(3), K_d(3), K_ω(3)];
+HippoCampus [position_gain, velocity_gain, feed_forward, K_p(3), K_d(3)] (docs/hippocampus.md).
 """
 from __future__ import annotations
 
@@ -12,15 +13,22 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .laws import G_PASSIVE_ROWS, G_PD_ROWS, LAW_IDS
+from .laws import LAW_IDS
 from .params import read_yaml
 
 DEFAULT_GAINS_FILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "gains.yaml")
 
 PASSIVE_CHANNELS = (("Q1", 1), ("Q2", 1), ("Q3", 3), ("Q4", 3))
 PD_CHANNELS = (("k_pos", 1), ("k_vel", 1), ("K_p", 3), ("K_d", 3), ("K_omega", 3))
+HIPPOCAMPUS_CHANNELS = (("position_gain", 1), ("velocity_gain", 1), ("feed_forward", 1), ("K_p", 3), ("K_d", 3))
 CHANNELS = {"pd": PD_CHANNELS, "concave_pd": PD_CHANNELS,
-            "passive": PASSIVE_CHANNELS, "concave_passive": PASSIVE_CHANNELS}
+            "passive": PASSIVE_CHANNELS, "concave_passive": PASSIVE_CHANNELS, "hippocampus": HIPPOCAMPUS_CHANNELS}
+ZERO_ALLOWED = ("K_omega", "feed_forward", "K_d")   # channels where 0 is a valid gain (a term switched off)
+
+
+def table_rows(law: str) -> int:
+    """The number of rows of ``law``'s gain table."""
+    return sum(n for _, n in CHANNELS[law])
 CONCAVE_LAWS = ("concave_passive", "concave_pd")
 
 
@@ -75,11 +83,11 @@ def gain_table(law: str, spec: Mapping[str, Any]) -> np.ndarray:
         if law not in CONCAVE_LAWS and any(isinstance(e, Mapping) for e in entries):
             raise GainError(f"{law}: gain '{name}' must be constant (a concave factor belongs to "
                             f"{' or '.join(CONCAVE_LAWS)})")
-        allow_zero = name == "K_omega"
+        allow_zero = name in ZERO_ALLOWED and law == "hippocampus" or name == "K_omega"
         for i, e in enumerate(entries):
             rows.append(_row(e, name if n == 1 else f"{name}[{i}]", law, allow_zero))
     table = np.array(rows, dtype=float)
-    assert table.shape[0] == (G_PD_ROWS if CHANNELS[law] is PD_CHANNELS else G_PASSIVE_ROWS)
+    assert table.shape[0] == table_rows(law)
     return table
 
 
@@ -104,7 +112,7 @@ def channel_spec(law: str, name: str, values) -> list:
             raise GainError(f"{law}: gain '{name}' needs {n} value(s), got {len(values)}")
         entries = values
     for i, e in enumerate(entries):
-        _row(e, name if n == 1 else f"{name}[{i}]", law, name == "K_omega")
+        _row(e, name if n == 1 else f"{name}[{i}]", law, name == "K_omega" or (law == "hippocampus" and name in ZERO_ALLOWED))
     return entries
 
 
@@ -143,7 +151,7 @@ def resolve_gain_table(law: str, gains=None) -> np.ndarray:
         return default_gain_table(law)
     if isinstance(gains, np.ndarray):
         G = np.ascontiguousarray(gains, dtype=float)
-        rows = G_PD_ROWS if CHANNELS[law] is PD_CHANNELS else G_PASSIVE_ROWS
+        rows = table_rows(law)
         if G.shape != (rows, 4):
             raise GainError(f"{law}: a gain table needs shape ({rows}, 4), got {G.shape}")
         for i, row in enumerate(G):

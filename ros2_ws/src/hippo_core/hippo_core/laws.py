@@ -1,5 +1,6 @@
 """Control-law kernels: PD (spec §10), Passive (spec §8, paper §IV-B eqs. (6)–(10)),
-C-Passive (spec §9, paper §IV-D) and C-PD (spec §11).
+C-Passive (spec §9, paper §IV-D), C-PD (spec §11) and the HippoCampus stack's own cascade
+(docs/hippocampus.md).
 
 Every law maps (t, state x, reference position X_ref) to the wrench U = [f, τ_roll, τ_pitch, τ_yaw]
 (the controller output of the authors' model; the motor commands are L⁻¹U, see ``controller``)
@@ -7,8 +8,9 @@ and fills a diagnostics vector (layout ``D_*``):
 
     D_V  (4)  storage functions V1..V4 (NaN for the PD laws)
     D_K  (8)  gains in use: Passive/C-Passive [Q1, Q2, Q3(3), Q4(3)];
-              PD/C-PD [k_pos, k_vel, K_p(3), K_d(3)]
-    D_Y  (8)  outputs: Passive [ŷ1, ŷ2, ŷ3(3), ŷ4(3)]; PD [‖e‖, v_des − u, e_R(3), ω − ω_des(3)]
+              PD/C-PD [k_pos, k_vel, K_p(3), K_d(3)]; HippoCampus [k_p, k_v, K_p(3), K_d(3)]
+    D_Y  (8)  outputs: Passive [ŷ1, ŷ2, ŷ3(3), ŷ4(3)]; PD [‖e‖, v_des − u, e_R(3), ω − ω_des(3)];
+              HippoCampus [‖e‖, ‖F_d‖, e_R(3), ω(3)]
 
 Gains come as a table G (rows, 4) with columns [k_min, k_max, β, η] of the slider concave factor
 (spec §7). A constant-gain law uses column k_max (k_min = k_max); a concave law evaluates the
@@ -30,7 +32,7 @@ import numpy as np
 from ._jit import njit
 from .actuators import motors_from_wrench
 from .model import body_forces, rotation_matrix
-from .params import P_M, P_TMAX
+from .params import P_CD, P_D, P_HA, P_M, P_TMAX
 
 from .geometry import EPS, TWO_PI, direction, matlab_mod, slider, wrap_to_2pi, wrap_to_pi
 
@@ -38,9 +40,12 @@ LAW_PD = 0
 LAW_PASSIVE = 1
 LAW_CONCAVE_PASSIVE = 2
 LAW_CONCAVE_PD = 3
-LAW_IDS = {"pd": LAW_PD, "passive": LAW_PASSIVE, "concave_passive": LAW_CONCAVE_PASSIVE, "concave_pd": LAW_CONCAVE_PD}
+LAW_HIPPOCAMPUS = 4
+LAW_IDS = {"pd": LAW_PD, "passive": LAW_PASSIVE, "concave_passive": LAW_CONCAVE_PASSIVE, "concave_pd": LAW_CONCAVE_PD,
+           "hippocampus": LAW_HIPPOCAMPUS}
 LAW_NAMES = {v: k for k, v in LAW_IDS.items()}
-LAW_LABELS = {"pd": "PD", "passive": "Passive", "concave_passive": "C-Passive", "concave_pd": "C-PD"}
+LAW_LABELS = {"pd": "PD", "passive": "Passive", "concave_passive": "C-Passive", "concave_pd": "C-PD",
+              "hippocampus": "HippoCampus"}
 
 # diagnostics layout
 D_V, D_K, D_Y, D_SIZE = 0, 4, 12, 20
@@ -49,6 +54,8 @@ MEM_SIZE = 9            # derivative memory: ν_f2 (3), Θ_d (3), ω_f (3)
 # gain table rows
 G_Q1, G_Q2, G_Q3, G_Q4, G_PASSIVE_ROWS = 0, 1, 2, 5, 8
 G_KPOS, G_KVEL, G_KP, G_KD, G_KOMEGA, G_PD_ROWS = 0, 1, 2, 5, 8, 11
+G_HPOS, G_HVEL, G_HFF, G_HKP, G_HKD, G_HIPPO_ROWS = 0, 1, 2, 3, 6, 9
+FLT_EPSILON = 1.1920928955078125e-07   # C's FLT_EPSILON: the stack's "no thrust vector" threshold on ‖F_d‖²
 
 
 @njit
@@ -371,6 +378,99 @@ def pd_law(x, xref, G, concave, U, diag):
 
 
 @njit
+def thrust_vector(x, xref, G, P, F):
+    """The tracking stage (docs/hippocampus.md §1): F_d = k_p (X_ref − X) + k_v (Ẋ_ref − Rν) + F_ff in the
+    world frame (NED), with the model feed-forward F_ff = k_ff (M_u Ẍ_ref + |X_u|u|| ‖Ẋ_ref‖ Ẋ_ref); writes F."""
+    R = rotation_matrix(x[3], x[4], x[5])
+    kp, kv, kff = G[G_HPOS, 1], G[G_HVEL, 1], G[G_HFF, 1]
+    vr = math.sqrt(xref[3] * xref[3] + xref[4] * xref[4] + xref[5] * xref[5])
+    for i in range(3):
+        vw = R[i, 0] * x[6] + R[i, 1] * x[7] + R[i, 2] * x[8]          # Ẋ = R ν
+        ff = kff * (P[P_M] * xref[6 + i] + P[P_D] * vr * xref[3 + i])
+        F[i] = kp * (xref[i] - x[i]) + kv * (xref[3 + i] - vw) + ff
+
+
+@njit
+def attitude_from_thrust(F, roll, fallback, Rd):
+    """R_d = [x_d, y_d, z_d] (NED/FRD) of a thrust vector: x_d = F/‖F‖ (``fallback`` when ‖F‖² < FLT_EPSILON),
+    y_d = x_d × z_w/‖·‖ with the world vector z_w = (−sin roll, 0, −cos roll) (the stack's (0, −sin, cos) in
+    ENU), z_d = x_d × y_d (docs/hippocampus.md §2). Returns whether F was a valid direction."""
+    n2 = F[0] * F[0] + F[1] * F[1] + F[2] * F[2]
+    valid = n2 >= FLT_EPSILON
+    if valid:
+        n = math.sqrt(n2)
+        x0, x1, x2 = F[0] / n, F[1] / n, F[2] / n
+    else:
+        x0, x1, x2 = fallback[0], fallback[1], fallback[2]
+    zw0, zw1, zw2 = -math.sin(roll), 0.0, -math.cos(roll)
+    y0, y1, y2 = x1 * zw2 - x2 * zw1, x2 * zw0 - x0 * zw2, x0 * zw1 - x1 * zw0
+    ny = math.sqrt(y0 * y0 + y1 * y1 + y2 * y2)
+    if ny < 1e-9:                     # thrust along z_w: any y_d ⟂ x_d; take the one of the world y axis
+        y0, y1, y2 = -x1 * x0, 1.0 - x1 * x1, -x1 * x2              # e_y − (e_y·x_d) x_d
+        ny = math.sqrt(y0 * y0 + y1 * y1 + y2 * y2)
+    y0, y1, y2 = y0 / ny, y1 / ny, y2 / ny
+    Rd[0, 0], Rd[1, 0], Rd[2, 0] = x0, x1, x2
+    Rd[0, 1], Rd[1, 1], Rd[2, 1] = y0, y1, y2
+    Rd[0, 2], Rd[1, 2], Rd[2, 2] = x1 * y2 - x2 * y1, x2 * y0 - x0 * y2, x0 * y1 - x1 * y0
+    return valid
+
+
+@njit
+def so3_error(R, Rd, e):
+    """e_R = vee(½(R_dᵀR − RᵀR_d)) (Lee, Leok, McClamroch 2010), written into e (3,)."""
+    A = np.zeros((3, 3))                                       # R_dᵀ R
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                A[i, j] += Rd[k, i] * R[k, j]
+    e[0] = 0.5 * (A[2, 1] - A[1, 2])
+    e[1] = 0.5 * (A[0, 2] - A[2, 0])
+    e[2] = 0.5 * (A[1, 0] - A[0, 1])
+
+
+@njit
+def hippocampus_law(x, xref, G, P, s, dnew, U, diag):
+    """The HippoCampus stack's cascade (docs/hippocampus.md): tracking → thrust vector F_d, body x aimed
+    along it with roll 0, thrust f = (R e1)·F_d; geometric attitude control τ_sp = −K_p e_R − K_d ω
+    (ω_d = 0); the setpoints in the mixer's units (N of motor thrust), so U = [f, C_d τ_sp,x, h_a τ_sp,y,
+    h_a τ_sp,z] and L⁻¹U is the stack's mixer matrix times the setpoints. The last valid x_d is kept in
+    the derivative memory (mem[0:3]), the stack's fallback for a vanishing F_d (before any: the body x)."""
+    R = rotation_matrix(x[3], x[4], x[5])
+    F = np.empty(3)
+    thrust_vector(x, xref, G, P, F)
+    fb = np.empty(3)
+    for i in range(3):
+        fb[i] = s.mem[i] if s.has_mem != 0 else R[i, 0]
+    Rd = np.empty((3, 3))
+    attitude_from_thrust(F, 0.0, fb, Rd)
+    for i in range(MEM_SIZE):
+        dnew[i] = 0.0
+    for i in range(3):
+        dnew[i] = Rd[i, 0]
+    f = R[0, 0] * F[0] + R[1, 0] * F[1] + R[2, 0] * F[2]
+    e = np.empty(3)
+    so3_error(R, Rd, e)
+    tau = np.empty(3)
+    for i in range(3):
+        tau[i] = -G[G_HKP + i, 1] * e[i] - G[G_HKD + i, 1] * x[9 + i]
+    U[0] = f
+    U[1] = P[P_CD] * tau[0]
+    U[2] = P[P_HA] * tau[1]
+    U[3] = P[P_HA] * tau[2]
+    for i in range(4):
+        diag[D_V + i] = np.nan
+    diag[D_K], diag[D_K + 1] = G[G_HPOS, 1], G[G_HVEL, 1]
+    ex, ey, ez = xref[0] - x[0], xref[1] - x[1], xref[2] - x[2]
+    diag[D_Y] = math.sqrt(ex * ex + ey * ey + ez * ez)
+    diag[D_Y + 1] = math.sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2])
+    for i in range(3):
+        diag[D_K + 2 + i] = G[G_HKP + i, 1]
+        diag[D_K + 5 + i] = G[G_HKD + i, 1]
+        diag[D_Y + 2 + i] = e[i]
+        diag[D_Y + 5 + i] = x[9 + i]
+
+
+@njit
 def evaluate_law(law_id, t, x, xref, G, P, o, s, dnew, U, diag):
     """Dispatch to the law ``law_id`` (``LAW_*``); see the module docstring for the arguments.
 
@@ -381,6 +481,8 @@ def evaluate_law(law_id, t, x, xref, G, P, o, s, dnew, U, diag):
         return passive_law(t, x, xref, G, True, P, o, s, dnew, U, diag)
     elif law_id == LAW_CONCAVE_PD:
         pd_law(x, xref, G, True, U, diag)
+    elif law_id == LAW_HIPPOCAMPUS:
+        hippocampus_law(x, xref, G, P, s, dnew, U, diag)
     else:
         pd_law(x, xref, G, False, U, diag)
     return 1.0

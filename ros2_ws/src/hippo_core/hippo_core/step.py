@@ -20,9 +20,9 @@ import math
 import numpy as np
 
 from ._jit import njit
-from .actuators import motors_from_wrench, saturate, wrench_from_motors
+from .actuators import SAT_SCALE, motors_from_wrench, saturate, wrench_from_motors
 from .integrators import rk4_plant_step
-from .laws import MEM_SIZE, evaluate_law
+from .laws import LAW_HIPPOCAMPUS, MEM_SIZE, evaluate_law
 from .model import euler_rate_matrix, rotation_matrix
 
 STEP_EVALUATED = 0   # the law ran for this tick
@@ -183,7 +183,8 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
     * prediction (``o.predict_ticks`` = n > 0): the law runs on the state predicted n ticks ahead
       through the n commands already sent (``queue``, oldest at ``s.head``) with the model P and no
       disturbance, at t = t_ns + n·Ts, on the reference ``xref`` of that time;
-    * the law (``hippo_core.laws``), L⁻¹, saturation in the mode the controller assumes;
+    * the law (``hippo_core.laws``), L⁻¹, saturation in the mode the controller assumes (the HippoCampus
+      law's mixer scales all four down together in the command itself, docs/hippocampus.md §3);
     * state update: derivative memory and governor λ committed, the saturated command queued.
 
     Returns STEP_EVALUATED, or STEP_REPEATED for the tick it ran for last (``out`` untouched: it
@@ -238,6 +239,10 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
     U = r.wrench
     motors_from_wrench(U[0], U[1], U[2], U[3], P, r.torque)
     r.saturated = saturate(r.torque, P, o.saturation, r.torque_sat)
+    if law_id == LAW_HIPPOCAMPUS:          # the stack's mixer scales all four down together before it sends
+        saturate(r.torque, P, SAT_SCALE, r.torque)
+        for i in range(4):
+            r.torque_sat[i] = r.torque[i]
     if o.estimator_model != 0:                            # the torques that act over this tick:
         if n > 0:                                         # the command sent n ticks ago (the queue's
             estimate_predict(t_ns / 1e9, queue[s.head], P, o, s)   # oldest, about to be replaced)

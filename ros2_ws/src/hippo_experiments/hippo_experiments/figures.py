@@ -8,7 +8,8 @@ import numpy as np
 
 from hippo_core.laws import LAW_LABELS
 
-COLORS = {"pd": "tab:blue", "passive": "tab:orange", "concave_passive": "tab:green", "concave_pd": "tab:purple"}
+COLORS = {"pd": "tab:blue", "passive": "tab:orange", "concave_passive": "tab:green", "concave_pd": "tab:purple",
+          "hippocampus": "tab:red"}
 
 
 def _plt():

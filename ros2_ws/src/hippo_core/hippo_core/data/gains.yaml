@@ -1,4 +1,5 @@
-# Gains of the four control laws, as in the authors' simulation (model-spec §8–§11; paper §V).
+# Gains of the control laws: the four of the authors' simulation (model-spec §8–§11; paper §V) and the
+# HippoCampus stack's own cascade (docs/hippocampus.md).
 # A number is a constant gain; a mapping {k_min, k_max, beta, eta} is the slider concave factor
 # f_c(ρ) = (β k_min ρ + η k_max)/(β ρ + η) of the storage function named in `storage` (spec §7, §9).
 # Vectors are diagonals, in body-axis order (roll/x, pitch/y, yaw/z).
@@ -40,3 +41,15 @@ concave_pd:
     - {storage: "2 e_w2", k_min: 1, k_max: 1, beta: 1, eta: 0.01}
     - {storage: "2 e_w3", k_min: 1, k_max: 1, beta: 1, eta: 0.01}
   K_omega: {value: [0, 0, 0], unit: 1/s, meaning: "omega_des = 0 in the authors' concave PD"}
+hippocampus:
+  source: "HippoCampusRobotics/hippo_control @ d80d7ae (GPL; facts only), docs/hippocampus.md"
+  position_gain: {value: 1.0, unit: N/m, meaning: "F_d = k_p (X_ref - X) + ...",
+                  source: "include/hippo_control/trajectory_tracking/tracking_controller.hpp:26 (position_gain{1.0})"}
+  velocity_gain: {value: 1.0, unit: N s/m, meaning: "F_d = ... + k_v (dX_ref - dX) + ...",
+                  source: "include/hippo_control/trajectory_tracking/tracking_controller.hpp:27 (velocity_gain{1.0})"}
+  feed_forward: {value: 0.0, unit: "1", meaning: "F_ff = k_ff (M_u ddX_ref + |X_u|u|| |dX_ref| dX_ref); 0: none",
+                 source: "src/trajectory_tracking/tracking_controller.cpp:87 (the node passes Eigen::Vector3d::Zero())"}
+  K_p: {value: [5.0, 10.0, 10.0], unit: "N (mixer units: motor thrust per unit of e_R)", meaning: "tau_sp = -K_p e_R - K_d omega",
+        source: "config/attitude_control/geometric_hippocampus_default.yaml:5,8,11 (gain.roll/pitch/yaw.p)"}
+  K_d: {value: [1.0, 1.0, 1.0], unit: "N s/rad (mixer units)", meaning: "rate gain, omega_d = 0",
+        source: "config/attitude_control/geometric_hippocampus_default.yaml:6,9,12 (gain.roll/pitch/yaw.d)"}
