@@ -122,7 +122,7 @@ def test_switch_law_from_a_shell(root):
 OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", "--ax", "--ay", "--domain",
            "--namespace", "--record", "--published", "--no-governor", "--delay", "--predict", "--quiet",
            "--odom-noise", "--motor-lag", "--plant-vehicle", "--mismatch", "--seed", "--design", "--estimator-noise",
-           "--model-motor-lag", "--sensing", "--estimator-process", "--live")
+           "--model-motor-lag", "--sensing", "--estimator-process", "--live", "--thrusters", "--allocation")
 BAD = [
     (("--law", "lqr"), "--law: unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd, hippocampus"),
     (("--delay", "1.5"), "--delay must be a whole number of periods in 0..100, got '1.5'"),

@@ -37,6 +37,7 @@ from hippo_core.design import DESIGN_PRESETS, design_for, motor_lag, noise_sigma
 from hippo_core.estimator import estimator_process
 from hippo_core.laws import LAW_IDS
 from hippo_core.sensing import load_sensing
+from hippo_core.thrusters import load_thrusters
 
 PROG = "launch.sh"
 STOP_GRACE_S = 5.0          # SIGINT, then SIGKILL after this long
@@ -123,6 +124,7 @@ def build_parser() -> argparse.ArgumentParser:
                       "                 [--namespace NS] [--record PATH] [--published] [--no-governor]\n"
                       "                 [--design sampled|robust] [--estimator-noise P] [--model-motor-lag S]\n"
                       "                 [--delay N [--predict]] [--sensing P [--estimator-process P]]\n"
+                      "                 [--thrusters P] [--allocation P]\n"
                       "                 [--live [PORT]] [--quiet]")
     run = p.add_argument_group("the run")
     run.add_argument("--law", metavar="L", default="passive", help=f"control law: {laws} (default: passive)")
@@ -176,6 +178,13 @@ def build_parser() -> argparse.ArgumentParser:
                            "the odometry (default: ideal)")
     sens.add_argument("--estimator-process", metavar="NAME", default="nominal",
                       help="the estimator's process noise: nominal, robust or 'sa,sj,sw,swj' (default: nominal)")
+    thr = p.add_argument_group("thrusters (issue 18, docs/hippocampus.md §7)")
+    thr.add_argument("--thrusters", metavar="PROFILE", default="ideal",
+                     help="how the simulator's thrusters turn a command into thrust: ideal, hippocampus (quadratic "
+                          "curve, dead band, reverse 0.78, rotor lag, 110 ms delay) or a profile YAML (default: ideal)")
+    thr.add_argument("--allocation", metavar="PROFILE", default="linear",
+                     help="the controller's allocation: linear or a thruster profile whose curve it inverts, the "
+                          "stack's mixer (default: linear)")
     ros = p.add_argument_group("ROS, recording, output")
     ros.add_argument("--domain", metavar="N", default="",
                      help=f"ROS_DOMAIN_ID of the run, 0..{MAX_DOMAIN_ID} (default: the environment's)")
@@ -292,6 +301,8 @@ class Settings:
     seed: int = 0
     sensing: str = "ideal"
     estimator_process: str = "nominal"
+    thrusters: str = "ideal"
+    allocation: str = "linear"
 
     @property
     def period(self) -> str:
@@ -299,8 +310,13 @@ class Settings:
         return repr(round(1e9 / float(self.rate)) / 1e9)
 
     @property
+    def plant_delay(self) -> int:
+        """The simulator's whole command latency in ticks: --delay plus the thrusters' transport delay."""
+        return int(self.delay) + load_thrusters(self.thrusters).delay_ticks(float(self.period))
+
+    @property
     def predict_ticks(self) -> int:
-        return self.delay if self.predict else 0
+        return self.plant_delay if self.predict else 0
 
     @property
     def sampled_design(self) -> bool:
@@ -339,6 +355,16 @@ def settings_from(args: argparse.Namespace) -> Settings:
         except ValueError as exc:
             raise UsageError(f"{option}: {exc}") from None
     sensing = os.path.abspath(args.sensing) if os.path.isfile(args.sensing) else args.sensing
+    profiles = {}
+    for option, value in (("--thrusters", args.thrusters), ("--allocation", args.allocation)):
+        if option == "--allocation" and value in ("", "linear"):
+            profiles[option] = "linear"
+            continue
+        try:
+            load_thrusters(value)
+        except ValueError as exc:
+            raise UsageError(f"{option}: {exc}") from None
+        profiles[option] = os.path.abspath(value) if os.path.isfile(value) else value
     if args.plant_vehicle and not os.path.isfile(args.plant_vehicle):
         raise UsageError(f"--plant-vehicle: no such file '{args.plant_vehicle}'")
     nice = os.environ.get("HIPPO_RECORDER_NICE") or "19"
@@ -356,7 +382,8 @@ def settings_from(args: argparse.Namespace) -> Settings:
                     plant_vehicle=os.path.abspath(args.plant_vehicle) if args.plant_vehicle else "",
                     mismatch=mismatch, seed=seed, design=design, estimator_noise=args.estimator_noise,
                     model_motor_lag=motor_lag(args.model_motor_lag), sensing=sensing,
-                    estimator_process=args.estimator_process)
+                    estimator_process=args.estimator_process, thrusters=profiles["--thrusters"],
+                    allocation=profiles["--allocation"])
 
 
 # ---- starting nodes ----
@@ -441,7 +468,7 @@ def run_info(s: Settings, domain: str) -> str:
         "predict_ticks": str(s.predict_ticks), "real_time_factor": s.rtf, "domain": domain,
         "namespace": s.namespace or "/", "odom_noise": s.odom_noise, "motor_lag": ",".join(map(repr, s.motor_lag)),
         "plant_vehicle": s.plant_vehicle, "mismatch": s.mismatch, "seed": str(s.seed), "sensing": s.sensing,
-        "estimator_process": s.estimator_process})
+        "estimator_process": s.estimator_process, "thrusters": s.thrusters, "allocation": s.allocation})
 
 
 def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Node]:
@@ -464,21 +491,22 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("summary_file", os.path.join(run_dir, "summary.json")), ("wait_for_recorder", bool(bag)),
         ("command_delay_ticks", s.delay), ("odometry_noise", yaml_string(s.odom_noise)),
         ("motor_lag", "[" + ", ".join(map(repr, s.motor_lag)) + "]"), ("vehicle_file", s.plant_vehicle or "''"),
-        ("mismatch", s.mismatch), ("seed", s.seed), ("lazy_publishers", not bag), ("sensing", yaml_string(s.sensing))]))
+        ("mismatch", s.mismatch), ("seed", s.seed), ("lazy_publishers", not bag), ("sensing", yaml_string(s.sensing)),
+        ("thrusters", yaml_string(s.thrusters))]))
     if s.sensing != "ideal":
         nodes.append(Node("estimator", "hippo_estimation", "estimator", [
             ("sensing", yaml_string(s.sensing)), ("control_period", s.period),
             ("sync", "lockstep" if s.mode == "lockstep" else "any_source"),
-            ("estimator_process", yaml_string(s.estimator_process)), ("command_delay_ticks", s.delay),
+            ("estimator_process", yaml_string(s.estimator_process)), ("command_delay_ticks", s.plant_delay),
             ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]")]))
     nodes.append(Node("controller", "hippo_controller", "controller", [
         ("control_law", s.law), ("use_sim_time", sim_time), ("control_period", s.period),
         ("sampled_design", s.sampled_design), ("saturation_governor", s.governor),
         ("predict_ticks", s.predict_ticks), ("design", s.design), ("estimator_noise", yaml_string(s.estimator_noise)),
         ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]"), ("lazy_publishers", not bag),
-        ("sensing", yaml_string(s.sensing))]))
+        ("sensing", yaml_string(s.sensing)), ("allocation", yaml_string(s.allocation))]))
     nodes.append(Node("reference", "hippo_controller", "reference", [
-        ("ax", s.ax), ("ay", s.ay), ("lookahead_ticks", max(s.delay, 1)),
+        ("ax", s.ax), ("ay", s.ay), ("lookahead_ticks", max(s.plant_delay, 1)),
         ("tick_period", s.period), ("lazy_publishers", not bag)]))
     return nodes
 
@@ -602,7 +630,7 @@ class Launch:
                     "exit_codes": {n: self.codes.get(n) for n in names}})
         info = json.loads(run_info(self.s, ""))      # every design and reality setting of the run
         for k in ("design", "estimator_noise", "model_motor_lag", "odom_noise", "motor_lag", "plant_vehicle",
-                  "mismatch", "seed", "delay_ticks", "predict_ticks", "sensing"):
+                  "mismatch", "seed", "delay_ticks", "predict_ticks", "sensing", "thrusters", "allocation"):
             out.setdefault(k, info[k])
         print(json.dumps(out), flush=True)
 

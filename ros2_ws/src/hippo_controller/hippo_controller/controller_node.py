@@ -65,6 +65,19 @@ def gain_parameters(gains_file: str = ""):
     return specs
 
 
+def _allocation_problem(value):
+    """Why ``value`` is not an allocation (None when it is): linear or a thruster profile."""
+    if value in ("", "linear"):
+        return None
+    from hippo_core.thrusters import load_thrusters
+
+    try:
+        load_thrusters(value)
+    except ValueError as exc:
+        return str(exc)
+    return None
+
+
 def _check_gains_file(path):
     if not path:
         return None
@@ -176,6 +189,10 @@ class ControllerNode(Node):
                           "many periods ahead through the commands already queued (set it to the simulator's "
                           "command_delay_ticks; the reference's lookahead_ticks must be at least as large)",
                           low=0, high=100, read_only=True),
+            ParameterSpec("allocation", "linear", "the allocation: linear (motor_commands are the thrusts L^-1 U) or a "
+                          "thruster profile (hippocampus, a YAML file) whose curve the commands invert, the stack's "
+                          "mixer (docs/hippocampus.md §7; the simulator's thrusters)", read_only=True,
+                          validate=_allocation_problem),
             ParameterSpec("control_period", 0.01, "sample period the sampled-data design is made for (the "
                           "simulator's control_period)", low=1e-4, high=1.0, unit="s"),
             ParameterSpec("setpoint_buffer", 100, "setpoints kept for ticks still to come (lockstep: the reference "
@@ -209,7 +226,7 @@ class ControllerNode(Node):
         vehicle = load_vehicle(p["vehicle_file"] or None)
         self._ctrl = Controller(p["control_law"], gains=table_from_params(p["control_law"], p), vehicle=vehicle,
                                 sample_period=p["control_period"], design=_design(p, vehicle),
-                                predict_ticks=int(p["predict_ticks"]))
+                                predict_ticks=int(p["predict_ticks"]), allocation=p["allocation"])
         self._any_source = p["sync"] == "any_source"
         self._lazy = bool(p["lazy_publishers"])
         self._convention = p["frame_convention"]

@@ -49,17 +49,20 @@ class Controller:
 
     def __init__(self, law: str = "passive", gains=None, vehicle: VehicleParams | None = None,
                  sample_period: float = 0.0, design: SampledDesign = SampledDesign(), predict_ticks: int = 0,
-                 max_substep: float = DEFAULT_MAX_SUBSTEP, saturation: str = "clip"):
+                 max_substep: float = DEFAULT_MAX_SUBSTEP, saturation: str = "clip", allocation="linear"):
         """``sample_period`` > 0 with ``design.enabled`` selects the sampled-data design of the passive laws
         for that period (docs/sampled-data-design.md); 0 or ``PUBLISHED``: the law as published.
         ``predict_ticks``: evaluate the law on the state predicted that many periods ahead through the
         commands already queued (for a command that takes effect that many periods late); ``step`` then
         wants the reference at t + predict_ticks·Ts. ``saturation``: the actuator saturation the controller
-        assumes (its saturated commands feed the prediction and the governor's flag)."""
+        assumes (its saturated commands feed the prediction and the governor's flag). ``allocation``:
+        "linear" (the commands are the thrusts L⁻¹U) or a thruster profile whose curve the commands invert
+        (``hippo_core.thrusters``; the stack's mixer, docs/hippocampus.md §7)."""
         self._vehicle = vehicle or load_vehicle()
         self._P = self._vehicle.packed()
         self._max_substep = float(max_substep)
         self._saturation = saturation
+        self._allocation = allocation
         self._out = step_output()
         # views of the output record's fields, bound once (a record field look-up per tick costs µs)
         out = self._out
@@ -75,7 +78,8 @@ class Controller:
     def configure(self, sample_period: float, design: SampledDesign = SampledDesign(), predict_ticks: int = 0) -> None:
         """Set the tick period, the sampled-data design and the latency compensation (one builder:
         ``hippo_core.design.controller_options``). The prediction queue restarts empty."""
-        self._opts = controller_options(sample_period, design, predict_ticks, self._max_substep, self._saturation)
+        self._opts = controller_options(sample_period, design, predict_ticks, self._max_substep, self._saturation,
+                                        self._allocation)
         self._kopts = kernel_view(self._opts)
         self._design, self._sample_period = design, float(sample_period)
         self._queue = np.zeros((max(1, int(predict_ticks)), 4))

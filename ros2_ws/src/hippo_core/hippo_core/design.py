@@ -9,7 +9,7 @@ from typing import Tuple
 
 import numpy as np
 
-from .actuators import SATURATION_MODES
+from .actuators import C_SIZE, SATURATION_MODES
 from .disturbance import INJECTIONS
 from .integrators import DEFAULT_MAX_SUBSTEP, substeps_for
 from .laws import G_PASSIVE_ROWS, G_Q3, MEM_SIZE
@@ -25,6 +25,7 @@ CONTROLLER_OPTIONS = np.dtype([
     ("estimator_model", "u1"), ("velocity_gain", "f8", (2, 2)),
     ("model_tau_up", "f8"), ("model_tau_down", "f8"), ("attitude_cap", "f8"), ("approach_speed", "f8"),
     ("disturbance_ff", "u1"),
+    ("allocation", "u1"), ("curve", "f8", (C_SIZE,)),
 ])
 CONTROLLER_STATE = np.dtype([
     ("mem", "f8", (MEM_SIZE,)), ("t_mem", "f8"), ("has_mem", "u1"), ("lam", "f8"),
@@ -35,8 +36,10 @@ PLANT_OPTIONS = np.dtype([
     ("period_ns", "i8"), ("n_sub", "i8"), ("dist_scale", "f8"), ("injection", "i8"), ("saturation", "i8"),
     ("delay_ticks", "i8"), ("motor_tau_up", "f8"), ("motor_tau_down", "f8"),
     ("noise_sigma", "f8", (4,)), ("bias_walk", "f8", (4,)), ("seed", "u8"),
+    ("thrusters", "u1"), ("curve", "f8", (C_SIZE,)),
 ])
-PLANT_STATE = np.dtype([("head", "i8"), ("applied", "f8", (4,)), ("motor", "f8", (4,)), ("bias", "f8", (12,))])
+PLANT_STATE = np.dtype([("head", "i8"), ("applied", "f8", (4,)), ("motor", "f8", (4,)), ("bias", "f8", (12,)),
+                        ("rotor", "f8", (4,))])
 
 # odometry noise profiles (issue 10): σ of position [m], attitude [deg], linear velocity [m/s], rate [deg/s]
 NOISE_PROFILES = {
@@ -276,10 +279,13 @@ def velocity_gains(sigma, process, ts: float):
 
 
 def controller_options(sample_period: float = 0.0, design: SampledDesign = SampledDesign(), predict_ticks: int = 0,
-                       max_substep: float = DEFAULT_MAX_SUBSTEP, saturation: str = "clip") -> np.ndarray:
+                       max_substep: float = DEFAULT_MAX_SUBSTEP, saturation: str = "clip",
+                       allocation="linear") -> np.ndarray:
     """The controller step's options for a tick period (s; 0: continuous time, the paper loop).
 
     The design applies only with a positive period (a continuous-time loop has no Ts to design for).
+    ``allocation``: "linear" (the commands are the thrusts L⁻¹U) or a thruster profile
+    (``hippo_core.thrusters.load_thrusters``) whose curve the controller inverts (the stack's mixer).
     """
     design.validate()
     if saturation not in SATURATION_MODES:
@@ -295,6 +301,13 @@ def controller_options(sample_period: float = 0.0, design: SampledDesign = Sampl
     r["saturation"] = SATURATION_MODES[saturation]
     r["predict_ticks"] = int(predict_ticks)
     r["predict_substeps"] = substeps_for(period_ns / 1e9, max_substep) if predict_ticks else 1
+    if allocation not in (None, "", "linear"):
+        from .thrusters import load_thrusters
+
+        prof = load_thrusters(allocation)
+        if not prof.ideal:
+            r["allocation"] = 1
+            r["curve"][:] = prof.curve_array()
     r["gov_tau_down"], r["gov_tau_up"] = design.governor_tau_down, design.governor_tau_up
     if design.enabled and period_ns > 0:
         r["ts"] = period_ns / 1e9
@@ -333,11 +346,15 @@ def controller_state() -> np.ndarray:
 
 def plant_options(period: float, max_substep: float = DEFAULT_MAX_SUBSTEP, disturbance_scale: float = 0.0,
                   injection: str = "acceleration", saturation: str = "clip", delay_ticks: int = 0,
-                  lag=(0.0, 0.0), noise="none", bias_walk=(0.0, 0.0, 0.0, 0.0), seed: int = 0) -> np.ndarray:
+                  lag=(0.0, 0.0), noise="none", bias_walk=(0.0, 0.0, 0.0, 0.0), seed: int = 0,
+                  thrusters="ideal") -> np.ndarray:
     """The plant step's options: tick period (s), RK4 substep bound, scale of d(t) (0: off), its
     injection (spec §5), the actuators' saturation (spec §4), the command latency in ticks, the
     motors' lag (``motor_lag``), the odometry noise (``noise_sigmas``: a profile or four σ), the
-    random-walk biases' σ per √s (position m, attitude rad, velocity m/s, rate rad/s) and the seed."""
+    random-walk biases' σ per √s (position m, attitude rad, velocity m/s, rate rad/s), the seed and the
+    thrusters (``hippo_core.thrusters.load_thrusters``; docs/hippocampus.md §7): a profile with a curve
+    adds its transport delay to the command latency and lags the rotor speed with its own time
+    constant unless ``lag`` gives one."""
     if injection not in INJECTIONS:
         raise ValueError(f"unknown disturbance injection '{injection}'; valid: {', '.join(INJECTIONS)}")
     if saturation not in SATURATION_MODES:
@@ -353,6 +370,17 @@ def plant_options(period: float, max_substep: float = DEFAULT_MAX_SUBSTEP, distu
     r["saturation"] = SATURATION_MODES[saturation]
     r["delay_ticks"] = int(delay_ticks)
     r["motor_tau_up"], r["motor_tau_down"] = motor_lag(lag)
+    from .thrusters import load_thrusters
+
+    prof = load_thrusters(thrusters)
+    if not prof.ideal:
+        r["thrusters"] = 1
+        r["curve"][:] = prof.curve_array()
+        r["delay_ticks"] = int(delay_ticks) + prof.delay_ticks(r["period_ns"] / 1e9)
+        if r["delay_ticks"] > 100:
+            raise ValueError(f"the command latency and the thrusters' delay make {r['delay_ticks']} ticks; at most 100")
+        if r["motor_tau_up"] == 0.0 and r["motor_tau_down"] == 0.0:
+            r["motor_tau_up"] = r["motor_tau_down"] = prof.lag
     r["noise_sigma"][:] = noise_sigmas(noise)
     bw = [float(v) for v in bias_walk]
     if len(bw) != 4 or not all(np.isfinite(v) and v >= 0.0 for v in bw):

@@ -22,19 +22,23 @@ class Plant:
                  max_substep: float = DEFAULT_MAX_SUBSTEP, disturbance_scale: float = 0.0,
                  injection: str = "acceleration", saturation: str = "clip", delay_ticks: int = 0,
                  motor_lag=(0.0, 0.0), noise="none", bias_walk=(0.0, 0.0, 0.0, 0.0), seed: int = 0,
-                 sensing="ideal"):
+                 sensing="ideal", thrusters="ideal"):
         """``vehicle``: the plant's parameters (with model mismatch, not the controller's); ``sensing``:
         what the vehicle measures (``hippo_core.sensing.load_sensing``: ideal, mocap, vision, a YAML file
-        or a SensingProfile). The rest: ``hippo_core.design.plant_options``."""
+        or a SensingProfile); ``thrusters``: how a command becomes thrust (``hippo_core.thrusters``: ideal,
+        hippocampus, a YAML file or a ThrusterProfile). The rest: ``hippo_core.design.plant_options``."""
+        from .thrusters import load_thrusters
+
         self.vehicle = vehicle or load_vehicle()
+        self.thrusters = load_thrusters(thrusters)
         self._P = self.vehicle.packed()
         self._opts = plant_options(period, max_substep, disturbance_scale, injection, saturation, delay_ticks,
-                                   motor_lag, noise, bias_walk, seed)
+                                   motor_lag, noise, bias_walk, seed, thrusters)
         self._state = plant_state()
         self._kopts, self._kstate = kernel_view(self._opts), kernel_view(self._state)
         self._applied = self._state["applied"].view(np.ndarray)[0]    # a view of the field (no record look-up)
         self._period_ns, self._n_sub = int(self._opts[0]["period_ns"]), int(self._opts[0]["n_sub"])
-        self._queue = np.zeros((max(1, int(delay_ticks)), 4))
+        self._queue = np.zeros((max(1, int(self._opts[0]["delay_ticks"])), 4))
         self._work = tuple(np.empty(12) for _ in range(5))
         self.x = np.zeros(12) if x0 is None else np.array(x0, dtype=float)
         self.sensing = SENSING_PROFILES["ideal"] if sensing is None else load_sensing(sensing)

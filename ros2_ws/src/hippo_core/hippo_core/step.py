@@ -20,10 +20,11 @@ import math
 import numpy as np
 
 from ._jit import njit
-from .actuators import SAT_SCALE, motors_from_wrench, saturate, wrench_from_motors
+from .actuators import SAT_SCALE, curve_command, curve_thrust, motors_from_wrench, saturate, wrench_from_motors
 from .integrators import rk4_plant_step
 from .laws import LAW_HIPPOCAMPUS, MEM_SIZE, evaluate_law
 from .model import euler_rate_matrix, rotation_matrix
+from .params import P_TMAX
 
 STEP_EVALUATED = 0   # the law ran for this tick
 STEP_REPEATED = 1    # the tick the law ran for last: ``out`` still holds its answer
@@ -238,19 +239,27 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
     r.t_law = t
     U = r.wrench
     motors_from_wrench(U[0], U[1], U[2], U[3], P, r.torque)
+    curved = o.allocation != 0
+    lim = P[P_TMAX]
+    if curved:                             # the inverse of the curve the controller assumes: thrust → command
+        for i in range(4):
+            r.torque[i] = lim * curve_command(r.torque[i], o.curve, lim)
     r.saturated = saturate(r.torque, P, o.saturation, r.torque_sat)
     if law_id == LAW_HIPPOCAMPUS:          # the stack's mixer scales all four down together before it sends
         saturate(r.torque, P, SAT_SCALE, r.torque)
         for i in range(4):
             r.torque_sat[i] = r.torque[i]
+    acting = np.empty(4)                   # the thrusts the controller expects of its saturated commands
+    for i in range(4):
+        acting[i] = curve_thrust(r.torque_sat[i] / lim, o.curve, lim) if curved else r.torque_sat[i]
     if o.estimator_model != 0:                            # the torques that act over this tick:
         if n > 0:                                         # the command sent n ticks ago (the queue's
             estimate_predict(t_ns / 1e9, queue[s.head], P, o, s)   # oldest, about to be replaced)
         else:
-            estimate_predict(t_ns / 1e9, r.torque_sat, P, o, s)
+            estimate_predict(t_ns / 1e9, acting, P, o, s)
     if n > 0:
         for i in range(4):
-            queue[s.head, i] = r.torque_sat[i]
+            queue[s.head, i] = acting[i]
         s.head = (s.head + 1) % n
     return STEP_EVALUATED
 
@@ -262,7 +271,8 @@ def plant_step(t_ns, x, command, P, opts, state, queue, k1, k2, k3, k4, xs):
     The requested motor torques act ``o.delay_ticks`` ticks late (zero torque until the queue has
     filled; ``queue`` holds the waiting commands, oldest at ``s.head``), saturated by the actuators
     (``o.saturation``, spec §4), as the wrench L·T_sat held over the tick, with ``o.dist_scale``·d(t)
-    (spec §5) and ``o.n_sub`` RK4 substeps. ``s.applied`` receives the torques that acted.
+    (spec §5) and ``o.n_sub`` RK4 substeps. ``s.applied`` receives the torques that acted. Thrusters with
+    a curve (``o.thrusters``): ``_curve_thrusters``.
     k1..k4, xs are (12,) work arrays. Returns False when the state became non-finite.
     """
     o = opts[0]
@@ -277,6 +287,8 @@ def plant_step(t_ns, x, command, P, opts, state, queue, k1, k2, k3, k4, xs):
         saturate(s.applied, P, o.saturation, s.applied)
     else:
         saturate(command, P, o.saturation, s.applied)
+    if o.thrusters != 0:
+        return _curve_thrusters(t_ns, x, P, o, s, k1, k2, k3, k4, xs)
     if o.motor_tau_up <= 0.0 and o.motor_tau_down <= 0.0:
         f, tr, tp, ty = wrench_from_motors(s.applied, P)
         advance_plant(t_ns / 1e9, x, o.period_ns / 1e9, o.n_sub, f, tr, tp, ty, P, o.dist_scale, o.injection,
@@ -301,6 +313,33 @@ def plant_step(t_ns, x, command, P, opts, state, queue, k1, k2, k3, k4, xs):
         rk4_plant_step(t_ns / 1e9 + j * h, x, h, f, tr, tp, ty, P, o.dist_scale, o.injection, k1, k2, k3, k4, xs)
     for i in range(4):
         s.applied[i] = acted[i]
+    return _all_finite(x)
+
+
+@njit
+def _curve_thrusters(t_ns, x, P, o, s, k1, k2, k3, k4, xs):
+    """The plant over one tick with thrusters that have a curve (docs/hippocampus.md §7): the saturated
+    command is the normalised rotor speed u = T_c/T̄; the rotor speed follows it with the first-order lag
+    over each RK4 substep (``motor_response`` on the speed, ``s.rotor``), and the plant sees the thrust of
+    the substep's mean speed, T̄ F(|u| n_max)/F(n_max) (0 in the dead band, × reverse for u < 0)."""
+    lim = P[P_TMAX]
+    h = o.period_ns / 1e9 / o.n_sub
+    target = np.empty(4)
+    mean = np.empty(4)
+    thrust = np.empty(4)
+    acted = np.zeros(4)
+    for i in range(4):
+        target[i] = s.applied[i] / lim
+    for j in range(o.n_sub):
+        motor_response(target, s.rotor, o.motor_tau_up, o.motor_tau_down, h, mean)
+        for i in range(4):
+            thrust[i] = curve_thrust(mean[i], o.curve, lim)
+            acted[i] += thrust[i] / o.n_sub
+        f, tr, tp, ty = wrench_from_motors(thrust, P)
+        rk4_plant_step(t_ns / 1e9 + j * h, x, h, f, tr, tp, ty, P, o.dist_scale, o.injection, k1, k2, k3, k4, xs)
+    for i in range(4):
+        s.applied[i] = acted[i]
+        s.motor[i] = curve_thrust(s.rotor[i], o.curve, lim)
     return _all_finite(x)
 
 

@@ -23,7 +23,7 @@ import numpy as np
 from hippo_core.actuators import SATURATION_MODES
 from hippo_core.closed_loop import paper_chunk, sampled_chunk
 from hippo_core.controller import Controller
-from hippo_core.design import PUBLISHED, SampledDesign, design_for_estimate, motor_lag, noise_sigmas
+from hippo_core.design import PUBLISHED, SampledDesign, design_for_estimate, motor_lag, noise_sigmas, plant_options
 from hippo_core.disturbance import INJECTIONS
 from hippo_core.gains import check_law
 from hippo_core.integrators import DEFAULT_MAX_SUBSTEP, period_ns_for
@@ -35,6 +35,7 @@ from hippo_core.estimator import Estimator, estimate_quality, estimator_process
 from hippo_core.model import rotation_matrix as _rotation
 from hippo_core.reference import InfinityReference
 from hippo_core.sensing import SensingProfile, load_sensing
+from hippo_core.thrusters import load_thrusters
 
 MODES = ("paper", "sampled")
 PAPER_STEP = 1e-4
@@ -80,6 +81,11 @@ class Scenario:
     # mocap|vision|a YAML file|a SensingProfile: the controller then sees the estimator's output
     sensing: object = "ideal"
     estimator_process: object = "nominal"   # the estimator's process noise: nominal|robust|'σa,σj,σα,σjω'
+    # the HippoCampus stack (issue 18, docs/hippocampus.md §7), sampled mode: how the plant's thrusters turn
+    # a command into thrust (ideal|hippocampus|a YAML file|a ThrusterProfile), and the curve the
+    # controller's allocation inverts (linear: none)
+    thrusters: object = "ideal"
+    allocation: object = "linear"
 
     def validate(self) -> None:
         check_law_s(self.law)
@@ -132,6 +138,15 @@ class Scenario:
             raise ScenarioError(str(exc)) from None
         if self.mode == "paper" and not prof.ideal:
             raise ScenarioError("a sensing profile other than 'ideal' belongs to the sampled mode")
+        try:
+            thr = load_thrusters(self.thrusters)
+            alloc = None if self.allocation in (None, "", "linear") else load_thrusters(self.allocation)
+            if self.mode == "sampled":
+                plant_options(self.sample_period, delay_ticks=self.delay_ticks, thrusters=thr)
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from None
+        if self.mode == "paper" and (not thr.ideal or alloc is not None):
+            raise ScenarioError("thrusters and an allocation curve belong to the sampled mode")
         if self.mode == "paper" and (self.reality or self.plant_vehicle_file):
             raise ScenarioError("odometry noise, motor lag, a plant vehicle and mismatch belong to the sampled mode")
         if self.mode == "paper" and self.design.preset == "robust":
@@ -154,6 +169,13 @@ class Scenario:
         d = self.design
         return self.mode == "sampled" and d.enabled and (self.law in ("passive", "concave_passive")
                                                          or any(v > 0.0 for v in d.estimator_noise))
+
+    @property
+    def plant_delay_ticks(self) -> int:
+        """The plant's whole command latency: ``delay_ticks`` plus the thrusters' transport delay (sampled mode)."""
+        if self.mode != "sampled":
+            return self.delay_ticks
+        return self.delay_ticks + load_thrusters(self.thrusters).delay_ticks(self.sample_period)
 
     @property
     def period_ns(self) -> int:
@@ -189,6 +211,11 @@ class Scenario:
             lat += f"_lag{self.motor_lag}"
         if self.mismatch > 0.0:
             lat += f"_mismatch{self.mismatch:g}"
+        thr = load_thrusters(self.thrusters)
+        if not thr.ideal:
+            lat += f"_thrusters-{thr.name}"
+        if self.allocation not in (None, "", "linear"):
+            lat += f"_alloc-{load_thrusters(self.allocation).name}"
         sensing = self.sensing_profile.name
         if sensing != "ideal":
             lat += f"_sensing-{sensing}"
@@ -263,6 +290,8 @@ class RunResult:
                     "delay_ticks": s.delay_ticks, "predict": bool(s.predict),
                     "odom_noise": s.odom_noise, "bias_walk": list(s.bias_walk), "motor_lag": s.motor_lag, "plant_vehicle": s.plant_vehicle_file,
                     "mismatch": s.mismatch, "seed": s.seed, "sensing": s.sensing_profile.name,
+                    "thrusters": load_thrusters(s.thrusters).name,
+                    "allocation": "linear" if s.allocation in (None, "", "linear") else load_thrusters(s.allocation).name,
                     "estimator_process": (list(estimator_process(s.estimator_process))
                                           if not s.sensing_profile.ideal else None),
                     "steps": int(self.t.size - 1), "diverged_at_s": self.diverged_at,
@@ -308,13 +337,15 @@ def build(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None):
     ctrl = Controller(scenario.law, gains=gains, vehicle=vehicle,
                       sample_period=scenario.sample_period if sampled else 0.0,
                       design=controller_design(scenario, vehicle) if sampled else PUBLISHED,
-                      predict_ticks=scenario.delay_ticks if scenario.predict else 0,
-                      max_substep=scenario.max_substep, saturation=scenario.saturation)
+                      predict_ticks=scenario.plant_delay_ticks if scenario.predict else 0,
+                      max_substep=scenario.max_substep, saturation=scenario.saturation,
+                      allocation=scenario.allocation if sampled else "linear")
     plant = Plant(scenario.sample_period, vehicle=plant_vehicle, x0=scenario.x0, max_substep=scenario.max_substep,
                   disturbance_scale=float(scenario.disturbance_scale) if scenario.disturbance else 0.0,
                   injection=scenario.injection, saturation=scenario.saturation, delay_ticks=scenario.delay_ticks,
                   motor_lag=scenario.motor_lag, noise=scenario.odom_noise, bias_walk=scenario.bias_walk,
-                  seed=scenario.seed, sensing=scenario.sensing_profile if sampled else "ideal")
+                  seed=scenario.seed, sensing=scenario.sensing_profile if sampled else "ideal",
+                  thrusters=scenario.thrusters if sampled else "ideal")
     return ctrl, plant
 
 
@@ -335,7 +366,7 @@ def build_estimator(scenario: Scenario, vehicle: VehicleParams | None = None) ->
     if prof.ideal or scenario.mode != "sampled":
         return None
     return Estimator(prof, scenario.sample_period, vehicle=vehicle or load_vehicle(), saturation=scenario.saturation,
-                     delay_ticks=scenario.delay_ticks, model_motor_lag=scenario.design.model_motor_lag,
+                     delay_ticks=scenario.plant_delay_ticks, model_motor_lag=scenario.design.model_motor_lag,
                      process=scenario.estimator_process, x0=scenario.x0)
 
 

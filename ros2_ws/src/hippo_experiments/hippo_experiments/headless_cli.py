@@ -127,6 +127,35 @@ def add_sensing_options(parser) -> None:
                         "(m/s², m/s³, rad/s², rad/s³; default: nominal)")
 
 
+def add_thruster_options(parser) -> None:
+    """The plant's thrusters and the controller's allocation (issue 18, docs/hippocampus.md §7)."""
+    g = parser.add_argument_group("thrusters (sampled mode; issue 18): how a command becomes thrust")
+    g.add_argument("--thrusters", default="ideal", metavar="PROFILE",
+                   help="ideal (the thrust is the command), hippocampus (the stack's quadratic curve scaled to the "
+                        "motor limit, its dead band below 13 %% of full speed, reverse at 0.78 of forward, a 50 ms "
+                        "rotor lag, a 110 ms transport delay) or a YAML file of the profile's fields (default: ideal)")
+    g.add_argument("--thruster-curve", default=None, metavar="A,B,C", help="F(n) = A n² + B n + C [N, n in rev/s]")
+    g.add_argument("--thruster-nmax", type=positive_float("--thruster-nmax"), default=None, metavar="REV_S",
+                   help="rotor speed of the full command")
+    g.add_argument("--thruster-reverse", type=number("--thruster-reverse"), default=None, metavar="R",
+                   help="reverse thrust over forward thrust, in (0, 1]")
+    g.add_argument("--thruster-lag", type=number("--thruster-lag"), default=None, metavar="S",
+                   help="the rotor speed's first-order time constant (--motor-lag, when given, wins)")
+    g.add_argument("--thruster-delay", type=number("--thruster-delay"), default=None, metavar="S",
+                   help="transport delay from command to rotor (whole ticks, added to --delay)")
+    g.add_argument("--allocation", default="linear", metavar="PROFILE",
+                   help="the controller's allocation: linear (commands = thrusts L⁻¹U) or a thruster profile or "
+                        "file whose curve it inverts, the stack's mixer (default: linear)")
+
+
+def thrusters_from_args(ns):
+    """The ThrusterProfile of the thruster options (``hippo_core.thrusters``)."""
+    from hippo_core.thrusters import load_thrusters, thruster_overrides
+
+    return thruster_overrides(load_thrusters(ns.thrusters), ns.thruster_reverse, ns.thruster_lag, ns.thruster_delay,
+                              ns.thruster_curve, ns.thruster_nmax)
+
+
 def sensing_from_args(ns):
     """The SensingProfile of the sensing options (``hippo_core.sensing``)."""
     from hippo_core.sensing import load_sensing, sensing_overrides
@@ -163,7 +192,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--delay", type=int, default=0, metavar="N",
                    help="sampled mode: every command acts N control periods late (default: 0)")
     p.add_argument("--predict", action="store_true",
-                   help="sampled mode: latency compensation, the law on the state predicted through the queued commands")
+                   help="sampled mode: latency compensation, the law on the state predicted through the queued commands "
+                        "(over --delay and the thrusters' transport delay)")
     p.add_argument("--vehicle", metavar="FILE", help="vehicle parameter YAML (default: the paper's HippoCampus)")
     real = p.add_argument_group("reality (sampled mode; issue 10): a plant that is not the model")
     real.add_argument("--odom-noise", default="none", metavar="PROFILE",
@@ -181,6 +211,7 @@ def build_parser() -> argparse.ArgumentParser:
                            "×U(1−1.5F,1+1.5F), restoring moment ×U(1−F,1+F) (default: 0)")
     real.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the noise and the mismatch (default: 0)")
     add_sensing_options(p)
+    add_thruster_options(p)
     p.add_argument("--gains", metavar="FILE", help="gain YAML (default: the authors' gains)")
     p.add_argument("--compare", action="store_true",
                    help="run the paper's comparison: PD, Passive, C-Passive, each without and with disturbance")
@@ -251,7 +282,8 @@ def main(argv=None) -> int:
                       saturation=args.saturation, log_rate_hz=args.log_rate, design=design_from_args(args),
                       delay_ticks=args.delay, predict=args.predict, odom_noise=args.odom_noise, bias_walk=_bias_walk(args.bias_walk),
                       motor_lag=args.motor_lag, plant_vehicle_file=args.plant_vehicle, mismatch=args.mismatch,
-                      seed=args.seed, sensing=sensing_from_args(args), estimator_process=args.estimator_process)
+                      seed=args.seed, sensing=sensing_from_args(args), estimator_process=args.estimator_process,
+                      thrusters=thrusters_from_args(args), allocation=args.allocation)
         if args.compare:
             scenarios = paper_comparison(mode=args.mode, **common)
         else:

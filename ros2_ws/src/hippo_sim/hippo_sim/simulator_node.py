@@ -28,6 +28,7 @@ from hippo_core.integrators import sample_time
 from hippo_core.design import noise_sigmas
 from hippo_core.params import load_vehicle, mismatched, vehicle_file_problem
 from hippo_core.plant import Plant
+from hippo_core.thrusters import load_thrusters
 from hippo_ros.cdr import CdrError, ClockWriter, MotorCommandsWriter, OdometryWriter, read_motor_commands
 from hippo_msgs.msg import SensorTick
 from hippo_ros.sensors import SensorMessages, profile_from_params, sensing_parameters
@@ -101,6 +102,10 @@ PARAMS = [
                   high=0.59, read_only=True),
     ParameterSpec("seed", 0, "seed of the odometry noise and of the mismatch draw", low=0, high=2 ** 31 - 1,
                   read_only=True),
+    ParameterSpec("thrusters", "ideal", "how a command becomes thrust (docs/hippocampus.md §7): ideal (the thrust "
+                  "is the command), hippocampus (the stack's quadratic curve scaled to the motor limit, its dead band, "
+                  "reverse at 0.78, a 50 ms rotor lag, a 110 ms transport delay added to command_delay_ticks) or a "
+                  "YAML file of the profile's fields", read_only=True, validate=lambda v: _check(load_thrusters, v)),
     ParameterSpec("command_delay_ticks", 0, "a command acts this many control periods after its tick "
                   "(zero torque until then): command latency, deterministic in lockstep", low=0, high=100,
                   read_only=True),
@@ -172,7 +177,7 @@ class SimulatorNode(Node):
                            injection=p["disturbance_injection"], saturation=p["saturation"],
                            delay_ticks=int(p["command_delay_ticks"]), motor_lag=tuple(p["motor_lag"]),
                            noise=p["odometry_noise"], bias_walk=tuple(p["odometry_bias_walk"]), seed=int(p["seed"]),
-                           sensing=self.sensing)
+                           sensing=self.sensing, thrusters=p["thrusters"])
         sp, sa, sv, sr = (float(v) for v in self.plant.noise_sigma)
         self._pose_cov = np.diag([sp * sp] * 3 + [sa * sa] * 3).reshape(-1)   # 0: ground truth (no noise)
         self._twist_cov = np.diag([sv * sv] * 3 + [sr * sr] * 3).reshape(-1)

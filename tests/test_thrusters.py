@@ -1,0 +1,130 @@
+"""The plant's thrusters (docs/hippocampus.md §7): ideal = today's plant bit for bit; the HippoCampus
+profile's curve, dead band, reverse asymmetry, rotor lag and transport delay; the controller's inverse."""
+import math
+
+import numpy as np
+import pytest
+
+from hippo_core.actuators import curve_thrust, saturate, wrench_from_motors
+from hippo_core.controller import Controller
+from hippo_core.params import P_TMAX
+from hippo_core.plant import Plant
+from hippo_core.step import advance_plant
+from hippo_core.thrusters import THRUSTER_PROFILES, load_thrusters, thruster_overrides
+
+HC = THRUSTER_PROFILES["hippocampus"]
+TS = 0.01
+
+
+def _plant(vehicle, thrusters, **kw):
+    return Plant(TS, vehicle=vehicle, thrusters=thrusters, **kw)
+
+
+def _motor(p):
+    return p._state[0]["motor"].copy()
+
+
+def test_ideal_is_the_plant_without_a_thruster_stage(vehicle, P):
+    """``ideal``: every tick is exactly (==) the RK4 advance under L·sat(command), the plant as it was."""
+    p = _plant(vehicle, "ideal")
+    x = np.zeros(12)
+    work = [np.empty(12) for _ in range(5)]
+    rng = np.random.default_rng(3)
+    for k in range(50):
+        cmd = rng.uniform(-4.0, 4.0, 4)
+        sat = np.empty(4)
+        saturate(cmd, P, 0, sat)
+        advance_plant(k * TS, x, TS, p.n_sub, *wrench_from_motors(sat, P), P, 0.0, 0, *work)
+        p.step(k * 10_000_000, cmd)
+        assert np.array_equal(p.x, x) and np.array_equal(p.applied, sat)
+
+
+def test_profile_values_and_overrides(tmp_path):
+    assert HC.curve == (3.313e-3, 0.1086, -0.8576) and HC.n_max == 50.0 and HC.reverse == 0.78
+    assert HC.lag == 0.05 and HC.delay == 0.11 and HC.delay_ticks(0.01) == 11
+    o = thruster_overrides(HC, reverse=0.9, lag=0.0, delay=0.02)
+    assert (o.reverse, o.lag, o.delay, o.curve) == (0.9, 0.0, 0.02, HC.curve)
+    f = tmp_path / "mine.yaml"
+    f.write_text("base: hippocampus\nreverse: {value: 0.5, unit: '1'}\ndelay: 0\n")
+    m = load_thrusters(str(f))
+    assert m.name == "mine" and m.reverse == 0.5 and m.delay == 0.0 and m.curve == HC.curve
+    with pytest.raises(ValueError, match="reverse must be in"):
+        thruster_overrides(HC, reverse=1.5)
+    with pytest.raises(ValueError, match="give one of ideal, hippocampus"):
+        load_thrusters("t300")
+    f.write_text("base: hippocampus\nspeed: 3\n")
+    with pytest.raises(ValueError, match="unknown field"):
+        load_thrusters(str(f))
+
+
+def test_step_response_delay_then_first_order_rotor(vehicle, P):
+    """A step to half speed at t = 0: no thrust for the 11 ticks of the delay, then the rotor speed
+    u(t) = ½(1 − e^(−(t − 0.11)/τ)) exactly, and the thrust is the curve's at that speed."""
+    lim = P[P_TMAX]
+    p = _plant(vehicle, "hippocampus")
+    C = HC.curve_array()
+    for k in range(80):
+        p.step(k * 10_000_000, np.full(4, 0.5 * lim))
+        t_end = (k + 1) * TS
+        if k < 11:
+            assert np.all(p.applied == 0.0) and np.all(p.x == 0.0)
+        else:
+            u = 0.5 * (1.0 - math.exp(-(t_end - 0.11) / 0.05))
+            assert _motor(p) == pytest.approx(np.full(4, curve_thrust(u, C, lim)), rel=1e-9, abs=1e-12)
+    assert _motor(p)[0] == pytest.approx(curve_thrust(0.5, C, lim), rel=1e-5)     # 13.8 τ after the delay
+
+
+def test_dead_band_asymmetry_and_limit(vehicle, P):
+    lim = P[P_TMAX]
+    nodelay = thruster_overrides(HC, lag=0.0, delay=0.0)
+    # below 13.15 % of full speed: no thrust at all, the vehicle stays exactly where it is
+    p = _plant(vehicle, nodelay)
+    for k in range(20):
+        p.step(k * 10_000_000, np.array([0.13, -0.13, 0.1, 0.05]) * lim)
+    assert np.all(p.applied == 0.0) and np.all(p.x == 0.0)
+    # reverse gives 0.78 of the forward thrust at the same |command|; full command gives the motor limit;
+    # beyond it the command saturates
+    p = _plant(vehicle, nodelay)
+    p.step(0, np.array([0.6, -0.6, 1.0, 2.0]) * lim)
+    a = p.applied
+    assert a[1] == pytest.approx(-0.78 * a[0], rel=1e-12) and a[2] == pytest.approx(lim) and a[3] == pytest.approx(lim)
+    F = lambda n: 3.313e-3 * n * n + 0.1086 * n - 0.8576          # noqa: E731
+    assert a[0] == pytest.approx(lim * F(30.0) / F(50.0), rel=1e-12)
+    assert 0.0 < F(0.1316 * 50) and F(0.1314 * 50) < 0.0
+
+
+def test_allocation_inverts_the_curve(vehicle, P):
+    """The controller's allocation ``hippocampus`` sends the commands whose thrust (through the same curve,
+    no lag, no delay) is L⁻¹U: the plant then applies exactly the thrusts the law asked for."""
+    nodelay = thruster_overrides(HC, lag=0.0, delay=0.0)
+    c = Controller("hippocampus", vehicle=vehicle, sample_period=TS, allocation=nodelay)
+    lin = Controller("hippocampus", vehicle=vehicle, sample_period=TS)
+    x = np.zeros(12)
+    ref = np.array([0.5, 0.2, 0.1, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0])
+    out, want = c.step(0, x, ref), lin.step(0, x, ref)
+    assert not want.saturated and np.any(np.abs(out.torque - want.torque) > 1e-3)     # commands ≠ thrusts
+    p = _plant(vehicle, nodelay)
+    p.step(0, out.torque)
+    assert p.applied == pytest.approx(want.torque, rel=1e-9, abs=1e-12)
+
+
+@pytest.mark.ros
+def test_lockstep_with_the_stack_equals_headless():
+    """Simulator ``thrusters`` hippocampus, controller ``hippocampus`` with the ``hippocampus`` allocation, in
+    lockstep over DDS: the odometry equals the headless run's state to 1e-9 m (the one plant step)."""
+    from hippo_experiments.headless import Scenario, run
+    from ros_harness import Suite
+
+    s = Suite(sim={"duration": 3.0, "thrusters": "hippocampus"},
+              ctl={"control_law": "hippocampus", "allocation": "hippocampus"})
+    try:
+        s.run_to_end()
+        _, X = s.probe.odometry_array()
+        summary = s.sim.summary()
+    finally:
+        s.close()
+    r = run(Scenario(law="hippocampus", mode="sampled", duration=3.0, thrusters="hippocampus",
+                     allocation="hippocampus"))
+    assert X.shape == r.state.shape and summary["zero_torque_ticks"] == 0
+    assert np.max(np.abs(X[:, :3] - r.state[:, :3])) < 1e-9
+    assert np.max(np.abs(r.state[-1, :3])) > 0.05          # it moved (after the 110 ms delay)
