@@ -98,10 +98,18 @@ if [ "$FORCE" = 1 ] || [ "$src_sha" != "$(cat "$WS/install/.hippo-stamp" 2>/dev/
       export CMAKE_PREFIX_PATH="$VENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
     fi
     cd "$WS"
-    # ros2_ws/src/vendor/tf2_msgs stands in for geometry2's tf2_msgs, which the PyPI wheels lack;
-    # where a ROS install has the real one, that one is used
+    # ros2_ws/src/vendor/tf2_msgs stands in for geometry2's tf2_msgs, which the PyPI wheels lack, and
+    # vendor/hippo_control_msgs for the HippoCampus stack's messages; where an installed underlay (a
+    # prefix of AMENT_PREFIX_PATH outside this workspace) has the real one, that one is used
     skip=()
-    if [ "$WORLD" = system ] && [ -d /opt/ros/jazzy/share/tf2_msgs ]; then skip=(--packages-skip tf2_msgs); fi
+    for pkg in tf2_msgs hippo_control_msgs; do
+      IFS=: read -r -a prefixes <<< "${AMENT_PREFIX_PATH:-}"
+      for pre in ${prefixes[@]+"${prefixes[@]}"} $([ "$WORLD" = system ] && echo /opt/ros/jazzy); do
+        case "$pre" in "$WS"/*) continue ;; esac
+        if [ -d "$pre/share/$pkg" ]; then skip+=("$pkg"); break; fi
+      done
+    done
+    if [ ${#skip[@]} -gt 0 ]; then skip=(--packages-skip "${skip[@]}"); fi
     python -m colcon build --symlink-install --event-handlers console_cohesion- summary- ${skip[@]+"${skip[@]}"} \
       --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \
       > "$WS/build.log" 2>&1 || { tail -n 60 "$WS/build.log" >&2; echo "setup.sh: colcon build failed (full log: $WS/build.log)" >&2; exit 1; }

@@ -11,6 +11,7 @@ from collections import OrderedDict
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
+from hippo_control_msgs.msg import ActuatorSetpoint
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -25,7 +26,7 @@ from hippo_ros.sensors import profile_from_params, sensing_parameters
 from hippo_core.gains import (CHANNELS, GainError, channel_spec, channel_values, default_gain_table, gain_table,
                               is_concave_channel, load_gains)
 from hippo_core.laws import LAW_IDS
-from hippo_core.params import load_vehicle, vehicle_file_problem
+from hippo_core.params import P_CD, P_HA, load_vehicle, vehicle_file_problem
 from hippo_core.reference import InfinityReference, infinity_reference
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
 from hippo_ros.common import (LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, reason_of,
@@ -261,6 +262,9 @@ class ControllerNode(Node):
         self._pub_cmd = self.create_publisher(MotorCommands, "motor_commands", PUBLISHED)
         self._pub_wrench = self.create_publisher(WrenchStamped, "wrench_setpoint", PUBLISHED)
         self._pub_state = self.create_publisher(ControllerState, "controller_state", PUBLISHED)
+        # the HippoCampus stack's interface (docs/hippocampus.md §8): its mixer's inputs
+        self._pub_thrust = self.create_publisher(ActuatorSetpoint, "thrust_setpoint", PUBLISHED)
+        self._pub_torque_sp = self.create_publisher(ActuatorSetpoint, "torque_setpoint", PUBLISHED)
         # messages filled in place and published (publish serialises at once): no constructors per tick
         self._cmd_writer = MotorCommandsWriter()
         self._wrench_writer = WrenchWriter(self._body_frame)
@@ -602,6 +606,10 @@ class ControllerNode(Node):
         self._pub_cmd.publish(self._cmd_writer.pack(ns, torque))
         if wanted(self._pub_wrench, self._lazy):
             self._pub_wrench.publish(self._wrench_message(ns, wrench))
+        if wanted(self._pub_thrust, self._lazy) or wanted(self._pub_torque_sp, self._lazy):
+            thrust, torque = self._stack_setpoints(ns, wrench)
+            self._pub_thrust.publish(thrust)
+            self._pub_torque_sp.publish(torque)
 
     def _publish(self, ns, torque, wrench, out=None, dt=0.0, held=False, remember=True):
         """Publish (and remember) the answer to tick ns: the command, the wrench (zero when None), the
@@ -630,6 +638,23 @@ class ControllerNode(Node):
         CDR bytes of a body-frame WrenchStamped in the frame convention."""
         force, torque = frames.wrench_from_core(_ZERO4 if wrench is None else wrench, self._convention)
         return self._wrench_writer.pack(ns, (*force, *torque))
+
+    def _stack_setpoints(self, ns, wrench):
+        """The wrench as the HippoCampus stack's mixer inputs (docs/hippocampus.md §8): thrust_setpoint
+        x = f [N]; torque_setpoint in the mixer's units (N of motor thrust: τ_roll/C_d, τ_pitch/h_a,
+        τ_yaw/h_a, so the stack's ±0.25 mixer rows give L⁻¹U), both in the body frame of the convention."""
+        U = _ZERO4 if wrench is None else wrench
+        P = self._ctrl.vehicle.packed()
+        force, torque = frames.wrench_from_core((U[0], U[1] / P[P_CD], U[2] / P[P_HA], U[3] / P[P_HA]),
+                                                self._convention)
+        out = []
+        for v in (force, torque):
+            m = ActuatorSetpoint()
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(ns), 1_000_000_000)
+            m.header.frame_id = self._body_frame
+            m.x, m.y, m.z = (float(c) for c in v)
+            out.append(m)
+        return out
 
     def _remember(self, ns, torque, wrench):
         """The one record of answered ticks: a repeated stamp gets this answer, whatever path made it."""

@@ -18,6 +18,7 @@ from sensor_msgs.msg import FluidPressure, Imu
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker, MarkerArray
 
+from hippo_control_msgs.msg import ActuatorControls
 from hippo_msgs.msg import MotorCommands
 
 from hippo_core.actuators import SATURATION_MODES
@@ -106,6 +107,11 @@ PARAMS = [
                   "is the command), hippocampus (the stack's quadratic curve scaled to the motor limit, its dead band, "
                   "reverse at 0.78, a 50 ms rotor lag, a 110 ms transport delay added to command_delay_ticks) or a "
                   "YAML file of the profile's fields", read_only=True, validate=lambda v: _check(load_thrusters, v)),
+    ParameterSpec("command_input", "motor_commands", "the command the simulator follows: motor_commands "
+                  "(hippo_msgs/MotorCommands, motor units) or thruster_command (the HippoCampus stack's "
+                  "hippo_control_msgs/ActuatorControls, channels 0-3 in [-1, 1], times the motor limit, through "
+                  "the thrusters; docs/hippocampus.md §8)", choices=("motor_commands", "thruster_command"),
+                  read_only=True),
     ParameterSpec("command_delay_ticks", 0, "a command acts this many control periods after its tick "
                   "(zero torque until then): command latency, deterministic in lockstep", low=0, high=100,
                   read_only=True),
@@ -254,8 +260,14 @@ class SimulatorNode(Node):
         self._tf_msg.transforms[0].header.frame_id = fv.WORLD_NED
         self._tf_msg.transforms[0].child_frame_id = self.body_frame
         self._markers = _hull_markers(self.body_frame)
-        self._sub_cmd = self.create_subscription(MotorCommands, "motor_commands", self._on_command, RELIABLE,
-                                                 raw=True)
+        self._command_input = p["command_input"]
+        if self._command_input == "thruster_command":
+            self._limit = float(self.plant.vehicle.motor_limit)
+            self._sub_cmd = self.create_subscription(ActuatorControls, "thruster_command", self._on_thruster_command,
+                                                     RELIABLE)
+        else:
+            self._sub_cmd = self.create_subscription(MotorCommands, "motor_commands", self._on_command, RELIABLE,
+                                                     raw=True)
         if self._wait_for_recorder:
             self.create_subscription(ClockMsg, "recorder_progress", self._on_recorder_progress, RELIABLE)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -390,6 +402,17 @@ class SimulatorNode(Node):
                                   f"({self.rejected_commands} rejected so far); it is not applied",
                                   throttle_duration_sec=1.0)
 
+    def _on_thruster_command(self, msg):
+        """The stack's ActuatorControls: channels 0-3 (HIPPO_PORT_TOP, STARBOARD_TOP, STARBOARD_BOT, PORT_BOT:
+        the model's motors 1-4) in [−1, 1], as commands of ±the motor limit; out of range or not finite:
+        rejected with the reason and counted, as a bad motor command."""
+        ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        u = [float(v) for v in msg.control[:4]]
+        if all(math.isfinite(v) for v in u) and any(abs(v) > 1.0 for v in u):
+            self._reject(f"thruster command {u} outside [-1, 1]", ns)
+            return self._command_values(ns, [math.nan] * 4, counted=True)
+        return self._command_values(ns, [v * self._limit for v in u])
+
     def _on_command(self, data):
         try:
             ns, vals = read_motor_commands(data)
@@ -397,6 +420,11 @@ class SimulatorNode(Node):
             self.rejected_commands += 1
             self.get_logger().warning(f"rejected a motor command that cannot be read ({exc})", throttle_duration_sec=1.0)
             return
+        self._command_values(ns, vals)
+
+    def _command_values(self, ns, vals, counted=False):
+        """A command of tick ns (motor units): rejected when ahead of time or not valid (``counted``: its
+        rejection was counted already), else applied (lockstep: the tick's; realtime: held)."""
         if self._started and ns > self.k * self._period_ns + self._future_ns:
             self.future_commands += 1
             self._reject(f"more than future_tolerance = {self._future_ns // self._period_ns} periods ahead of "
@@ -404,12 +432,12 @@ class SimulatorNode(Node):
             return
         torque, reason = self._valid_torque(vals)
         if self._mode == "realtime":
-            if reason:
+            if reason and not counted:
                 self._reject(reason, ns)
-            else:
+            elif not reason:
                 self._latest_cmd = (torque, time.monotonic())
             return
-        if reason:
+        if reason and not counted:
             self._reject(reason, ns)          # counted and warned about whatever its stamp
         if self.done or self._ending_since is not None or not self._started or ns != self.k * self._period_ns:
             return                    # a duplicate answer to a retransmitted tick, a late one, or the final state's
@@ -515,7 +543,7 @@ class SimulatorNode(Node):
                 self._publish_tick()
             elif now - self._t_created > self._start_timeout:
                 self.get_logger().error(f"no controller matched within {self._start_timeout:g} s "
-                                        "(need a subscriber of 'odometry' and a publisher of 'motor_commands'"
+                                        f"(need a subscriber of 'odometry' and a publisher of '{self._command_input}'"
                                         + (", and the recorder on 'motor_torques')" if self._wait_for_recorder else ")"))
                 self.exit_code = 1
                 self._finish()
