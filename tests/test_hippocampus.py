@@ -164,3 +164,26 @@ def test_tracks_the_paper_reference():
     assert np.all(np.isfinite(err)) and np.mean(err) < 0.6 * np.mean(np.linalg.norm(r.ref[late], axis=1))
     for i in range(3):
         assert np.corrcoef(r.state[late, i], r.ref[late, i])[0, 1] > 0.9
+
+
+def test_tuned_variant_is_the_same_cascade(P):
+    """``hippocampus_tuned`` runs the same kernel (same gains → same wrench); only its default gains differ."""
+    x = _state(att=(0.1, -0.2, 0.4), nu=(0.5, 0.05, 0.0), om=(0.1, 0.2, -0.3))
+    ref = np.array([1.0, -0.5, 0.3, 0.4, 0.2, 0.0, 0.1, 0.0, 0.0])
+    out = []
+    for law in ("hippocampus", "hippocampus_tuned"):
+        U, diag, dnew = np.empty(4), np.empty(D_SIZE), np.empty(MEM_SIZE)
+        evaluate_law(LAW_IDS[law], 0.0, x, ref, _gains(), P, controller_options()[0], controller_state()[0], dnew, U,
+                     diag)
+        out.append(U)
+    assert np.array_equal(out[0], out[1])
+    assert not np.array_equal(default_gain_table("hippocampus"), default_gain_table("hippocampus_tuned"))
+
+
+@pytest.mark.closed_loop
+def test_tuned_gains_track_closer_than_the_published():
+    from hippo_experiments.headless import Scenario, run
+
+    e = {law: run(Scenario(law=law, mode="sampled", duration=40.0)).metrics["mean_after_20s"]
+         for law in ("hippocampus", "hippocampus_tuned")}
+    assert e["hippocampus_tuned"] < 0.2 * e["hippocampus"]

@@ -87,7 +87,7 @@ def test_failing_node_fails_the_run(root):
 def test_bad_arguments(root):
     p = launch(root, "--law", "lqr", domain=fresh_domain_id())
     out, err = p.communicate(timeout=30)
-    assert p.returncode == 2 and "unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd, hippocampus" in err
+    assert p.returncode == 2 and "unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd, hippocampus, hippocampus_tuned" in err
     p = launch(root, "--rate", "0", domain=fresh_domain_id())
     out, err = p.communicate(timeout=30)
     assert p.returncode == 2 and "--rate must be a positive number" in err
@@ -106,7 +106,7 @@ def test_switch_law_from_a_shell(root):
         assert got.stdout.strip() == "concave_passive"
         bad = subprocess.run([param, "set", "/controller", "control_law", "lqr"], env=env, capture_output=True,
                              text=True, timeout=60)
-        assert bad.returncode == 1 and "valid values: pd, passive, concave_passive, concave_pd, hippocampus" in bad.stderr
+        assert bad.returncode == 1 and "valid values: pd, passive, concave_passive, concave_pd, hippocampus, hippocampus_tuned" in bad.stderr
         got = subprocess.run([param, "get", "/controller", "control_law"], env=env, capture_output=True, text=True, timeout=60)
         assert got.stdout.strip() == "concave_passive"
     finally:
@@ -124,7 +124,7 @@ OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", 
            "--odom-noise", "--motor-lag", "--plant-vehicle", "--mismatch", "--seed", "--design", "--estimator-noise",
            "--model-motor-lag", "--sensing", "--estimator-process", "--live", "--thrusters", "--allocation")
 BAD = [
-    (("--law", "lqr"), "--law: unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd, hippocampus"),
+    (("--law", "lqr"), "--law: unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd, hippocampus, hippocampus_tuned"),
     (("--delay", "1.5"), "--delay must be a whole number of periods in 0..100, got '1.5'"),
     (("--odom-noise", "loud"), "--odom-noise: odometry noise 'loud': give one of none, good, tank, harsh or four "
                                "numbers 'σp,σa_deg,σv,σr_deg' >= 0 (m, deg, m/s, deg/s)"),
@@ -226,5 +226,5 @@ def test_run_experiment_rejects_an_unknown_law_before_any_run(root, tmp_path):
     p = subprocess.run([os.path.join(root, "scripts", "run_experiment.sh"), "--law", "pd,lqr", "--out", str(out)],
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 2
-    assert "run_experiment.sh: unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd, hippocampus" in p.stderr
+    assert "run_experiment.sh: unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd, hippocampus, hippocampus_tuned" in p.stderr
     assert "[experiment]" not in p.stderr and not out.exists()

@@ -109,7 +109,7 @@ def test_controller_matches_sampled_loop(vehicle):
 
 def test_set_law_rejects_unknown_and_keeps_old(vehicle):
     c = Controller("pd", vehicle=vehicle)
-    with pytest.raises(GainError, match="valid laws: pd, passive, concave_passive, concave_pd, hippocampus"):
+    with pytest.raises(GainError, match="valid laws: pd, passive, concave_passive, concave_pd, hippocampus, hippocampus_tuned"):
         c.set_law("sliding_mode")
     assert c.law == "pd"
     with pytest.raises(ValueError, match="12 entries"):

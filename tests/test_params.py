@@ -92,7 +92,7 @@ def test_c_and_python_yaml_loaders_agree_on_the_shipped_files():
 
 def test_default_gains_load_as_tables():
     g = load_gains()
-    assert set(g) == {"pd", "passive", "concave_passive", "concave_pd", "hippocampus"}
+    assert set(g) == {"pd", "passive", "concave_passive", "concave_pd", "hippocampus", "hippocampus_tuned"}
     assert g["passive"].shape == (8, 4) and g["pd"].shape == (11, 4) and g["hippocampus"].shape == (9, 4)
     assert np.allclose(g["passive"][:, 1], [8, 10, 0.01, 5, 8, 0.001, 0.1, 0.1])
     # the C-Passive Q4 pitch row (0.001V4 + 0.2)/(0.01V4 + 0.02) of spec §9
@@ -118,5 +118,5 @@ def test_concave_gain_with_kmax_below_kmin_rejected():
 
 
 def test_unknown_law_names_valid_ones():
-    with pytest.raises(GainError, match="unknown control law 'lqr'; valid laws: pd, passive, concave_passive, concave_pd, hippocampus"):
+    with pytest.raises(GainError, match="unknown control law 'lqr'; valid laws: pd, passive, concave_passive, concave_pd, hippocampus, hippocampus_tuned"):
         gain_table("lqr", {})

@@ -68,7 +68,7 @@ def test_law_switch_through_parameter_service(suite_factory):
     s.spin_until(lambda: s.sim.k >= 200)
     bad = _set(s, "/controller", "control_law", "sliding_mode")
     assert not bad.successful
-    assert "valid values: pd, passive, concave_passive, concave_pd, hippocampus" in bad.reason
+    assert "valid values: pd, passive, concave_passive, concave_pd, hippocampus, hippocampus_tuned" in bad.reason
     res = _set(s, "/controller", "control_law", "concave_passive")
     assert res.successful
     switched_after = s.ctl.controller.last_tick_ns                # the last tick computed before the switch took

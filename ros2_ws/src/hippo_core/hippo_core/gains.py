@@ -22,8 +22,13 @@ PASSIVE_CHANNELS = (("Q1", 1), ("Q2", 1), ("Q3", 3), ("Q4", 3))
 PD_CHANNELS = (("k_pos", 1), ("k_vel", 1), ("K_p", 3), ("K_d", 3), ("K_omega", 3))
 HIPPOCAMPUS_CHANNELS = (("position_gain", 1), ("velocity_gain", 1), ("feed_forward", 1), ("K_p", 3), ("K_d", 3))
 CHANNELS = {"pd": PD_CHANNELS, "concave_pd": PD_CHANNELS,
-            "passive": PASSIVE_CHANNELS, "concave_passive": PASSIVE_CHANNELS, "hippocampus": HIPPOCAMPUS_CHANNELS}
+            "passive": PASSIVE_CHANNELS, "concave_passive": PASSIVE_CHANNELS, "hippocampus": HIPPOCAMPUS_CHANNELS,
+            "hippocampus_tuned": HIPPOCAMPUS_CHANNELS}
 ZERO_ALLOWED = ("K_omega", "feed_forward", "K_d")   # channels where 0 is a valid gain (a term switched off)
+
+
+def _zero_allowed(law: str, name: str) -> bool:
+    return name == "K_omega" or (CHANNELS[law] is HIPPOCAMPUS_CHANNELS and name in ZERO_ALLOWED)
 
 
 def table_rows(law: str) -> int:
@@ -83,7 +88,7 @@ def gain_table(law: str, spec: Mapping[str, Any]) -> np.ndarray:
         if law not in CONCAVE_LAWS and any(isinstance(e, Mapping) for e in entries):
             raise GainError(f"{law}: gain '{name}' must be constant (a concave factor belongs to "
                             f"{' or '.join(CONCAVE_LAWS)})")
-        allow_zero = name in ZERO_ALLOWED and law == "hippocampus" or name == "K_omega"
+        allow_zero = _zero_allowed(law, name)
         for i, e in enumerate(entries):
             rows.append(_row(e, name if n == 1 else f"{name}[{i}]", law, allow_zero))
     table = np.array(rows, dtype=float)
@@ -112,7 +117,7 @@ def channel_spec(law: str, name: str, values) -> list:
             raise GainError(f"{law}: gain '{name}' needs {n} value(s), got {len(values)}")
         entries = values
     for i, e in enumerate(entries):
-        _row(e, name if n == 1 else f"{name}[{i}]", law, name == "K_omega" or (law == "hippocampus" and name in ZERO_ALLOWED))
+        _row(e, name if n == 1 else f"{name}[{i}]", law, _zero_allowed(law, name))
     return entries
 
 

@@ -41,11 +41,12 @@ LAW_PASSIVE = 1
 LAW_CONCAVE_PASSIVE = 2
 LAW_CONCAVE_PD = 3
 LAW_HIPPOCAMPUS = 4
+LAW_HIPPOCAMPUS_TUNED = 5      # the same cascade with the gains of a search on this reference (docs/hippocampus.md §10)
 LAW_IDS = {"pd": LAW_PD, "passive": LAW_PASSIVE, "concave_passive": LAW_CONCAVE_PASSIVE, "concave_pd": LAW_CONCAVE_PD,
-           "hippocampus": LAW_HIPPOCAMPUS}
+           "hippocampus": LAW_HIPPOCAMPUS, "hippocampus_tuned": LAW_HIPPOCAMPUS_TUNED}
 LAW_NAMES = {v: k for k, v in LAW_IDS.items()}
 LAW_LABELS = {"pd": "PD", "passive": "Passive", "concave_passive": "C-Passive", "concave_pd": "C-PD",
-              "hippocampus": "HippoCampus"}
+              "hippocampus": "HippoCampus", "hippocampus_tuned": "HC-tuned"}
 
 # diagnostics layout
 D_V, D_K, D_Y, D_SIZE = 0, 4, 12, 20
@@ -481,7 +482,7 @@ def evaluate_law(law_id, t, x, xref, G, P, o, s, dnew, U, diag):
         return passive_law(t, x, xref, G, True, P, o, s, dnew, U, diag)
     elif law_id == LAW_CONCAVE_PD:
         pd_law(x, xref, G, True, U, diag)
-    elif law_id == LAW_HIPPOCAMPUS:
+    elif law_id == LAW_HIPPOCAMPUS or law_id == LAW_HIPPOCAMPUS_TUNED:
         hippocampus_law(x, xref, G, P, s, dnew, U, diag)
     else:
         pd_law(x, xref, G, False, U, diag)

@@ -22,7 +22,7 @@ import numpy as np
 from ._jit import njit
 from .actuators import SAT_SCALE, curve_command, curve_thrust, motors_from_wrench, saturate, wrench_from_motors
 from .integrators import rk4_plant_step
-from .laws import LAW_HIPPOCAMPUS, MEM_SIZE, evaluate_law
+from .laws import LAW_HIPPOCAMPUS, LAW_HIPPOCAMPUS_TUNED, MEM_SIZE, evaluate_law
 from .model import euler_rate_matrix, rotation_matrix
 from .params import P_TMAX
 
@@ -245,7 +245,7 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
         for i in range(4):
             r.torque[i] = lim * curve_command(r.torque[i], o.curve, lim)
     r.saturated = saturate(r.torque, P, o.saturation, r.torque_sat)
-    if law_id == LAW_HIPPOCAMPUS:          # the stack's mixer scales all four down together before it sends
+    if law_id == LAW_HIPPOCAMPUS or law_id == LAW_HIPPOCAMPUS_TUNED:   # the stack's mixer scales all four down together before it sends
         saturate(r.torque, P, SAT_SCALE, r.torque)
         for i in range(4):
             r.torque_sat[i] = r.torque[i]

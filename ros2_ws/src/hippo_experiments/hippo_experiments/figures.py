@@ -9,7 +9,7 @@ import numpy as np
 from hippo_core.laws import LAW_LABELS
 
 COLORS = {"pd": "tab:blue", "passive": "tab:orange", "concave_passive": "tab:green", "concave_pd": "tab:purple",
-          "hippocampus": "tab:red"}
+          "hippocampus": "tab:red", "hippocampus_tuned": "tab:brown"}
 
 
 def _plt():

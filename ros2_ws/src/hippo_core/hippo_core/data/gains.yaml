@@ -53,3 +53,10 @@ hippocampus:
         source: "config/attitude_control/geometric_hippocampus_default.yaml:5,8,11 (gain.roll/pitch/yaw.p)"}
   K_d: {value: [1.0, 1.0, 1.0], unit: "N s/rad (mixer units)", meaning: "rate gain, omega_d = 0",
         source: "config/attitude_control/geometric_hippocampus_default.yaml:6,9,12 (gain.roll/pitch/yaw.d)"}
+hippocampus_tuned:
+  source: "the hippocampus cascade with gains from a documented search on the paper's reference: python -m hippo_experiments.tune --objective robust (seed 0: 200 log-uniform trials, 200 refined; each trial the mean of three 100 s runs, robust design, tank noise: nominal, with the disturbance, with mismatch F = 0.2, seed 0), rounded to 3 digits; docs/hippocampus.md §10"
+  position_gain: {value: 35.0, unit: N/m}
+  velocity_gain: {value: 7.71, unit: N s/m}
+  feed_forward: {value: 1.0, unit: "1"}
+  K_p: {value: [4.06, 40.8, 146.0], unit: "N (mixer units)"}
+  K_d: {value: [0.273, 12.3, 28.1], unit: "N s/rad (mixer units)"}
