@@ -528,7 +528,7 @@ command to compute the rest).
 SHARED_SCENARIO_OPTIONS = {"duration": "duration", "ax": "ax", "ay": "ay", "z_rate": "z_rate", "period": "period",
                            "substep": "max_substep", "injection": "injection", "saturation": "saturation",
                            "delay": "delay_ticks", "predict": "predict", "bias_walk": "bias_walk",
-                           "plant_vehicle": "plant_vehicle_file"}
+                           "plant_vehicle": "plant_vehicle_file", "thrusters": "thrusters", "allocation": "allocation"}
 DESIGN_SWITCHES = ("preset", "published", "no_governor")   # preset: headless.sh's --design
 # this command line's own options (grid axes): a headless option of the same name is not taken over
 GRID_DESTS = ("law", "disturbance", "rate", "odom_noise", "motor_lag", "model_motor_lag", "mismatch", "seed", "sensing")
