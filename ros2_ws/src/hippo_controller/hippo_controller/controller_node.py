@@ -11,6 +11,7 @@ from collections import OrderedDict
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
+from hippo_control_msgs.msg import ActuatorSetpoint
 from nav_msgs.msg import Odometry, Path
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -26,7 +27,7 @@ from hippo_ros.sensors import profile_from_params, sensing_parameters
 from hippo_core.gains import (CHANNELS, GainError, channel_spec, channel_values, default_gain_table, gain_table,
                               is_concave_channel, load_gains)
 from hippo_core.laws import LAW_IDS
-from hippo_core.params import load_vehicle, vehicle_file_problem
+from hippo_core.params import P_CD, P_HA, load_vehicle, vehicle_file_problem
 from hippo_core.reference import InfinityReference
 from hippo_core.trajectories import Trajectory, TrajectoryError, trajectory_reference
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
@@ -65,6 +66,19 @@ def gain_parameters(gains_file: str = ""):
             specs.append(ParameterSpec(f"{law}.{name}", channel_values(law, name, table), f"{law} gain {name}: {what}",
                                        low=0.0, validate=_gain_validator(law, name)))
     return specs
+
+
+def _allocation_problem(value):
+    """Why ``value`` is not an allocation (None when it is): linear or a thruster profile."""
+    if value in ("", "linear"):
+        return None
+    from hippo_core.thrusters import load_thrusters
+
+    try:
+        load_thrusters(value)
+    except ValueError as exc:
+        return str(exc)
+    return None
 
 
 def _check_gains_file(path):
@@ -181,6 +195,10 @@ class ControllerNode(Node):
                           "many periods ahead through the commands already queued (set it to the simulator's "
                           "command_delay_ticks; the reference's lookahead_ticks must be at least as large)",
                           low=0, high=100, read_only=True),
+            ParameterSpec("allocation", "linear", "the allocation: linear (motor_commands are the thrusts L^-1 U) or a "
+                          "thruster profile (hippocampus, a YAML file) whose curve the commands invert, the stack's "
+                          "mixer (docs/hippocampus.md §7; the simulator's thrusters)", read_only=True,
+                          validate=_allocation_problem),
             ParameterSpec("control_period", 0.01, "sample period the sampled-data design is made for (the "
                           "simulator's control_period)", low=1e-4, high=1.0, unit="s"),
             ParameterSpec("setpoint_buffer", 100, "setpoints kept for ticks still to come (lockstep: the reference "
@@ -214,7 +232,7 @@ class ControllerNode(Node):
         vehicle = load_vehicle(p["vehicle_file"] or None)
         self._ctrl = Controller(p["control_law"], gains=table_from_params(p["control_law"], p), vehicle=vehicle,
                                 sample_period=p["control_period"], design=_design(p, vehicle),
-                                predict_ticks=int(p["predict_ticks"]))
+                                predict_ticks=int(p["predict_ticks"]), allocation=p["allocation"])
         self._any_source = p["sync"] == "any_source"
         self._lazy = bool(p["lazy_publishers"])
         self._convention = p["frame_convention"]
@@ -251,6 +269,9 @@ class ControllerNode(Node):
         self._pub_cmd = self.create_publisher(MotorCommands, "motor_commands", PUBLISHED)
         self._pub_wrench = self.create_publisher(WrenchStamped, "wrench_setpoint", PUBLISHED)
         self._pub_state = self.create_publisher(ControllerState, "controller_state", PUBLISHED)
+        # the HippoCampus stack's interface (docs/hippocampus.md §8): its mixer's inputs
+        self._pub_thrust = self.create_publisher(ActuatorSetpoint, "thrust_setpoint", PUBLISHED)
+        self._pub_torque_sp = self.create_publisher(ActuatorSetpoint, "torque_setpoint", PUBLISHED)
         # messages filled in place and published (publish serialises at once): no constructors per tick
         self._cmd_writer = MotorCommandsWriter()
         self._wrench_writer = WrenchWriter(self._body_frame)
@@ -615,6 +636,10 @@ class ControllerNode(Node):
         self._pub_cmd.publish(self._cmd_writer.pack(ns, torque))
         if wanted(self._pub_wrench, self._lazy):
             self._pub_wrench.publish(self._wrench_message(ns, wrench))
+        if wanted(self._pub_thrust, self._lazy) or wanted(self._pub_torque_sp, self._lazy):
+            thrust, torque = self._stack_setpoints(ns, wrench)
+            self._pub_thrust.publish(thrust)
+            self._pub_torque_sp.publish(torque)
 
     def _publish(self, ns, torque, wrench, out=None, dt=0.0, held=False, remember=True):
         """Publish (and remember) the answer to tick ns: the command, the wrench (zero when None), the
@@ -643,6 +668,23 @@ class ControllerNode(Node):
         CDR bytes of a body-frame WrenchStamped in the frame convention."""
         force, torque = frames.wrench_from_core(_ZERO4 if wrench is None else wrench, self._convention)
         return self._wrench_writer.pack(ns, (*force, *torque))
+
+    def _stack_setpoints(self, ns, wrench):
+        """The wrench as the HippoCampus stack's mixer inputs (docs/hippocampus.md §8): thrust_setpoint
+        x = f [N]; torque_setpoint in the mixer's units (N of motor thrust: τ_roll/C_d, τ_pitch/h_a,
+        τ_yaw/h_a, so the stack's ±0.25 mixer rows give L⁻¹U), both in the body frame of the convention."""
+        U = _ZERO4 if wrench is None else wrench
+        P = self._ctrl.vehicle.packed()
+        force, torque = frames.wrench_from_core((U[0], U[1] / P[P_CD], U[2] / P[P_HA], U[3] / P[P_HA]),
+                                                self._convention)
+        out = []
+        for v in (force, torque):
+            m = ActuatorSetpoint()
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(ns), 1_000_000_000)
+            m.header.frame_id = self._body_frame
+            m.x, m.y, m.z = (float(c) for c in v)
+            out.append(m)
+        return out
 
     def _remember(self, ns, torque, wrench):
         """The one record of answered ticks: a repeated stamp gets this answer, whatever path made it."""

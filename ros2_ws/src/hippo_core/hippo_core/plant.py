@@ -23,23 +23,29 @@ class Plant:
                  max_substep: float = DEFAULT_MAX_SUBSTEP, disturbance_scale: float = 0.0,
                  injection: str = "acceleration", saturation: str = "clip", delay_ticks: int = 0,
                  motor_lag=(0.0, 0.0), noise="none", bias_walk=(0.0, 0.0, 0.0, 0.0), seed: int = 0,
-                 sensing="ideal", current=None, current_walk=None, current_max: float = DEFAULT_CURRENT_MAX):
+                 sensing="ideal", current=None, current_walk=None, current_max: float = DEFAULT_CURRENT_MAX,
+                 thrusters="ideal"):
         """``vehicle``: the plant's parameters (with model mismatch, not the controller's); ``sensing``:
         what the vehicle measures (``hippo_core.sensing.load_sensing``: ideal, mocap, vision, a YAML file
         or a SensingProfile); ``current``, ``current_walk``, ``current_max``: the water's current
-        (docs/currents.md). The rest: ``hippo_core.design.plant_options``."""
+        (docs/currents.md); ``thrusters``: how a command becomes thrust (``hippo_core.thrusters``: ideal,
+        hippocampus, a YAML file or a ThrusterProfile). The rest: ``hippo_core.design.plant_options``."""
+        from .thrusters import load_thrusters
+
         self.vehicle = vehicle or load_vehicle()
+        self.thrusters = load_thrusters(thrusters)
         self._P = self.vehicle.packed()
         self.sensing = SENSING_PROFILES["ideal"] if sensing is None else load_sensing(sensing)
         self._s_opts, self._s_state, self._sample = sensor_options(self.sensing, period, seed), sensor_state(), sensor_sample()
         self._opts = plant_options(period, max_substep, disturbance_scale, injection, saturation, delay_ticks,
                                    motor_lag, noise, bias_walk, seed, imu_per_tick=int(self._s_opts[0]["imu_per_tick"]) or 1,
-                                   current=current, current_walk=current_walk, current_max=current_max)
+                                   current=current, current_walk=current_walk, current_max=current_max,
+                                   thrusters=thrusters)
         self._state = plant_state()
         self._kopts, self._kstate = kernel_view(self._opts), kernel_view(self._state)
         self._applied = self._state["applied"].view(np.ndarray)[0]    # a view of the field (no record look-up)
         self._period_ns, self._n_sub = int(self._opts[0]["period_ns"]), int(self._opts[0]["n_sub"])
-        self._queue = np.zeros((max(1, int(delay_ticks)), 4))
+        self._queue = np.zeros((max(1, int(self._opts[0]["delay_ticks"])), 4))
         self._work = tuple(np.empty(12) for _ in range(5))
         self.x = np.zeros(12) if x0 is None else np.array(x0, dtype=float)
         self._ksense = tuple(kernel_view(a) for a in (self._s_opts, self._s_state, self._sample))
