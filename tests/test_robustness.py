@@ -201,3 +201,93 @@ def test_the_estimator_process_option_reaches_every_sensed_run():
     assert c.estimator_process == "robust" and j.scenario.estimator_process == "robust"
     assert rb.custom_conditions(rb.build_parser().parse_args(["--sensing", "vision"]))[0].estimator_process == "nominal"
 
+
+
+# ---- issue 22: the missions preset -----------------------------------------------------------
+
+def test_mission_draws_are_seeded_feasible_and_inside_the_box():
+    from hippo_experiments import mission_draws as md
+    from hippo_experiments.headless import Scenario
+
+    for fam in md.FAMILIES:
+        draws = [md.draw_mission(fam, seed) for seed in range(4)]
+        md._draw.cache_clear()                                     # drawn again from the seed, not the cache
+        assert [md.draw_mission(fam, seed) for seed in range(4)] == draws
+        assert len({(d["trajectory_params"], d["waypoints"]) for d in draws}) == 4   # another seed, another mission
+        for d in draws:
+            s = Scenario(mode="sampled", trajectory=d["trajectory"], trajectory_params=d["trajectory_params"],
+                         waypoints=d["waypoints"])
+            s.validate()
+            f = s.reference.feasibility()                          # the library's own report, from the Scenario
+            assert f.speed_fraction <= md.FEASIBLE and f.lateral_fraction <= md.FEASIBLE
+            assert f.speed_fraction == pytest.approx(d["speed_fraction"], abs=1e-4)
+            if fam == "waypoints":
+                pts = np.array(d["waypoints"])
+                assert np.all(pts >= [b[0] for b in md.BOX]) and np.all(pts <= [b[1] for b in md.BOX])
+                assert d["waypoints"][0] == d["waypoints"][-1] == (0.0, 0.0, 0.0)   # closed: it repeats
+            else:
+                x = s.reference.sample_many(np.linspace(0.0, 100.0, 2001))[:, 0:3]
+                assert np.all(x[:, 2] >= -1e-9) and np.all(x[:, 2] <= md.BOX[2][1] + 1e-9)   # under water, < 2 m
+    cur = {w: md.draw_current(w, 3) for w in md.WATERS}
+    assert cur["still"] == ("", "") and cur["current"][0] == cur["walk"][0] and cur["walk"][1] == md.WALK
+    assert float(cur["current"][0].split(",")[0]) == md.CURRENT_SPEED
+    assert md.draw_current("current", 4) != cur["current"]        # the heading is the seed's
+
+
+def test_a_mission_is_the_same_for_every_law_and_travels_to_the_workers(tmp_path):
+    import pickle
+
+    from hippo_core.trajectories import make_trajectory
+
+    conds = [c for c in rb.MISSION_CONDITIONS if c.family in ("waypoints", "helix")]
+    conds = [dataclasses.replace(c, draws=2) for c in conds]
+    js = rb.jobs(conds, rb.LAWS, {"duration": 25.0})
+    assert len(js) == len(conds) * 2 * 3
+    by = {}
+    for j in js:
+        by.setdefault((j.condition, j.seed), []).append(j)
+    for (cond, seed), group in by.items():
+        assert [j.law for j in group] == list(rb.LAWS)
+        first = dataclasses.replace(group[0].scenario, law="x")
+        assert all(dataclasses.replace(j.scenario, law="x") == first for j in group)   # all but the law
+        assert all(j.mission == group[0].mission for j in group)
+        s = group[0].scenario
+        assert s.odom_noise == "tank" and s.seed == seed and (s.current != "") == (not cond.endswith("still"))
+    # one seed's mission is the same in every water, its current is not
+    fam = {(j.condition.split("_")[0], j.seed): j.scenario for j in js if j.condition.endswith("walk")}
+    for j in js:
+        w = fam[(j.condition.split("_")[0], j.seed)]
+        assert (j.scenario.trajectory_params, j.scenario.waypoints) == (w.trajectory_params, w.waypoints)
+    # a Scenario carries its points, not a file: it pickles, and rebuilds the very spline of the same points in a file
+    s = next(j.scenario for j in js if j.scenario.waypoints)
+    back = pickle.loads(pickle.dumps(s))
+    assert back == s and np.array_equal(back.reference.description, s.reference.description)
+    f = tmp_path / "w.csv"
+    f.write_text("x,y,z\n" + "".join(",".join(repr(c) for c in p) + "\n" for p in s.waypoints))
+    from_file = make_trajectory(f"waypoints:{f}", s.trajectory_params)
+    assert np.array_equal(from_file.description, s.reference.description)
+
+
+def test_missions_preset_end_to_end(tmp_path):
+    out = tmp_path / "m"
+    r = subprocess.run([sys.executable, "-m", "hippo_experiments.robustness", "--preset", "missions", "--draws", "1",
+                        "--duration", "22", "--out", str(out)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    n = len(rb.MISSION_CONDITIONS) * 3
+    assert f"{n} done, 0 failed" in r.stderr
+    verdicts = _verdicts(r.stdout)
+    for c in rb.MISSION_CONDITIONS:                                 # every family and water, with its targets
+        assert f"\n{c.name} " in r.stdout.split("targets:")[0]
+        assert (c.name, "win") in verdicts and (c.name, "median") in verdicts
+        assert ((c.name, "max") in verdicts) == (c.water != "still")
+    assert "targets are issue 22's" in r.stdout
+    rep = json.load(open(out / "robustness.json"))
+    assert rep["design"]["preset"] == "robust" and rep["preset"] == "missions"
+    missions = json.load(open(out / "missions.json"))
+    assert len(missions) == len(rb.MISSION_CONDITIONS)
+    draws = list(csv.DictReader(open(out / "draws.csv")))
+    assert len(draws) == n and all(d["trajectory"] == d["condition"].split("_")[0] for d in draws)
+    wp = next(m for m in missions if m["family"] == "waypoints")
+    assert wp["waypoints"] and "--trajectory waypoints:" in wp["rerun"]
+    assert os.path.isfile(wp["rerun"].split("--trajectory waypoints:")[1].split()[0])
+    assert (out / "robustness.png").read_bytes()[:4] == b"\x89PNG"

@@ -590,9 +590,22 @@ def make_trajectory(spec: str = "infinity", params=None, file: str | None = None
         raise TrajectoryError("trajectory 'waypoints' needs a file: waypoints:FILE (YAML list or CSV x,y,z)")
     _positive(name, p, "speed", "accel")
     _check_limits(p, f"waypoint file '{file}'")
-    pts = read_waypoints(file)
-    d, T, _closed = spline_description(pts, p["speed"], p["accel"], file)
-    return Trajectory(name, p, d, file, T)
+    return _waypoints(read_waypoints(file), p, file, file)
+
+
+def _waypoints(pts, p: dict, source: str, file: str | None) -> Trajectory:
+    d, T, _closed = spline_description(pts, p["speed"], p["accel"], source)
+    return Trajectory("waypoints", p, d, file, T)
+
+
+def waypoints_trajectory(points, params=None, source: str = "inline waypoints") -> Trajectory:
+    """The ``waypoints`` trajectory of points given as data ((x, y, z), ... in map_ned, m) instead of a
+    file, checked as a file's are (a campaign's drawn missions travel to its workers this way)."""
+    p = _params("waypoints", parse_params(params or {}))
+    _positive("waypoints", p, "speed", "accel")
+    _check_limits(p, source)
+    pts = check_waypoints(np.asarray(points, dtype=float).reshape(-1, 3), source, label=source, entry="point")
+    return _waypoints(pts, p, source, None)
 
 
 

@@ -34,7 +34,7 @@ from hippo_core.params import VehicleParams, load_vehicle, mismatched
 from hippo_core.plant import Plant
 from hippo_core.estimator import Estimator, estimate_quality, estimator_process
 from hippo_core.model import rotation_matrix as _rotation
-from hippo_core.trajectories import Trajectory, TrajectoryError, build_trajectory, parse_spec
+from hippo_core.trajectories import Trajectory, TrajectoryError, build_trajectory, parse_spec, waypoints_trajectory
 from hippo_core.sensing import SensingProfile, load_sensing
 
 MODES = ("paper", "sampled")
@@ -85,6 +85,7 @@ class Scenario:
     # parameters; ``infinity`` takes ax, ay, z_rate, period from the fields above
     trajectory: str = "infinity"
     trajectory_params: tuple = ()
+    waypoints: tuple = ()             # trajectory 'waypoints' without FILE: its points ((x, y, z), ...) as data
     # the water's current (issue 22, docs/currents.md), sampled mode: 'SPEED,HEADING_DEG[,ELEVATION_DEG]',
     # a Gauss–Markov walk about it 'MU,SIGMA', the bound on its speed (m/s)
     current: str = ""
@@ -173,7 +174,8 @@ class Scenario:
     @property
     def reference(self) -> Trajectory:
         """The trajectory of this scenario (``hippo_core.trajectories``; built once per scenario)."""
-        return _trajectory(self.trajectory, tuple(self.trajectory_params), self.ax, self.ay, self.z_rate, self.period)
+        return _trajectory(self.trajectory, tuple(self.trajectory_params), self.ax, self.ay, self.z_rate, self.period,
+                           tuple(tuple(float(c) for c in p) for p in self.waypoints))
 
     @property
     def sensing_profile(self) -> SensingProfile:
@@ -239,11 +241,17 @@ class Scenario:
 _TRAJECTORIES = {}
 
 
-def _trajectory(spec, params, ax, ay, z_rate, period) -> Trajectory:
+def _trajectory(spec, params, ax, ay, z_rate, period, points=()) -> Trajectory:
     """The scenario's trajectory, kept per process (a campaign builds the same few many times)."""
-    key = (spec, params, ax, ay, z_rate, period)
+    key = (spec, params, ax, ay, z_rate, period, points)
     if key not in _TRAJECTORIES:
-        _TRAJECTORIES[key] = build_trajectory(spec, params, (ax, ay, z_rate, period))
+        if points:
+            if parse_spec(spec) != ("waypoints", None):
+                raise TrajectoryError(f"points given as data belong to the trajectory 'waypoints' without a FILE, "
+                                      f"not '{spec}'")
+            _TRAJECTORIES[key] = waypoints_trajectory(points, params)
+        else:
+            _TRAJECTORIES[key] = build_trajectory(spec, params, (ax, ay, z_rate, period))
     return _TRAJECTORIES[key]
 
 
@@ -303,7 +311,8 @@ class RunResult:
                "duration_s": float(s.duration)}
         out.update(self.metrics)
         out.update({"ax": s.ax, "ay": s.ay, "z_rate": s.z_rate, "period_s": s.period,
-                    "trajectory": s.reference.metadata(), "current": s.current, "current_walk": s.current_walk,
+                    "trajectory": {**s.reference.metadata(), **({"points": [list(p) for p in s.waypoints]} if s.waypoints else {})},
+                    "current": s.current, "current_walk": s.current_walk,
                     "integrator": (f"ode3 h={s.step:g} s, law in every stage" if s.mode == "paper"
                                    else f"ZOH + RK4 substeps h<={s.max_substep:g} s"),
                     "design": ("published (continuous time)" if s.mode == "paper" else

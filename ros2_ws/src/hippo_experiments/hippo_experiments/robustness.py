@@ -23,6 +23,7 @@ from hippo_core.sensing import load_sensing
 from . import headless_cli
 from .campaign import add_engine_options, check_engine_options, run_or_report, stderr_progress
 from .headless import Scenario
+from .mission_draws import CURRENT_SPEED, FAMILIES, WATERS, draw_current, draw_mission
 
 LAWS = ("pd", "passive", "concave_passive")
 CPASSIVE = "concave_passive"
@@ -50,10 +51,12 @@ class Condition:
     outages: bool = True              # the profile's random outages (False: none)
     outage_window: tuple = (0.0, 0.0)   # a scripted outage (start, length) s
     estimator_process: str = "nominal"  # the estimator's process noise (hippo_core.estimator)
+    family: str = ""                  # issue 22: a random mission of this family per seed (mission_draws)
+    water: str = "still"              # ... in this water: still, current (0.2 m/s), walk (Gauss–Markov about it)
 
     def random(self, bias_walk=(0.0, 0.0, 0.0, 0.0)) -> bool:
         return (any(noise_sigmas(self.odom_noise)) or self.mismatch > 0.0 or any(bias_walk)
-                or self.sensing != "ideal")
+                or self.sensing != "ideal" or bool(self.family))
 
     def sensing_profile(self):
         """The condition's SensingProfile (``hippo_core.sensing``), its outages as set here."""
@@ -80,6 +83,10 @@ class Condition:
                 parts.append(f"one outage of {self.outage_window[1]:g} s at {self.outage_window[0]:g} s")
         else:
             parts = [f"noise {self.odom_noise}"]
+        if self.family:
+            water = {"still": "still water", "current": f"{CURRENT_SPEED:g} m/s current, random heading",
+                     "walk": f"Gauss-Markov current about {CURRENT_SPEED:g} m/s, random heading"}[self.water]
+            parts.insert(0, f"random {self.family} missions, {water}")
         if any(lag):
             parts.append(f"motor lag {self.motor_lag} s (controller assumes {self.model_motor_lag:g} s)")
         if self.mismatch:
@@ -124,12 +131,18 @@ SENSING_CONDITIONS = (
        Condition("vision_all_dist_50Hz", rate_hz=50.0, **SENSING_ALL_AT_ONCE)]
 )
 
+MISSION_CONDITIONS = tuple(Condition(f"{fam}_{water}", odom_noise="tank", family=fam, water=water, draws=50)
+                           for fam in FAMILIES for water in WATERS)
+
 PRESETS = {
     "targets": (tuple(TARGET_CONDITIONS), 100.0, "issue 10's targets: 100 s runs, 10 seeds per noise "
                                                  "profile, 50 mismatch draws, all at once at 100 and 50 Hz"),
     "quick": (QUICK_CONDITIONS, 25.0, "a few draws of 25 s (for tests and a first look)"),
     "sensing": (SENSING_CONDITIONS, 100.0, "issue 19's targets: the vehicle's own senses (mocap, vision, one "
                                            "5 s outage, everything at once at 100 and 50 Hz)"),
+    "missions": (MISSION_CONDITIONS, 100.0, "issue 22's targets: 50 random feasible missions per family (circle, "
+                                            "helix, lawnmower, waypoints) in still water, a 0.2 m/s current and a "
+                                            "Gauss-Markov current; tank noise, robust design"),
 }
 
 
@@ -184,6 +197,18 @@ TARGETS = (
     Target("all_dist", "win", 0.90), Target("all_dist", "median", 0.08),
     Target("all_dist_50Hz", "win", 0.90), Target("all_dist_50Hz", "median", 0.08),
 )
+
+
+def mission_targets(conditions: Sequence[Condition]) -> List[Target]:
+    """Issue 22's targets on each mission condition: C-Passive best in >= 90 % of the draws; its median
+    <= 0.03 m in still water, <= 0.05 m in a current; in a current no C-Passive run loses the reference."""
+    out = []
+    for c in conditions:
+        if c.family:
+            out += [Target(c.name, "win", 0.90), Target(c.name, "median", 0.03 if c.water == "still" else 0.05)]
+            if c.water != "still":
+                out.append(Target(c.name, "max", LOST))
+    return out
 
 
 def evaluate_target(t: Target, stats: dict, win: dict) -> Optional[dict]:
@@ -270,6 +295,7 @@ class Job:
     seed: int
     law: str
     scenario: Scenario
+    mission: Optional[dict] = None     # a mission condition's draw (mission_draws), its current included
 
 
 def jobs(conditions: Sequence[Condition], laws: Sequence[str] = LAWS, base: Optional[dict] = None,
@@ -289,7 +315,13 @@ def jobs(conditions: Sequence[Condition], laws: Sequence[str] = LAWS, base: Opti
                 kw["design"] = (design_of(c.model_motor_lag) if design_of is not None else
                                 dataclasses.replace(base.get("design", SampledDesign()),
                                                     model_motor_lag=motor_lag(c.model_motor_lag)))
-                out.append(Job(c.name, seed, law, Scenario(**kw)))
+                mission = None
+                if c.family:
+                    mission = dict(draw_mission(c.family, seed), water=c.water, sensing=c.sensing)
+                    mission["current"], mission["current_walk"] = draw_current(c.water, seed)
+                    kw.update({k: mission[k] for k in ("trajectory", "trajectory_params", "waypoints", "current",
+                                                       "current_walk")})
+                out.append(Job(c.name, seed, law, Scenario(**kw), mission))
     return out
 
 
@@ -309,7 +341,7 @@ def draw_rows(job_list: Sequence[Job], results: Sequence[Optional[dict]], failed
         rows.append({"condition": j.condition, "seed": j.seed, "law": j.law,
                      "error": _err(r), "saturation": (None if r is None else r.get(SATURATION)),
                      "failed": bool(f), "diverged_at_s": (None if r is None else r.get("diverged_at_s")),
-                     "error_5s": (None if r is None else r.get("error_5s"))})
+                     "error_5s": (None if r is None else r.get("error_5s")), "mission": j.mission})
     return rows
 
 
@@ -442,6 +474,39 @@ def markdown_table(conditions: Sequence[Condition], laws: Sequence[str], stats: 
     return "\n".join(lines) + "\n"
 
 
+def _mission_cell(v) -> str:
+    """A mission field in a CSV cell: k=v parameters joined by ',', points as 'x y z;x y z;...'."""
+    if v is None:
+        return ""
+    if isinstance(v, (tuple, list)):
+        return ";".join(" ".join(f"{c:g}" for c in e) if isinstance(e, (tuple, list)) else str(e) for e in v) \
+            if v and isinstance(v[0], (tuple, list)) else ",".join(str(e) for e in v)
+    return str(v)
+
+
+def rerun_command(m: dict, meta: dict, out_dir: str) -> str:
+    """headless.sh's command line of one mission draw for one law (LAW); a waypoint draw's points are
+    written to ``out_dir``/missions/FAMILY-seedN.csv (x,y,z) for it."""
+    spec = m["trajectory"]
+    if m.get("waypoints"):
+        path = os.path.join(out_dir, "missions", f"{m['family']}-seed{m['seed']}.csv")
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        with open(path, "w") as fh:
+            fh.write("x,y,z\n" + "".join(",".join(f"{c!r}" for c in p) + "\n" for p in m["waypoints"]))
+        spec += f":{path}"
+    cmd = ["scripts/headless.sh", "--mode", "sampled", "--law", "LAW",
+           "--design", str((meta.get("design") or {}).get("preset", "robust")),
+           "--odom-noise", "tank", "--seed", str(m["seed"]), "--duration", f"{meta.get('duration_s', 100.0):g}",
+           "--trajectory", spec] + [a for p in m["trajectory_params"] for a in ("--trajectory-param", p)]
+    if m.get("sensing", "ideal") != "ideal":
+        cmd += ["--sensing", str(m["sensing"])]
+    if m.get("current"):
+        cmd += ["--current", m["current"]]
+    if m.get("current_walk"):
+        cmd += ["--current-walk", m["current_walk"]]
+    return " ".join(cmd)
+
+
 def write_outputs(out_dir: str, conditions: Sequence[Condition], laws: Sequence[str], rows: Sequence[dict],
                   stats: dict, win: dict, targets: Sequence[dict], meta: dict) -> List[str]:
     from .figures import robustness_boxplots
@@ -465,10 +530,23 @@ def write_outputs(out_dir: str, conditions: Sequence[Condition], laws: Sequence[
     with open(p, "w", newline="") as fh:
         w = csv.writer(fh)
         keys = ["condition", "seed", "law", "error", "saturation", "failed", "diverged_at_s"]
-        w.writerow(keys)
+        mkeys = ["trajectory", "trajectory_params", "waypoints", "current", "current_walk"]
+        missions = any(r.get("mission") for r in rows)
+        w.writerow(keys + (mkeys if missions else []))
         for r in rows:
-            w.writerow([r[k] for k in keys])
+            m = r.get("mission") or {}
+            w.writerow([r[k] for k in keys] + ([_mission_cell(m.get(k)) for k in mkeys] if missions else []))
     paths.append(p)
+    if missions:
+        p = os.path.join(out_dir, "missions.json")
+        seen = {}
+        for r in rows:
+            if r.get("mission"):
+                seen.setdefault((r["condition"], r["seed"]), dict(r["mission"], condition=r["condition"],
+                                                                 rerun=rerun_command(r["mission"], meta, out_dir)))
+        with open(p, "w") as fh:
+            json.dump(_clean(list(seen.values())), fh, indent=1)
+        paths.append(p)
     p = os.path.join(out_dir, "robustness.json")
     with open(p, "w") as fh:
         json.dump(_clean({**meta, "laws": list(laws), "metric": METRIC,
@@ -513,12 +591,17 @@ presets:
            without/with disturbance), vision without random outages and with one 5 s outage at 40 s
            (10 seeds), everything at once with vision (50 ms lag taken for 25 ms, F = 0.2, disturbance;
            50 draws) at 100 and 50 Hz
+  missions issue 22's targets (docs/trajectories.md §6): 50 random feasible missions per family
+           (circle, helix, lawnmower, waypoints in a 10 x 5 x 2 m box), each in still water, a 0.2 m/s
+           current toward a random heading and a Gauss-Markov current about it; tank noise, the robust
+           design unless --design is given; --sensing PROFILE... flies them with the vehicle's own senses.
+           The draws (and a headless.sh line to rerun each) are in missions.json and draws.csv
 
 report: per condition and law the median, p90 and max over the draws of the mean position error
 after 20 s (m), the median saturation fraction, failed runs, and C-Passive's win fraction (draws in
 which it has the lowest error of the laws; same seed = same noise and mismatch draw for every law).
-With the targets preset each of issue 10's targets is printed next to the measured figure, PASS or
-FAIL. Exit code: 0; 1 if runs failed; 130 after Ctrl-C (the finished runs are kept; rerun the same
+With the targets, sensing and missions presets each of the issue's targets is printed next to the
+measured figure, PASS or FAIL. Exit code: 0; 1 if runs failed; 130 after Ctrl-C (the finished runs are kept; rerun the same
 command to compute the rest).
 """
 
@@ -665,8 +748,12 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
-    grid_given = any(getattr(args, k) is not None for k in
-                     ("odom_noise", "motor_lag", "model_motor_lag", "mismatch", "disturbance", "rate", "sensing"))
+    grid_keys = ["odom_noise", "motor_lag", "model_motor_lag", "mismatch", "disturbance", "rate", "sensing"]
+    if args.campaign == "missions":
+        grid_keys.remove("sensing")      # the missions flown with the vehicle's own senses
+        if not any(a == "--design" or a.startswith("--design=") for a in (sys.argv[1:] if argv is None else argv)):
+            args.preset = "robust"        # the issue's targets are the robust design's
+    grid_given = any(getattr(args, k) is not None for k in grid_keys)
     if args.campaign and grid_given:
         print("robustness.sh: error: give --preset or grid options (--odom-noise, --motor-lag, ...), not both",
               file=sys.stderr)
@@ -685,6 +772,10 @@ def main(argv=None) -> int:
             conditions, duration, _ = PRESETS[preset]
             if args.draws is not None:
                 conditions = [dataclasses.replace(c, draws=args.draws) for c in conditions]
+            if preset == "missions" and args.sensing:
+                conditions = [dataclasses.replace(c, sensing=sn, name=c.name + ("" if sn == "ideal" else
+                                                                                 f"_{load_sensing(sn).name}"))
+                              for sn in args.sensing for c in conditions]
             if getattr(args, "estimator_process", "nominal") not in (None, "nominal"):
                 # a process noise asked for on the command line replaces the preset's, where there is an estimator
                 conditions = [dataclasses.replace(c, estimator_process=args.estimator_process) if c.sensing != "ideal"
@@ -718,10 +809,12 @@ def main(argv=None) -> int:
         return rc or 1
     names = [c.name for c in conditions]
     stats, win = statistics(rows, names, laws)
-    targets = [t for t in (evaluate_target(tg, stats, win) for tg in (SENSING_TARGETS if preset == "sensing" else TARGETS)
-                           if tg.condition in names) if t]
+    preset_targets = {"sensing": SENSING_TARGETS, "missions": mission_targets(conditions)}.get(preset, TARGETS)
+    targets = [t for t in (evaluate_target(tg, stats, win) for tg in preset_targets if tg.condition in names) if t]
     note = f"preset {preset}, {duration:g} s runs"
-    if preset not in ("targets", "sensing") and targets:
+    if preset == "missions" and (duration != 100.0 or any(c.draws != 50 for c in conditions)):
+        note += "; targets are issue 22's, for 100 s runs and 50 missions per family and water"
+    elif preset not in ("targets", "sensing", "missions") and targets:
         note += "; targets are issue 10's, for 100 s and the targets' draws"
     text = report_text(conditions, laws, stats, win, targets, note)
     print(text, flush=True)
