@@ -291,3 +291,18 @@ def test_missions_preset_end_to_end(tmp_path):
     assert wp["waypoints"] and "--trajectory waypoints:" in wp["rerun"]
     assert os.path.isfile(wp["rerun"].split("--trajectory waypoints:")[1].split()[0])
     assert (out / "robustness.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_missions_preset_takes_the_vehicles_own_senses():
+    ns = rb.build_parser().parse_args(["--preset", "missions", "--sensing", "ideal", "vision", "--draws", "3"])
+    conds, duration = rb.preset_conditions("missions", ns)
+    n = len(rb.MISSION_CONDITIONS)
+    assert duration == 100.0 and len(conds) == 2 * n and len({c.name for c in conds}) == 2 * n
+    sensed = [c for c in conds if c.sensing == "vision"]
+    assert len(sensed) == n and all(c.name.endswith("_vision") and c.draws == 3 for c in sensed)
+    (j,) = rb.jobs(sensed[:1], ("concave_passive",), {"duration": 25.0})[:1]
+    plain = rb.jobs(conds[:1], ("concave_passive",), {"duration": 25.0})[0]
+    assert j.scenario.sensing_profile.name == "vision" and j.mission["trajectory"] == plain.mission["trajectory"]
+    assert j.scenario.trajectory_params == plain.scenario.trajectory_params     # the same draw, sensed
+    targets = rb.mission_targets(conds)
+    assert {t.condition for t in targets} == {c.name for c in conds}

@@ -711,6 +711,23 @@ def custom_conditions(ns) -> List[Condition]:
     return out
 
 
+def preset_conditions(preset: str, args) -> Tuple[List[Condition], float]:
+    """A preset's conditions as the options change them (--draws; --sensing for ``missions``, one set
+    of its conditions per profile, named ``…_PROFILE``; --estimator-process), and its run duration."""
+    conditions, duration, _ = PRESETS[preset]
+    if args.draws is not None:
+        conditions = [dataclasses.replace(c, draws=args.draws) for c in conditions]
+    if preset == "missions" and args.sensing:
+        conditions = [dataclasses.replace(c, sensing=sn, name=c.name + ("" if sn == "ideal" else
+                                                                         f"_{load_sensing(sn).name}"))
+                      for sn in args.sensing for c in conditions]
+    if getattr(args, "estimator_process", "nominal") not in (None, "nominal"):
+        # a process noise asked for on the command line replaces the preset's, where there is an estimator
+        conditions = [dataclasses.replace(c, estimator_process=args.estimator_process) if c.sensing != "ideal"
+                      else c for c in conditions]
+    return list(conditions), duration
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="robustness.sh", formatter_class=argparse.RawDescriptionHelpFormatter, epilog=EPILOG,
@@ -769,17 +786,7 @@ def main(argv=None) -> int:
             duration, preset = 100.0, "custom"
         else:
             preset = args.campaign or "targets"
-            conditions, duration, _ = PRESETS[preset]
-            if args.draws is not None:
-                conditions = [dataclasses.replace(c, draws=args.draws) for c in conditions]
-            if preset == "missions" and args.sensing:
-                conditions = [dataclasses.replace(c, sensing=sn, name=c.name + ("" if sn == "ideal" else
-                                                                                 f"_{load_sensing(sn).name}"))
-                              for sn in args.sensing for c in conditions]
-            if getattr(args, "estimator_process", "nominal") not in (None, "nominal"):
-                # a process noise asked for on the command line replaces the preset's, where there is an estimator
-                conditions = [dataclasses.replace(c, estimator_process=args.estimator_process) if c.sensing != "ideal"
-                              else c for c in conditions]
+            conditions, duration = preset_conditions(preset, args)
         if args.duration is not None:
             duration = args.duration
         args.out = args.out or os.path.join("runs", "robustness", preset)
