@@ -266,6 +266,13 @@ def test_a_mission_is_the_same_for_every_law_and_travels_to_the_workers(tmp_path
     f.write_text("x,y,z\n" + "".join(",".join(repr(c) for c in p) + "\n" for p in s.waypoints))
     from_file = make_trajectory(f"waypoints:{f}", s.trajectory_params)
     assert np.array_equal(from_file.description, s.reference.description)
+    # bad points as data: a clear error naming the point, before anything runs
+    from hippo_experiments.headless import ScenarioError
+    bad = dataclasses.replace(s, waypoints=s.waypoints[:2] + ((float("nan"), 0.0, 0.0),) + s.waypoints[3:])
+    with pytest.raises(ScenarioError, match="inline waypoints, point 2: not finite"):
+        bad.validate()
+    with pytest.raises(ScenarioError, match="belong to the trajectory 'waypoints'"):
+        dataclasses.replace(s, trajectory="circle", trajectory_params=()).validate()
 
 
 def test_missions_preset_end_to_end(tmp_path):
