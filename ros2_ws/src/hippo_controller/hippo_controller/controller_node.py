@@ -11,7 +11,10 @@ from collections import OrderedDict
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
-from hippo_control_msgs.msg import ActuatorSetpoint
+try:                    # the HippoCampus stack's messages (or the vendored stand-in): optional for a controller-only install
+    from hippo_control_msgs.msg import ActuatorSetpoint
+except ImportError:     # pragma: no cover - exercised by tests/test_controller_node.py::test_controller_only_install
+    ActuatorSetpoint = None
 from nav_msgs.msg import Odometry, Path
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -270,8 +273,13 @@ class ControllerNode(Node):
         self._pub_wrench = self.create_publisher(WrenchStamped, "wrench_setpoint", PUBLISHED)
         self._pub_state = self.create_publisher(ControllerState, "controller_state", PUBLISHED)
         # the HippoCampus stack's interface (docs/hippocampus.md §8): its mixer's inputs
-        self._pub_thrust = self.create_publisher(ActuatorSetpoint, "thrust_setpoint", PUBLISHED)
-        self._pub_torque_sp = self.create_publisher(ActuatorSetpoint, "torque_setpoint", PUBLISHED)
+        if ActuatorSetpoint is not None:
+            self._pub_thrust = self.create_publisher(ActuatorSetpoint, "thrust_setpoint", PUBLISHED)
+            self._pub_torque_sp = self.create_publisher(ActuatorSetpoint, "torque_setpoint", PUBLISHED)
+        else:
+            self._pub_thrust = self._pub_torque_sp = None
+            self.get_logger().info("hippo_control_msgs is not installed: no thrust_setpoint / torque_setpoint "
+                                   "(the HippoCampus stack's mixer inputs, docs/hippocampus.md §8)")
         # messages filled in place and published (publish serialises at once): no constructors per tick
         self._cmd_writer = MotorCommandsWriter()
         self._wrench_writer = WrenchWriter(self._body_frame)
@@ -636,7 +644,8 @@ class ControllerNode(Node):
         self._pub_cmd.publish(self._cmd_writer.pack(ns, torque))
         if wanted(self._pub_wrench, self._lazy):
             self._pub_wrench.publish(self._wrench_message(ns, wrench))
-        if wanted(self._pub_thrust, self._lazy) or wanted(self._pub_torque_sp, self._lazy):
+        if self._pub_thrust is not None and (wanted(self._pub_thrust, self._lazy) or
+                                             wanted(self._pub_torque_sp, self._lazy)):
             thrust, torque = self._stack_setpoints(ns, wrench)
             self._pub_thrust.publish(thrust)
             self._pub_torque_sp.publish(torque)
