@@ -140,6 +140,17 @@ def content(bag):
     return bag_content(os.path.join(bag, os.path.basename(bag) + "_0.mcap"))
 
 
+def assert_same_run(want, bag, summary, what):
+    """The bag of a run with a slowed start equal to the undisturbed run's ``want``, topic by topic and
+    stamp by stamp, and no tick answered with zero torque."""
+    got = content(bag)
+    why = f"{what}; {summary['retransmissions']} retransmissions"
+    assert set(got) == set(want), why
+    for topic in want:
+        assert got[topic] == want[topic], f"{why}: {topic} differs"
+    assert summary["zero_torque_ticks"] == 0, why
+
+
 @pytest.fixture(scope="module")
 def parts():
     p = Participants()
@@ -161,13 +172,7 @@ def test_lockstep_runs_are_identical_under_any_start_up(parts, tmp_path):
         bag = str(tmp_path / f"run{i}")
         summary = record(parts, bag, late=late, delay=delay, load=i % 2 == 1)
         retransmitted += summary["retransmissions"] > 0
-        got = content(bag)
-        why = (f"pair {i}: {late} {delay:.2f} s late, load {i % 2 == 1}; "
-               f"{summary['retransmissions']} retransmissions")
-        assert set(got) == set(want), why
-        for topic in want:
-            assert got[topic] == want[topic], f"{why}: {topic} differs"
-        assert summary["zero_torque_ticks"] == 0, why
+        assert_same_run(want, bag, summary, f"pair {i}: {late} {delay:.2f} s late, load {i % 2 == 1}")
     print(f"{PAIRS} runs with a slowed start equal to the undisturbed run ({reference['retransmissions']} "
           f"retransmissions); {retransmitted} of them had retransmitted ticks")
 
@@ -189,12 +194,6 @@ def test_sensed_lockstep_runs_are_identical_under_any_start_up(parts, tmp_path):
         delay = rng.uniform(0.0, 0.5)
         bag = str(tmp_path / f"run{i}")
         summary = record(parts, bag, late=late, delay=delay, load=i % 2 == 1, sensing="vision")
-        got = content(bag)
-        why = (f"pair {i}: {late} {delay:.2f} s late, load {i % 2 == 1}; "
-               f"{summary['retransmissions']} retransmissions")
-        assert set(got) == set(want), why
-        for topic in want:
-            assert got[topic] == want[topic], f"{why}: {topic} differs"
-        assert summary["zero_torque_ticks"] == 0, why
+        assert_same_run(want, bag, summary, f"pair {i}: {late} {delay:.2f} s late, load {i % 2 == 1}")
     print(f"{SENSED_PAIRS} sensed runs with a slowed start equal to the undisturbed run "
           f"({reference['retransmissions']} retransmissions)")

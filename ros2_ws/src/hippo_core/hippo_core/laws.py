@@ -3,27 +3,12 @@ C-Passive (spec §9, paper §IV-D), C-PD (spec §11) and the HippoCampus stack's
 (docs/hippocampus.md).
 
 Every law maps (t, state x, reference position X_ref) to the wrench U = [f, τ_roll, τ_pitch, τ_yaw]
-(the controller output of the authors' model; the motor commands are L⁻¹U, see ``controller``)
-and fills a diagnostics vector (layout ``D_*``):
-
-    D_V  (4)  storage functions V1..V4 (NaN for the PD laws)
-    D_K  (8)  gains in use: Passive/C-Passive [Q1, Q2, Q3(3), Q4(3)];
-              PD/C-PD [k_pos, k_vel, K_p(3), K_d(3)]; HippoCampus [k_p, k_v, K_p(3), K_d(3)]
-    D_Y  (8)  outputs: Passive [ŷ1, ŷ2, ŷ3(3), ŷ4(3)]; PD [‖e‖, v_des − u, e_R(3), ω − ω_des(3)];
-              HippoCampus [‖e‖, ‖F_d‖, e_R(3), ω(3)]
-
+(the motor commands are L⁻¹U, see ``controller``) and fills a diagnostics vector (layout ``D_*``).
 Gains come as a table G (rows, 4) with columns [k_min, k_max, β, η] of the slider concave factor
-(spec §7). A constant-gain law uses column k_max (k_min = k_max); a concave law evaluates the
-slider of the row's storage function.
-
-Time derivatives (the passive laws' ν̇_f2, Θ̇_d, ω̇_f) follow the Simulink Derivative block
-(spec §2): y(t) = (u(t) − u(t_last))/(t − t_last) with u(t_last) the input stored at the last
-*major* step, and y = 0 while nothing is stored. A law reads that memory from the controller state
-``s`` (``hippo_core.design.CONTROLLER_STATE``: mem, t_mem, has_mem and the governor's λ) and writes
-the samples to store into ``dnew`` and returns the next λ; the caller decides when to commit them
-(every major step in paper mode, every tick in the controller step), so the same kernel serves the
-continuous-time and the sampled loop. ``o`` are the controller options (the sampled-data design,
-``hippo_core.design.CONTROLLER_OPTIONS``).
+(spec §7). Time derivatives follow the Simulink Derivative block (spec §2) through a memory in the
+controller state that the caller commits, so one kernel serves the continuous-time and the sampled
+loop. The diagnostics layout, the gain table and the derivative memory in full:
+docs/modules.md#hippo_corelaws.
 """
 import math
 

@@ -35,7 +35,7 @@ from hippo_ros.cdr import CdrError, ClockWriter, MotorCommandsWriter, OdometryWr
 from hippo_msgs.msg import SensorTick
 from hippo_ros.sensors import SensorMessages, profile_from_params, sensing_parameters
 from hippo_ros.common import (LATCHED, LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters,
-                              ns_from_stamp, run_node, stamp_from_ns, wanted)
+                              ns_from_stamp, reason_of, run_node, stamp_from_ns, wanted)
 
 
 def _set_pose(pose, x):
@@ -45,27 +45,11 @@ def _set_pose(pose, x):
     pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = qx, qy, qz, qw
 
 
-def _check(parse, value):
-    try:
-        parse(value)
-    except ValueError as exc:
-        return str(exc)
-    return None
-
-
 def _check_state(v):
     if len(v) != 12:
         return f"'initial_state' needs 12 values (x y z phi theta psi u v w p q r), got {len(v)}"
     if abs(v[4]) >= math.pi / 2:
         return "'initial_state' pitch must satisfy |theta| < pi/2 (Euler singularity)"
-    return None
-
-
-def _problem(parse, value):
-    try:
-        parse(value)
-    except ValueError as exc:
-        return str(exc)
     return None
 
 
@@ -101,7 +85,7 @@ PARAMS = [
                   low=0.1, high=3600.0, unit="s (wall)"),
     ParameterSpec("odometry_noise", "none", "noise of the published odometry (the true state goes to "
                   "ground_truth/odometry): none, good, tank, harsh or 'sp,sa_deg,sv,sr_deg' (m, deg, m/s, deg/s; "
-                  "white Gaussian per component, seeded)", read_only=True, validate=lambda v: _check(noise_sigmas, v)),
+                  "white Gaussian per component, seeded)", read_only=True, validate=reason_of(noise_sigmas)),
     ParameterSpec("odometry_bias_walk", [0.0, 0.0, 0.0, 0.0], "random-walk biases of the odometry: sigma per "
                   "sqrt(s) of position, attitude, linear velocity, angular rate (m, rad, m/s, rad/s)", length=4,
                   low=0.0, high=10.0, read_only=True),
@@ -114,16 +98,16 @@ PARAMS = [
                   read_only=True),
     ParameterSpec("current", "", "the water's current (docs/currents.md): 'SPEED,HEADING_DEG[,ELEVATION_DEG]' (m/s; "
                   "heading the direction it flows toward, 0 north, 90 east; elevation + up); '': none", read_only=True,
-                  validate=lambda v: _problem(current_vector, v)),
+                  validate=reason_of(current_vector)),
     ParameterSpec("current_walk", "", "a seeded first-order Gauss-Markov current about that mean: 'MU,SIGMA' (1/s: one "
                   "over the correlation time; m/s: the stationary sigma per component); '': constant", read_only=True,
-                  validate=lambda v: _problem(current_walk, v)),
+                  validate=reason_of(current_walk)),
     ParameterSpec("current_max", DEFAULT_CURRENT_MAX, "bound on the current's speed", low=0.0, low_exclusive=True,
                   high=10.0, unit="m/s", read_only=True),
     ParameterSpec("thrusters", "ideal", "how a command becomes thrust (docs/hippocampus.md §7): ideal (the thrust "
                   "is the command), hippocampus (the stack's quadratic curve scaled to the motor limit, its dead band, "
                   "reverse at 0.78, a 50 ms rotor lag, a 110 ms transport delay added to command_delay_ticks) or a "
-                  "YAML file of the profile's fields", read_only=True, validate=lambda v: _check(load_thrusters, v)),
+                  "YAML file of the profile's fields", read_only=True, validate=reason_of(load_thrusters)),
     ParameterSpec("command_input", "motor_commands", "the command the simulator follows: motor_commands "
                   "(hippo_msgs/MotorCommands, motor units) or thruster_command (the HippoCampus stack's "
                   "hippo_control_msgs/ActuatorControls, channels 0-3 in [-1, 1], times the motor limit, through "
