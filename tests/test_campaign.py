@@ -184,6 +184,8 @@ def test_failing_job_is_recorded_and_the_others_complete(cluster, tmp_path, batc
 @pytest.mark.parametrize("batch", [None, 3])
 def test_killed_worker_loses_nothing(cluster, tmp_path, batch):
     client = distributed.Client(cluster.scheduler_address)
+    # the cluster is shared: the worker the last case killed may still be restarting under its nanny
+    client.wait_for_workers(2, timeout=120)
     pids = client.run(os.getpid)                       # worker address -> pid
     # jobs of 40 s (about 0.3 s each here): a job the scheduler shows running is still running when the kill lands
     sc = grid([2.0, 3.0, 4.0], [4.0, 6.0], [False], [100.0], ["pd", "passive"], duration=40.0, log_rate_hz=1.0)
@@ -194,6 +196,8 @@ def test_killed_worker_loses_nothing(cluster, tmp_path, batch):
             return
         busy = [addr for addr, keys in client.processing().items() if keys]
         if busy:                       # a worker with a job running: killed, its job must run again elsewhere
+            if busy[0] not in pids:    # a worker that joined since (restarted by its nanny)
+                pids.update(client.run(os.getpid))
             os.kill(pids[busy[0]], signal.SIGKILL)
             killed.append(busy[0])
 
