@@ -26,7 +26,7 @@ VIS = SENSING_PROFILES["vision"]
 def closed_loop(seed, n, mismatch, lag):
     """The suite's sensed loop (model-based estimator, robust process): truths, estimates, samples."""
     model_lag = 0.025 if lag else 0.0
-    design = design_for_estimate(make_design("robust", model_motor_lag=model_lag), estimate_quality(VIS, TS))
+    design = design_for_estimate(make_design("robust", model_motor_lag=model_lag), estimate_quality(VIS, TS, process="robust"))
     ctrl = Controller("concave_passive", sample_period=TS, design=design)
     vehicle = load_vehicle()
     plant = Plant(TS, vehicle=mismatched(vehicle, mismatch, seed) if mismatch else vehicle, sensing=VIS, seed=seed,

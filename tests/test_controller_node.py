@@ -288,3 +288,18 @@ def test_controller_only_install(tmp_path):
     run = subprocess.run(["bash", "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=900)
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-3000:]
     assert "4 passed" in run.stdout and "failed" not in run.stdout, run.stdout[-2000:]
+
+
+def test_with_sensing_the_node_designs_for_the_estimator_it_is_fed(bench_factory):
+    """The node's robust design for a sensing profile is the headless runner's for the same estimator
+    process noise (estimator_process: the estimator node's), and a bad process noise is refused."""
+    from hippo_core.design import make_design
+    from hippo_experiments.headless import Scenario, controller_design
+
+    b = bench_factory(6, [Parameter("control_law", value="concave_passive"), Parameter("design", value="robust"),
+                          Parameter("sensing", value="vision"), Parameter("estimator_process", value="robust")])
+    want = controller_design(Scenario(mode="sampled", sensing="vision", design=make_design("robust"),
+                                      estimator_process="robust"))
+    assert b.ctl.controller.design.estimator_noise == pytest.approx(want.estimator_noise)
+    res = b.set("estimator_process", "fast")
+    assert not res.successful and "estimator process noise" in res.reason

@@ -395,3 +395,15 @@ def test_with_slow_motors_the_guidance_cap_follows_their_lag():
     cp_uncapped = err("concave_passive", dataclasses.replace(capped, guidance_gain=0.0))
     assert cp < pa and cp < 0.08, (cp, pa)
     assert cp_uncapped > 2 * cp, (cp_uncapped, cp)
+
+
+def test_the_design_takes_the_sigma_of_the_filter_as_it_is_run():
+    """estimate_quality is the σ of the estimator with the process noise it runs with: the robust process
+    (a plant off the model) estimates worse at rest than the nominal one, and the headless runner's design
+    for a scenario with it assumes that σ, not the nominal filter's."""
+    nominal, robust = estimate_quality(VISION, TS), estimate_quality(VISION, TS, process="robust")
+    assert robust[2] > 1.5 * nominal[2] and robust[3] > 1.5 * nominal[3], (nominal, robust)
+    s = Scenario(mode="sampled", sensing="vision", design=make_design("robust"), estimator_process="robust")
+    assert controller_design(s).estimator_noise == pytest.approx(robust)
+    assert controller_design(Scenario(mode="sampled", sensing="vision", design=make_design("robust"))
+                             ).estimator_noise == pytest.approx(nominal)

@@ -550,7 +550,8 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("sampled_design", s.sampled_design), ("saturation_governor", s.governor),
         ("predict_ticks", s.predict_ticks), ("design", s.design), ("estimator_noise", yaml_string(s.estimator_noise)),
         ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]"), ("lazy_publishers", not bag),
-        ("sensing", yaml_string(s.sensing)), ("trajectory", yaml_string(s.trajectory)),
+        ("sensing", yaml_string(s.sensing)), ("estimator_process", yaml_string(s.estimator_process)),
+        ("trajectory", yaml_string(s.trajectory)),
         ("trajectory_params", yaml_string(s.trajectory_params)), ("ax", s.ax), ("ay", s.ay),
         ("allocation", yaml_string(s.allocation))]))
     nodes.append(Node("reference", "hippo_controller", "reference", [

@@ -25,7 +25,7 @@ from hippo_core import frames
 from hippo_core.controller import Controller, StaleTick
 from hippo_core.conventions import YawUnwrapper, odometry_problem, state_from_values
 from hippo_core.design import DESIGN_PRESETS, SampledDesign, design_for_estimate, make_design, noise_sigmas
-from hippo_core.estimator import estimate_quality
+from hippo_core.estimator import estimate_quality, estimator_process
 from hippo_ros.sensors import profile_from_params, sensing_parameters
 from hippo_core.gains import (CHANNELS, GainError, channel_spec, channel_values, default_gain_table, gain_table,
                               is_concave_channel, load_gains)
@@ -104,14 +104,16 @@ def _design(values, vehicle=None) -> SampledDesign:
     command line uses too): ``sampled_design`` false is the law as published; else the preset ``design``
     with the governor settings, the noise and motor lag the controller assumes, and the overrides
     (-1 / '': the preset's value); with a ``sensing`` profile other than ideal the robust design made for
-    the estimator's output (``design_for_estimate``, as the headless runner's ``controller_design``)."""
+    the estimator's output (``design_for_estimate``, as the headless runner's ``controller_design``), for
+    the estimator's process noise ``estimator_process``."""
     if not values["sampled_design"]:
         return make_design(published=True)
     d = _preset_design(values)
     prof = profile_from_params(values)
     if prof.ideal:
         return d
-    return design_for_estimate(d, estimate_quality(prof, values["control_period"], vehicle))
+    return design_for_estimate(d, estimate_quality(prof, values["control_period"], vehicle,
+                                                   process=values["estimator_process"]))
 
 
 def _preset_design(values) -> SampledDesign:
@@ -145,7 +147,7 @@ def _reference(values) -> InfinityReference:
 
 DESIGN_PARAMETERS = ("sampled_design", "control_period", "saturation_governor", "governor_tau_down", "governor_tau_up",
                      "roll_rate_cap", "guidance", "guidance_gain", "derivative_filter", "estimator_noise", "design",
-                     "model_motor_lag")
+                     "model_motor_lag", "estimator_process")
 
 
 class ControllerNode(Node):
@@ -183,6 +185,10 @@ class ControllerNode(Node):
             ParameterSpec("estimator_noise", "", "the odometry noise the controller assumes (none, good, tank, harsh or "
                           "'sp,sa_deg,sv,sr_deg'; '' = the design's: none for sampled, tank for robust); not none: "
                           "the estimator", validate=lambda v: None if v == "" else reason_of(noise_sigmas)(v)),
+            ParameterSpec("estimator_process", "nominal", "with a sensing other than ideal: the process noise of "
+                          "the estimator whose odometry this controller is fed (its node's estimator_process; the "
+                          "design takes that filter's σ): nominal, robust or 'sa,sj,sw,swj'",
+                          validate=reason_of(estimator_process)),
             ParameterSpec("model_motor_lag", [0.0, 0.0], "the motors' lag the controller assumes: spin-up and "
                           "spin-down time constants (the simulator's motor_lag, if known; robust design and "
                           "predict_ticks use it)", length=2, low=0.0, high=10.0, unit="s"),

@@ -554,28 +554,30 @@ class Estimator:
 
 
 def estimate_quality(profile: SensingProfile, period: float, vehicle=None, duration: float = 20.0,
-                     seed: int = 0) -> tuple:
+                     seed: int = 0, process=ESTIMATOR_PROCESS) -> tuple:
     """The σ of the estimate a profile gives (position m, attitude rad, velocity m/s, rate rad/s): the
     filter's own covariance, √(mean of its diagonal) per group, over ``duration`` s of the vehicle at rest
-    (sensed by ``hippo_core.sensing.sense``), its first quarter left out. The robust design takes these
-    instead of an assumed noise profile (docs/sensing.md §3). Computed once per (profile, period,
-    vehicle, duration, seed) in a process (the controller node validates every parameter change with it)."""
+    (sensed by ``hippo_core.sensing.sense``), its first quarter left out, for the filter with the process
+    noise ``process`` (``estimator_process``) it is run with. The robust design takes these instead of an
+    assumed noise profile (docs/sensing.md §3). Computed once per (profile, period, vehicle, duration,
+    seed, process) in a process (the controller node validates every parameter change with it)."""
     from .params import load_vehicle
 
     vehicle = vehicle or load_vehicle()
-    key = (profile, float(period), vehicle.packed().tobytes(), float(duration), int(seed))
+    process = estimator_process(process)
+    key = (profile, float(period), vehicle.packed().tobytes(), float(duration), int(seed), process)
     if key not in _QUALITY:
-        _QUALITY[key] = _estimate_quality(profile, period, vehicle, duration, seed)
+        _QUALITY[key] = _estimate_quality(profile, period, vehicle, duration, seed, process)
     return _QUALITY[key]
 
 
 _QUALITY = {}
 
 
-def _estimate_quality(profile, period, vehicle, duration, seed):
+def _estimate_quality(profile, period, vehicle, duration, seed, process):
     from .sensing import sense, sensor_options, sensor_sample, sensor_state
 
-    est = Estimator(profile, period, vehicle=vehicle)
+    est = Estimator(profile, period, vehicle=vehicle, process=process)
     P = vehicle.packed()
     so, ss, sample = (kernel_view(a) for a in (sensor_options(profile, period, seed), sensor_state(), sensor_sample()))
     x, motor, cmd = np.zeros(12), np.zeros(4), np.zeros(4)

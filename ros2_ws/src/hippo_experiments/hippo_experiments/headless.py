@@ -412,11 +412,12 @@ def build(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None):
 def controller_design(scenario: Scenario, vehicle: VehicleParams | None = None) -> SampledDesign:
     """The controller's design of a sampled scenario: the scenario's, made for the estimator's output
     when the vehicle senses for itself (``design_for_estimate``, with the estimate's σ of
-    ``estimate_quality``)."""
+    ``estimate_quality`` for the estimator's process noise)."""
     prof = scenario.sensing_profile
     if prof.ideal:
         return scenario.design
-    return design_for_estimate(scenario.design, estimate_quality(prof, scenario.sample_period, vehicle))
+    return design_for_estimate(scenario.design, estimate_quality(prof, scenario.sample_period, vehicle,
+                                                                 process=scenario.estimator_process))
 
 
 def build_estimator(scenario: Scenario, vehicle: VehicleParams | None = None) -> Optional[Estimator]:
