@@ -303,3 +303,23 @@ def test_with_sensing_the_node_designs_for_the_estimator_it_is_fed(bench_factory
     assert b.ctl.controller.design.estimator_noise == pytest.approx(want.estimator_noise)
     res = b.set("estimator_process", "fast")
     assert not res.successful and "estimator process noise" in res.reason
+
+
+def test_odometry_that_stops_gets_zero_torque_but_not_while_a_tick_waits(bench_factory):
+    """Without odometry for odometry_timeout the node commands zero torque (stamped with the last tick
+    answered); but not while a tick of its own waits for its setpoint: a lockstep simulator is then
+    waiting for this node (it retransmits less and less often), and the stale-odometry zero was a second,
+    different answer to the last tick in the bag."""
+    b = bench_factory(7, [Parameter("control_law", value="passive"), Parameter("odometry_timeout", value=0.3),
+                          Parameter("setpoint_timeout", value=30.0)])
+    x = np.zeros(12)
+    b.publish(0, x, [1.0, 0.0, 0.0])
+    b.publish(PERIOD_NS, x)                        # tick 1 without its setpoint: it waits
+    b.spin_until(lambda: len(b.cmds) == 1)
+    t_end = time.monotonic() + 1.2                 # four odometry timeouts
+    b.spin_until(lambda: time.monotonic() > t_end)
+    assert len(b.cmds) == 1 and len(b.states) == 1
+    b.publish(PERIOD_NS, x, [1.0, 0.0, 0.0])       # its setpoint (and the tick again): answered
+    zero = (PERIOD_NS, [0.0, 0.0, 0.0, 0.0])
+    b.spin_until(lambda: zero in b.cmds, timeout=10.0)     # then odometry stops: zero torque for tick 1
+    assert b.cmds[1][0] == PERIOD_NS and b.cmds[1] != zero and b.cmds.index(zero) >= 2

@@ -180,17 +180,28 @@ def test_missing_setpoint_gives_zero_torque(suite_factory):
 
 def test_setpoint_source_not_yet_discovered_is_waited_for(suite_factory):
     """While no setpoint publisher is matched, a tick waits setpoint_discovery_timeout, not setpoint_timeout:
-    a reference discovered late (a loaded machine) still answers tick 0, so a lockstep run stays the same."""
+    a reference discovered late (a loaded machine) still answers tick 0, so a lockstep run stays the same.
+    Matched means matched to the controller's reader: a best-effort setpoint publisher, which the graph
+    lists but a reliable reader never matches, does not end the wait (the graph's count_publishers did:
+    a first run in CI knew the reference 29 s before its setpoints came, and answered zero torque)."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
     from hippo_controller.reference_node import ReferenceNode
 
     s = suite_factory(sim={"duration": 0.05}, ctl={"setpoint_timeout": 0.6}, nodes=("simulator", "controller"))
+    s.probe.node.create_publisher(TrajectorySetpoint, "setpoint",
+                                  QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
     s.spin_until(lambda: s.sim.started, timeout=30.0, what="the simulator's first tick")
     t_end = time.monotonic() + 2.0                  # over three setpoint timeouts
     s.spin_until(lambda: time.monotonic() > t_end, timeout=5.0)
+    assert s.ctl.count_publishers("/setpoint") >= 1          # the graph has it: it is the match that is missing
     assert s.sim.k == 0 and not s.probe.state and s.ctl.invalid_inputs == 0
+    # once matched, tick 0's setpoint comes with the next repeated /clock (the simulator's retransmission,
+    # every 0.5 s): a timeout of 0.6 s from the match would race it
+    assert s.ctl.set_parameters([Parameter("setpoint_timeout", value=3.0)])[0].successful
     s.add(ReferenceNode(context=s.ctx, parameter_overrides=params({"tick_period": 0.01})))
     s.run_to_end(timeout=60.0)
-    assert s.sim.k == 5 and all(valid for _, _, valid, _ in s.probe.state) and s.ctl.invalid_inputs == 0
+    assert s.sim.k == 5 and all(valid for _, _, valid, _ in s.probe.state) and s.ctl.invalid_inputs == 0, s.probe.state[:2]
 
 
 def test_realtime_mode_holds_and_times_out_commands(suite_factory):

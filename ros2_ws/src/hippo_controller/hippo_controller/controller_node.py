@@ -296,7 +296,7 @@ class ControllerNode(Node):
         # one); a setpoint lost before this subscription matched is published again when the simulator
         # retransmits its tick (the reference node answers a repeated /clock)
         sub = self.create_subscription(TrajectorySetpoint, "setpoint", self._on_setpoint, RELIABLE, raw=True)
-        self._setpoint_topic = sub.topic_name
+        self._setpoint_sub = sub
         self.paths, self.rejected_paths = 0, 0      # trajectory 'path': the Path received, as the reference node
         self.create_subscription(Path, "path", self._on_path, RELIABLE)
         self.create_timer(0.05, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -715,7 +715,11 @@ class ControllerNode(Node):
         for ns, (_, since) in list(self._odom.items()):
             if now - since > timeout:
                 if matched is None:
-                    matched = self.count_publishers(self._setpoint_topic) > 0
+                    # writers matched to this reader (DDS endpoint matching), not the graph's count of
+                    # publishers on the topic: the graph learns of a publisher before the endpoints match,
+                    # and a setpoint published in between is not delivered (a first lockstep run on a
+                    # loaded machine lost 29 s of setpoints so; docs/reliability.md)
+                    matched = self._setpoint_sub.get_publisher_count() > 0
                     if not matched:
                         self._setpoint_unmatched_at = now
                 if not matched and now - since <= float(self._values["setpoint_discovery_timeout"]):
@@ -730,7 +734,8 @@ class ControllerNode(Node):
                 self.invalid_inputs += 1
                 self._command(ns, None)
         odom_timeout = float(self._values["odometry_timeout"])
-        if (self._last_odom_wall is not None and not self._odom_stale_sent
+        # (not while a tick waits for its setpoint: a lockstep simulator is then waiting for this node)
+        if (self._last_odom_wall is not None and not self._odom_stale_sent and not self._odom
                 and now - self._last_odom_wall > odom_timeout):
             self._odom_stale_sent = True
             self.get_logger().warning(f"no odometry for {odom_timeout:g} s: commanding zero torque")
