@@ -6,11 +6,12 @@
 #   any_source  bench/any_source.py         the any_source controller against a wall-paced source: error, latency
 #   crash       bench/crash_loss.py         what a SIGKILL of the recorder costs a bag, in wall time
 #   nees        bench/estimator_nees.py     the estimator's consistency (ANEES over 50 seeded vision runs)
+#   process     bench/estimator_process_sweep.py  its consistency and tracking against the process noise
 #   campaign    bench/campaign_bench.py     Dask against the local pool, 2 workers over 1 (ARGS go to it)
 #   live        bench/live_cost.py          the live node's cost on the lockstep: plain, --live, --live watched
 # (default: all but campaign's long options)
 set -euo pipefail
-case "${1:-}" in -h|--help) sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
+case "${1:-}" in -h|--help) sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$ROOT/scripts/setup.sh" >&2
 source "$ROOT/scripts/env.sh"
@@ -22,10 +23,11 @@ case "$what" in
   any_source) python "$ROOT/bench/any_source.py" ;;
   crash) python "$ROOT/bench/crash_loss.py" ;;
   nees) python "$ROOT/bench/estimator_nees.py" ;;
+  process) shift; python "$ROOT/bench/estimator_process_sweep.py" "$@" ;;
   campaign) shift; python "$ROOT/bench/campaign_bench.py" "$@" ;;
   live) shift; python "$ROOT/bench/live_cost.py" "$@" ;;
   missions) python "$ROOT/bench/missions.py" ;;
   any_source_path) python "$ROOT/bench/any_source_path.py" ;;
   all) for b in headless_compare ros_rtf tick_profile any_source crash_loss estimator_nees campaign_bench; do python "$ROOT/bench/$b.py"; done ;;
-  *) echo "bench.sh: unknown benchmark '$what' (known: headless, ros, ticks, any_source, crash, nees, campaign, live, missions, any_source_path, all)" >&2; exit 2 ;;
+  *) echo "bench.sh: unknown benchmark '$what' (known: headless, ros, ticks, any_source, crash, nees, process, campaign, live, missions, any_source_path, all)" >&2; exit 2 ;;
 esac
