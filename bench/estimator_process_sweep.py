@@ -1,7 +1,8 @@
 """Benchmark: the estimator's consistency against its process noise (issue 19; docs/sensing.md §2).
 
 For each process noise (σ_a, σ_ḋ, σ_α, σ_ḋω) and each disturbance setting: C-Passive with the vision
-profile (robust design made for the estimate), seeds 0..S-1, the loop tick by tick through the classes
+profile (robust design made for the estimate's σ, without the cap of a plant declared off the model:
+the rows differ in the filter only), seeds 0..S-1, the loop tick by tick through the classes
 the nodes use; after 20 s, the NEES of the 12 vehicle states averaged over ticks and seeds (band of the
 50-run test: 10.68-13.40), the per-state mean e²/P_ii, and C-Passive's median tracking error.
 Run: scripts/bench.sh process [SPEC ...]   (HIPPO_BENCH_SEEDS, 4; HIPPO_BENCH_DURATION, 60 s)

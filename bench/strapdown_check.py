@@ -11,8 +11,8 @@ import sys
 import numpy as np
 
 from hippo_core.controller import Controller
-from hippo_core.design import design_for_estimate, make_design
-from hippo_core.estimator import ESTIMATOR_PROCESS_PRESETS, Estimator, estimate_quality
+from hippo_core.design import make_design
+from hippo_core.estimator import ESTIMATOR_PROCESS_PRESETS, Estimator, design_for_sensing
 from hippo_core.model import euler_rate_matrix, rotation_matrix
 from hippo_core.params import load_vehicle, mismatched
 from hippo_core.plant import Plant
@@ -26,7 +26,7 @@ VIS = SENSING_PROFILES["vision"]
 def closed_loop(seed, n, mismatch, lag):
     """The suite's sensed loop (model-based estimator, robust process): truths, estimates, samples."""
     model_lag = 0.025 if lag else 0.0
-    design = design_for_estimate(make_design("robust", model_motor_lag=model_lag), estimate_quality(VIS, TS, process="robust"))
+    design = design_for_sensing(make_design("robust", model_motor_lag=model_lag), VIS, TS, process="robust")
     ctrl = Controller("concave_passive", sample_period=TS, design=design)
     vehicle = load_vehicle()
     plant = Plant(TS, vehicle=mismatched(vehicle, mismatch, seed) if mismatch else vehicle, sensing=VIS, seed=seed,

@@ -1,6 +1,7 @@
 """The vehicle's own senses and the estimator (issue 19, docs/sensing.md): each sensor's statistics,
 rates, delays and outages, seeded determinism, the estimator against the truth, its consistency
 (NEES), the delayed fix handled exactly, rejected bad fixes, and the closed loop on the estimate."""
+import dataclasses
 import math
 
 import numpy as np
@@ -403,7 +404,11 @@ def test_the_design_takes_the_sigma_of_the_filter_as_it_is_run():
     for a scenario with it assumes that σ, not the nominal filter's."""
     nominal, robust = estimate_quality(VISION, TS), estimate_quality(VISION, TS, process="robust")
     assert robust[2] > 1.5 * nominal[2] and robust[3] > 1.5 * nominal[3], (nominal, robust)
-    s = Scenario(mode="sampled", sensing="vision", design=make_design("robust"), estimator_process="robust")
+    s = Scenario(mode="sampled", sensing="vision", design=make_design("robust", model_motor_lag=0.025),
+                 estimator_process="robust")
     assert controller_design(s).estimator_noise == pytest.approx(robust)
+    # a plant declared off the model: the robust design's own cap of Q1 (10 1/s) bounds the lag's (20 1/s)
+    assert controller_design(s).guidance_gain == pytest.approx(10.0)
+    assert controller_design(dataclasses.replace(s, estimator_process="nominal")).guidance_gain == pytest.approx(20.0)
     assert controller_design(Scenario(mode="sampled", sensing="vision", design=make_design("robust"))
                              ).estimator_noise == pytest.approx(nominal)

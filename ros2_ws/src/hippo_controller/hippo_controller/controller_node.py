@@ -24,8 +24,8 @@ from hippo_controller.reference_node import trajectory_from_path, trajectory_of
 from hippo_core import frames
 from hippo_core.controller import Controller, StaleTick
 from hippo_core.conventions import YawUnwrapper, odometry_problem, state_from_values
-from hippo_core.design import DESIGN_PRESETS, SampledDesign, design_for_estimate, make_design, noise_sigmas
-from hippo_core.estimator import estimate_quality, estimator_process
+from hippo_core.design import DESIGN_PRESETS, SampledDesign, make_design, noise_sigmas
+from hippo_core.estimator import design_for_sensing, estimator_process
 from hippo_ros.sensors import profile_from_params, sensing_parameters
 from hippo_core.gains import (CHANNELS, GainError, channel_spec, channel_values, default_gain_table, gain_table,
                               is_concave_channel, load_gains)
@@ -104,16 +104,15 @@ def _design(values, vehicle=None) -> SampledDesign:
     command line uses too): ``sampled_design`` false is the law as published; else the preset ``design``
     with the governor settings, the noise and motor lag the controller assumes, and the overrides
     (-1 / '': the preset's value); with a ``sensing`` profile other than ideal the robust design made for
-    the estimator's output (``design_for_estimate``, as the headless runner's ``controller_design``), for
-    the estimator's process noise ``estimator_process``."""
+    the estimator's output (``hippo_core.estimator.design_for_sensing``, as the headless runner's
+    ``controller_design``), for the estimator's process noise ``estimator_process``."""
     if not values["sampled_design"]:
         return make_design(published=True)
     d = _preset_design(values)
     prof = profile_from_params(values)
     if prof.ideal:
         return d
-    return design_for_estimate(d, estimate_quality(prof, values["control_period"], vehicle,
-                                                   process=values["estimator_process"]))
+    return design_for_sensing(d, prof, values["control_period"], vehicle, values["estimator_process"])
 
 
 def _preset_design(values) -> SampledDesign:

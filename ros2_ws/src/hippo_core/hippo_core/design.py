@@ -225,20 +225,25 @@ def make_design(preset: str = "sampled", published: bool = False, governor: bool
     return d
 
 
-def design_for_estimate(design: SampledDesign, sigma) -> SampledDesign:
+def design_for_estimate(design: SampledDesign, sigma, off_model: bool = False) -> SampledDesign:
     """The robust design made for an estimator's output (docs/sensing.md §3): its filter assumes the
     estimate's σ (``hippo_core.estimator.estimate_quality``: position m, attitude rad, velocity m/s,
     rate rad/s) instead of a noise profile, and the guidance gain's cap follows the motors' lag the
     design assumes, Q1 ≤ 1/(2τ) (uncapped without a lag: the cap Q1 ≤ 10 1/s was set against white
     odometry noise, an estimate's error is slow and small; with slow motors an uncapped guidance
-    saturates them: measured in docs/sensing.md §3). Any other design is returned unchanged."""
+    saturates them: measured in docs/sensing.md §3). ``off_model``: the plant is declared off the
+    model (the estimator's robust process noise), the lag assumed may be wrong too, and the robust
+    design's own cap (``ROBUST``, 10 1/s) bounds Q1 as well. Any other design is returned unchanged."""
     if not design.enabled or design.preset != "robust":
         return design
     sig = tuple(float(v) for v in sigma)
     if len(sig) != 4 or not all(np.isfinite(v) and v > 0.0 for v in sig):
         raise ValueError(f"an estimate's σ needs 4 positive numbers (m, rad, m/s, rad/s), got {sigma!r}")
     tau = max(motor_lag(design.model_motor_lag))
-    d = dataclasses.replace(design, estimator_noise=sig, guidance_gain=0.5 / tau if tau > 0.0 else 0.0)
+    cap = 0.5 / tau if tau > 0.0 else 0.0
+    if off_model:
+        cap = min(cap, ROBUST["guidance_gain"]) if cap > 0.0 else ROBUST["guidance_gain"]
+    d = dataclasses.replace(design, estimator_noise=sig, guidance_gain=cap)
     d.validate()
     return d
 

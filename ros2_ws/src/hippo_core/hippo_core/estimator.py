@@ -28,7 +28,7 @@ import numpy as np
 from ._jit import kernel_view, njit
 from .actuators import SATURATION_MODES, saturate, wrench_from_motors
 from .model import vehicle_derivative
-from .design import MAX_IMU_PER_TICK
+from .design import MAX_IMU_PER_TICK, design_for_estimate
 from .sensing import GRAVITY, SensingProfile, imu_timing
 from .step import STEP_EVALUATED, STEP_REPEATED, STEP_STALE, motor_response
 
@@ -574,6 +574,16 @@ def estimate_quality(profile: SensingProfile, period: float, vehicle=None, durat
 _QUALITY = {}
 
 
+def design_for_sensing(design, profile: SensingProfile, period: float, vehicle=None, process=ESTIMATOR_PROCESS):
+    """The controller's design for the output of this estimator (docs/sensing.md §3): ``design_for_estimate``
+    with the σ of the filter as it runs (``estimate_quality`` for its process noise), and a plant declared
+    off the model when that process noise is not the nominal one. The headless runner and the controller
+    node both take their design from here."""
+    process = estimator_process(process)
+    return design_for_estimate(design, estimate_quality(profile, period, vehicle, process=process),
+                               off_model=process != ESTIMATOR_PROCESS_PRESETS["nominal"])
+
+
 def _estimate_quality(profile, period, vehicle, duration, seed, process):
     from .sensing import sense, sensor_options, sensor_sample, sensor_state
 
@@ -596,5 +606,5 @@ def _estimate_quality(profile, period, vehicle, duration, seed, process):
     return tuple(float(np.sqrt(var[3 * g:3 * g + 3].mean())) for g in range(4))
 
 
-__all__ = ["Estimator", "estimate_quality", "estimator_step", "estimator_options", "estimator_state", "estimator_output", "N_X", "BUFFER", "ESTIMATOR_PROCESS", "ESTIMATOR_PROCESS_PRESETS", "estimator_process",
+__all__ = ["Estimator", "estimate_quality", "design_for_sensing", "estimator_step", "estimator_options", "estimator_state", "estimator_output", "N_X", "BUFFER", "ESTIMATOR_PROCESS", "ESTIMATOR_PROCESS_PRESETS", "estimator_process",
            "ESTIMATOR_OPTIONS", "ESTIMATOR_STATE", "ESTIMATOR_OUTPUT"]

@@ -24,7 +24,7 @@ from hippo_core.actuators import SATURATION_MODES
 from hippo_core.closed_loop import paper_chunk, sampled_chunk
 from hippo_core.controller import Controller
 from hippo_core.currents import DEFAULT_CURRENT_MAX, current_vector, current_walk
-from hippo_core.design import PUBLISHED, SampledDesign, design_for_estimate, motor_lag, noise_sigmas, plant_options
+from hippo_core.design import PUBLISHED, SampledDesign, motor_lag, noise_sigmas, plant_options
 from hippo_core.disturbance import INJECTIONS
 from hippo_core.gains import check_law
 from hippo_core.integrators import DEFAULT_MAX_SUBSTEP, period_ns_for
@@ -32,7 +32,7 @@ from hippo_core.laws import D_K, D_SIZE, D_V, D_Y
 from hippo_core.metrics import tracking_metrics
 from hippo_core.params import VehicleParams, load_vehicle, mismatched
 from hippo_core.plant import Plant
-from hippo_core.estimator import Estimator, estimate_quality, estimator_process
+from hippo_core.estimator import Estimator, design_for_sensing, estimator_process
 from hippo_core.model import rotation_matrix as _rotation
 from hippo_core.trajectories import Trajectory, TrajectoryError, build_trajectory, parse_spec, waypoints_trajectory
 from hippo_core.sensing import SensingProfile, load_sensing
@@ -411,13 +411,11 @@ def build(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None):
 
 def controller_design(scenario: Scenario, vehicle: VehicleParams | None = None) -> SampledDesign:
     """The controller's design of a sampled scenario: the scenario's, made for the estimator's output
-    when the vehicle senses for itself (``design_for_estimate``, with the estimate's σ of
-    ``estimate_quality`` for the estimator's process noise)."""
+    when the vehicle senses for itself (``hippo_core.estimator.design_for_sensing``)."""
     prof = scenario.sensing_profile
     if prof.ideal:
         return scenario.design
-    return design_for_estimate(scenario.design, estimate_quality(prof, scenario.sample_period, vehicle,
-                                                                 process=scenario.estimator_process))
+    return design_for_sensing(scenario.design, prof, scenario.sample_period, vehicle, scenario.estimator_process)
 
 
 def build_estimator(scenario: Scenario, vehicle: VehicleParams | None = None) -> Optional[Estimator]:
