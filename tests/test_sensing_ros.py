@@ -18,10 +18,11 @@ from ros_harness import Suite
 DURATION = 6.0
 
 
-def _sensed_lockstep(seed, sensing="vision", duration=DURATION):
+def _sensed_lockstep(seed, sensing="vision", duration=DURATION, process="nominal"):
     shared = {"sensing": sensing}
     s = Suite(sim={"duration": duration, "disturbance": True, "seed": seed, **shared},
-              ctl={"control_law": "concave_passive", "design": "robust", **shared}, est=dict(shared))
+              ctl={"control_law": "concave_passive", "design": "robust", "estimator_process": process, **shared},
+              est={"estimator_process": process, **shared})
     truth, got = [], {"imu": [], "pressure": [], "vision_pose": []}
     node = s.probe.node
     node.create_subscription(Odometry, "ground_truth/odometry", lambda m: truth.append((ns_from_stamp(m.header.stamp), m)),
@@ -55,6 +56,22 @@ def test_lockstep_with_vision_equals_headless():
     fixes = sorted(set(got["vision_pose"]))
     assert fixes and fixes[0] == 0 and all(b - a >= 100_000_000 for a, b in zip(fixes, fixes[1:]))
     assert est_ticks >= T.shape[0] - 1 and summary["zero_torque_ticks"] == 0
+
+
+@pytest.mark.ros
+def test_lockstep_with_a_plant_declared_off_the_model_equals_headless():
+    """The robust process noise on both nodes: the controller designs for that filter's σ with the
+    off-model guidance cap (design_for_sensing), as the headless runner does, to 1e-9 m."""
+    duration = 2.0
+    T, X, _, summary, _ = _sensed_lockstep(4, duration=duration, process="robust")
+    r = run(Scenario(law="concave_passive", mode="sampled", duration=duration, disturbance=True, seed=4,
+                     design=make_design("robust"), sensing="vision", estimator_process="robust"))
+    assert np.max(np.abs(T[:, :3] - r.state[:, :3])) < 1e-9
+    assert np.max(np.abs(X[:, :3] - r.estimate[:, :3])) < 1e-9
+    nominal = run(Scenario(law="concave_passive", mode="sampled", duration=duration, disturbance=True, seed=4,
+                           design=make_design("robust"), sensing="vision"))
+    assert np.max(np.abs(nominal.state[:, :3] - r.state[:, :3])) > 1e-6     # the process noise does matter
+    assert summary["zero_torque_ticks"] == 0
 
 
 @pytest.mark.ros
