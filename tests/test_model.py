@@ -91,6 +91,28 @@ def test_unforced_damped_vehicle_never_gains_energy(vehicle, v0, phi0, theta0):
     assert np.all(np.diff(kin) <= 1e-12 * max(1.0, kin[0]))
 
 
+def test_linear_damping_is_linear_and_dissipates():
+    """hippo3's damping (docs/hippocampus.md §11) is linear in the speed: the surge drag of 2u is twice
+    that of u (the paper's, quadratic, four times), and the unforced vehicle still never gains energy."""
+    from hippo_core.model import body_forces
+    from hippo_core.params import load_vehicle
+
+    for name, ratio in (("hippo3", 2.0), ("hippocampus", 4.0)):
+        P = load_vehicle(name).packed()
+        x1, x2 = np.zeros(12), np.zeros(12)
+        x1[6], x2[6] = 0.4, 0.8
+        assert math.isclose(body_forces(x2, P, 0.0, 0.0, 0.0, 0.0)[0] / body_forces(x1, P, 0.0, 0.0, 0.0, 0.0)[0],
+                            ratio, rel_tol=1e-12)
+    P = load_vehicle("hippo3").packed()
+    x = np.zeros(12)
+    x[6:12] = (0.5, -0.3, 0.2, 1.0, -0.5, 0.8)
+    e = [mechanical_energy(x, P)]
+    for k in range(100):
+        advance_plant(k * 0.01, x, 0.01, 10, 0.0, 0.0, 0.0, 0.0, P, 0.0, 0)
+        e.append(mechanical_energy(x, P))
+    assert np.all(np.diff(e) <= 1e-12 * e[0]) and e[-1] < 0.5 * e[0]
+
+
 def test_total_inertia_matches_spec(vehicle):
     assert np.allclose(vehicle.M, [2.54, 4.23, 4.23, 0.00421, 0.02022, 0.02022], atol=1e-12)
     assert math.isclose(vehicle.restoring_moment, 0.701415, rel_tol=1e-12)

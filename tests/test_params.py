@@ -5,7 +5,8 @@ import pytest
 import yaml
 
 from hippo_core.gains import GainError, gain_table, load_gains
-from hippo_core.params import DEFAULT_VEHICLE_FILE, ParameterError, load_vehicle, vehicle_from_dict
+from hippo_core.params import (DEFAULT_VEHICLE_FILE, P_D, P_DL, ParameterError, load_vehicle, mismatched,
+                               vehicle_from_dict, vehicle_path)
 
 
 @pytest.fixture
@@ -19,7 +20,10 @@ def test_default_vehicle_is_the_papers(vehicle):
     assert vehicle.motor_limit == 3.0
 
 
-def test_every_vehicle_entry_has_unit_and_source(doc):
+@pytest.mark.parametrize("name", ["hippocampus", "hippo3"])
+def test_every_vehicle_entry_has_unit_and_source(name):
+    with open(vehicle_path(name)) as fh:
+        doc = yaml.safe_load(fh)
     for section in ("vehicle", "actuators"):
         for key, entry in doc[section].items():
             if key == "name":
@@ -120,3 +124,33 @@ def test_concave_gain_with_kmax_below_kmin_rejected():
 def test_unknown_law_names_valid_ones():
     with pytest.raises(GainError, match="unknown control law 'lqr'; valid laws: pd, passive, concave_passive, concave_pd, hippocampus, hippocampus_tuned"):
         gain_table("lqr", {})
+
+
+def test_hippo3_loads_by_name_with_its_linear_damping():
+    """The bundled hippo3 file (docs/hippocampus.md §11) is found by its name everywhere a vehicle file is
+    taken; its damping is linear only, the paper's quadratic only, and each reaches its own slots of P."""
+    v3, paper = load_vehicle("hippo3"), load_vehicle()
+    assert load_vehicle(vehicle_path("hippo3")) == v3 and load_vehicle("hippocampus") == paper
+    P3, Pp = v3.packed(), paper.packed()
+    assert np.all(P3[P_D:P_D + 6] == 0.0) and np.all(P3[P_DL:P_DL + 6] > 0.0)
+    assert np.all(Pp[P_DL:P_DL + 6] == 0.0) and np.all(Pp[P_D:P_D + 6] > 0.0)
+    np.testing.assert_array_equal(P3[P_DL:P_DL + 3], np.abs(v3.linear_damping_linear))
+
+
+def test_mismatch_scales_the_linear_damping_with_the_quadratic():
+    """One draw of factors for both damping parts: the paper's draws stay as they were, and hippo3's
+    linear damping is perturbed within ×U(1−1.5F, 1+1.5F)."""
+    v3 = load_vehicle("hippo3")
+    m = mismatched(v3, 0.2, 3)
+    r = np.array(m.linear_damping_linear + m.linear_damping_angular) / np.array(
+        v3.linear_damping_linear + v3.linear_damping_angular)
+    assert np.all((r >= 0.7) & (r <= 1.3)) and np.ptp(r) > 0.0
+    paper = load_vehicle()
+    mp = mismatched(paper.replace(linear_damping_linear=(-1.0, -1.0, -1.0)), 0.2, 3)
+    assert mp.damping_linear == mismatched(paper, 0.2, 3).damping_linear
+
+
+def test_linear_damping_entries_are_checked(doc):
+    doc["vehicle"]["damping_linear_linear"] = {"value": [1.0, "x", 2.0], "unit": "kg/s", "source": "t"}
+    with pytest.raises(ParameterError, match="damping_linear_linear"):
+        vehicle_from_dict(doc)

@@ -10,7 +10,8 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
-        ("share/" + package_name + "/config", ["hippo_core/data/hippocampus.yaml", "hippo_core/data/gains.yaml"]),
+        ("share/" + package_name + "/config", ["hippo_core/data/hippocampus.yaml", "hippo_core/data/hippo3.yaml",
+                                                 "hippo_core/data/gains.yaml"]),
     ],
     install_requires=["setuptools"],
     zip_safe=False,

@@ -17,7 +17,7 @@ import numpy as np
 from ._jit import njit
 from .actuators import motors_from_wrench
 from .model import body_forces, rotation_matrix
-from .params import P_CD, P_D, P_HA, P_M, P_TMAX
+from .params import P_CD, P_D, P_DL, P_HA, P_M, P_TMAX
 
 from .geometry import EPS, TWO_PI, direction, matlab_mod, slider, wrap_to_2pi, wrap_to_pi
 
@@ -366,13 +366,14 @@ def pd_law(x, xref, G, concave, U, diag):
 @njit
 def thrust_vector(x, xref, G, P, F):
     """The tracking stage (docs/hippocampus.md §1): F_d = k_p (X_ref − X) + k_v (Ẋ_ref − Rν) + F_ff in the
-    world frame (NED), with the model feed-forward F_ff = k_ff (M_u Ẍ_ref + |X_u|u|| ‖Ẋ_ref‖ Ẋ_ref); writes F."""
+    world frame (NED), with the model feed-forward F_ff = k_ff (M_u Ẍ_ref + (|X_u|u|| ‖Ẋ_ref‖ + |X_u|) Ẋ_ref)
+    (|X_u|: the linear surge damping, 0 in the paper's vehicle); writes F."""
     R = rotation_matrix(x[3], x[4], x[5])
     kp, kv, kff = G[G_HPOS, 1], G[G_HVEL, 1], G[G_HFF, 1]
     vr = math.sqrt(xref[3] * xref[3] + xref[4] * xref[4] + xref[5] * xref[5])
     for i in range(3):
         vw = R[i, 0] * x[6] + R[i, 1] * x[7] + R[i, 2] * x[8]          # Ẋ = R ν
-        ff = kff * (P[P_M] * xref[6 + i] + P[P_D] * vr * xref[3 + i])
+        ff = kff * (P[P_M] * xref[6 + i] + (P[P_D] * vr + P[P_DL]) * xref[3 + i])
         F[i] = kp * (xref[i] - x[i]) + kv * (xref[3 + i] - vw) + ff
 
 

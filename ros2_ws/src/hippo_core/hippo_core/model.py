@@ -6,8 +6,10 @@ x[9:12] = ω = (p, q, r) body angular velocity [rad/s].
 
     Ẋ = R(Θ) ν,   Θ̇ = T(Θ) ω,   M v̇ = τ − C(v) v − D(v) v − g(η)
 
-with the diagonal total inertia M, C(v) from the total M (Fossen Thm 3.2), purely quadratic
-damping D(v) and the restoring moment of a neutrally buoyant vehicle. All functions are numba
+with the diagonal total inertia M, C(v) from the total M (Fossen Thm 3.2), quadratic damping D(v)
+(the paper's, purely quadratic) plus an optional linear part D_l (a vehicle file's ``damping_linear_*``:
+0 in the paper's set, the hippo3 model's only damping; docs/hippocampus.md §11) and the restoring
+moment of a neutrally buoyant vehicle. All functions are numba
 kernels (see ``_jit``) that read the packed parameter array of :mod:`hippo_core.params`.
 """
 import math
@@ -15,7 +17,7 @@ import math
 import numpy as np
 
 from ._jit import njit
-from .params import P_D, P_M, P_VC, P_W
+from .params import P_D, P_DL, P_M, P_VC, P_W
 
 
 @njit
@@ -90,10 +92,10 @@ def coriolis_matrix(v, P):
 
 @njit
 def damping_forces(v, P):
-    """D(v) v = [d_i |v_i| v_i] (purely quadratic damping, spec §3)."""
+    """D(v) v = [d_i |v_i| v_i + l_i v_i] (quadratic damping, spec §3, and the linear l_i of P_DL)."""
     out = np.empty(6)
     for i in range(6):
-        out[i] = P[P_D + i] * abs(v[i]) * v[i]
+        out[i] = P[P_D + i] * abs(v[i]) * v[i] + P[P_DL + i] * v[i]
     return out
 
 
@@ -129,6 +131,16 @@ def body_forces(x, P, f, tau_roll, tau_pitch, tau_yaw):
     n3 = tau_roll + (a1 * w - a2 * v) + (b1 * r - b2 * q) - P[P_D + 3] * abs(p) * p - W * math.cos(theta) * math.sin(phi)
     n4 = tau_pitch + (a2 * u - a0 * w) + (b2 * p - b0 * r) - P[P_D + 4] * abs(q) * q - W * math.sin(theta)
     n5 = tau_yaw + (a0 * v - a1 * u) + (b0 * q - b1 * p) - P[P_D + 5] * abs(r) * r
+    if P[P_DL] != 0.0 or P[P_DL + 1] != 0.0 or P[P_DL + 2] != 0.0 or P[P_DL + 3] != 0.0 or P[P_DL + 4] != 0.0 \
+            or P[P_DL + 5] != 0.0:
+        # linear damping (a vehicle file's damping_linear_*): skipped when zero, so the paper's vehicle
+        # keeps its rounding bit for bit
+        n0 -= P[P_DL] * u
+        n1 -= P[P_DL + 1] * v
+        n2 -= P[P_DL + 2] * w
+        n3 -= P[P_DL + 3] * p
+        n4 -= P[P_DL + 4] * q
+        n5 -= P[P_DL + 5] * r
     return n0, n1, n2, n3, n4, n5
 
 

@@ -1,6 +1,7 @@
 """Vehicle parameters: YAML with units and provenance → validated dataclass → packed kernel array.
 
-The default file ``data/hippocampus.yaml`` is the paper's parameter set (model-spec §3, §4).
+The default file ``data/hippocampus.yaml`` is the paper's parameter set (model-spec §3, §4); ``data/hippo3.yaml``
+the lab's simulation model (docs/hippocampus.md §11).
 The numeric kernels take the packed float64 array of :meth:`VehicleParams.packed`; its layout is
 given by the ``P_*`` index constants below.
 """
@@ -24,7 +25,8 @@ P_CD = 14        # rotor drag-torque coefficient C_d                            
 P_TMAX = 15      # motor limit T̄                                                        [motor units]
 P_VC = 16        # 16..18 the water's current v_c (NED) acting over the tick: 0 but in the plant's own P,
                  # where plant_step writes it (docs/currents.md)                        [m/s]
-P_SIZE = 19
+P_DL = 19        # 19..24 linear damping magnitudes |X_u|, ..., |N_r| (0 for the paper's vehicle) [kg/s, kg m^2/s]
+P_SIZE = 25
 
 
 class ParameterError(ValueError):
@@ -47,6 +49,8 @@ class VehicleParams:
     drag_coefficient: float
     motor_limit: float
     name: str = "vehicle"
+    linear_damping_linear: tuple = (0.0, 0.0, 0.0)    # (X_u, Y_v, Z_w), negative by convention [kg/s]
+    linear_damping_angular: tuple = (0.0, 0.0, 0.0)   # (K_p, M_q, N_r) [kg m^2/s]
 
     @property
     def M(self) -> np.ndarray:
@@ -69,6 +73,7 @@ class VehicleParams:
         p[P_HA] = self.rotor_arm
         p[P_CD] = self.drag_coefficient
         p[P_TMAX] = self.motor_limit
+        p[P_DL:P_DL + 6] = np.abs(np.array(list(self.linear_damping_linear) + list(self.linear_damping_angular), dtype=float))
         return p
 
     def replace(self, **changes) -> "VehicleParams":
@@ -89,7 +94,9 @@ class VehicleParams:
             raise ParameterError(f"vehicle parameter 'inertia' needs 3 values (I_x, I_y, I_z), got {len(self.inertia)}")
         for name, seq in (("added_mass_linear", self.added_mass_linear), ("added_mass_angular", self.added_mass_angular),
                           ("damping_quadratic_linear", self.damping_linear),
-                          ("damping_quadratic_angular", self.damping_angular)):
+                          ("damping_quadratic_angular", self.damping_angular),
+                          ("damping_linear_linear", self.linear_damping_linear),
+                          ("damping_linear_angular", self.linear_damping_angular)):
             if len(seq) != 3 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in seq):
                 raise ParameterError(f"vehicle parameter '{name}' needs 3 finite numbers, got {list(seq)!r}")
         if np.any(self.M <= 0):
@@ -145,6 +152,11 @@ def vehicle_from_dict(doc: Mapping[str, Any], where: str = "vehicle parameters")
         rotor_arm=_num(_value(act, "rotor_arm", where), "rotor_arm", where),
         drag_coefficient=_num(_value(act, "drag_coefficient", where), "drag_coefficient", where),
         motor_limit=_num(_value(act, "motor_limit", where), "motor_limit", where),
+        # damping linear in the speed (Fossen's D_l): optional, none in the paper's set
+        linear_damping_linear=_vec3(_value(veh, "damping_linear_linear", where), "damping_linear_linear", where)
+        if "damping_linear_linear" in veh else (0.0, 0.0, 0.0),
+        linear_damping_angular=_vec3(_value(veh, "damping_linear_angular", where), "damping_linear_angular", where)
+        if "damping_linear_angular" in veh else (0.0, 0.0, 0.0),
     )
     try:
         vp.validate()
@@ -186,9 +198,22 @@ def read_yaml(path: str, what: str, error=ValueError):
         raise error(f"{what} '{path}' is not valid YAML: {exc}") from None
 
 
+VEHICLE_NAMES = ("hippocampus", "hippo3")   # the bundled files data/<name>.yaml
+
+
+def vehicle_path(spec: str | None) -> str:
+    """The file of a vehicle setting: '' or None the paper's, a bundled name (``VEHICLE_NAMES``: hippocampus,
+    hippo3, the lab's simulation model) its file in data/, anything else a path."""
+    if not spec:
+        return DEFAULT_VEHICLE_FILE
+    if spec in VEHICLE_NAMES:
+        return os.path.join(os.path.dirname(DEFAULT_VEHICLE_FILE), spec + ".yaml")
+    return spec
+
+
 def load_vehicle(path: str | None = None) -> VehicleParams:
-    """Load the vehicle parameter YAML (default: the paper's HippoCampus set)."""
-    path = path or DEFAULT_VEHICLE_FILE
+    """Load the vehicle parameter YAML (default: the paper's HippoCampus set; a bundled name: ``vehicle_path``)."""
+    path = vehicle_path(path)
     doc = read_yaml(path, "vehicle parameter file", ParameterError)
     return vehicle_from_dict(doc, where=f"vehicle parameter file '{path}'")
 
@@ -226,9 +251,12 @@ def mismatched(vehicle: VehicleParams, fraction: float, seed: int) -> VehiclePar
     damp = u(6, 1.5 * F)
     dlin = tuple(np.array(vehicle.damping_linear) * damp[:3])
     dang = tuple(np.array(vehicle.damping_angular) * damp[3:])
+    llin = tuple(float(v) for v in np.array(vehicle.linear_damping_linear) * damp[:3])
+    lang = tuple(float(v) for v in np.array(vehicle.linear_damping_angular) * damp[3:])
     w = u(1, F)[0]
     z_g = vehicle.z_g * w * vehicle.mass / mass                  # W = z_g g m scales by w
     return vehicle.replace(name=f"{vehicle.name} (mismatch F={F:g}, seed {int(seed)})", mass=float(mass),
                            inertia=tuple(float(v) for v in inertia), added_mass_linear=tuple(float(v) for v in lin),
                            added_mass_angular=tuple(float(v) for v in ang), damping_linear=tuple(float(v) for v in dlin),
-                           damping_angular=tuple(float(v) for v in dang), z_g=float(z_g))
+                           damping_angular=tuple(float(v) for v in dang), z_g=float(z_g),
+                           linear_damping_linear=llin, linear_damping_angular=lang)

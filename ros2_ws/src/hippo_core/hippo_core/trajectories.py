@@ -171,21 +171,23 @@ def turn_utilisation(V, a, P) -> np.ndarray:
     (docs/trajectories.md §4): yaw rate r = a/V; the sideslip v from the sway balance
     d_v|v|v = −M_11 u r (u = √(V² − v²); its one root in (−V, 0], by bisection); then
     f = d_u u² − M_22 v r (surge), τ_ψ = d_r r|r| − (M_11 − M_22) u v (yaw), φ = θ = 0, and
-    the utilisation (f/4 + |τ_ψ|/(4h_a))/T̄ of T = L⁻¹[f, 0, 0, τ_ψ]."""
-    from .params import P_D, P_HA, P_M, P_TMAX
+    the utilisation (f/4 + |τ_ψ|/(4h_a))/T̄ of T = L⁻¹[f, 0, 0, τ_ψ]. A vehicle's linear damping l
+    (hippo3's only damping) adds l_v v, l_u u and l_r r to the three balances."""
+    from .params import P_D, P_DL, P_HA, P_M, P_TMAX
 
     V = np.abs(np.asarray(V, dtype=float))
     r = np.asarray(a, dtype=float) / np.maximum(V, 1e-12)
     m0, m1, du, dv, dr = P[P_M], P[P_M + 1], P[P_D], P[P_D + 1], P[P_D + 5]
+    lu, lv, lr = P[P_DL], P[P_DL + 1], P[P_DL + 5]
     lo, hi = -V, np.zeros_like(V)
     for _ in range(60):
         v = 0.5 * (lo + hi)
-        g = -dv * v * v + m0 * np.sqrt(np.maximum(V * V - v * v, 0.0)) * r
+        g = -dv * v * v + lv * v + m0 * np.sqrt(np.maximum(V * V - v * v, 0.0)) * r
         lo, hi = np.where(g > 0, lo, v), np.where(g > 0, v, hi)
     v = 0.5 * (lo + hi)
     u = np.sqrt(np.maximum(V * V - v * v, 0.0))
-    f = du * u * u - m1 * v * r
-    ty = dr * r * np.abs(r) - (m0 - m1) * u * v
+    f = du * u * u + lu * u - m1 * v * r
+    ty = dr * r * np.abs(r) + lr * r - (m0 - m1) * u * v
     return (np.abs(f) / 4 + np.abs(ty) / (4 * P[P_HA])) / P[P_TMAX]
 
 
@@ -194,10 +196,11 @@ def _limits(P_bytes: bytes) -> VehicleLimits:
     """a_max(V) on a grid of V: the first a (scanning up from straight running) whose steady turn needs
     more than the motors have; the tight spins of the high-yaw-rate branch beyond it, where the
     yaw damping outgrows the Munk moment, are no mission's turns."""
-    from .params import P_D, P_TMAX
+    from .params import P_D, P_DL, P_TMAX
 
     P = np.frombuffer(P_bytes, dtype=float).copy()
-    speed = math.sqrt(4.0 * P[P_TMAX] / P[P_D])
+    dq, dl, f = P[P_D], P[P_DL], 4.0 * P[P_TMAX]      # top speed: d_u V² + l_u V = 4 T̄
+    speed = math.sqrt(f / dq) if dl == 0.0 else 2.0 * f / (dl + math.sqrt(dl * dl + 4.0 * dq * f))
     speeds = np.linspace(0.0, speed, 163)
     acc = np.linspace(0.0, 5.0, 2001)
     lat = np.zeros_like(speeds)
