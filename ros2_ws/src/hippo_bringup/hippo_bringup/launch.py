@@ -36,6 +36,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 from hippo_core.design import DESIGN_PRESETS, design_for, motor_lag, noise_sigmas
 from hippo_core.estimator import estimator_process
 from hippo_core.laws import LAW_IDS
+from hippo_core.params import vehicle_file_problem, vehicle_path
 from hippo_core.sensing import load_sensing
 from hippo_core.thrusters import load_thrusters
 
@@ -173,8 +174,12 @@ def build_parser() -> argparse.ArgumentParser:
                            "none, good, tank, harsh or 'sp,sa_deg,sv,sr_deg' (default: none)")
     real.add_argument("--motor-lag", metavar="S", default="0",
                       help="the motors' first-order lag in s, or 'UP,DOWN' spin-up/spin-down (default: 0)")
-    real.add_argument("--plant-vehicle", metavar="FILE", default="",
-                      help="the plant's own vehicle YAML (default: the paper's, which the controller assumes)")
+    real.add_argument("--vehicle", metavar="FILE|NAME", default="",
+                      help="the vehicle the controller (and estimator) assume and the plant is, unless --plant-vehicle: "
+                           "a vehicle YAML or hippocampus (the paper's, default), hippo3 (the lab's simulation model)")
+    real.add_argument("--plant-vehicle", metavar="FILE|NAME", default="",
+                      help="the plant's own vehicle YAML or bundled name, hippo3 (default: --vehicle's, which the "
+                           "controller assumes)")
     real.add_argument("--mismatch", metavar="F", default="0",
                       help="seeded random factors on the plant's parameters, F in [0, 0.6) (default: 0)")
     real.add_argument("--seed", metavar="N", default="0", help="seed of the noise and the mismatch (default: 0)")
@@ -308,6 +313,7 @@ class Settings:
     model_motor_lag: Tuple[float, float] = (0.0, 0.0)
     motor_lag: Tuple[float, float] = (0.0, 0.0)
     plant_vehicle: str = ""
+    vehicle: str = ""               # the controller's model (and the plant's without plant_vehicle): a file
     mismatch: str = "0.0"
     seed: int = 0
     sensing: str = "ideal"
@@ -389,8 +395,12 @@ def settings_from(args: argparse.Namespace) -> Settings:
         except ValueError as exc:
             raise UsageError(f"{option}: {exc}") from None
         profiles[option] = os.path.abspath(value) if os.path.isfile(value) else value
-    if args.plant_vehicle and not os.path.isfile(args.plant_vehicle):
-        raise UsageError(f"--plant-vehicle: no such file '{args.plant_vehicle}'")
+    vehicles = {}
+    for option, value in (("--vehicle", args.vehicle), ("--plant-vehicle", args.plant_vehicle)):
+        bad = vehicle_file_problem(value)
+        if bad:
+            raise UsageError(f"{option}: {bad}")
+        vehicles[option] = os.path.abspath(vehicle_path(value)) if value else ""
     nice = os.environ.get("HIPPO_RECORDER_NICE") or "19"
     if not re.fullmatch(r"-?[0-9]+", nice):
         raise UsageError(f"HIPPO_RECORDER_NICE must be a whole number (a nice level), got '{nice}'")
@@ -403,7 +413,7 @@ def settings_from(args: argparse.Namespace) -> Settings:
                     governor=not args.no_governor, delay=delay, predict=args.predict, quiet=args.quiet,
                     recorder_nice=int(nice), odom_noise=args.odom_noise, motor_lag=lag, live_port=live_port,
                     live_nice=int(live_nice), live_address=os.environ.get("HIPPO_LIVE_ADDRESS") or "127.0.0.1",
-                    plant_vehicle=os.path.abspath(args.plant_vehicle) if args.plant_vehicle else "",
+                    plant_vehicle=vehicles["--plant-vehicle"], vehicle=vehicles["--vehicle"],
                     mismatch=mismatch, seed=seed, design=design, estimator_noise=args.estimator_noise,
                     model_motor_lag=motor_lag(args.model_motor_lag), sensing=sensing,
                     estimator_process=args.estimator_process, trajectory=trajectory,
@@ -510,7 +520,7 @@ def run_info(s: Settings, domain: str) -> str:
         "saturation_governor": _ros_literal(s.governor), "delay_ticks": str(s.delay),
         "predict_ticks": str(s.predict_ticks), "real_time_factor": s.rtf, "domain": domain,
         "namespace": s.namespace or "/", "odom_noise": s.odom_noise, "motor_lag": ",".join(map(repr, s.motor_lag)),
-        "plant_vehicle": s.plant_vehicle, "mismatch": s.mismatch, "seed": str(s.seed), "sensing": s.sensing,
+        "vehicle": s.vehicle, "plant_vehicle": s.plant_vehicle, "mismatch": s.mismatch, "seed": str(s.seed), "sensing": s.sensing,
         "estimator_process": s.estimator_process, "trajectory": s.trajectory,
         "trajectory_params": s.trajectory_params, "current": s.current, "current_walk": s.current_walk,
         "thrusters": s.thrusters, "allocation": s.allocation})
@@ -535,7 +545,7 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("disturbance", s.disturbance == "on"), ("real_time_factor", s.rtf),
         ("summary_file", os.path.join(run_dir, "summary.json")), ("wait_for_recorder", bool(bag)),
         ("command_delay_ticks", s.delay), ("odometry_noise", yaml_string(s.odom_noise)),
-        ("motor_lag", "[" + ", ".join(map(repr, s.motor_lag)) + "]"), ("vehicle_file", s.plant_vehicle or "''"),
+        ("motor_lag", "[" + ", ".join(map(repr, s.motor_lag)) + "]"), ("vehicle_file", s.plant_vehicle or s.vehicle or "''"),
         ("mismatch", s.mismatch), ("seed", s.seed), ("lazy_publishers", not bag), ("sensing", yaml_string(s.sensing)),
         ("current", yaml_string(s.current)), ("current_walk", yaml_string(s.current_walk)),
         ("thrusters", yaml_string(s.thrusters))]))
@@ -544,7 +554,8 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
             ("sensing", yaml_string(s.sensing)), ("control_period", s.period),
             ("sync", "lockstep" if s.mode == "lockstep" else "any_source"),
             ("estimator_process", yaml_string(s.estimator_process)), ("command_delay_ticks", s.plant_delay),
-            ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]")]))
+            ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]"),
+            ("vehicle_file", s.vehicle or "''")]))
     nodes.append(Node("controller", "hippo_controller", "controller", [
         ("control_law", s.law), ("use_sim_time", sim_time), ("control_period", s.period),
         ("sampled_design", s.sampled_design), ("saturation_governor", s.governor),
@@ -553,7 +564,7 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("sensing", yaml_string(s.sensing)), ("estimator_process", yaml_string(s.estimator_process)),
         ("trajectory", yaml_string(s.trajectory)),
         ("trajectory_params", yaml_string(s.trajectory_params)), ("ax", s.ax), ("ay", s.ay),
-        ("allocation", yaml_string(s.allocation))]))
+        ("allocation", yaml_string(s.allocation)), ("vehicle_file", s.vehicle or "''")]))
     nodes.append(Node("reference", "hippo_controller", "reference", [
         ("ax", s.ax), ("ay", s.ay), ("lookahead_ticks", max(s.plant_delay, 1)),
         ("trajectory", yaml_string(s.trajectory)), ("trajectory_params", yaml_string(s.trajectory_params)),
@@ -679,7 +690,7 @@ class Launch:
                     "pids": [self.procs[n].pid for n in names if n in self.procs], "bag": self.bag,
                     "exit_codes": {n: self.codes.get(n) for n in names}})
         info = json.loads(run_info(self.s, ""))      # every design and reality setting of the run
-        for k in ("design", "estimator_noise", "model_motor_lag", "odom_noise", "motor_lag", "plant_vehicle",
+        for k in ("design", "estimator_noise", "model_motor_lag", "odom_noise", "motor_lag", "vehicle", "plant_vehicle",
                   "mismatch", "seed", "delay_ticks", "predict_ticks", "sensing", "thrusters", "allocation"):
             out.setdefault(k, info[k])
         print(json.dumps(out), flush=True)

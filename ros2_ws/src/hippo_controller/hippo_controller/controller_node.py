@@ -165,7 +165,7 @@ class ControllerNode(Node):
                           "stays the same)", low=1e-3, high=600.0, unit="s (wall)"),
             ParameterSpec("odometry_timeout", 1.0, "without odometry for this long, command zero torque",
                           low=1e-3, high=60.0, unit="s (wall)"),
-            ParameterSpec("vehicle_file", "", "vehicle parameter YAML the law's model uses ('' = paper's)",
+            ParameterSpec("vehicle_file", "", "vehicle parameter YAML the law's model uses ('' = paper's; or a bundled name: hippo3)",
                           read_only=True, validate=vehicle_file_problem),
             ParameterSpec("sampled_design", True, "Passive/C-Passive: the sampled-data design for control_period "
                           "(docs/sampled-data-design.md); false: the law as published (continuous time)"),

@@ -55,7 +55,7 @@ PARAMS = [
                   read_only=True),
     ParameterSpec("model_motor_lag", [0.0, 0.0], "the motors' lag the model assumes (spin-up, spin-down)", length=2,
                   low=0.0, high=10.0, unit="s", read_only=True),
-    ParameterSpec("vehicle_file", "", "vehicle parameter YAML of the model ('' = the paper's HippoCampus)",
+    ParameterSpec("vehicle_file", "", "vehicle parameter YAML of the model ('' = the paper's HippoCampus; or a bundled name: hippo3)",
                   validate=vehicle_file_problem, read_only=True),
     ParameterSpec("initial_state", [0.0] * 12, "the first estimate x̂(0) (x y z phi theta psi u v w p q r)", length=12,
                   read_only=True),

@@ -104,14 +104,17 @@ def scenario_dict(s: Scenario) -> dict:
 
 
 def job_key(s: Scenario, version: Optional[str] = None) -> str:
-    """sha256 of the complete scenario, the code version and (if any) the plant vehicle file's bytes."""
+    """sha256 of the complete scenario, the code version and (if any) the vehicle files' bytes."""
+    from hippo_core.params import vehicle_path
+
     payload = {"scenario": scenario_dict(s), "code": version if version is not None else code_version()}
-    if s.plant_vehicle_file:
-        try:
-            with open(s.plant_vehicle_file, "rb") as fh:
-                payload["plant_vehicle_sha256"] = hashlib.sha256(fh.read()).hexdigest()
-        except OSError:
-            pass
+    for key, spec in (("plant_vehicle_sha256", s.plant_vehicle_file), ("vehicle_sha256", s.vehicle_file)):
+        if spec:
+            try:
+                with open(vehicle_path(spec), "rb") as fh:
+                    payload[key] = hashlib.sha256(fh.read()).hexdigest()
+            except OSError:
+                pass
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
 
 

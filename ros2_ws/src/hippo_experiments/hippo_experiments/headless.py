@@ -30,7 +30,7 @@ from hippo_core.gains import check_law
 from hippo_core.integrators import DEFAULT_MAX_SUBSTEP, period_ns_for
 from hippo_core.laws import D_K, D_SIZE, D_V, D_Y
 from hippo_core.metrics import tracking_metrics
-from hippo_core.params import VehicleParams, load_vehicle, mismatched
+from hippo_core.params import VehicleParams, load_vehicle, mismatched, vehicle_file_problem
 from hippo_core.plant import Plant
 from hippo_core.estimator import Estimator, design_for_sensing, estimator_process
 from hippo_core.model import rotation_matrix as _rotation
@@ -75,6 +75,8 @@ class Scenario:
     odom_noise: str = "none"          # none|good|tank|harsh or "σp,σa_deg,σv,σr_deg": noise of the odometry the law sees
     bias_walk: tuple = (0.0, 0.0, 0.0, 0.0)   # σ per √s of the odometry's random-walk biases (m, rad, m/s, rad/s)
     motor_lag: str = "0"              # the motors' first-order lag τ (s), or "UP,DOWN" spin-up/spin-down
+    vehicle_file: Optional[str] = None   # the controller's model: a vehicle file or bundled name (default: the
+                                         # paper's; hippo3: the lab's simulation model), the plant's too unless:
     plant_vehicle_file: Optional[str] = None   # the plant's own vehicle file (default: the controller's)
     mismatch: float = 0.0             # F: seeded random factors on the plant's parameters (params.mismatched)
     seed: int = 0                     # seed of the noise and of the mismatch draw
@@ -171,6 +173,10 @@ class Scenario:
             raise ScenarioError(str(exc)) from None
         if self.mode == "paper" and (not thr.ideal or alloc is not None):
             raise ScenarioError("thrusters and an allocation curve belong to the sampled mode")
+        for name in ("vehicle_file", "plant_vehicle_file"):
+            bad = vehicle_file_problem(getattr(self, name) or "")
+            if bad:
+                raise ScenarioError(bad)
         if self.mode == "paper" and (self.reality or self.plant_vehicle_file):
             raise ScenarioError("odometry noise, motor lag, a plant vehicle and mismatch belong to the sampled mode")
         if self.mode == "paper" and self.design.preset == "robust":
@@ -347,7 +353,8 @@ class RunResult:
                     "model_motor_lag": list(s.design.model_motor_lag) if s.uses_design else [0.0, 0.0],
                     "estimator_noise": list(s.design.estimator_noise) if s.uses_design else [0.0] * 4,
                     "delay_ticks": s.delay_ticks, "predict": bool(s.predict),
-                    "odom_noise": s.odom_noise, "bias_walk": list(s.bias_walk), "motor_lag": s.motor_lag, "plant_vehicle": s.plant_vehicle_file,
+                    "odom_noise": s.odom_noise, "bias_walk": list(s.bias_walk), "motor_lag": s.motor_lag,
+                    "vehicle": s.vehicle_file, "plant_vehicle": s.plant_vehicle_file,
                     "mismatch": s.mismatch, "seed": s.seed, "sensing": s.sensing_profile.name,
                     "thrusters": load_thrusters(s.thrusters).name,
                     "allocation": "linear" if s.allocation in (None, "", "linear") else load_thrusters(s.allocation).name,
@@ -389,7 +396,7 @@ class RunResult:
 def build(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None):
     """The ``Controller`` and the ``Plant`` of a scenario: the objects the nodes use, so a headless run
     and a ROS run are built by the same code."""
-    vehicle = vehicle or load_vehicle()
+    vehicle = vehicle or load_vehicle(scenario.vehicle_file)
     plant_vehicle = load_vehicle(scenario.plant_vehicle_file) if scenario.plant_vehicle_file else vehicle
     plant_vehicle = mismatched(plant_vehicle, scenario.mismatch, scenario.seed)
     sampled = scenario.mode == "sampled"
@@ -424,7 +431,7 @@ def build_estimator(scenario: Scenario, vehicle: VehicleParams | None = None) ->
     prof = scenario.sensing_profile
     if prof.ideal or scenario.mode != "sampled":
         return None
-    return Estimator(prof, scenario.sample_period, vehicle=vehicle or load_vehicle(), saturation=scenario.saturation,
+    return Estimator(prof, scenario.sample_period, vehicle=vehicle or load_vehicle(scenario.vehicle_file), saturation=scenario.saturation,
                      delay_ticks=scenario.plant_delay_ticks, model_motor_lag=scenario.design.model_motor_lag,
                      process=scenario.estimator_process, x0=scenario.x0)
 
@@ -433,6 +440,7 @@ def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,
         progress: Optional[Callable[[float], None]] = None, chunks: int = 20) -> RunResult:
     """Simulate one scenario; ``progress(fraction)`` is called after each of ``chunks`` parts."""
     scenario.validate()
+    vehicle = vehicle or load_vehicle(scenario.vehicle_file)
     ctrl, plant = build(scenario, vehicle, gains)
     ref = scenario.reference.description
     n = scenario.n_steps

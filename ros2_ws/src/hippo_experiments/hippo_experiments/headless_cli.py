@@ -197,7 +197,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--predict", action="store_true",
                    help="sampled mode: latency compensation, the law on the state predicted through the queued commands "
                         "(over --delay and the thrusters' transport delay)")
-    p.add_argument("--vehicle", metavar="FILE", help="vehicle parameter YAML (default: the paper's HippoCampus)")
+    p.add_argument("--vehicle", metavar="FILE|NAME",
+                   help="the controller's model (and the plant's, unless --plant-vehicle): a vehicle parameter YAML or "
+                        "a bundled name, hippocampus (the paper's, default) or hippo3 (the lab's simulation model)")
     real = p.add_argument_group("reality (sampled mode; issue 10): a plant that is not the model")
     real.add_argument("--odom-noise", default="none", metavar="PROFILE",
                       help="odometry noise the law sees: none, good (1 mm, 0.1°, 5 mm/s, 0.1°/s), tank (5 mm, 0.3°, "
@@ -208,7 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
     real.add_argument("--motor-lag", default="0", metavar="S",
                       help="the motors' first-order lag τ in s, or 'UP,DOWN' spin-up/spin-down (default: 0, instant)")
     real.add_argument("--plant-vehicle", metavar="FILE", default=None,
-                      help="the plant's own vehicle YAML (default: the controller's, --vehicle)")
+                      help="the plant's own vehicle YAML or bundled name (hippo3; default: the controller's, --vehicle)")
     real.add_argument("--mismatch", type=number("--mismatch"), default=0.0, metavar="F",
                       help="seeded random factors on the plant: mass, inertia, added mass ×U(1−F,1+F), damping "
                            "×U(1−1.5F,1+1.5F), restoring moment ×U(1−F,1+F) (default: 0)")
@@ -321,7 +323,8 @@ def main(argv=None) -> int:
                       ax=args.ax, ay=args.ay, z_rate=args.z_rate, period=args.period, injection=args.injection,
                       saturation=args.saturation, log_rate_hz=args.log_rate, design=design_from_args(args),
                       delay_ticks=args.delay, predict=args.predict, odom_noise=args.odom_noise, bias_walk=_bias_walk(args.bias_walk),
-                      motor_lag=args.motor_lag, plant_vehicle_file=args.plant_vehicle, mismatch=args.mismatch,
+                      motor_lag=args.motor_lag, vehicle_file=args.vehicle, plant_vehicle_file=args.plant_vehicle,
+                      mismatch=args.mismatch,
                       seed=args.seed, sensing=sensing_from_args(args), estimator_process=args.estimator_process,
                       thrusters=thrusters_from_args(args), allocation=args.allocation)
         common.update(trajectory_from_args(args))

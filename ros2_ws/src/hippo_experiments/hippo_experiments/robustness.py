@@ -609,7 +609,7 @@ command to compute the rest).
 SHARED_SCENARIO_OPTIONS = {"duration": "duration", "ax": "ax", "ay": "ay", "z_rate": "z_rate", "period": "period",
                            "substep": "max_substep", "injection": "injection", "saturation": "saturation",
                            "delay": "delay_ticks", "predict": "predict", "bias_walk": "bias_walk",
-                           "plant_vehicle": "plant_vehicle_file", "trajectory": "trajectory",
+                           "plant_vehicle": "plant_vehicle_file", "vehicle": "vehicle_file", "trajectory": "trajectory",
                            "trajectory_param": "trajectory_params", "current": "current",
                            "current_walk": "current_walk", "current_max": "current_max",
                            "thrusters": "thrusters", "allocation": "allocation"}

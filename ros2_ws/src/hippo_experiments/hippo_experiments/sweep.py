@@ -170,6 +170,10 @@ def main(argv=None) -> int:
     ap.add_argument("--motor-lag", default="0", metavar="S", help="the motors' lag in s, or 'UP,DOWN' (default: 0)")
     ap.add_argument("--mismatch", type=float, default=0.0, metavar="F", help="model mismatch fraction (default: 0)")
     ap.add_argument("--seed", type=int, default=0, metavar="N", help="seed of noise and mismatch (default: 0)")
+    ap.add_argument("--vehicle", metavar="FILE|NAME", default=None,
+                    help="the controller's model and the plant: a vehicle YAML or hippocampus (default), hippo3")
+    ap.add_argument("--plant-vehicle", metavar="FILE|NAME", default=None,
+                    help="the plant's own vehicle (default: --vehicle)")
     add_sensing_options(ap)
     ap.add_argument("--out", metavar="DIR", default=None, help="write sweep.csv, sweep.jsonl and heat maps here")
     ap.add_argument("--json", action="store_true", help="one JSON object per run on stdout (the table on stderr)")
@@ -205,7 +209,7 @@ def main(argv=None) -> int:
     scen = grid(args.ax, args.ay, dists, args.rate, laws, duration=args.duration, **mission,
                 design=design, log_rate_hz=1.0,
                 odom_noise=args.odom_noise, motor_lag=args.motor_lag, mismatch=args.mismatch, seed=args.seed,
-                sensing=sensing, estimator_process=args.estimator_process)
+                vehicle_file=args.vehicle, plant_vehicle_file=args.plant_vehicle, sensing=sensing, estimator_process=args.estimator_process)
     try:
         for sc in scen:
             sc.validate()

@@ -70,7 +70,7 @@ PARAMS = [
                   choices=tuple(INJECTIONS), read_only=True),
     ParameterSpec("saturation", "clip", "actuator saturation: per-motor clip (paper) or direction-preserving scale",
                   choices=tuple(SATURATION_MODES), read_only=True),
-    ParameterSpec("vehicle_file", "", "vehicle parameter YAML ('' = the paper's HippoCampus)", validate=vehicle_file_problem,
+    ParameterSpec("vehicle_file", "", "vehicle parameter YAML ('' = the paper's HippoCampus; or a bundled name: hippo3)", validate=vehicle_file_problem,
                   read_only=True),
     ParameterSpec("real_time_factor", 1.0, "realtime mode: sim seconds per wall second", low=0.01, high=1000.0,
                   read_only=True),
