@@ -50,6 +50,12 @@ def test_thrust_vector_by_hand(P):
     thrust_vector(_state(), np.array([0, 0, 0, 0.3, 0.4, 0, 0.1, 0, -0.2]), _gains(feed_forward=1.0,
                   position_gain=1e-9, velocity_gain=1e-9), P, F)
     assert F == pytest.approx([2.54 * 0.1 + 4.56 * 0.5 * 0.3, 4.56 * 0.5 * 0.4, 2.54 * -0.2], abs=1e-8)
+    # hippo3 (linear damping only): M_u Ẍ_ref + |X_u| Ẋ_ref, M_u = 2.31 + 1.11, |X_u| = 5.39
+    from hippo_core.params import load_vehicle
+
+    thrust_vector(_state(), np.array([0, 0, 0, 0.3, 0.4, 0, 0.1, 0, -0.2]), _gains(feed_forward=1.0,
+                  position_gain=1e-9, velocity_gain=1e-9), load_vehicle("hippo3").packed(), F)
+    assert F == pytest.approx([3.42 * 0.1 + 5.39 * 0.3, 5.39 * 0.4, 3.42 * -0.2], abs=1e-8)
 
 
 def test_attitude_from_thrust_by_hand():
@@ -187,3 +193,19 @@ def test_tuned_gains_track_closer_than_the_published():
     e = {law: run(Scenario(law=law, mode="sampled", duration=40.0)).metrics["mean_after_20s"]
          for law in ("hippocampus", "hippocampus_tuned")}
     assert e["hippocampus_tuned"] < 0.2 * e["hippocampus"]
+
+
+@pytest.mark.closed_loop
+def test_the_scenarios_vehicle_is_the_model_and_the_plant():
+    """Scenario.vehicle_file (what --vehicle sets in every runner) builds the run exactly as the vehicle
+    object handed to run() does, is not the paper's run, and keys a campaign job of its own."""
+    from hippo_core.params import load_vehicle
+    from hippo_experiments.campaign import job_key
+    from hippo_experiments.headless import Scenario, run
+
+    s = Scenario(law="concave_passive", mode="sampled", duration=3.0, vehicle_file="hippo3")
+    by_name, by_object = run(s), run(Scenario(law="concave_passive", mode="sampled", duration=3.0),
+                                     vehicle=load_vehicle("hippo3"))
+    paper = run(Scenario(law="concave_passive", mode="sampled", duration=3.0))
+    assert np.array_equal(by_name.state, by_object.state) and not np.array_equal(by_name.state, paper.state)
+    assert job_key(s, "v") != job_key(Scenario(law="concave_passive", mode="sampled", duration=3.0), "v")

@@ -121,7 +121,7 @@ def test_switch_law_from_a_shell(root):
 
 OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", "--ax", "--ay", "--domain",
            "--namespace", "--record", "--published", "--no-governor", "--delay", "--predict", "--quiet",
-           "--odom-noise", "--motor-lag", "--plant-vehicle", "--mismatch", "--seed", "--design", "--estimator-noise",
+           "--odom-noise", "--motor-lag", "--vehicle", "--plant-vehicle", "--mismatch", "--seed", "--design", "--estimator-noise",
            "--model-motor-lag", "--sensing", "--estimator-process", "--live", "--trajectory", "--trajectory-param",
            "--current", "--current-walk", "--thrusters", "--allocation")
 BAD = [
@@ -197,6 +197,24 @@ def test_design_options_reach_the_controller():
     assert (ctl["design"], ctl["estimator_noise"], ctl["model_motor_lag"]) == ("robust", "'good'", "[0.05, 0.03]")
     info = json.loads(launcher.run_info(s, "7"))
     assert (info["design"], info["estimator_noise"], info["model_motor_lag"]) == ("robust", "good", "0.05,0.03")
+
+
+def test_vehicle_reaches_the_controller_the_estimator_and_the_plant():
+    """--vehicle hippo3 (a bundled name, made a file path) is the controller's, the estimator's and the
+    simulator's vehicle_file; --plant-vehicle overrides the simulator's only; an unknown one is rejected."""
+    from hippo_bringup import launch as launcher
+    from hippo_core.params import vehicle_path
+
+    h3 = os.path.abspath(vehicle_path("hippo3"))
+    s = launcher.settings_from(launcher.build_parser().parse_args(["--vehicle", "hippo3", "--sensing", "vision"]))
+    nodes = {n.name: dict(n.params) for n in launcher.plan(s, "/tmp/x", None, "7")}
+    assert {nodes[k]["vehicle_file"] for k in ("controller", "estimator", "simulator")} == {h3}
+    s = launcher.settings_from(launcher.build_parser().parse_args(["--plant-vehicle", "hippo3"]))
+    nodes = {n.name: dict(n.params) for n in launcher.plan(s, "/tmp/x", None, "7")}
+    assert (nodes["simulator"]["vehicle_file"], nodes["controller"]["vehicle_file"]) == (h3, "''")
+    assert json.loads(launcher.run_info(s, "7"))["plant_vehicle"] == h3
+    with pytest.raises(launcher.UsageError, match="--vehicle: cannot read vehicle parameter file 'hippo4'"):
+        launcher.settings_from(launcher.build_parser().parse_args(["--vehicle", "hippo4"]))
 
 
 def test_trajectory_reaches_both_nodes_and_the_metadata(tmp_path):
