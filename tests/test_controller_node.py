@@ -241,6 +241,25 @@ def test_tunable_design_constants_are_parameters(bench_factory):
     assert b.ctl.controller.options[0].gov_tau_up == 2.0
 
 
+def test_saturation_is_a_parameter_as_the_simulators(bench_factory):
+    """The node's saturation (the simulator's twin) reaches the one controller step's options (its model
+    of the applied torques: estimator, prediction, governor), as headless.Scenario.saturation does; the
+    default stays the paper's clip; a bad value fails at start with the parameter's name."""
+    from hippo_core.actuators import SATURATION_MODES
+
+    b = bench_factory(7, [Parameter("control_law", value="concave_passive"), Parameter("saturation", value="scale")])
+    assert b.ctl.controller.options[0].saturation == SATURATION_MODES["scale"] != SATURATION_MODES["clip"]
+    assert b.ctl.controller.options[0].saturation == Controller(
+        "concave_passive", sample_period=0.01, saturation="scale").options[0].saturation
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=_domain(0))
+    try:
+        with pytest.raises(Exception, match="saturation"):
+            ControllerNode(context=ctx, parameter_overrides=[Parameter("saturation", value="squash")])
+    finally:
+        ctx.try_shutdown()
+
+
 # what runs in the controller-only install: the loop closed with the plant step, the bad-input answers, the
 # design parameters (the gain validation tests need nothing the node tests above do not)
 INSTALLED_TESTS = "closes_the_loop or repeated_tick or stale_tick or tunable_design"

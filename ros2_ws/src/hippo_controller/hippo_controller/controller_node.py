@@ -22,6 +22,7 @@ from rclpy.node import Node
 from hippo_controller.reference_node import PARAMS as REFERENCE_PARAMS
 from hippo_controller.reference_node import trajectory_from_path, trajectory_of
 from hippo_core import frames
+from hippo_core.actuators import SATURATION_MODES
 from hippo_core.controller import Controller, StaleTick
 from hippo_core.conventions import YawUnwrapper, odometry_problem, state_from_values
 from hippo_core.design import DESIGN_PRESETS, SampledDesign, make_design, noise_sigmas
@@ -165,6 +166,9 @@ class ControllerNode(Node):
                           "stays the same)", low=1e-3, high=600.0, unit="s (wall)"),
             ParameterSpec("odometry_timeout", 1.0, "without odometry for this long, command zero torque",
                           low=1e-3, high=60.0, unit="s (wall)"),
+            ParameterSpec("saturation", "clip", "the actuators' saturation the controller assumes (its allocation, "
+                          "its estimator and prediction): per-motor clip (paper) or direction-preserving scale; "
+                          "the simulator's saturation", choices=tuple(SATURATION_MODES), read_only=True),
             ParameterSpec("vehicle_file", "", "vehicle parameter YAML the law's model uses ('' = paper's; or a bundled name: hippo3)",
                           read_only=True, validate=vehicle_file_problem),
             ParameterSpec("sampled_design", True, "Passive/C-Passive: the sampled-data design for control_period "
@@ -240,7 +244,8 @@ class ControllerNode(Node):
         vehicle = load_vehicle(p["vehicle_file"] or None)
         self._ctrl = Controller(p["control_law"], gains=table_from_params(p["control_law"], p), vehicle=vehicle,
                                 sample_period=p["control_period"], design=_design(p, vehicle),
-                                predict_ticks=int(p["predict_ticks"]), allocation=p["allocation"])
+                                predict_ticks=int(p["predict_ticks"]), allocation=p["allocation"],
+                                saturation=p["saturation"])
         self._any_source = p["sync"] == "any_source"
         self._lazy = bool(p["lazy_publishers"])
         self._convention = p["frame_convention"]
