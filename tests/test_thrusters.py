@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from hippo_core.actuators import curve_thrust, saturate, wrench_from_motors
+from hippo_core.actuators import SATURATION_MODES, curve_thrust, saturate, wrench_from_motors
 from hippo_core.controller import Controller
 from hippo_core.params import P_TMAX
 from hippo_core.plant import Plant
@@ -33,7 +33,7 @@ def test_ideal_is_the_plant_without_a_thruster_stage(vehicle, P):
     for k in range(50):
         cmd = rng.uniform(-4.0, 4.0, 4)
         sat = np.empty(4)
-        saturate(cmd, P, 0, sat)
+        saturate(cmd, P, SATURATION_MODES["clip"], sat)
         advance_plant(k * TS, x, TS, p.n_sub, *wrench_from_motors(sat, P), P, 0.0, 0, *work)
         p.step(k * 10_000_000, cmd)
         assert np.array_equal(p.x, x) and np.array_equal(p.applied, sat)
@@ -128,3 +128,27 @@ def test_lockstep_with_the_stack_equals_headless():
     assert X.shape == r.state.shape and summary["zero_torque_ticks"] == 0
     assert np.max(np.abs(X[:, :3] - r.state[:, :3])) < 1e-9
     assert np.max(np.abs(r.state[-1, :3])) > 0.05          # it moved (after the 110 ms delay)
+
+
+def test_the_sensing_estimator_takes_the_thrusts_of_a_curve_allocation(P):
+    """With a curve allocation the motor commands are rotor speeds: the estimator (node and headless alike,
+    ``estimator_step``) propagates the thrusts the curve gives them, as the controller step's own model
+    does, bit for bit an estimator fed those thrusts; fed the bare commands it is not."""
+    from hippo_core.estimator import Estimator
+    from hippo_core.sensing import load_sensing
+
+    prof = load_sensing("vision")
+    plant = Plant(TS, sensing=prof, seed=2)
+    curved, by_thrust, bare = (Estimator(prof, TS, allocation="hippocampus"), Estimator(prof, TS),
+                               Estimator(prof, TS))
+    C, lim = load_thrusters("hippocampus").curve_array(), P[P_TMAX]
+    for k in range(60):
+        cmd = lim * np.array([0.9, 0.5, -0.3, 0.12]) * math.cos(0.1 * k)
+        sat = np.empty(4)
+        saturate(cmd, P, SATURATION_MODES["clip"], sat)
+        thrust = np.array([curve_thrust(c / lim, C, lim) for c in sat])
+        s = plant.sense(k * 10_000_000)
+        curved.step(k * 10_000_000, s, cmd)
+        by_thrust.step(k * 10_000_000, s, thrust)
+        bare.step(k * 10_000_000, s, cmd)
+    assert np.array_equal(curved.x, by_thrust.x) and not np.allclose(curved.x, bare.x, atol=1e-9)

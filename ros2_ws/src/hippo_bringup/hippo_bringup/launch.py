@@ -555,7 +555,7 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
             ("sync", "lockstep" if s.mode == "lockstep" else "any_source"),
             ("estimator_process", yaml_string(s.estimator_process)), ("command_delay_ticks", s.plant_delay),
             ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]"),
-            ("vehicle_file", s.vehicle or "''")]))
+            ("vehicle_file", s.vehicle or "''"), ("allocation", yaml_string(s.allocation))]))
     nodes.append(Node("controller", "hippo_controller", "controller", [
         ("control_law", s.law), ("use_sim_time", sim_time), ("control_period", s.period),
         ("sampled_design", s.sampled_design), ("saturation_governor", s.governor),

@@ -26,9 +26,10 @@ import math
 import numpy as np
 
 from ._jit import kernel_view, njit
-from .actuators import SATURATION_MODES, saturate, wrench_from_motors
+from .actuators import C_SIZE, SATURATION_MODES, curve_thrust, saturate, wrench_from_motors
 from .model import vehicle_derivative
 from .design import MAX_IMU_PER_TICK, design_for_estimate
+from .params import P_TMAX
 from .sensing import GRAVITY, SensingProfile, imu_timing
 from .step import STEP_EVALUATED, STEP_REPEATED, STEP_STALE, motor_response
 
@@ -45,6 +46,7 @@ ESTIMATOR_OPTIONS = np.dtype([
     ("gyro_sigma", "f8"), ("accel_sigma", "f8"), ("depth_sigma", "f8"), ("rho_g", "f8"), ("p_atm", "f8"),
     ("fix_sigma_position", "f8"), ("fix_sigma_angle", "f8"),
     ("imu_per_tick", "i8"),              # m > 1: an IMU faster than the tick (its samples split the time update)
+    ("allocation", "u1"), ("curve", "f8", (C_SIZE,)),   # the commands invert this curve: its thrusts act
 ])
 ESTIMATOR_STATE = np.dtype([
     ("x", "f8", (N_X,)), ("P", "f8", (N_X, N_X)), ("motor", "f8", (4,)), ("last_k", "i8"), ("first_k", "i8"),
@@ -83,11 +85,14 @@ def estimator_process(spec) -> tuple:
 
 
 def estimator_options(profile: SensingProfile, period: float, saturation: str = "clip", delay_ticks: int = 0,
-                      model_motor_lag=(0.0, 0.0), process=ESTIMATOR_PROCESS, x0=None) -> np.ndarray:
+                      model_motor_lag=(0.0, 0.0), process=ESTIMATOR_PROCESS, x0=None,
+                      allocation="linear") -> np.ndarray:
     """The estimator's record for a sensing profile (the sensors' σ it assumes), the tick period (s), the
     actuators' saturation and command latency, the motors' lag it assumes and its process noise
     ``process`` = (σ_a m/s², σ_ḋ m/s³, σ_α rad/s², σ_ḋω rad/s³), the robust design's
-    ``estimator_process`` convention: per tick (σ·Ts)² on ν, ω and on d."""
+    ``estimator_process`` convention: per tick (σ·Ts)² on ν, ω and on d. ``allocation``: the controller's
+    (a thruster profile: its commands are rotor speeds, and the model takes the thrusts of that curve, as
+    the controller step does; docs/hippocampus.md §7)."""
     if saturation not in SATURATION_MODES:
         raise ValueError(f"unknown saturation mode '{saturation}'; valid: {', '.join(SATURATION_MODES)}")
     if profile.ideal:
@@ -99,6 +104,13 @@ def estimator_options(profile: SensingProfile, period: float, saturation: str = 
     r["period_ns"] = int(round(ts * 1e9))
     r["saturation"] = SATURATION_MODES[saturation]
     r["delay_ticks"] = int(delay_ticks)
+    if allocation not in (None, "", "linear"):
+        from .thrusters import load_thrusters
+
+        prof = load_thrusters(allocation)
+        if not prof.ideal:
+            r["allocation"] = 1
+            r["curve"][:] = prof.curve_array()
     r["model_tau_up"], r["model_tau_down"] = (float(v) for v in model_motor_lag)
     sa, sj, sw, swj = estimator_process(process)
     q = np.zeros(N_X)
@@ -316,6 +328,9 @@ def _advance(k, P, o, s):
             acting[i] = 0.0
     else:
         saturate(s.buf_cmd[j % BUFFER], P, o.saturation, acting)
+        if o.allocation != 0:              # commands of a curve allocation: the thrusts they ask for
+            for i in range(4):
+                acting[i] = curve_thrust(acting[i] / P[P_TMAX], o.curve, P[P_TMAX])
     mean = np.empty(4)
     slot = k % BUFFER
     n = s.buf_sub_n[slot]
@@ -498,13 +513,15 @@ class Estimator:
     """The estimator with its state: ``step(t_ns, sample, command)`` once per tick (``estimator_step``)."""
 
     def __init__(self, profile: SensingProfile, period: float, vehicle=None, saturation: str = "clip",
-                 delay_ticks: int = 0, model_motor_lag=(0.0, 0.0), process=ESTIMATOR_PROCESS, x0=None):
+                 delay_ticks: int = 0, model_motor_lag=(0.0, 0.0), process=ESTIMATOR_PROCESS, x0=None,
+                 allocation="linear"):
         from .params import load_vehicle
 
         self.profile = profile
         self.vehicle = vehicle or load_vehicle()
         self._P = self.vehicle.packed()
-        self._opts = estimator_options(profile, period, saturation, delay_ticks, model_motor_lag, process, x0)
+        self._opts = estimator_options(profile, period, saturation, delay_ticks, model_motor_lag, process, x0,
+                                       allocation)
         self._state = estimator_state()
         self._out = estimator_output()
         self._kopts, self._kstate, self._kout = kernel_view(self._opts), kernel_view(self._state), kernel_view(self._out)

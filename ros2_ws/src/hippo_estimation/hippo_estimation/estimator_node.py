@@ -31,6 +31,7 @@ from hippo_core.conventions import values_from_state
 from hippo_core.estimator import Estimator, estimator_process
 from hippo_core.params import load_vehicle, vehicle_file_problem
 from hippo_core.sensing import imu_timing
+from hippo_core.thrusters import load_thrusters
 from hippo_core.step import STEP_REPEATED
 from hippo_msgs.msg import MotorCommands, SensorTick
 from hippo_ros.cdr import CdrError, read_motor_commands
@@ -51,6 +52,10 @@ PARAMS = [
                   "known to be off the model) or 'sa,sj,sw,swj'", read_only=True, validate=reason_of(estimator_process)),
     ParameterSpec("saturation", "clip", "the actuators' saturation the model applies to the commands",
                   choices=tuple(SATURATION_MODES), read_only=True),
+    ParameterSpec("allocation", "linear", "the controller's allocation: linear (motor_commands are thrusts) or a "
+                  "thruster profile whose curve they invert (the model takes that curve's thrusts; "
+                  "docs/hippocampus.md §7)", read_only=True,
+                  validate=reason_of(lambda v: None if v in ("", "linear") else load_thrusters(v))),
     ParameterSpec("command_delay_ticks", 0, "a command acts this many ticks after its stamp", low=0, high=100,
                   read_only=True),
     ParameterSpec("model_motor_lag", [0.0, 0.0], "the motors' lag the model assumes (spin-up, spin-down)", length=2,
@@ -74,7 +79,7 @@ class EstimatorNode(Node):
         self.est = Estimator(self.profile, p["control_period"], vehicle=load_vehicle(p["vehicle_file"] or None),
                              saturation=p["saturation"], delay_ticks=int(p["command_delay_ticks"]),
                              model_motor_lag=tuple(p["model_motor_lag"]), process=p["estimator_process"],
-                             x0=list(p["initial_state"]))
+                             x0=list(p["initial_state"]), allocation=p["allocation"])
         self._lockstep = p["sync"] == "lockstep"
         self._period_ns = self.est.period_ns
         self._full = self.profile.fix == "mocap"

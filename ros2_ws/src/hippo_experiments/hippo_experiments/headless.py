@@ -433,7 +433,7 @@ def build_estimator(scenario: Scenario, vehicle: VehicleParams | None = None) ->
         return None
     return Estimator(prof, scenario.sample_period, vehicle=vehicle or load_vehicle(scenario.vehicle_file), saturation=scenario.saturation,
                      delay_ticks=scenario.plant_delay_ticks, model_motor_lag=scenario.design.model_motor_lag,
-                     process=scenario.estimator_process, x0=scenario.x0)
+                     process=scenario.estimator_process, x0=scenario.x0, allocation=scenario.allocation)
 
 
 def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,
