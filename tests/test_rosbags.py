@@ -32,13 +32,13 @@ def _share(pkg):
 
 
 def typestore():
-    """rosbags' Jazzy type store plus hippo_msgs and tf2_msgs from their installed .msg files (a tf2_msgs
+    """rosbags' Jazzy type store plus hippo_msgs, tf2_msgs and hippo_control_msgs from their installed .msg files (a tf2_msgs
     definition that differed from Jazzy's would make ``register`` raise)."""
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     store = get_typestore(Stores.ROS2_JAZZY)
     defs = {}
-    for pkg in ("hippo_msgs", "tf2_msgs"):
+    for pkg in ("hippo_msgs", "tf2_msgs", "hippo_control_msgs"):
         files = sorted(glob.glob(os.path.join(_share(pkg), "*.msg")))
         assert files, pkg
         for f in files:

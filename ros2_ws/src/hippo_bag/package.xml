@@ -12,6 +12,7 @@
   <exec_depend>hippo_core</exec_depend>
   <exec_depend>hippo_ros</exec_depend>
   <exec_depend>hippo_msgs</exec_depend>
+  <exec_depend>hippo_control_msgs</exec_depend>
   <exec_depend>hippo_experiments</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>

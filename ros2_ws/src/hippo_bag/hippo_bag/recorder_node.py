@@ -23,6 +23,11 @@ from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker, MarkerArray
 
 from hippo_msgs.msg import ControllerState, MotorCommands, SensorTick, TrajectorySetpoint
+
+try:        # the HippoCampus stack's messages (the real package or the vendored stand-in; docs/hippocampus.md §8)
+    from hippo_control_msgs.msg import ActuatorControls, ActuatorSetpoint
+except ImportError:         # pragma: no cover - an install without it records the suite's own topics
+    ActuatorControls = ActuatorSetpoint = None
 from hippo_ros.common import LATCHED, RELIABLE, ParameterSpec, declare_parameters, parameter_value
 
 
@@ -62,6 +67,14 @@ TOPICS = {
     "reference_marker": (Marker, "visualization_msgs/msg/Marker", "adaptive"),
     "wrench_setpoint": (WrenchStamped, "geometry_msgs/msg/WrenchStamped", "adaptive"),
 }
+if ActuatorSetpoint is not None:
+    # the stack's interface (docs/hippocampus.md §8): the controller's mixer inputs, the thruster command a
+    # simulator on command_input thruster_command follows (the lab's mixer, or anyone's)
+    TOPICS.update({
+        "thrust_setpoint": (ActuatorSetpoint, "hippo_control_msgs/msg/ActuatorSetpoint", "adaptive"),
+        "torque_setpoint": (ActuatorSetpoint, "hippo_control_msgs/msg/ActuatorSetpoint", "adaptive"),
+        "thruster_command": (ActuatorControls, "hippo_control_msgs/msg/ActuatorControls", "adaptive"),
+    })
 # topics whose messages are a sequence of stamped messages: logged at the stamp of the first one
 SEQUENCES = ("/tf", "/tf_static", "markers")
 # (and /parameter_events, or a sequence without elements, at the sim time of the last /clock)
