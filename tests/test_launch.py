@@ -123,7 +123,7 @@ OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", 
            "--namespace", "--record", "--published", "--no-governor", "--delay", "--predict", "--quiet",
            "--odom-noise", "--motor-lag", "--vehicle", "--plant-vehicle", "--mismatch", "--seed", "--design", "--estimator-noise",
            "--model-motor-lag", "--sensing", "--estimator-process", "--live", "--trajectory", "--trajectory-param",
-           "--current", "--current-walk", "--thrusters", "--allocation")
+           "--current", "--current-walk", "--thrusters", "--allocation", "--command-input")
 BAD = [
     (("--law", "lqr"), "--law: unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd, hippocampus, hippocampus_tuned"),
     (("--delay", "1.5"), "--delay must be a whole number of periods in 0..100, got '1.5'"),
@@ -152,6 +152,7 @@ BAD = [
                                  "lawnmower, waypoints, path (waypoints:FILE)"),
     (("--trajectory", "circle", "--trajectory-param", "radius=-1"), "--trajectory: trajectory 'circle': 'radius' must "
                                                                      "be > 0 (m), got -1.0"),
+    (("--command-input", "wrench"), "--command-input must be motor_commands or thruster_command, got 'wrench'"),
     (("--rate",), "option --rate needs a value"),
     (("--frob",), "unknown option '--frob' (see --help)"),
 ]
@@ -215,6 +216,15 @@ def test_vehicle_reaches_the_controller_the_estimator_and_the_plant():
     assert json.loads(launcher.run_info(s, "7"))["plant_vehicle"] == h3
     with pytest.raises(launcher.UsageError, match="--vehicle: cannot read vehicle parameter file 'hippo4'"):
         launcher.settings_from(launcher.build_parser().parse_args(["--vehicle", "hippo4"]))
+
+
+def test_command_input_reaches_the_simulator_and_the_metadata():
+    from hippo_bringup import launch as launcher
+
+    for value in ("motor_commands", "thruster_command"):
+        s = launcher.settings_from(launcher.build_parser().parse_args(["--command-input", value]))
+        sim = dict(next(n for n in launcher.plan(s, "/tmp/x", None, "7") if n.name == "simulator").params)
+        assert sim["command_input"] == json.loads(launcher.run_info(s, "7"))["command_input"] == value
 
 
 def test_trajectory_reaches_both_nodes_and_the_metadata(tmp_path):

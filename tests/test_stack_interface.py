@@ -96,3 +96,21 @@ def test_simulator_follows_a_thruster_command_by_hand():
         u = np.zeros(4) if k in bad else np.array([0.6, 0.5, -0.4, 0.55])
         p.step(k * 10_000_000, u * lim)
     assert np.max(np.abs(X[-1, :3] - p.x[:3])) < 1e-12 and np.max(np.abs(p.x[:3])) > 1e-3
+
+
+def test_the_loop_closed_through_thruster_command_is_the_motor_commands_loop():
+    """The controller publishes the stack's thruster_command (its saturated commands over the motor limit);
+    a simulator on command_input thruster_command, driven by it, flies the same run as one on
+    motor_commands, to 1e-9 m (the two differ only by the rounding of ×1/T̄·T̄)."""
+    runs = []
+    for source in ("motor_commands", "thruster_command"):
+        s = Suite(sim={"duration": 0.5, "command_input": source}, ctl={"control_law": "concave_passive"})
+        try:
+            s.run_to_end()
+            _, X = s.probe.odometry_array()
+            runs.append(X)
+        finally:
+            s.close()
+    a, b = runs
+    assert a.shape == b.shape and a.shape[0] >= 50 and np.max(np.abs(a[-1, :3])) > 1e-3
+    assert np.max(np.abs(a[:, :3] - b[:, :3])) < 1e-9

@@ -201,6 +201,10 @@ def build_parser() -> argparse.ArgumentParser:
     thr.add_argument("--allocation", metavar="PROFILE", default="linear",
                      help="the controller's allocation: linear or a thruster profile whose curve it inverts, the "
                           "stack's mixer (default: linear)")
+    thr.add_argument("--command-input", metavar="TOPIC", default="motor_commands",
+                     help="what the simulator follows: motor_commands (hippo_msgs, motor units) or thruster_command "
+                          "(the stack's ActuatorControls, which the controller publishes too; docs/hippocampus.md §8) "
+                          "(default: motor_commands)")
     ros = p.add_argument_group("ROS, recording, output")
     ros.add_argument("--domain", metavar="N", default="",
                      help=f"ROS_DOMAIN_ID of the run, 0..{MAX_DOMAIN_ID} (default: the environment's)")
@@ -324,6 +328,7 @@ class Settings:
     current_walk: str = ""
     thrusters: str = "ideal"
     allocation: str = "linear"
+    command_input: str = "motor_commands"
 
     @property
     def period(self) -> str:
@@ -418,7 +423,9 @@ def settings_from(args: argparse.Namespace) -> Settings:
                     model_motor_lag=motor_lag(args.model_motor_lag), sensing=sensing,
                     estimator_process=args.estimator_process, trajectory=trajectory,
                     trajectory_params=trajectory_params, current=args.current, current_walk=args.current_walk,
-                    thrusters=profiles["--thrusters"], allocation=profiles["--allocation"])
+                    thrusters=profiles["--thrusters"], allocation=profiles["--allocation"],
+                    command_input=check_choice("--command-input", args.command_input,
+                                               ("motor_commands", "thruster_command")))
 
 
 def check_trajectory(args: argparse.Namespace, ax: str, ay: str) -> Tuple[str, str]:
@@ -523,7 +530,7 @@ def run_info(s: Settings, domain: str) -> str:
         "vehicle": s.vehicle, "plant_vehicle": s.plant_vehicle, "mismatch": s.mismatch, "seed": str(s.seed), "sensing": s.sensing,
         "estimator_process": s.estimator_process, "trajectory": s.trajectory,
         "trajectory_params": s.trajectory_params, "current": s.current, "current_walk": s.current_walk,
-        "thrusters": s.thrusters, "allocation": s.allocation})
+        "thrusters": s.thrusters, "allocation": s.allocation, "command_input": s.command_input})
 
 
 def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Node]:
@@ -548,7 +555,7 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("motor_lag", "[" + ", ".join(map(repr, s.motor_lag)) + "]"), ("vehicle_file", s.plant_vehicle or s.vehicle or "''"),
         ("mismatch", s.mismatch), ("seed", s.seed), ("lazy_publishers", not bag), ("sensing", yaml_string(s.sensing)),
         ("current", yaml_string(s.current)), ("current_walk", yaml_string(s.current_walk)),
-        ("thrusters", yaml_string(s.thrusters))]))
+        ("thrusters", yaml_string(s.thrusters)), ("command_input", s.command_input)]))
     if s.sensing != "ideal":
         nodes.append(Node("estimator", "hippo_estimation", "estimator", [
             ("sensing", yaml_string(s.sensing)), ("control_period", s.period),

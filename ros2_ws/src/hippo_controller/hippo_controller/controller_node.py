@@ -12,9 +12,9 @@ from collections import OrderedDict
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
 try:                    # the HippoCampus stack's messages (or the vendored stand-in): optional for a controller-only install
-    from hippo_control_msgs.msg import ActuatorSetpoint
+    from hippo_control_msgs.msg import ActuatorControls, ActuatorSetpoint
 except ImportError:     # pragma: no cover - exercised by tests/test_controller_node.py::test_controller_only_install
-    ActuatorSetpoint = None
+    ActuatorControls = ActuatorSetpoint = None
 from nav_msgs.msg import Odometry, Path
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -22,7 +22,7 @@ from rclpy.node import Node
 from hippo_controller.reference_node import PARAMS as REFERENCE_PARAMS
 from hippo_controller.reference_node import trajectory_from_path, trajectory_of
 from hippo_core import frames
-from hippo_core.actuators import SATURATION_MODES
+from hippo_core.actuators import SATURATION_MODES, saturate
 from hippo_core.controller import Controller, StaleTick
 from hippo_core.conventions import YawUnwrapper, odometry_problem, state_from_values
 from hippo_core.design import DESIGN_PRESETS, SampledDesign, make_design, noise_sigmas
@@ -31,7 +31,7 @@ from hippo_ros.sensors import profile_from_params, sensing_parameters
 from hippo_core.gains import (CHANNELS, GainError, channel_spec, channel_values, default_gain_table, gain_table,
                               is_concave_channel, load_gains)
 from hippo_core.laws import LAW_IDS
-from hippo_core.params import P_CD, P_HA, load_vehicle, vehicle_file_problem
+from hippo_core.params import P_CD, P_HA, P_TMAX, load_vehicle, vehicle_file_problem
 from hippo_core.reference import InfinityReference
 from hippo_core.trajectories import Trajectory, TrajectoryError, trajectory_reference
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
@@ -286,10 +286,12 @@ class ControllerNode(Node):
         if ActuatorSetpoint is not None:
             self._pub_thrust = self.create_publisher(ActuatorSetpoint, "thrust_setpoint", PUBLISHED)
             self._pub_torque_sp = self.create_publisher(ActuatorSetpoint, "torque_setpoint", PUBLISHED)
+            # and its mixer's output, the vehicle's thruster interface: the saturated commands / T̄
+            self._pub_thruster = self.create_publisher(ActuatorControls, "thruster_command", PUBLISHED)
         else:
-            self._pub_thrust = self._pub_torque_sp = None
-            self.get_logger().info("hippo_control_msgs is not installed: no thrust_setpoint / torque_setpoint "
-                                   "(the HippoCampus stack's mixer inputs, docs/hippocampus.md §8)")
+            self._pub_thrust = self._pub_torque_sp = self._pub_thruster = None
+            self.get_logger().info("hippo_control_msgs is not installed: no thrust_setpoint / torque_setpoint / "
+                                   "thruster_command (the HippoCampus stack's interface, docs/hippocampus.md §8)")
         # messages filled in place and published (publish serialises at once): no constructors per tick
         self._cmd_writer = MotorCommandsWriter()
         self._wrench_writer = WrenchWriter(self._body_frame)
@@ -659,6 +661,19 @@ class ControllerNode(Node):
             thrust, torque = self._stack_setpoints(ns, wrench)
             self._pub_thrust.publish(thrust)
             self._pub_torque_sp.publish(torque)
+        if self._pub_thruster is not None and wanted(self._pub_thruster, self._lazy):
+            self._pub_thruster.publish(self._thruster_command(ns, torque))
+
+    def _thruster_command(self, ns, torque):
+        """The stack's ActuatorControls of tick ns: channels 0-3 (the model's motors 1-4) the command
+        saturated as the controller assumes the actuators do, over the motor limit, in [−1, 1]; 4-7 zero."""
+        P = self._ctrl.vehicle.packed()
+        sat = np.empty(4)
+        saturate(np.asarray(torque, dtype=float), P, SATURATION_MODES[self._values["saturation"]], sat)
+        m = ActuatorControls()
+        m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(ns), 1_000_000_000)
+        m.control = [min(1.0, max(-1.0, float(v) / P[P_TMAX])) for v in sat] + [0.0] * 4
+        return m
 
     def _publish(self, ns, torque, wrench, out=None, dt=0.0, held=False, remember=True):
         """Publish (and remember) the answer to tick ns: the command, the wrench (zero when None), the
