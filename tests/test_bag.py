@@ -610,6 +610,7 @@ def test_package_xml_declares_what_hippo_bag_uses(root):
     assert {"python3-matplotlib", "std_msgs", "geometry_msgs", "builtin_interfaces", "sensor_msgs"} <= deps
     # every non-workspace key is a rosdistro key (rosdep resolves it); a made-up key breaks `rosdep install`
     workspace = set(os.listdir(os.path.join(root, "ros2_ws", "src")))
+    workspace |= set(os.listdir(os.path.join(root, "ros2_ws", "src", "vendor")))    # hippo_control_msgs, vendored
     ros = {"rclpy", "rcl_interfaces", "nav_msgs", "rosgraph_msgs", "std_msgs", "geometry_msgs", "builtin_interfaces",
            "tf2_msgs", "visualization_msgs", "sensor_msgs"}
     rosdistro_python = {"python3-numpy", "python3-matplotlib", "mcap-ros2-support", "python3-yaml"}

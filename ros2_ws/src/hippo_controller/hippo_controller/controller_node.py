@@ -658,9 +658,9 @@ class ControllerNode(Node):
             self._pub_wrench.publish(self._wrench_message(ns, wrench))
         if self._pub_thrust is not None and (wanted(self._pub_thrust, self._lazy) or
                                              wanted(self._pub_torque_sp, self._lazy)):
-            thrust, torque = self._stack_setpoints(ns, wrench)
-            self._pub_thrust.publish(thrust)
-            self._pub_torque_sp.publish(torque)
+            thrust_sp, torque_sp = self._stack_setpoints(ns, wrench)
+            self._pub_thrust.publish(thrust_sp)
+            self._pub_torque_sp.publish(torque_sp)
         if self._pub_thruster is not None and wanted(self._pub_thruster, self._lazy):
             self._pub_thruster.publish(self._thruster_command(ns, torque))
 
