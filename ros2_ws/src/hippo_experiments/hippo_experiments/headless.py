@@ -30,7 +30,7 @@ from hippo_core.gains import check_law
 from hippo_core.integrators import DEFAULT_MAX_SUBSTEP, period_ns_for
 from hippo_core.laws import D_K, D_SIZE, D_V, D_Y
 from hippo_core.metrics import tracking_metrics
-from hippo_core.params import VehicleParams, load_vehicle, mismatched, vehicle_file_problem
+from hippo_core.params import VehicleParams, load_vehicle, mismatched
 from hippo_core.plant import Plant
 from hippo_core.estimator import Estimator, design_for_sensing, estimator_process
 from hippo_core.model import rotation_matrix as _rotation
@@ -173,10 +173,6 @@ class Scenario:
             raise ScenarioError(str(exc)) from None
         if self.mode == "paper" and (not thr.ideal or alloc is not None):
             raise ScenarioError("thrusters and an allocation curve belong to the sampled mode")
-        for name in ("vehicle_file", "plant_vehicle_file"):
-            bad = vehicle_file_problem(getattr(self, name) or "")
-            if bad:
-                raise ScenarioError(bad)
         if self.mode == "paper" and (self.reality or self.plant_vehicle_file):
             raise ScenarioError("odometry noise, motor lag, a plant vehicle and mismatch belong to the sampled mode")
         if self.mode == "paper" and self.design.preset == "robust":
