@@ -26,6 +26,7 @@ case "$what" in
   live) shift; python "$ROOT/bench/live_cost.py" "$@" ;;
   missions) python "$ROOT/bench/missions.py" ;;
   any_source_path) python "$ROOT/bench/any_source_path.py" ;;
+  climb_envelope) python "$ROOT/bench/climb_envelope.py" ;;
   all) for b in headless_compare ros_rtf tick_profile any_source crash_loss estimator_nees campaign_bench; do python "$ROOT/bench/$b.py"; done ;;
-  *) echo "bench.sh: unknown benchmark '$what' (known: headless, ros, ticks, any_source, crash, nees, campaign, live, missions, any_source_path, all)" >&2; exit 2 ;;
+  *) echo "bench.sh: unknown benchmark '$what' (known: headless, ros, ticks, any_source, crash, nees, campaign, live, missions, any_source_path, climb_envelope, all)" >&2; exit 2 ;;
 esac

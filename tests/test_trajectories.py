@@ -111,6 +111,32 @@ def test_feasibility_report():
     assert f.feasible
     bad = make_trajectory("circle", {"radius": 1.0 / (1.2 * a1), "speed": 1.0}).feasibility()   # 20 % beyond
     assert not bad.feasible and math.isclose(bad.lateral_fraction, 1.2, rel_tol=0.02) and "INFEASIBLE" in bad.report()
+    assert f.vertical_fraction < 1e-12                                  # level: nothing to pitch against
+
+
+def test_vertical_limit():
+    """A straight climb needs the restoring moment W sin γ of pitch from the motors the thrust leaves:
+    sin γ_max(V) = 4h_a(T̄ − d_u V²/4)/W (docs/trajectories.md §4); a wide helix is such a climb."""
+    from hippo_core.params import P_D, P_HA, P_TMAX, P_W
+    from hippo_core.trajectories import climb_utilisation
+
+    P = load_vehicle().packed()
+    V = 0.5
+    s_max = 4 * P[P_HA] * (P[P_TMAX] - P[P_D] * V * V / 4) / P[P_W]
+    util, frac = climb_utilisation(V, math.asin(s_max), 0.0, P)
+    assert math.isclose(float(util), 1.0, rel_tol=1e-9) and math.isclose(float(frac), 1.0, rel_tol=1e-9)
+    for sign in (1.0, -1.0):                                            # a dive as a climb
+        assert math.isclose(float(climb_utilisation(V, sign * 0.3, 0.0, P)[1]), math.sin(0.3) / s_max, rel_tol=1e-9)
+    # curving up costs pitch torque beyond the straight climb's
+    assert climb_utilisation(V, 0.3, 0.5, P)[1] > climb_utilisation(V, 0.3, 0.0, P)[1]
+    for want in (0.7, 1.2):
+        g = math.asin(want * s_max)
+        R = 6.0
+        tr = make_trajectory("helix", {"radius": R, "speed": V * math.cos(g), "pitch": 2 * math.pi * R * math.tan(g)})
+        f = tr.feasibility()
+        assert math.isclose(f.vertical_fraction, want, rel_tol=1e-6), f.report()
+        assert math.isclose(abs(f.peak_climb), math.degrees(g), rel_tol=1e-6) and f.feasible == (want < 1.0)
+    assert "INFEASIBLE" in f.report() and "pitch torque" in f.report()
 
 
 @pytest.mark.parametrize("pts,entry", [([[1, 2, 3]], "1 point"),

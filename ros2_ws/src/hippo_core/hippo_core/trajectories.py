@@ -189,6 +189,33 @@ def turn_utilisation(V, a, P) -> np.ndarray:
     return (np.abs(f) / 4 + np.abs(ty) / (4 * P[P_HA])) / P[P_TMAX]
 
 
+def climb_utilisation(V, gamma, a, P) -> np.ndarray:
+    """The motor utilisation of the steady motion in the vertical plane at speed V, flight-path angle
+    ``gamma`` (rad, + up) and normal acceleration ``a`` in that plane (m/s², + curving up), and the
+    pitch-torque fraction it uses (docs/trajectories.md §4): pitch rate q = a/V; the angle of attack
+    from the heave balance d_w|w|w = M_11 u q; f = d_u u² + M_33 w q (surge);
+    τ_θ = d_q q|q| + (M_11 − M_33) u w + W sin(γ + α), α = atan2(w, u) (pitch: the restoring moment
+    of the pitch θ = γ + α), φ = ψ̇ = 0. Returns (utilisation (f/4 + |τ_θ|/(4h_a))/T̄, fraction
+    |τ_θ|/(4h_a(T̄ − |f|/4)): the pitch torque over what the motors have left after the thrust)."""
+    from .params import P_D, P_HA, P_M, P_TMAX, P_W
+
+    V = np.maximum(np.abs(np.asarray(V, dtype=float)), 1e-12)
+    q = np.asarray(a, dtype=float) / V
+    m0, m2, du, dw, dq = P[P_M], P[P_M + 2], P[P_D], P[P_D + 2], P[P_D + 4]
+    lo, hi = -V, V
+    for _ in range(60):      # g(w) = M_11 u q − d_w|w|w falls in w: its one root in (−V, V)
+        w = 0.5 * (lo + hi)
+        g = m0 * np.sqrt(np.maximum(V * V - w * w, 0.0)) * q - dw * np.abs(w) * w
+        lo, hi = np.where(g > 0, w, lo), np.where(g > 0, hi, w)
+    w = 0.5 * (lo + hi)
+    u = np.sqrt(np.maximum(V * V - w * w, 0.0))
+    f = du * u * u + m2 * w * q
+    tq = dq * q * np.abs(q) + (m0 - m2) * u * w + P[P_W] * np.sin(np.asarray(gamma, dtype=float) + np.arctan2(w, u))
+    left = 4 * P[P_HA] * np.maximum(P[P_TMAX] - np.abs(f) / 4, 0.0)
+    util = (np.abs(f) / 4 + np.abs(tq) / (4 * P[P_HA])) / P[P_TMAX]
+    return util, np.abs(tq) / np.maximum(left, 1e-12)
+
+
 @functools.lru_cache(maxsize=8)
 def _limits(P_bytes: bytes) -> VehicleLimits:
     """a_max(V) on a grid of V: the first a (scanning up from straight running) whose steady turn needs
@@ -210,24 +237,33 @@ def _limits(P_bytes: bytes) -> VehicleLimits:
 
 def vehicle_limits(vehicle=None) -> VehicleLimits:
     """The limits of a vehicle (default: the project's), kept per process."""
+    return _limits(_packed(vehicle).tobytes())
+
+
+def _packed(vehicle=None) -> np.ndarray:
     from .params import load_vehicle
 
-    P = (vehicle or load_vehicle()).packed()
-    return _limits(np.ascontiguousarray(P, dtype=float).tobytes())
+    return np.ascontiguousarray((vehicle or load_vehicle()).packed(), dtype=float)
 
 
 # ----------------------------------------------------------------------------------- the Python side
 
 @dataclass(frozen=True)
 class Feasibility:
-    """Peaks of a trajectory beside the vehicle's limits: the speed against ``limits.speed``, and v²/r
-    against a_max at the sample's own speed (the worst ratio over the horizon)."""
+    """Peaks of a trajectory beside the vehicle's limits: the speed against ``limits.speed``; v²/r
+    against a_max at the sample's own speed (the worst ratio over the horizon); and the climbs and
+    dives: the pitch torque of the sample's steady motion in the vertical plane against what the
+    motors have left after its thrust (``climb_utilisation``; a straight climb's is |ż|/ż_max(V))."""
 
     peak_speed: float
     peak_lateral: float          # max v²/r (m/s²)
     lateral_fraction: float      # max over samples of (v²/r) / a_max(V)
     worst_speed: float           # V of that sample
     limits: VehicleLimits
+    vertical_fraction: float = 0.0   # max over samples of the pitch-torque fraction (climb_utilisation)
+    worst_climb_speed: float = 0.0   # V of that sample (m/s)
+    worst_climb: float = 0.0         # its flight-path angle (deg, + up)
+    peak_climb: float = 0.0          # the steepest flight-path angle over the horizon (deg, either way)
 
     @property
     def speed_fraction(self) -> float:
@@ -235,14 +271,28 @@ class Feasibility:
 
     @property
     def feasible(self) -> bool:
-        return self.speed_fraction <= 1.0 and self.lateral_fraction <= 1.0
+        return self.speed_fraction <= 1.0 and self.lateral_fraction <= 1.0 and self.vertical_fraction <= 1.0
 
     def report(self) -> str:
         verdict = "feasible" if self.feasible else "INFEASIBLE: it will be followed into saturation"
         a_w = float(self.limits.lateral_at(self.worst_speed))
         return (f"peak speed {self.peak_speed:.3f} m/s ({100 * self.speed_fraction:.0f} % of {self.limits.speed:.2f} m/s "
                 f"at full thrust), peak v^2/r {self.peak_lateral:.3f} m/s^2; worst turn at {self.worst_speed:.2f} m/s: "
-                f"{100 * self.lateral_fraction:.0f} % of the vehicle's {a_w:.3f} m/s^2 at that speed: {verdict}")
+                f"{100 * self.lateral_fraction:.0f} % of the vehicle's {a_w:.3f} m/s^2 at that speed; steepest climb or dive "
+                f"{self.peak_climb:.0f} deg, worst at {self.worst_climb_speed:.2f} m/s and {self.worst_climb:+.0f} deg: "
+                f"{100 * self.vertical_fraction:.0f} % of the pitch torque left after the thrust: {verdict}")
+
+
+def vertical_plane_motion(v, a):
+    """(V, flight-path angle γ (rad, + up), a_v) of velocities ``v`` and accelerations ``a`` (n, 3) in NED:
+    a_v is the acceleration normal to the path in the vertical plane through it (+ curving up)."""
+    V = np.linalg.norm(v, axis=1)
+    gamma = np.arctan2(-v[:, 2], np.linalg.norm(v[:, 0:2], axis=1))
+    t = v / np.maximum(V, 1e-12)[:, None]
+    n = -t[:, 2:3] * t                 # up (0, 0, −1) less its part along the path
+    n[:, 2] -= 1.0
+    n /= np.maximum(np.linalg.norm(n, axis=1), 1e-12)[:, None]
+    return V, gamma, np.sum(a * n, axis=1)
 
 
 @dataclass(frozen=True)
@@ -284,7 +334,12 @@ class Trajectory:
         lim = vehicle_limits(vehicle)
         ratio = np.where(lat > 1e-9, lat / np.maximum(lim.lateral_at(sp), 1e-12), 0.0)
         k = int(np.argmax(ratio))
-        return Feasibility(float(sp.max()), float(lat.max()), float(ratio[k]), float(sp[k]), lim)
+        V, gamma, a_v = vertical_plane_motion(v, a)
+        _util, vert = climb_utilisation(V, gamma, a_v, _packed(vehicle))
+        vert = np.where(V > 1e-6, vert, 0.0)     # at rest: nothing to hold
+        j = int(np.argmax(vert))
+        return Feasibility(float(sp.max()), float(lat.max()), float(ratio[k]), float(sp[k]), lim, float(vert[j]),
+                           float(V[j]), math.degrees(gamma[j]), math.degrees(float(np.abs(gamma[sp > 1e-6]).max(initial=0.0))))
 
 
 DEFAULTS = {
