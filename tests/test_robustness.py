@@ -219,7 +219,8 @@ def test_mission_draws_are_seeded_feasible_and_inside_the_box():
                          waypoints=d["waypoints"])
             s.validate()
             f = s.reference.feasibility()                          # the library's own report, from the Scenario
-            assert f.speed_fraction <= md.FEASIBLE and f.lateral_fraction <= md.FEASIBLE
+            assert max(f.speed_fraction, f.lateral_fraction, f.vertical_fraction) <= md.FEASIBLE
+            assert f.vertical_fraction == pytest.approx(d["vertical_fraction"], abs=1e-4)
             assert f.speed_fraction == pytest.approx(d["speed_fraction"], abs=1e-4)
             if fam == "waypoints":
                 pts = np.array(d["waypoints"])
@@ -313,3 +314,8 @@ def test_missions_preset_takes_the_vehicles_own_senses():
     assert j.scenario.trajectory_params == plain.scenario.trajectory_params     # the same draw, sensed
     targets = rb.mission_targets(conds)
     assert {t.condition for t in targets} == {c.name for c in conds}
+    ns = rb.build_parser().parse_args(["--preset", "missions", "--families", "waypoints", "helix"])
+    conds, _ = rb.preset_conditions("missions", ns)                 # one family's conditions, every water
+    assert sorted(c.name for c in conds) == sorted(f"{f}_{w}" for f in ("helix", "waypoints") for w in rb.WATERS)
+    with pytest.raises(ValueError, match="--families belongs to --preset missions"):
+        rb.preset_conditions("quick", ns)

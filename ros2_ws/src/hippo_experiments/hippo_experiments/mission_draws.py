@@ -16,7 +16,8 @@ from hippo_core.trajectories import build_trajectory, waypoints_trajectory
 FAMILIES = ("circle", "helix", "lawnmower", "waypoints")
 WATERS = ("still", "current", "walk")
 BOX = ((0.0, 10.0), (-2.5, 2.5), (0.0, 2.0))   # m, map_ned: north, east, down (the vehicle starts at the origin)
-FEASIBLE = 0.8          # of the vehicle's peak speed and of its lateral limit a_max(V) (docs/trajectories.md §4)
+FEASIBLE = 0.8          # of the vehicle's peak speed, its lateral limit a_max(V) and its pitch torque in climbs
+                        # and dives (docs/trajectories.md §4)
 MAX_ATTEMPTS = 200
 CURRENT_SPEED = 0.2     # m/s, the issue's
 WALK = "0.1,0.05"       # Gauss–Markov about the mean: μ = 0.1 1/s, σ = 0.05 m/s per component (as §5)
@@ -70,7 +71,7 @@ def draw_mission(family: str, seed: int) -> Dict:
 @functools.lru_cache(maxsize=None)
 def _draw(family: str, seed: int) -> Dict:
     """The mission of (family, seed): candidates drawn from the seed's own stream until the library's
-    feasibility report puts it within ``FEASIBLE`` of the vehicle's speed and lateral limits.
+    feasibility report puts it within ``FEASIBLE`` of the vehicle's speed, lateral and vertical limits.
     Returns the Scenario fields (trajectory, trajectory_params, waypoints) and its description."""
     rng = np.random.default_rng([int(seed), _FAMILY_STREAM.get(family, 0)])
     for attempt in range(1, MAX_ATTEMPTS + 1):
@@ -80,10 +81,11 @@ def _draw(family: str, seed: int) -> Dict:
         except ValueError:                      # e.g. an accel bound beyond the lateral limit at that speed
             continue
         f = tr.feasibility()
-        if f.speed_fraction <= FEASIBLE and f.lateral_fraction <= FEASIBLE:
+        if max(f.speed_fraction, f.lateral_fraction, f.vertical_fraction) <= FEASIBLE:
             return {"family": family, "seed": int(seed), "attempts": attempt, "trajectory": family,
                     "trajectory_params": _args(params), "waypoints": pts,
                     "speed_fraction": round(f.speed_fraction, 4), "lateral_fraction": round(f.lateral_fraction, 4),
+                    "vertical_fraction": round(f.vertical_fraction, 4), "peak_climb_deg": round(f.peak_climb, 2),
                     "peak_speed": round(f.peak_speed, 4)}
     raise RuntimeError(f"no feasible '{family}' mission in {MAX_ATTEMPTS} draws of seed {seed}")
 

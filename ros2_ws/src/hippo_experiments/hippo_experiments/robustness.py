@@ -713,9 +713,14 @@ def custom_conditions(ns) -> List[Condition]:
 
 
 def preset_conditions(preset: str, args) -> Tuple[List[Condition], float]:
-    """A preset's conditions as the options change them (--draws; --sensing for ``missions``, one set
+    """A preset's conditions as the options change them (--draws; --families and --sensing for ``missions``, one set
     of its conditions per profile, named ``…_PROFILE``; --estimator-process), and its run duration."""
     conditions, duration, _ = PRESETS[preset]
+    families = getattr(args, "families", None)
+    if families:
+        if preset != "missions":
+            raise ValueError("--families belongs to --preset missions")
+        conditions = [c for c in conditions if c.family in families]
     if args.draws is not None:
         conditions = [dataclasses.replace(c, draws=args.draws) for c in conditions]
     if preset == "missions" and args.sensing:
@@ -752,6 +757,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--sensing", nargs="+", metavar="PROFILE",
                    help="what the vehicle measures: ideal, mocap, vision, apriltag or a profile YAML (default: ideal; "
                         "docs/sensing.md)")
+    ap.add_argument("--families", nargs="+", choices=FAMILIES, metavar="FAMILY", default=None,
+                    help="--preset missions: only these families (" + ", ".join(FAMILIES) + "; default: all)")
     ap.add_argument("--draws", type=int, metavar="N", default=None,
                     help="seeds per random condition (default: the preset's; 10 for a custom grid)")
     ap.add_argument("--seed0", type=int, default=0, metavar="S", help="first seed (draws use S, S+1, ...; default 0)")
