@@ -213,6 +213,7 @@ def test_trajectory_reaches_both_nodes_and_the_metadata(tmp_path):
         assert (nodes[name]["trajectory"], nodes[name]["trajectory_params"]) == (f"'waypoints:{wp}'", "'speed=0.5,accel=0.2'")
     info = json.loads(launcher.run_info(s, "7"))
     assert (info["trajectory"], info["trajectory_params"]) == (f"waypoints:{wp}", "speed=0.5,accel=0.2")
+    assert info["waypoints"] == [[0, 0, 0], [3, 1, 0], [5, 0, 0.5]]     # the bag names its points without the file
 
 
 def test_check_law(root):

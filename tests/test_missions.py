@@ -1,6 +1,7 @@
 """Missions other than the infinity curve (docs/trajectories.md): headless closed loops per family, the
 command line, and the reference node publishing one."""
 import json
+import time
 
 import numpy as np
 import pytest
@@ -128,6 +129,45 @@ def test_lockstep_waypoints_in_a_current_equal_headless(suite_factory, tmp_path)
         ns = ns_from_stamp(m.header.stamp)
         assert m.header.frame_id == "map_ned"
         assert np.array_equal([m.vector.x, m.vector.y, m.vector.z], want[ns])
+
+
+@pytest.mark.ros
+def test_a_recorded_waypoint_run_is_analysed_from_its_bag_alone(tmp_path):
+    """A recorded waypoint mission, its file gone: the analysis takes the trajectory from the bag (the
+    reference node's parameters, the points from the run metadata), its setpoints are that trajectory's
+    X_ref(t), and the summary and report name it; metadata naming another trajectory is a warning."""
+    from hippo_bag.analysis import load_run
+    from hippo_bag.report import write_report
+    from hippo_core.trajectories import read_waypoints
+    from ros_harness import Suite
+
+    wp = _wp_file(tmp_path)
+    spec, params = f"waypoints:{wp}", "speed=0.6,accel=0.3"
+    info = {"law": "passive", "disturbance": "off", "rate_hz": 100.0, "mode": "lockstep", "trajectory": spec,
+            "trajectory_params": params, "waypoints": read_waypoints(wp).tolist()}
+    bag = str(tmp_path / "run")
+    s = Suite(sim={"duration": 1.0, "wait_for_recorder": True}, ctl={"control_law": "passive"},
+              ref={"trajectory": spec, "trajectory_params": params},
+              rec={"path": bag, "flush_period": 0.5, "run_info": json.dumps(info)})
+    try:
+        s.run_to_end()
+        t_end = time.monotonic() + 0.5
+        while time.monotonic() < t_end:
+            s.executor.spin_once(timeout_sec=0.02)
+    finally:
+        s.close()                                    # destroys the recorder: finalizes the bag
+    (tmp_path / "box.csv").unlink()
+    r = load_run(bag)
+    assert r.trajectory is not None and r.trajectory.name == "waypoints" and not r.warnings, r.warnings
+    assert r.setpoint_deviation is not None and r.setpoint_deviation < 1e-9 and r.t.size == 101
+    assert r.summary()["trajectory"]["params"] == {"speed": 0.6, "accel": 0.3}
+    assert "feasible" in r.summary()["feasibility"]
+    text = open(write_report([r], str(tmp_path / "report"))).read()
+    assert "- trajectory (the reference node's parameters and the points in 'hippo_run'): waypoints accel=0.3 speed=0.6" in text
+    # a bag whose metadata names another trajectory than its setpoints follow: a warning, not silence
+    from hippo_bag import analysis
+    wrong = analysis.trajectory_of({"trajectory": "circle"}, {})[0]
+    assert wrong.name == "circle" and analysis.setpoint_deviation(wrong, r.t, r.ref) > 0.1
 
 
 @pytest.mark.ros

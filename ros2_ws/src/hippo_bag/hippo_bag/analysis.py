@@ -6,6 +6,13 @@ stamp; the saturation fraction from ``controller_state.saturating``; plus
 
     control_effort   mean over the applied ticks of Σ_i T_i² (applied motor torques, motor units²)
 
+The trajectory is the bag's own (``trajectory_of``): the reference node's parameters in the bag's
+metadata (trajectory, trajectory_params, and infinity's ax, ay, z_rate, period), else the run
+metadata's ``trajectory`` and ``trajectory_params`` (what launch.sh writes, a waypoint file's points
+with it as ``waypoints``), else the infinity curve (bags of before issue 22). The summary names it,
+with its feasibility report (docs/trajectories.md §4), and the largest distance of the bag's setpoints
+from its X_ref(t) at their stamps: a bag whose setpoints are not its trajectory is a warning.
+
 The odometry is turned into the state by ``hippo_core.conventions`` (the same code as the nodes):
 ``odometry_problem`` rejects a message that is not a state, ``state_from_odometry`` converts it.
 
@@ -21,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 from typing import Dict, List, Optional, Tuple
 
 import numpy as np
@@ -28,6 +36,7 @@ import numpy as np
 from hippo_core.conventions import YawUnwrapper, ns_from_stamp, odometry_problem, odometry_values, state_from_odometry
 from hippo_core.laws import LAW_LABELS
 from hippo_core.metrics import METRIC_KEYS, error_metrics, saturation_fraction
+from hippo_core.trajectories import Trajectory, TrajectoryError, build_trajectory, parse_spec, waypoints_trajectory
 
 from .reader import BagData, BagError, read_bag
 
@@ -41,6 +50,7 @@ TICK_TOPICS = {"odometry": 0, "setpoint": 0, "motor_commands": 0, "controller_st
 TICK_SHORT = {"odometry": "odo", "setpoint": "sp", "motor_commands": "cmd", "controller_state": "st",
               "motor_torques": "trq"}
 ANALYSIS_KEYS = METRIC_KEYS + ("control_effort",)
+SETPOINT_TOLERANCE = 1e-6   # m: setpoints farther than this from the trajectory's X_ref are not its setpoints
 
 
 def control_effort(applied: np.ndarray) -> Optional[float]:
@@ -75,6 +85,9 @@ class RunData:
     ticks_source: str = ""                                                # where ticks_run comes from
     ticks_bag: Dict[str, int] = dataclasses.field(default_factory=dict)   # topic → distinct tick stamps in the bag
     missing_ticks: Dict[str, int] = dataclasses.field(default_factory=dict)  # topic → ticks of the run it lacks
+    trajectory: Optional[Trajectory] = None                               # the run's, from the bag (trajectory_of)
+    trajectory_source: str = ""                                           # where in the bag it comes from
+    setpoint_deviation: Optional[float] = None                            # max |setpoint − X_ref(t)| (m)
 
     @property
     def law(self) -> str:
@@ -124,6 +137,10 @@ class RunData:
         out["ticks_bag"] = dict(self.ticks_bag)
         out["missing_ticks"] = dict(self.missing_ticks)
         out["complete"] = self.complete
+        out["trajectory"] = None if self.trajectory is None else {**self.trajectory.metadata(),
+                                                                  "source": self.trajectory_source}
+        out["feasibility"] = None if self.trajectory is None else self.trajectory.feasibility().report()
+        out["setpoint_deviation_m"] = self.setpoint_deviation
         out["law_switches"] = len(self.law_switches)
         out["warnings"] = list(self.warnings)
         return out
@@ -153,6 +170,55 @@ def _json_values(values: dict) -> dict:
         except (TypeError, ValueError):
             out[k] = v
     return out
+
+
+def _node_parameters(metadata: dict, node: str) -> Optional[dict]:
+    """The parameters of ``node`` (any namespace) as the recorder stored them, or None."""
+    for k, v in metadata.items():
+        if k.startswith("parameters:") and (k.endswith("/" + node) or k == "parameters:" + node):
+            return _json_values(v)
+    return None
+
+
+def trajectory_of(run_info: dict, metadata: dict) -> Tuple[Optional[Trajectory], str, Optional[str]]:
+    """(the run's trajectory, where it comes from, a warning or None), from the bag alone: the reference
+    node's parameters, else the run metadata (launch.sh's), else the infinity curve of ax, ay. A waypoint
+    file that is gone is read from the points the run metadata keeps (``waypoints``); a ``path``
+    trajectory (a Path received at run time) is named, not rebuilt (None)."""
+    ref = _node_parameters(metadata, "reference") or {}
+    if ref.get("trajectory"):
+        spec, params, source = str(ref["trajectory"]), str(ref.get("trajectory_params") or ""), "the reference node's parameters"
+        infinity = [ref.get(k) for k in ("ax", "ay", "z_rate", "period")]
+    elif run_info.get("trajectory"):
+        spec, params, source = str(run_info["trajectory"]), run_info.get("trajectory_params") or "", "'hippo_run'"
+        infinity = [run_info.get("ax"), run_info.get("ay"), None, None]
+    else:
+        spec, params = "infinity", ""
+        infinity = [ref.get("ax", run_info.get("ax")), ref.get("ay", run_info.get("ay")), ref.get("z_rate"), ref.get("period")]
+        source = "the infinity curve (the bag names no trajectory)"
+    if isinstance(params, (list, tuple)):
+        params = ",".join(str(p) for p in params)
+    name, file = parse_spec(spec)
+    if name == "path":
+        return None, source, None
+    base = (4.0, 8.0, 0.1, 60.0)
+    infinity = tuple(_num(v) if _num(v) is not None else b for v, b in zip(infinity, base))
+    points = run_info.get("waypoints")
+    try:
+        if name == "waypoints" and points and not (file and os.path.isfile(file)):
+            return (waypoints_trajectory(points, [p for p in str(params).split(",") if p.strip()],
+                                         source=f"the points in 'hippo_run' (of {file or 'no file'})"),
+                    source + " and the points in 'hippo_run'", None)
+        return build_trajectory(spec, params, infinity), source, None
+    except (TrajectoryError, ValueError) as exc:
+        return None, source, f"its trajectory {spec} ({source}) cannot be rebuilt: {exc}"
+
+
+def setpoint_deviation(trajectory: Trajectory, t: np.ndarray, ref: np.ndarray) -> Optional[float]:
+    """max over the ticks of |setpoint − X_ref(t)| (m), None without ticks."""
+    if not t.size:
+        return None
+    return float(np.max(np.linalg.norm(trajectory.sample_many(t)[:, 0:3] - ref, axis=1)))
 
 
 def run_grid(run_info: dict, metadata: dict) -> Tuple[Optional[int], Optional[int], str]:
@@ -305,9 +371,17 @@ def load_run(path: str) -> RunData:
                  for topic, off in TICK_TOPICS.items() if lack[topic]]
         warnings.append(f"{path}: incomplete: the run had {ticks_run} ticks ({source}); the bag holds "
                         + "; ".join(parts))
+    trajectory, tr_source, why = trajectory_of(run_info, bag.metadata)
+    if why:
+        warnings.append(f"{path}: {why}")
+    deviation = None if trajectory is None else setpoint_deviation(trajectory, t, ref)
+    if deviation is not None and deviation > SETPOINT_TOLERANCE:
+        warnings.append(f"{path}: the setpoints are up to {deviation:.3g} m from the trajectory {trajectory.spec()} "
+                        f"({tr_source}): they are not its setpoints")
     return RunData(
         path=path, metadata=bag.metadata, run_info=run_info, warnings=warnings, t=t, state=state, ref=ref,
         error=error, t_applied=np.array(ap_ns) / 1e9, applied=applied, t_cmd=np.array(cm_ns) / 1e9,
         commands=commands, t_state=np.array(st_ns) / 1e9, laws=laws, storage=storage, gains=gains,
         saturating=saturating, law_switches=switches, ticks_run=ticks_run, ticks_source=source,
-        ticks_bag=have, missing_ticks=lack)
+        ticks_bag=have, missing_ticks=lack, trajectory=trajectory, trajectory_source=tr_source,
+        setpoint_deviation=deviation)

@@ -21,6 +21,10 @@ def _ticks_run(r: RunData) -> str:
     return "?" if r.ticks_run is None else str(r.ticks_run)
 
 
+def _trajectory_name(r: RunData) -> str:
+    return r.trajectory.name if r.trajectory is not None else str(r.run_info.get("trajectory", "?")).partition(":")[0]
+
+
 def table(runs: Sequence[RunData]) -> str:
     """One row per run: the metrics, the ticks the run had and the ticks the bag holds per topic
     (odometry/setpoint/motor_commands/controller_state/motor_torques; a trailing ! marks a gap)."""
@@ -56,8 +60,9 @@ def write_report(runs: Sequence[RunData], out_dir: str, title: str = "hippo runs
     for r in runs:
         groups.setdefault(r.disturbance, []).append(r)
     for dist, rs in sorted(groups.items()):
+        names = sorted({_trajectory_name(r) for r in rs})
         figs.append(trajectory_figure(rs, os.path.join(out_dir, f"trajectories_dist-{dist}.png"),
-                                      f"Trajectories, disturbance {dist}"))
+                                      f"Trajectories ({', '.join(names)}), disturbance {dist}"))
         figs.append(error_figure(rs, os.path.join(out_dir, f"error_dist-{dist}.png"),
                                  f"Tracking error, disturbance {dist}"))
     figs.append(torque_figure(runs, os.path.join(out_dir, "motor_torques.png")))
@@ -87,8 +92,14 @@ def write_report(runs: Sequence[RunData], out_dir: str, title: str = "hippo runs
         lines.append(f"### {r.label}")
         lines.append(f"- bag directory: `{r.path}` (rosbag2 layout: metadata.yaml + .mcap)" if os.path.isdir(r.path)
                      else f"- bag: `{r.path}`")
+        if r.trajectory is not None:
+            tr = r.trajectory
+            lines.append(f"- trajectory ({r.trajectory_source}): {tr.spec()} " + " ".join(tr.param_args()))
+            lines.append(f"- feasibility: {tr.feasibility().report()}")
+            if r.setpoint_deviation is not None:
+                lines.append(f"- setpoints against the trajectory's X_ref(t): at most {r.setpoint_deviation:.3g} m apart")
         for k, v in sorted(r.run_info.items()):
-            lines.append(f"- {k}: {v}")
+            lines.append(f"- {k}: {v}" if k != "waypoints" else f"- waypoints: {len(v)} points")
         ctl = r.metadata.get("parameters:/controller") or next(
             (v for k, v in r.metadata.items() if k.endswith("/controller")), None)
         if ctl:

@@ -501,8 +501,9 @@ def _ros_literal(v) -> str:
 
 
 def run_info(s: Settings, domain: str) -> str:
-    """The run's settings for the bag's ``hippo_run`` metadata (every value a string, as before)."""
-    return json.dumps({
+    """The run's settings for the bag's ``hippo_run`` metadata (every value a string, as before; a waypoint
+    file's points as ``waypoints``, so the bag alone names its trajectory)."""
+    info = {
         "law": s.law, "disturbance": s.disturbance, "mode": s.mode, "rate_hz": s.rate, "duration_s": s.duration,
         "ax": s.ax, "ay": s.ay, "design": (("robust" if s.design == "robust" else "sampled-data") if s.sampled_design else "published"),
         "estimator_noise": s.estimator_noise or "(the design's)",
@@ -513,7 +514,13 @@ def run_info(s: Settings, domain: str) -> str:
         "plant_vehicle": s.plant_vehicle, "mismatch": s.mismatch, "seed": str(s.seed), "sensing": s.sensing,
         "estimator_process": s.estimator_process, "trajectory": s.trajectory,
         "trajectory_params": s.trajectory_params, "current": s.current, "current_walk": s.current_walk,
-        "thrusters": s.thrusters, "allocation": s.allocation})
+        "thrusters": s.thrusters, "allocation": s.allocation}
+    from hippo_core.trajectories import parse_spec, read_waypoints
+
+    name, f = parse_spec(s.trajectory)
+    if name == "waypoints" and f:
+        info["waypoints"] = read_waypoints(f).tolist()
+    return json.dumps(info)
 
 
 def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Node]:
