@@ -85,6 +85,43 @@ def error_figure(results: Sequence, path: str, title: str, max_points: int = 200
     return path
 
 
+def mission_figure(results: Sequence, path: str, title: str, max_points: int = 4000) -> str:
+    """One mission, small: its 3-D path (the reference of the first run dashed, every law's track) beside
+    every law's error over time (log scale); headless results or recorded runs (the README's pictures)."""
+    plt = _plt()
+    fig = plt.figure(figsize=(9.0, 3.6))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    r0 = _ref(results[0])
+    ax.plot(r0[:, 0], r0[:, 1], r0[:, 2], "k--", lw=1.0, label="reference")
+    for res in results:
+        xyz = _xyz(res)
+        ax.plot(xyz[:, 0], xyz[:, 1], xyz[:, 2], lw=0.9, color=COLORS.get(_law(res)))
+    ax.set_xlabel("x north [m]", fontsize=7)
+    ax.set_ylabel("y east [m]", fontsize=7)
+    ax.set_zlabel("z down [m]", fontsize=7)
+    ax.tick_params(labelsize=6)
+    z = np.concatenate([r0[:, 2]] + [_xyz(res)[:, 2] for res in results])
+    z = z[np.isfinite(z)]
+    if z.size and np.ptp(z) < 1.0:        # a level mission: no millimetre scale on z
+        ax.set_zlim(z.mean() - 0.5, z.mean() + 0.5)
+    ax.invert_zaxis()
+    ex = fig.add_subplot(1, 2, 2)
+    for res in results:
+        stride = max(1, res.t.size // max_points)
+        ex.semilogy(res.t[::stride], np.clip(res.error[::stride], 1e-4, None), lw=0.8, color=COLORS.get(_law(res)),
+                    label=_label(res))
+    ex.set_xlabel("t [s]", fontsize=8)
+    ex.set_ylabel("‖X_ref − X‖ [m]", fontsize=8)
+    ex.tick_params(labelsize=7)
+    ex.grid(True, which="both", alpha=0.3)
+    ex.legend(fontsize=7, loc="upper right")
+    fig.suptitle(title, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def paper_figures(results: Sequence, out_dir: str, suffix: str = "") -> list:
     """Figs. 4–7 of the paper from the comparison runs (grouped by disturbance off/on)."""
     os.makedirs(out_dir, exist_ok=True)
