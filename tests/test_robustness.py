@@ -301,7 +301,7 @@ def test_missions_preset_end_to_end(tmp_path):
     assert (out / "robustness.png").read_bytes()[:4] == b"\x89PNG"
 
 
-def test_missions_preset_takes_the_vehicles_own_senses():
+def test_missions_preset_takes_the_vehicles_own_senses(tmp_path):
     ns = rb.build_parser().parse_args(["--preset", "missions", "--sensing", "ideal", "vision", "--draws", "3"])
     conds, duration = rb.preset_conditions("missions", ns)
     n = len(rb.MISSION_CONDITIONS)
@@ -319,3 +319,9 @@ def test_missions_preset_takes_the_vehicles_own_senses():
     assert sorted(c.name for c in conds) == sorted(f"{f}_{w}" for f in ("helix", "waypoints") for w in rb.WATERS)
     with pytest.raises(ValueError, match="--families belongs to --preset missions"):
         rb.preset_conditions("quick", ns)
+    ns = rb.build_parser().parse_args(["--preset", "missions", "--families", "circle", "--rate", "100", "50"])
+    conds, _ = rb.preset_conditions("missions", ns)                 # the same draws at 50 Hz, named so
+    assert [(c.name, c.rate_hz) for c in conds if c.water == "still"] == [("circle_still", 100.0),
+                                                                          ("circle_still_50Hz", 50.0)]
+    assert rb.main(["--preset", "missions", "--families", "circle", "--rate", "50", "--draws", "1", "--law", "pd",
+                    "--duration", "1", "--report-only", "--out", str(tmp_path / "m")]) in (0, 1)   # not a usage error

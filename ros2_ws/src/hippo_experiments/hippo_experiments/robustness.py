@@ -594,8 +594,8 @@ presets:
   missions issue 22's targets (docs/trajectories.md §6): 50 random feasible missions per family
            (circle, helix, lawnmower, waypoints in a 10 x 5 x 2 m box), each in still water, a 0.2 m/s
            current toward a random heading and a Gauss-Markov current about it; tank noise, the robust
-           design unless --design is given; --sensing PROFILE... flies them with the vehicle's own senses.
-           The draws (and a headless.sh line to rerun each) are in missions.json and draws.csv
+           design unless --design is given; --sensing PROFILE... flies them with the vehicle's own senses,
+           --rate HZ... at other control rates, --families FAMILY... only some families. The draws (and a headless.sh line to rerun each) are in missions.json and draws.csv
 
 report: per condition and law the median, p90 and max over the draws of the mean position error
 after 20 s (m), the median saturation fraction, failed runs, and C-Passive's win fraction (draws in
@@ -713,8 +713,9 @@ def custom_conditions(ns) -> List[Condition]:
 
 
 def preset_conditions(preset: str, args) -> Tuple[List[Condition], float]:
-    """A preset's conditions as the options change them (--draws; --families and --sensing for ``missions``, one set
-    of its conditions per profile, named ``…_PROFILE``; --estimator-process), and its run duration."""
+    """A preset's conditions as the options change them (--draws; for ``missions`` --families, and --sensing and
+    --rate: one set of its conditions per profile and rate, named ``…_PROFILE``, ``…_50Hz``; --estimator-process),
+    and its run duration."""
     conditions, duration, _ = PRESETS[preset]
     families = getattr(args, "families", None)
     if families:
@@ -727,6 +728,9 @@ def preset_conditions(preset: str, args) -> Tuple[List[Condition], float]:
         conditions = [dataclasses.replace(c, sensing=sn, name=c.name + ("" if sn == "ideal" else
                                                                          f"_{load_sensing(sn).name}"))
                       for sn in args.sensing for c in conditions]
+    if preset == "missions" and getattr(args, "rate", None):      # the same draws at other control rates
+        conditions = [dataclasses.replace(c, rate_hz=float(hz), name=c.name + ("" if hz == 100.0 else f"_{hz:g}Hz"))
+                      for hz in args.rate for c in conditions]
     if getattr(args, "estimator_process", "nominal") not in (None, "nominal"):
         # a process noise asked for on the command line replaces the preset's, where there is an estimator
         conditions = [dataclasses.replace(c, estimator_process=args.estimator_process) if c.sensing != "ideal"
@@ -776,6 +780,7 @@ def main(argv=None) -> int:
     grid_keys = ["odom_noise", "motor_lag", "model_motor_lag", "mismatch", "disturbance", "rate", "sensing"]
     if args.campaign == "missions":
         grid_keys.remove("sensing")      # the missions flown with the vehicle's own senses
+        grid_keys.remove("rate")         # ... and at other control rates
         if not any(a == "--design" or a.startswith("--design=") for a in (sys.argv[1:] if argv is None else argv)):
             args.preset = "robust"        # the issue's targets are the robust design's
     grid_given = any(getattr(args, k) is not None for k in grid_keys)
