@@ -18,6 +18,7 @@ WATERS = ("still", "current", "walk")
 BOX = ((0.0, 10.0), (-2.5, 2.5), (0.0, 2.0))   # m, map_ned: north, east, down (the vehicle starts at the origin)
 FEASIBLE = 0.8          # of the vehicle's peak speed, its lateral limit a_max(V) and its pitch torque in climbs
                         # and dives (docs/trajectories.md §4)
+FEASIBLE_VERTICAL = FEASIBLE   # of the vertical limit: the same 80 % (a measurement may hold the draws tighter)
 MAX_ATTEMPTS = 200
 CURRENT_SPEED = 0.2     # m/s, the issue's
 WALK = "0.1,0.05"       # Gauss–Markov about the mean: μ = 0.1 1/s, σ = 0.05 m/s per component (as §5)
@@ -81,7 +82,7 @@ def _draw(family: str, seed: int) -> Dict:
         except ValueError:                      # e.g. an accel bound beyond the lateral limit at that speed
             continue
         f = tr.feasibility()
-        if max(f.speed_fraction, f.lateral_fraction, f.vertical_fraction) <= FEASIBLE:
+        if max(f.speed_fraction, f.lateral_fraction) <= FEASIBLE and f.vertical_fraction <= FEASIBLE_VERTICAL:
             return {"family": family, "seed": int(seed), "attempts": attempt, "trajectory": family,
                     "trajectory_params": _args(params), "waypoints": pts,
                     "speed_fraction": round(f.speed_fraction, 4), "lateral_fraction": round(f.lateral_fraction, 4),
