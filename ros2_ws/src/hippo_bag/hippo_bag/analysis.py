@@ -36,6 +36,7 @@ import numpy as np
 from hippo_core.conventions import YawUnwrapper, ns_from_stamp, odometry_problem, odometry_values, state_from_odometry
 from hippo_core.laws import LAW_LABELS
 from hippo_core.metrics import METRIC_KEYS, error_metrics, saturation_fraction
+from hippo_core.reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE
 from hippo_core.trajectories import Trajectory, TrajectoryError, build_trajectory, parse_spec, waypoints_trajectory
 
 from .reader import BagData, BagError, read_bag
@@ -201,7 +202,7 @@ def trajectory_of(run_info: dict, metadata: dict) -> Tuple[Optional[Trajectory],
     name, file = parse_spec(spec)
     if name == "path":
         return None, source, None
-    base = (4.0, 8.0, 0.1, 60.0)
+    base = (PAPER_AX, PAPER_AY, PAPER_Z_RATE, PAPER_PERIOD)
     infinity = tuple(_num(v) if _num(v) is not None else b for v, b in zip(infinity, base))
     points = run_info.get("waypoints")
     try:
