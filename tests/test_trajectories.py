@@ -139,6 +139,23 @@ def test_vertical_limit():
     assert "INFEASIBLE" in f.report() and "pitch torque" in f.report()
 
 
+def test_vertical_plane_motion():
+    """a_v is the acceleration normal to the path in its vertical plane: none along the path, all of the
+    path's up-normal; a start from rest (a clamped spline's first bend) asks for no pull-up."""
+    from hippo_core.trajectories import path_trajectory, vertical_plane_motion
+
+    rng = np.random.default_rng(0)
+    v = rng.normal(size=(50, 3))
+    assert np.allclose(vertical_plane_motion(v, 0.7 * v)[2], 0.0, atol=1e-12)
+    up = np.array([0.0, 0.0, -1.0])
+    n = up - (v @ up / np.sum(v * v, axis=1))[:, None] * v              # the path's up-normal
+    V, gamma, a_v = vertical_plane_motion(v, n + 0.3 * v)
+    assert np.allclose(a_v, np.linalg.norm(n, axis=1)) and np.allclose(np.sin(gamma), -v[:, 2] / V)
+    pts = [(0.0, 0.0, 0.0), (3.0, 1.0, 0.2), (5.0, -1.0, 0.5), (8.0, 0.0, 0.5)]
+    f = path_trajectory(pts, [0] * 4, 2_000_000_000, {"speed": 0.5, "accel": 0.2}).feasibility()
+    assert f.feasible and f.vertical_fraction < 0.5, f.report()
+
+
 @pytest.mark.parametrize("pts,entry", [([[1, 2, 3]], "1 point"),
                                        ([[0, 0, 0], [1, 0, 0], [1, 0, 0], [2, 1, 0]], "entry 2"),
                                        ([[0, 0, 0], [1, 0, 0], [2, float("nan"), 0]], "entry 2")])

@@ -35,6 +35,7 @@ SEG_WIDTH = 8             # segment record: [t_start, type, a0..a5]
 SEG_LINE, SEG_ARC = 0, 1
 PIECE_WIDTH = 13          # spline piece: [t_start, 4 coefficients of x, of y, of z]
 FAMILIES = ("infinity", "circle", "helix", "lawnmower", "waypoints", "path")
+TRIM_SPEED = 0.05         # m/s: below it a path's bend is no steady pull-up (its angle of attack would go to 90°)
 
 
 class TrajectoryError(ValueError):
@@ -289,7 +290,7 @@ def vertical_plane_motion(v, a):
     V = np.linalg.norm(v, axis=1)
     gamma = np.arctan2(-v[:, 2], np.linalg.norm(v[:, 0:2], axis=1))
     t = v / np.maximum(V, 1e-12)[:, None]
-    n = -t[:, 2:3] * t                 # up (0, 0, −1) less its part along the path
+    n = t[:, 2:3] * t                  # up (0, 0, −1) less its part (−t_z) along the path
     n[:, 2] -= 1.0
     n /= np.maximum(np.linalg.norm(n, axis=1), 1e-12)[:, None]
     return V, gamma, np.sum(a * n, axis=1)
@@ -335,6 +336,7 @@ class Trajectory:
         ratio = np.where(lat > 1e-9, lat / np.maximum(lim.lateral_at(sp), 1e-12), 0.0)
         k = int(np.argmax(ratio))
         V, gamma, a_v = vertical_plane_motion(v, a)
+        a_v = np.where(V >= TRIM_SPEED, a_v, 0.0)   # near rest: no steady pull-up, the climb's pitch still counts
         _util, vert = climb_utilisation(V, gamma, a_v, _packed(vehicle))
         vert = np.where(V > 1e-6, vert, 0.0)     # at rest: nothing to hold
         j = int(np.argmax(vert))
