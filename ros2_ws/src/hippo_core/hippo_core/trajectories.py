@@ -194,7 +194,7 @@ def climb_utilisation(V, gamma, a, P) -> np.ndarray:
     """The motor utilisation of the steady motion in the vertical plane at speed V, flight-path angle
     ``gamma`` (rad, + up) and normal acceleration ``a`` in that plane (m/s², + curving up), and the
     pitch-torque fraction it uses (docs/trajectories.md §4): pitch rate q = a/V; the angle of attack
-    from the heave balance d_w|w|w = M_11 u q; f = d_u u² + M_33 w q (surge);
+    from the heave balance d_w|w|w = M_11 u q (u = √(V² − w²); solved in closed form); f = d_u u² + M_33 w q (surge);
     τ_θ = d_q q|q| + (M_11 − M_33) u w + W sin(γ + α), α = atan2(w, u) (pitch: the restoring moment
     of the pitch θ = γ + α), φ = ψ̇ = 0. Returns (utilisation (f/4 + |τ_θ|/(4h_a))/T̄, fraction
     |τ_θ|/(4h_a(T̄ − |f|/4)): the pitch torque over what the motors have left after the thrust)."""
@@ -203,12 +203,10 @@ def climb_utilisation(V, gamma, a, P) -> np.ndarray:
     V = np.maximum(np.abs(np.asarray(V, dtype=float)), 1e-12)
     q = np.asarray(a, dtype=float) / V
     m0, m2, du, dw, dq = P[P_M], P[P_M + 2], P[P_D], P[P_D + 2], P[P_D + 4]
-    lo, hi = -V, V
-    for _ in range(60):      # g(w) = M_11 u q − d_w|w|w falls in w: its one root in (−V, V)
-        w = 0.5 * (lo + hi)
-        g = m0 * np.sqrt(np.maximum(V * V - w * w, 0.0)) * q - dw * np.abs(w) * w
-        lo, hi = np.where(g > 0, w, lo), np.where(g > 0, hi, w)
-    w = 0.5 * (lo + hi)
+    # d_w w² = M_11 |q| √(V² − w²): a quadratic in w², its positive root (written without cancellation)
+    b = (m0 * q) ** 2
+    den = b + np.sqrt(b * b + 4.0 * dw * dw * b * V * V)
+    w = np.sign(q) * np.sqrt(np.where(den > 0, 2.0 * b * V * V / np.where(den > 0, den, 1.0), 0.0))
     u = np.sqrt(np.maximum(V * V - w * w, 0.0))
     f = du * u * u + m2 * w * q
     tq = dq * q * np.abs(q) + (m0 - m2) * u * w + P[P_W] * np.sin(np.asarray(gamma, dtype=float) + np.arctan2(w, u))
