@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Benchmarks (not timed tests): scripts/bench.sh [headless|ros|ticks|any_source|crash|nees|campaign|live|all] [ARGS...]
+# Benchmarks (not timed tests): scripts/bench.sh [headless|ros|ticks|any_source|crash|nees|process|campaign|live|
+#   missions|any_source_path|climb_envelope|all] [ARGS...]
 #   headless    bench/headless_compare.py   the paper-mode comparison's wall time
 #   ros         bench/ros_rtf.py            real-time factors: three processes (plain, recorded), one process
 #   ticks       bench/tick_profile.py       where one lockstep tick's time goes (cProfile, one process)
@@ -9,9 +10,12 @@
 #   process     bench/estimator_process_sweep.py  its consistency and tracking against the process noise
 #   campaign    bench/campaign_bench.py     Dask against the local pool, 2 workers over 1 (ARGS go to it)
 #   live        bench/live_cost.py          the live node's cost on the lockstep: plain, --live, --live watched
+#   missions    bench/missions.py           the three laws on each mission family, still water and a current
+#   any_source_path  bench/any_source_path.py  the any-source controller on a Path received at run time
+#   climb_envelope   bench/climb_envelope.py   the feasibility report's vertical limit in closed loop
 # (default: all but campaign's long options)
 set -euo pipefail
-case "${1:-}" in -h|--help) sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
+case "${1:-}" in -h|--help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$ROOT/scripts/setup.sh" >&2
 source "$ROOT/scripts/env.sh"
