@@ -242,7 +242,10 @@ def test_reference_path_is_latched_for_late_subscribers(suite_factory):
 
     s = suite_factory(nodes=("reference",), ref={"path_duration": 60.0, "path_step": 0.5})
     pubs = s.probe.node.get_publishers_info_by_topic("reference_path")
-    assert [(i.node_name, i.qos_profile.durability) for i in pubs] == [("reference", DurabilityPolicy.TRANSIENT_LOCAL)]
+    # (every publisher of the domain's graph: a CI run listed a second 'reference', the one of an earlier
+    # test of this process on the same domain id, not yet gone from discovery)
+    seen = [(i.node_name, i.qos_profile.durability) for i in pubs]
+    assert seen and all(e == ("reference", DurabilityPolicy.TRANSIENT_LOCAL) for e in seen), seen
     first, late = [], []
     s.probe.node.create_subscription(Path, "reference_path", first.append, LATCHED)
     s.spin_until(lambda: len(first) == 1, timeout=10.0)          # the publication is done: a reader has it
