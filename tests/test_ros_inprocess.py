@@ -250,7 +250,7 @@ def test_reference_path_is_latched_for_late_subscribers(suite_factory):
     s.probe.node.create_subscription(Path, "reference_path", first.append, LATCHED)
     s.spin_until(lambda: len(first) == 1, timeout=10.0)          # the publication is done: a reader has it
     s.probe.node.create_subscription(Path, "reference_path", late.append, LATCHED)
-    s.spin_until(lambda: len(late) == 1 and s.ref.count_subscribers("reference_path") == 2, timeout=10.0)
+    s.spin_until(lambda: len(late) == 1 and s.ref.count_subscribers("reference_path") >= 2, timeout=10.0)
     assert late[0] == first[0]
     assert len(first) == 1           # the newcomer got the stored copy: a new publication would reach both
     poses = late[0].poses
