@@ -1,28 +1,10 @@
 """Metrics and time series of a recorded run, from the bag alone (no ROS environment).
 
-The metrics use the definitions of the headless runner (``hippo_core.metrics``) on the
-recorded ticks: e(t_k) = ‖X(t_k) − X_ref(t_k)‖ from the odometry and the setpoint of the same
-stamp; the saturation fraction from ``controller_state.saturating``; plus
-
-    control_effort   mean over the applied ticks of Σ_i T_i² (applied motor torques, motor units²)
-
-The trajectory is the bag's own (``trajectory_of``): the reference node's parameters in the bag's
-metadata (trajectory, trajectory_params, and infinity's ax, ay, z_rate, period), else the run
-metadata's ``trajectory`` and ``trajectory_params`` (what launch.sh writes, a waypoint file's points
-with it as ``waypoints``), else the infinity curve (bags of before issue 22). The summary names it,
-with its feasibility report (docs/trajectories.md §4), and the largest distance of the bag's setpoints
-from its X_ref(t) at their stamps: a bag whose setpoints are not its trajectory is a warning.
-
-The odometry is turned into the state by ``hippo_core.conventions`` (the same code as the nodes):
-``odometry_problem`` rejects a message that is not a state, ``state_from_odometry`` converts it.
-
-Completeness: a lockstep run of N = duration/period steps has the ticks t_k = k·period, k = 0..N.
-Odometry, setpoint, motor_commands and controller_state carry one message per tick (k = 0..N),
-motor_torques one per integrated step (k = 0..N−1). N comes from the simulator's tick count when
-the run metadata has it (``hippo_run.ticks``), else from ``hippo_run`` duration_s and rate_hz (what
-launch.sh writes), else from the simulator's parameters ``duration`` and ``control_period``. The
-bag's count per topic is the number of distinct stamps on that grid; a difference is a warning
-naming the missing times, and ``RunData.complete`` is False.
+The metrics use the definitions of the headless runner (``hippo_core.metrics``) on the recorded ticks,
+the trajectory is the bag's own (``trajectory_of``), the odometry becomes the state through
+``hippo_core.conventions``, and every topic is checked for completeness on the tick grid: the
+definitions, the order in which the trajectory and the tick count are looked for, and the warnings
+are in docs/modules.md#hippo_baganalysis.
 """
 from __future__ import annotations
 

@@ -1,33 +1,11 @@
 """Campaigns: many headless runs on Dask distributed (or the local process pool), resumable.
 
-``run_campaign(scenarios, store_dir)`` runs each ``Scenario`` as one job (``sweep._job``):
-
-* engine: ``scheduler="tcp://HOST:PORT"`` uses an existing Dask cluster; ``workers=N`` starts a
-  ``distributed.LocalCluster`` of N single-threaded worker processes (``local_cluster``, with Dask's
-  housekeeping turned down: ``LOCAL_CLUSTER_CONFIG``); neither: the local process pool over every
-  core or ``processes=N`` of them (no cluster needed);
-* store: every job is keyed by the sha256 of its complete scenario (``dataclasses.asdict``, JSON with
-  sorted keys) and the code version (the digest of hippo_core's and hippo_experiments' sources and
-  hippo_core's data files); results are appended, fsync'd, to ``store_dir/results.jsonl`` as they
-  complete, one object per line ``{key, scenario, result | error, attempts}``. Running the same
-  campaign again computes only the keys not in the store (``fresh=True`` sets the old store aside);
-  a changed option or a changed source gives new keys. The store never holds a key twice;
-* batches (Dask): scenarios go to Dask in batches, one task running a list of scenarios and returning
-  their results, so Dask's fixed cost per task (~10 ms) is spread over the batch. ``batch=N`` fixes
-  the size; by default (``batch=None``) it aims at ``BATCH_TARGET_S`` of estimated work per task but
-  keeps at least ``BATCH_MIN_TASKS_PER_WORKER`` tasks per worker thread (balance, progress). Results
-  are still stored and counted per scenario, as each batch completes;
-* faults: a job that raises is recorded as failed (its traceback) and the campaign goes on, also
-  inside a batch (the batch's other scenarios are unaffected); with Dask a worker that dies costs only
-  its running batches, which Dask reruns elsewhere (``retries=2``). A job
-  lost to the engine itself (a worker killed too often, a broken pool) is counted as failed but not
-  stored, so the next run tries it again. A job stored as failed is not run again unless
-  ``retry_failed=True`` (``--retry-failed``); Ctrl-C stops cleanly and keeps everything finished
-  (the command lines exit with 130, ``INTERRUPTED_EXIT``);
-* report only: ``from_store(scenarios, store_dir)`` gives the same ``CampaignResult`` from the store
-  without running anything (``--report-only``);
-* command lines: ``add_engine_options`` and ``run_or_report`` are the engine options and the run /
-  report step that ``sweep`` and ``robustness`` share.
+``run_campaign(scenarios, store_dir)`` runs each ``Scenario`` as one job (``sweep._job``) on an existing
+Dask cluster (``scheduler``), a ``LocalCluster`` it starts (``workers``) or the local process pool; every
+job is stored under the sha256 of its scenario and the code version in ``store_dir/results.jsonl``, so a
+rerun computes only what is missing; ``from_store`` reports from the store alone; ``add_engine_options``
+and ``run_or_report`` are the command lines' shared part. Engines, store, batches and faults in detail:
+docs/modules.md#hippo_experimentscampaign.
 """
 from __future__ import annotations
 
