@@ -5,7 +5,8 @@
 #
 # 1. installs the apt prerequisites that are missing (cmake, g++, make, Python headers/venv),
 # 2. creates the project venv (.venv, or $HIPPO_VENV) from the pinned lock requirements/pypi.lock
-#    (ROS 2 Jazzy wheels from PyPI + numpy, scipy, numba, matplotlib, mcap, pytest, hypothesis);
+#    (ROS 2 Jazzy wheels from PyPI + numpy, scipy, numba, matplotlib, mcap, pytest, hypothesis),
+#    installed by uv (requirements/uv.txt; pip where uv cannot be had);
 #    where a ROS 2 Jazzy install is already sourced (Ubuntu 24.04, apt) the venv sees the system
 #    packages instead and only the non-ROS tools are installed into it (requirements/system-ros.txt),
 # 3. colcon-builds ros2_ws,
@@ -23,7 +24,7 @@ for a in "$@"; do
   case "$a" in
     --force) FORCE=1 ;;
     --viewer) VIEWER=1 ;;
-    -h|--help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "setup.sh: unknown option '$a' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -72,7 +73,14 @@ if [ "$FORCE" = 1 ] || [ "$want" != "$have" ]; then
   say "installing $(grep -cvE '^\s*(#|$)' "$REQ") pinned packages from ${REQ#$ROOT/} (first time: about a minute)"
   quiet_pip install -q --disable-pip-version-check --upgrade "pip>=23" >/dev/null
   if [ "$WORLD" = pypi ]; then
-    quiet_pip install -q --disable-pip-version-check --no-deps -r "$REQ"
+    # uv (requirements/uv.txt) installs the lock in parallel; pip where uv cannot be had or fails
+    if quiet_pip install -q --disable-pip-version-check -r "$ROOT/requirements/uv.txt" >/dev/null 2>&1 \
+       && "$VENV/bin/uv" pip install --quiet --python "$VENV/bin/python" --no-deps -r "$REQ"; then
+      :
+    else
+      say "uv was not available or failed: installing with pip"
+      quiet_pip install -q --disable-pip-version-check --no-deps -r "$REQ"
+    fi
   else
     # keep the system's numpy (apt: 1.26); the tools must resolve against it
     "$VENV/bin/python" -c 'import numpy; print("numpy==" + numpy.__version__)' > "$VENV/numpy-constraint.txt"
@@ -83,14 +91,41 @@ else
   say "venv up to date ($VENV)"
 fi
 
-# ---- 3. colcon build ---------------------------------------------------------------------------
+# ---- 3. colcon build, 4. the numba kernels compiled into the cache (side by side) ---------------
+# 4 (hippo_experiments.warm: the paper loop and the sampled loop, side by side on two cores; the test
+# processes, the nodes and the headless runs then load them instead of compiling the same kernels at
+# once; the cache is keyed by the sources' digest, so this follows every change) needs only
+# hippo_core, which colcon links first: it starts then, while the message packages compile (C, most
+# of the build's time). numba keys its cache by the source's path, so the kernels are compiled from
+# the path the workspace imports them from, build/hippo_core.
 WS="$ROOT/ros2_ws"
 src_sha="$( (cd "$WS" && find src -type f ! -path '*/__pycache__/*' ! -name '*.nbi' ! -name '*.nbc' -print0 | sort -z | xargs -0 sha256sum; cat "$VENV/.hippo-stamp") | sha)"
-if [ "$FORCE" = 1 ] || [ "$src_sha" != "$(cat "$WS/install/.hippo-stamp" 2>/dev/null || true)" ]; then
+export NUMBA_CACHE_DIR="${NUMBA_CACHE_DIR:-$ROOT/.cache/numba}"
+warm_stamp="$NUMBA_CACHE_DIR/.hippo-warm-stamp"
+build=0; warm=0
+if [ "$FORCE" = 1 ] || [ "$src_sha" != "$(cat "$WS/install/.hippo-stamp" 2>/dev/null || true)" ]; then build=1; fi
+if [ "${HIPPO_JIT:-1}" != 0 ] && { [ "$FORCE" = 1 ] || [ "$src_sha" != "$(cat "$warm_stamp" 2>/dev/null || true)" ]; }; then warm=1; fi
+mkdir -p "$WS/log"
+warm_kernels() {
+  # the kernels, once hippo_core is linked at build/hippo_core (by this build, or an earlier one)
+  local waited=0
+  until [ -e "$WS/build/hippo_core/hippo_core/_jit.py" ]; do
+    if [ "$build" = 1 ] && ! kill -0 "$build_pid" 2>/dev/null; then return 1; fi
+    sleep 0.5; waited=$((waited + 1))
+    [ "$waited" -lt 1200 ] || { echo "setup.sh: build/hippo_core did not appear within 10 min" >&2; return 1; }
+  done
+  (
+    export PYTHONPATH="$WS/build/hippo_core:$WS/src/hippo_experiments${PYTHONPATH:+:$PYTHONPATH}"
+    "$VENV/bin/python" -m hippo_experiments.warm paper > "$WS/log/warm-paper.log" 2>&1 &
+    p1=$!
+    "$VENV/bin/python" -m hippo_experiments.warm sampled > "$WS/log/warm-sampled.log" 2>&1 || { cat "$WS/log/warm-sampled.log" >&2; exit 1; }
+    wait "$p1" || { cat "$WS/log/warm-paper.log" >&2; exit 1; }
+  ) || { echo "setup.sh: compiling the kernels failed (logs: $WS/log/warm-*.log)" >&2; return 1; }
+}
+if [ "$build" = 1 ]; then
   say "colcon build (ros2_ws)"
   (
     set +u
-    mkdir -p "$WS/log"
     if [ "$WORLD" = system ]; then source /opt/ros/jazzy/setup.bash; fi
     source "$VENV/bin/activate"
     if [ "$WORLD" = pypi ]; then
@@ -113,28 +148,21 @@ if [ "$FORCE" = 1 ] || [ "$src_sha" != "$(cat "$WS/install/.hippo-stamp" 2>/dev/
     python -m colcon build --symlink-install --event-handlers console_cohesion- summary- ${skip[@]+"${skip[@]}"} \
       --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python" \
       > "$WS/build.log" 2>&1 || { tail -n 60 "$WS/build.log" >&2; echo "setup.sh: colcon build failed (full log: $WS/build.log)" >&2; exit 1; }
-  )
+  ) &
+  build_pid=$!
+fi
+if [ "$warm" = 1 ]; then
+  say "compiling the kernels into numba's cache (first time after a change: about a minute)"
+  warm_kernels & warm_pid=$!
+fi
+if [ "$build" = 1 ]; then
+  wait "$build_pid" || { [ "$warm" = 1 ] && kill "$warm_pid" 2>/dev/null; exit 1; }
   echo "$src_sha" > "$WS/install/.hippo-stamp"
 else
   say "workspace up to date"
 fi
-
-# ---- 4. the numba kernels compiled into the cache ----------------------------------------------
-# (hippo_experiments.warm: the paper loop and the sampled loop, about 30 s each here, side by side on
-# two cores; the test processes, the nodes and the headless runs then load them instead of compiling
-# the same kernels at once. The cache is keyed by the sources' digest, so this follows every change.)
-warm_stamp="${NUMBA_CACHE_DIR:-$ROOT/.cache/numba}/.hippo-warm-stamp"
-if [ "${HIPPO_JIT:-1}" != 0 ] && { [ "$FORCE" = 1 ] || [ "$src_sha" != "$(cat "$warm_stamp" 2>/dev/null || true)" ]; }; then
-  say "compiling the kernels into numba's cache (first time after a change: about a minute)"
-  (
-    set +u
-    mkdir -p "$WS/log"
-    source "$ROOT/scripts/env.sh"
-    python -m hippo_experiments.warm paper > "$WS/log/warm-paper.log" 2>&1 &
-    p1=$!
-    python -m hippo_experiments.warm sampled > "$WS/log/warm-sampled.log" 2>&1 || { cat "$WS/log/warm-sampled.log" >&2; exit 1; }
-    wait "$p1" || { cat "$WS/log/warm-paper.log" >&2; exit 1; }
-  ) || { echo "setup.sh: compiling the kernels failed (logs: $WS/log/warm-*.log)" >&2; exit 1; }
+if [ "$warm" = 1 ]; then
+  wait "$warm_pid" || exit 1
   mkdir -p "$(dirname "$warm_stamp")"
   echo "$src_sha" > "$warm_stamp"
 fi
