@@ -130,11 +130,13 @@ def test_sigkilled_recorder_leaves_a_readable_bag(root, tmp_path):
 
         poll(lambda: recorder_pids(), "recorder did not start")
         pid = recorder_pids()[0]
-        # only the recorder runs at a lower priority: the other nodes are on the lockstep's critical path
+        # only the recorder runs at a lower priority, from the run's start on (it lowers itself once it has
+        # subscribed): the other nodes are on the lockstep's critical path
         poll(lambda: len(nice_levels()) == 4, "the four nodes did not start")
-        nice = nice_levels()
         base = os.getpriority(os.PRIO_PROCESS, 0)
-        assert nice["recorder"] > base and all(nice[n] == base for n in ("simulator", "controller", "reference")), nice
+        poll(lambda: nice_levels().get("recorder", base) > base, "the recorder did not lower its priority")
+        nice = nice_levels()
+        assert nice["recorder"] == 19 and all(nice[n] == base for n in ("simulator", "controller", "reference")), nice
         # the recording under way (several flushed chunks; on a loaded machine the start takes a while)
         poll(lambda: os.path.isfile(mcap) and os.path.getsize(mcap) > 300_000, "the recording did not get going")
         os.kill(pid, signal.SIGKILL)

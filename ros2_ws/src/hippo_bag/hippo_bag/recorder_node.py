@@ -108,7 +108,12 @@ class RecorderNode(Node):
                           low=1, high=1000, read_only=True),
             ParameterSpec("handshake_timeout", 10.0, "subscribe to motor_torques after this long even if a "
                           "publisher is still missing", low=0.0, high=600.0, unit="s (wall)", read_only=True),
+            ParameterSpec("nice", 0, "the nice level the recorder lowers itself to once it subscribes to "
+                          "motor_torques (the run's start): its start-up at the launcher's priority, the recording "
+                          "off the lockstep's critical path (docs/recording.md); 0 = unchanged", low=0, high=19,
+                          read_only=True),
         ])
+        self._nice = int(p["nice"])
         path = rosbag2.bag_directory(p["path"])
         self.writer = BagWriter(path, flush_period=p["flush_period"], library=f"hippo_bag {__version__}")
         info = json.loads(p["run_info"])
@@ -137,6 +142,13 @@ class RecorderNode(Node):
         self._params_done = set()
         self.create_timer(0.02, self._housekeeping, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"recording to {self.writer.directory}")
+
+    def _lower_priority(self):
+        """Down to the ``nice`` level (only ever lower: an unprivileged process cannot raise it again)."""
+        step = self._nice - os.nice(0)
+        if step > 0:
+            os.nice(step)
+            self.get_logger().info(f"subscribed: recording at nice {self._nice}")
 
     def _subscribe(self, topic, typ, type_name, kind, qos=None):
         def cb(data, topic=topic, type_name=type_name):
@@ -254,6 +266,7 @@ class RecorderNode(Node):
                 if missing:
                     self.get_logger().warning(f"no publisher yet on {', '.join(missing)}; recording anyway")
                 typ, name, kind = TOPICS[HANDSHAKE_TOPIC]
+                self._lower_priority()
                 self._subscribe(HANDSHAKE_TOPIC, typ, name, kind)
         if time.monotonic() >= self._next_channel_check:
             self._next_channel_check = time.monotonic() + CHANNEL_CHECK_S

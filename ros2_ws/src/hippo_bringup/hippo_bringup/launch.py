@@ -68,7 +68,8 @@ how nodes start:
   `ros2 run PKG EXE --ros-args -r __ns:=NS -p name:=value ...` where ros2cli exists, else the same
   look-up by hand (the PyPI wheels have no ros2cli): the first AMENT_PREFIX_PATH prefix that has
   share/ament_index/resource_index/packages/PKG, then PREFIX/lib/PKG/EXE. The recorder alone runs
-  at nice HIPPO_RECORDER_NICE (default 19), off the lockstep's critical path.
+  at nice HIPPO_RECORDER_NICE (default 19), off the lockstep's critical path, from the moment it has
+  subscribed (its start-up runs at the launcher's priority: at nice 19 on busy cores it took minutes).
 
 isolation and logs:
   The run's ROS_DOMAIN_ID is --domain, else the environment's (scripts/env.sh gives each checkout
@@ -407,8 +408,8 @@ def settings_from(args: argparse.Namespace) -> Settings:
             raise UsageError(f"{option}: {bad}")
         vehicles[option] = os.path.abspath(vehicle_path(value)) if value else ""
     nice = os.environ.get("HIPPO_RECORDER_NICE") or "19"
-    if not re.fullmatch(r"-?[0-9]+", nice):
-        raise UsageError(f"HIPPO_RECORDER_NICE must be a whole number (a nice level), got '{nice}'")
+    if not re.fullmatch(r"-?[0-9]+", nice) or not -20 <= int(nice) <= 19:
+        raise UsageError(f"HIPPO_RECORDER_NICE must be a nice level, a whole number in -20..19, got '{nice}'")
     live_port = None if args.live is None else check_whole("--live", args.live, 65535, "a port number")
     live_nice = os.environ.get("HIPPO_LIVE_NICE") or "10"
     if not re.fullmatch(r"-?[0-9]+", live_nice):
@@ -549,7 +550,9 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
     if bag:
         nodes.append(Node("recorder", "hippo_bag", "recorder",
                           [("path", bag), ("run_info", yaml_string(run_info(s, domain))),
-                           ("summary_file", os.path.join(run_dir, "recording.json"))], nice=s.recorder_nice))
+                           ("summary_file", os.path.join(run_dir, "recording.json")),
+                           ("nice", max(s.recorder_nice, 0))],      # lowered by itself once it has subscribed
+                          nice=s.recorder_nice if s.recorder_nice < 0 else None))
     if s.live_port is not None:     # (subscribes only what its clients ask for: the lazy publishers stay lazy)
         nodes.append(Node("live", "hippo_viewer", "live",
                           [("port", s.live_port), ("address", yaml_string(s.live_address)),
