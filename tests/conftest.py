@@ -86,19 +86,22 @@ MODULE_TIERS = {
 }
 
 
-# Modules whose tests share a module-scoped fixture (a recorded run, a Dask cluster, the paper-mode runs):
-# with pytest-xdist (scripts/test.sh runs -n 2 --dist loadgroup) each goes to one worker as a group, so the
-# fixture is made once; every other test is handed out on its own.
-SHARED_FIXTURE_MODULES = ("test_recording_pace.py", "test_closed_loop.py", "test_campaign.py", "test_bag.py",
-                          "test_rosbags.py", "test_visualization.py", "test_any_source.py", "test_determinism.py",
-                          "test_viewer.py", "test_live.py")
+# Tests that share a module-scoped fixture (a recorded run, a Dask cluster, the paper-mode runs): with
+# pytest-xdist (scripts/test.sh runs -n 2 --dist loadgroup) they go to one worker as a group, so the
+# fixture is made once; every other test, those of the same module included, is handed out on its own.
+def _module_fixtures(item):
+    """The names of the module-scoped fixtures ``item`` uses (its own or through other fixtures)."""
+    info = getattr(item, "_fixtureinfo", None)        # (pytest's, as xdist's own grouping plugins read it)
+    if info is None:
+        return set()
+    return {name for name, defs in info.name2fixturedefs.items() if defs and defs[-1].scope == "module"}
 
 
 def pytest_collection_modifyitems(config, items):
     untiered = set()
     xdist = config.pluginmanager.hasplugin("xdist")     # (not with -p no:xdist: its marker is unknown then)
     for item in items:
-        if xdist and item.path.name in SHARED_FIXTURE_MODULES:
+        if xdist and _module_fixtures(item):
             item.add_marker(pytest.mark.xdist_group(name=item.path.stem))
         if any(item.get_closest_marker(t) for t in TIERS):
             continue
