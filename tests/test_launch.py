@@ -51,13 +51,15 @@ def test_sigterm_stops_every_node(root, tmp_path):
     p = launch(root, "--duration", "1000", domain=fresh_domain_id(), extra_env={"TMPDIR": str(tmp_path)})
 
     def running():
-        """Every node is up: the simulator's, the controller's and the reference's logs say so."""
+        """Every node is up: the simulator's, the controller's and the reference's logs say so (a node still
+        importing when the signal comes dies of it: under load the reference was, and the test failed)."""
         runs = list(tmp_path.glob("hippo-run.*"))
         if len(runs) != 1:
             return False
         logs = {n: (runs[0] / f"{n}.log").read_text() if (runs[0] / f"{n}.log").exists() else ""
                 for n in ("simulator", "controller", "reference")}
-        return "lockstep simulation" in logs["simulator"] and "control law" in logs["controller"]
+        return "lockstep simulation" in logs["simulator"] and "control law" in logs["controller"] \
+            and "trajectory" in logs["reference"]
 
     deadline = time.monotonic() + 120.0
     while not running():
