@@ -214,3 +214,89 @@ def test_a_received_path_becomes_both_nodes_trajectory(suite_factory):
                  what="the bad Path's rejection")
     assert np.array_equal(s.ref.reference.description, want.description)
     assert np.array_equal(s.ctl.trajectory.description, want.description)
+
+
+def _recorded_path_run(tmp_path, name, ctl, nodes, pts, params, duration=2.0):
+    """A lockstep run of trajectory 'path' recorded to a bag: the controller (and the reference node, if in
+    ``nodes``) and the recorder up first, a latched Path of ``pts`` (stamp 0) published to them, the
+    simulator started once every node holds it. Returns (the closed suite, the bag, the live (t, X))."""
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+
+    from hippo_ros.common import LATCHED
+    from hippo_sim.simulator_node import SimulatorNode
+    from ros_harness import Suite, params as node_params
+
+    desc = {"trajectory": "path", "trajectory_params": params}
+    info = {"law": ctl.get("control_law", "passive"), "disturbance": "off", "rate_hz": 100.0, "mode": "lockstep",
+            "duration_s": duration, **desc}
+    bag = str(tmp_path / name)
+    s = Suite(nodes=nodes, ctl={**ctl, **desc}, ref=desc,
+              rec={"path": bag, "flush_period": 0.5, "run_info": json.dumps(info), "handshake_timeout": 1.0})
+    try:
+        pub = s.probe.node.create_publisher(Path, "path", LATCHED)
+        readers = 1 + len(nodes)                       # the nodes and the recorder
+        s.spin_until(lambda: pub.get_subscription_count() >= readers, timeout=20.0, what="the path subscriptions")
+        m = Path()
+        m.header.frame_id = "map_ned"
+        for x, y, z in pts:
+            ps = PoseStamped()
+            ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = x, y, z
+            m.poses.append(ps)
+        pub.publish(m)
+        holders = [n for n in (s.ctl, s.ref) if n is not None]
+        s.spin_until(lambda: all(n.paths == 1 for n in holders), timeout=10.0, what="the Path at the nodes")
+        s.sim = SimulatorNode(context=s.ctx, parameter_overrides=node_params(
+            {"lazy_publishers": False, "duration": duration, "wait_for_recorder": True}))
+        s.nodes.insert(0, s.sim)
+        s.add(s.sim)
+        s.run_to_end()
+        t_end = time.monotonic() + 0.5
+        while time.monotonic() < t_end:
+            s.executor.spin_once(timeout_sec=0.02)
+        live = s.probe.odometry_array()
+        controller_trajectory = s.ctl.trajectory
+    finally:
+        s.close()                                     # destroys the recorder: finalizes the bag
+    return bag, live, controller_trajectory
+
+
+@pytest.mark.ros
+def test_a_recorded_path_run_is_analysed_from_its_bag_alone(tmp_path):
+    """A run of trajectory 'path' (a latched nav_msgs/Path received at run time): the recorder records the Path,
+    and the analysis rebuilds the trajectory from the bag with the nodes' own builder, bit for bit the
+    controller's; its error equals the headless run on the same points to 1e-9 m. Without the reference node
+    (an any-source controller, no setpoints in the bag) the analysis takes the error against that trajectory,
+    equal to the live error of the controller's trajectory to 1e-12 m. (Before: the bag had no 'path', the
+    trajectory was not rebuilt, and the run without setpoints had no error at all.)"""
+    from hippo_bag.analysis import load_run
+    from hippo_bag.reader import read_bag
+
+    pts = [(0.0, 0.0, 0.0), (5.0, 1.0, 0.3), (6.0, 5.0, 0.6), (1.0, 4.0, 0.3), (0.0, 0.0, 0.0)]
+    params = "speed=0.6,accel=0.3"
+    bag, (t, X), ctl_tr = _recorded_path_run(tmp_path, "lockstep", {"control_law": "concave_passive"},
+                                             ("controller", "reference"), pts, params)
+    assert len(read_bag(bag, ("path",)).topic("path")) == 1
+    r = load_run(bag)
+    assert r.trajectory is not None and r.trajectory.name == "path", r.warnings
+    assert np.array_equal(r.trajectory.description, ctl_tr.description)
+    assert not r.warnings, r.warnings
+    assert r.setpoint_deviation is not None and r.setpoint_deviation < 1e-12 and r.t.size == 201
+    h = run(Scenario(law="concave_passive", mode="sampled", duration=2.0, trajectory="waypoints", waypoints=tuple(pts),
+                     trajectory_params=tuple(params.split(","))))
+    assert np.array_equal(h.t, r.t)
+    want = np.linalg.norm(h.state[:, 0:3] - Scenario(trajectory="waypoints", waypoints=tuple(pts),
+                                                     trajectory_params=tuple(params.split(","))).reference
+                          .sample_many(h.t)[:, 0:3], axis=1)
+    assert np.max(np.abs(r.error - want)) < 1e-9
+    assert np.max(np.abs(r.error - h.error)) < 1e-9
+    assert "feasible" in r.summary()["feasibility"]
+
+    bag, (t, X), ctl_tr = _recorded_path_run(tmp_path, "any_source", {"control_law": "concave_passive",
+                                                                      "sync": "any_source"}, ("controller",), pts, params)
+    r = load_run(bag)
+    assert r.trajectory is not None and np.array_equal(r.trajectory.description, ctl_tr.description), r.warnings
+    live = np.linalg.norm(X[:, 0:3] - ctl_tr.sample_many(t)[:, 0:3], axis=1)
+    assert np.array_equal(r.t, t) and r.t.size == 201
+    assert np.max(np.abs(r.error - live)) < 1e-12
+    assert r.metrics()["rms"] is not None

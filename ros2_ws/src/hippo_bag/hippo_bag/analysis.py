@@ -19,13 +19,14 @@ from hippo_core.conventions import YawUnwrapper, ns_from_stamp, odometry_problem
 from hippo_core.laws import LAW_LABELS
 from hippo_core.metrics import METRIC_KEYS, error_metrics, saturation_fraction
 from hippo_core.reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE
-from hippo_core.trajectories import Trajectory, TrajectoryError, build_trajectory, parse_spec, waypoints_trajectory
+from hippo_core.trajectories import (Trajectory, TrajectoryError, build_trajectory, parse_spec, trajectory_from_path,
+                                     waypoints_trajectory)
 
 from .reader import BagData, BagError, read_bag
 
 REQUIRED = ("odometry", "setpoint")
 TOPICS = ("odometry", "ground_truth/odometry", "setpoint", "motor_commands", "motor_torques", "controller_state",
-          "/parameter_events")
+          "/parameter_events", "path")
 # topics whose messages the analysis reads (undecodable: the bag cannot be analysed)
 ANALYSED = ("odometry", "setpoint", "motor_commands", "motor_torques", "controller_state")
 # topic → the last tick index it carries, relative to the run's step count N (N + offset)
@@ -163,11 +164,13 @@ def _node_parameters(metadata: dict, node: str) -> Optional[dict]:
     return None
 
 
-def trajectory_of(run_info: dict, metadata: dict) -> Tuple[Optional[Trajectory], str, Optional[str]]:
+def trajectory_of(run_info: dict, metadata: dict, paths=()) -> Tuple[Optional[Trajectory], str, Optional[str]]:
     """(the run's trajectory, where it comes from, a warning or None), from the bag alone: the reference
     node's parameters, else the run metadata (launch.sh's), else the infinity curve of ax, ay. A waypoint
     file that is gone is read from the points the run metadata keeps (``waypoints``); a ``path``
-    trajectory (a Path received at run time) is named, not rebuilt (None)."""
+    trajectory (a Path received at run time) is rebuilt from the Path messages the bag recorded on
+    ``path`` (``paths``, in log order) by the nodes' own builder (``trajectories.trajectory_from_path``):
+    the last valid one, as the nodes keep the last valid Path (a warning when the run had several)."""
     ref = _node_parameters(metadata, "reference") or {}
     if ref.get("trajectory"):
         spec, params, source = str(ref["trajectory"]), str(ref.get("trajectory_params") or ""), "the reference node's parameters"
@@ -183,7 +186,7 @@ def trajectory_of(run_info: dict, metadata: dict) -> Tuple[Optional[Trajectory],
         params = ",".join(str(p) for p in params)
     name, file = parse_spec(spec)
     if name == "path":
-        return None, source, None
+        return _path_trajectory(paths, params, source)
     base = (PAPER_AX, PAPER_AY, PAPER_Z_RATE, PAPER_PERIOD)
     infinity = tuple(_num(v) if _num(v) is not None else b for v, b in zip(infinity, base))
     points = run_info.get("waypoints")
@@ -195,6 +198,27 @@ def trajectory_of(run_info: dict, metadata: dict) -> Tuple[Optional[Trajectory],
         return build_trajectory(spec, params, infinity), source, None
     except (TrajectoryError, ValueError) as exc:
         return None, source, f"its trajectory {spec} ({source}) cannot be rebuilt: {exc}"
+
+
+def _path_trajectory(paths, params, source) -> Tuple[Optional[Trajectory], str, Optional[str]]:
+    """The ``path`` trajectory of the recorded Paths (see ``trajectory_of``)."""
+    if not paths:
+        return None, source, (f"its trajectory is a Path received at run time ({source}) and the bag holds no "
+                              "message on 'path': it cannot be rebuilt")
+    valid, bad = [], []
+    for msg in paths:
+        try:
+            valid.append(trajectory_from_path(msg, str(params)))
+        except (TrajectoryError, ValueError) as exc:
+            bad.append(str(exc))
+    if not valid:
+        return None, source, f"none of the {len(paths)} Paths on 'path' is valid ({bad[-1]}): the trajectory cannot be rebuilt"
+    where = f"{source} and the Path on 'path' of stamp {float(valid[-1].description[4]):.3f} s"
+    why = None
+    if len(valid) > 1:
+        why = (f"the run received {len(valid)} valid Paths on 'path'; the trajectory is the last one's (the earlier ones "
+               "were in use before it arrived)")
+    return valid[-1], where, why
 
 
 def setpoint_deviation(trajectory: Trajectory, t: np.ndarray, ref: np.ndarray) -> Optional[float]:
@@ -313,6 +337,19 @@ def load_run(path: str) -> RunData:
                                                           for _, m in bag.topic("setpoint")))
     sp_map = _fields(path, "setpoint", lambda: {ns: (float(m.position.x), float(m.position.y), float(m.position.z))
                                                 for ns, m in zip(sp_ns, sp)})
+    paths = _fields(path, "path", lambda: [m for _, m in bag.topic("path")])
+    trajectory, tr_source, why = trajectory_of(run_info, bag.metadata, paths)
+    if why:
+        warnings.append(f"{path}: {why}")
+    ctl = _node_parameters(bag.metadata, "controller") or {}
+    if not sp_ns and good_ns and trajectory is not None and not tr_source.startswith("the infinity curve") \
+            and ctl.get("reference_time_origin", "stamp") == "stamp":
+        # no setpoints (an any-source controller without the reference node): the reference is the
+        # trajectory the bag names, at the odometry's stamps, as the controller evaluated it
+        sp_map = {ns: tuple(float(c) for c in row) for ns, row in
+                  zip(good_ns, trajectory.sample_many(np.array(good_ns, dtype=np.int64) / 1e9)[:, 0:3])}
+        warnings.append(f"{path}: the error is taken against the trajectory {trajectory.spec()} ({tr_source}) at the "
+                        "odometry's stamps, as an any-source controller evaluates it")
     idx = [i for i, ns in enumerate(good_ns) if ns in sp_map]
     if good_ns and sp_ns and len(idx) < len(good_ns):
         warnings.append(f"{path}: {len(good_ns) - len(idx)} odometry ticks have no setpoint of the same stamp")
@@ -354,10 +391,7 @@ def load_run(path: str) -> RunData:
                  for topic, off in TICK_TOPICS.items() if lack[topic]]
         warnings.append(f"{path}: incomplete: the run had {ticks_run} ticks ({source}); the bag holds "
                         + "; ".join(parts))
-    trajectory, tr_source, why = trajectory_of(run_info, bag.metadata)
-    if why:
-        warnings.append(f"{path}: {why}")
-    deviation = None if trajectory is None else setpoint_deviation(trajectory, t, ref)
+    deviation = None if trajectory is None or not sp_ns else setpoint_deviation(trajectory, t, ref)
     if deviation is not None and deviation > SETPOINT_TOLERANCE:
         warnings.append(f"{path}: the setpoints are up to {deviation:.3g} m from the trajectory {trajectory.spec()} "
                         f"({tr_source}): they are not its setpoints")

@@ -51,6 +51,10 @@ TOPICS = {
     "motor_torques": (MotorCommands, "hippo_msgs/msg/MotorCommands", "deep"),
     "controller_state": (ControllerState, "hippo_msgs/msg/ControllerState", "deep"),
     "reference_path": (Path, "nav_msgs/msg/Path", "latched"),
+    # a Path received at run time (trajectory 'path', docs/trajectories.md §2): a planner's, volatile or
+    # latched, so adaptive; logged at its header stamp (the mission's start), it lets the analysis rebuild
+    # the trajectory from the bag
+    "path": (Path, "nav_msgs/msg/Path", "adaptive"),
     "/clock": (ClockMsg, "rosgraph_msgs/msg/Clock", "deep"),
     # the vehicle's senses (a sensing other than ideal, docs/sensing.md §5); a fix is logged at its stamp,
     # the time it was taken
@@ -75,6 +79,9 @@ if ActuatorSetpoint is not None:
         "torque_setpoint": (ActuatorSetpoint, "hippo_control_msgs/msg/ActuatorSetpoint", "adaptive"),
         "thruster_command": (ActuatorControls, "hippo_control_msgs/msg/ActuatorControls", "adaptive"),
     })
+# topics a run need not have (no planner, no Path): not waited for at the handshake, and no channel in a
+# bag that never saw a publisher of them
+OPTIONAL = ("path",)
 # topics whose messages are a sequence of stamped messages: logged at the stamp of the first one
 SEQUENCES = ("/tf", "/tf_static", "markers")
 # (and /parameter_events, or a sequence without elements, at the sim time of the last /clock)
@@ -249,7 +256,7 @@ class RecorderNode(Node):
         if HANDSHAKE_TOPIC not in self._subs:
             missing = [t for t, s in self._subs.items() if t in ("odometry", "setpoint", "motor_commands",
                                                                  "controller_state", "/clock")
-                       and s.get_publisher_count() == 0] + list(self._adaptive)
+                       and s.get_publisher_count() == 0] + [t for t in self._adaptive if t not in OPTIONAL]
             if not missing or time.monotonic() > self._handshake_deadline:
                 if missing:
                     self.get_logger().warning(f"no publisher yet on {', '.join(missing)}; recording anyway")
@@ -281,7 +288,7 @@ class RecorderNode(Node):
 
     def destroy_node(self):
         if not self.writer.closed:
-            for topic in list(self._subs) + self._adaptive:   # a topic that never had a publisher: QoS []
+            for topic in list(self._subs) + [t for t in self._adaptive if t not in OPTIONAL]:   # never published: QoS []
                 self._add_channel(topic, only_if_published=False)
             summary = self.recording_summary()
             self.writer.metadata("hippo_recording", {"missing_ticks": summary["missing_ticks"],

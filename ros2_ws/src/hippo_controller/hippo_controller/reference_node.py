@@ -36,8 +36,8 @@ from hippo_ros.common import (LATCHED, LAZY_PUBLISHERS, PUBLISHED, RELIABLE, Par
                               seconds_from_ns, stamp_from_ns, wanted)
 
 from hippo_core.reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE
-from hippo_core.trajectories import (Trajectory, TrajectoryError, build_trajectory, parse_params, path_trajectory,
-                                     trajectory_reference)
+from hippo_core.trajectories import Trajectory, TrajectoryError, build_trajectory, trajectory_reference
+from hippo_core.trajectories import trajectory_from_path as path_trajectory_of_message
 
 TRAJECTORY_PARAMS = ("trajectory", "trajectory_params", "ax", "ay", "z_rate", "period")
 
@@ -50,15 +50,9 @@ def trajectory_of(values) -> Trajectory:
 
 def trajectory_from_path(msg: Path, params_text: str) -> Trajectory:
     """The ``path`` trajectory of a received nav_msgs/Path (map_ned; docs/trajectories.md §2): its poses
-    time-parameterised under the trajectory_params' speed and accel, from the Path's header stamp."""
-    start = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-    source = f"Path of stamp {start / 1e9:.3f} s"
-    if msg.header.frame_id not in ("", WORLD_FRAME):
-        raise TrajectoryError(f"{source}: frame '{msg.header.frame_id}'; a path is given in {WORLD_FRAME}")
-    pts = [(p.pose.position.x, p.pose.position.y, p.pose.position.z) for p in msg.poses]
-    stamps = [p.header.stamp.sec * 1_000_000_000 + p.header.stamp.nanosec for p in msg.poses]
-    params = parse_params([q for q in params_text.split(",") if q.strip()])
-    return path_trajectory(pts, stamps, start, params, source)
+    time-parameterised under the trajectory_params' speed and accel, from the Path's header stamp
+    (``hippo_core.trajectories.trajectory_from_path``, which the bag analysis uses too)."""
+    return path_trajectory_of_message(msg, params_text)
 
 
 TRAJECTORY_SPECS = [

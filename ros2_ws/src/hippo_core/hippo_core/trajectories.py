@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._jit import njit
+from .frames_viz import WORLD_NED
 from .reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE, infinity_reference
 
 KIND_INFINITY, KIND_HELIX, KIND_SEGMENTS, KIND_SPLINE = 0, 1, 2, 3
@@ -589,6 +590,26 @@ def path_trajectory(points, pose_stamps_ns, start_ns: int, params=None, source: 
     pts = check_waypoints(np.asarray(points, dtype=float).reshape(-1, 3), source, label=source, entry="pose")
     d, T, _closed = spline_description(pts, p["speed"], p["accel"], source, t0=int(start_ns) / 1e9)
     return Trajectory("path", p, d, None, T)
+
+
+PATH_FRAMES = ("", WORLD_NED)      # a received Path's frame: map_ned, or empty
+
+
+def trajectory_from_path(msg, params=None) -> Trajectory:
+    """The ``path`` trajectory of a nav_msgs/Path message ``msg`` (docs/trajectories.md §2): its poses'
+    positions (map_ned) time-parameterised under ``params``' speed and accel (k=v strings, a dict, or one
+    string "k=v,k=v"), from its header stamp (``path_trajectory``). The one builder of the reference node,
+    the controller's any-source mode and the bag analysis: ``msg`` is read by its fields only, so an
+    rclpy message and one decoded from a bag (mcap_ros2) give the same description."""
+    start = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+    source = f"Path of stamp {start / 1e9:.3f} s"
+    if msg.header.frame_id not in PATH_FRAMES:
+        raise TrajectoryError(f"{source}: frame '{msg.header.frame_id}'; a path is given in {PATH_FRAMES[1]}")
+    pts = [(p.pose.position.x, p.pose.position.y, p.pose.position.z) for p in msg.poses]
+    stamps = [int(p.header.stamp.sec) * 1_000_000_000 + int(p.header.stamp.nanosec) for p in msg.poses]
+    if isinstance(params, str):
+        params = [q for q in params.split(",") if q.strip()]
+    return path_trajectory(pts, stamps, start, parse_params(params), source)
 
 
 def parse_params(items) -> dict:
