@@ -219,8 +219,9 @@ def test_mission_draws_are_seeded_feasible_and_inside_the_box():
                          waypoints=d["waypoints"])
             s.validate()
             f = s.reference.feasibility()                          # the library's own report, from the Scenario
-            assert max(f.speed_fraction, f.lateral_fraction, f.vertical_fraction) <= md.FEASIBLE
+            assert max(f.speed_fraction, f.lateral_fraction, f.vertical_fraction, f.combined_fraction) <= md.FEASIBLE
             assert f.vertical_fraction == pytest.approx(d["vertical_fraction"], abs=1e-4)
+            assert f.combined_fraction == pytest.approx(d["combined_fraction"], abs=1e-4)
             assert f.speed_fraction == pytest.approx(d["speed_fraction"], abs=1e-4)
             if fam == "waypoints":
                 pts = np.array(d["waypoints"])

@@ -139,6 +139,89 @@ def test_vertical_limit():
     assert "INFEASIBLE" in f.report() and "pitch torque" in f.report()
 
 
+def test_turning_climb_is_both_limits_at_once():
+    """The motors at once (docs/trajectories.md §4): the steady turning climb from the model's own balance
+    is the steady turn of ``turn_utilisation`` when level and the vertical-plane motion of ``climb_utilisation``
+    when it does not turn; held open loop from its state with its wrench, the model flies it (speed, flight-path
+    angle, course rate and attitude stay: a sign error in a term or a rate leaves the body unsteady); and a
+    helix needs more of the motors than its turn alone and its climb alone (a missing thrust, yaw or pitch term
+    would make it equal one of them), reaching all they have at its demand fraction 1."""
+    from hippo_core.model import vehicle_derivative
+    from hippo_core.params import P_CD, P_HA, P_TMAX
+    from hippo_core.trajectories import climb_utilisation, demand_fraction, turning_climb_utilisation
+
+    P = load_vehicle().packed()
+    lim = vehicle_limits()
+    for V in (0.3, 0.6, 1.0):
+        a = 0.8 * float(lim.lateral_at(V))
+        for sign in (1.0, -1.0):
+            row = turning_climb_utilisation(V, 0.0, sign * a / V, 0.0, P)[0]
+            assert math.isclose(row[4], float(turn_utilisation(V, a, P)), rel_tol=1e-9)
+        for gamma, a_v in ((0.3, 0.0), (-0.4, 0.2), (0.2, -0.3)):
+            util, frac = climb_utilisation(V, gamma, a_v, P)
+            row = turning_climb_utilisation(V, gamma, 0.0, a_v / V, P)[0]
+            assert math.isclose(row[4], float(util), rel_tol=1e-9) and math.isclose(row[5], float(frac), rel_tol=1e-9)
+        # the fraction's first crossing is the lateral limit's and the straight climb's
+        assert math.isclose(demand_fraction(V, 0.0, a / V, 0.0, P), a / float(lim.lateral_at(V)), rel_tol=5e-3)
+        s_max = float(climb_utilisation(V, math.pi / 2, 0.0, P)[1]) ** -1     # sin γ_max(V): W sin γ_max = what is left
+        assert math.isclose(demand_fraction(V, 0.3, 0.0, 0.0, P), math.sin(0.3) / s_max, rel_tol=1e-4)
+
+    def fly(V, gamma, chi_dot, seconds=3.0, h=1e-3):
+        row = turning_climb_utilisation(V, gamma, chi_dot, 0.0, P)[0]
+        f, tr, tp, ty, v, w, theta = row[0], row[1], row[2], row[3], row[7], row[8], row[9]
+        u = math.sqrt(V * V - v * v - w * w)
+        x = np.array([0.0, 0.0, 0.0, 0.0, theta, 0.0, u, v, w, -math.sin(theta) * chi_dot, 0.0,
+                      math.cos(theta) * chi_dot])
+        x0, k = x.copy(), [np.empty(12) for _ in range(4)]
+        for _ in range(int(round(seconds / h))):                       # RK4 of the model, the wrench held
+            vehicle_derivative(x, f, tr, tp, ty, P, k[0])
+            vehicle_derivative(x + 0.5 * h * k[0], f, tr, tp, ty, P, k[1])
+            vehicle_derivative(x + 0.5 * h * k[1], f, tr, tp, ty, P, k[2])
+            vehicle_derivative(x + h * k[2], f, tr, tp, ty, P, k[3])
+            x = x + h / 6 * (k[0] + 2 * k[1] + 2 * k[2] + k[3])
+        xd = np.empty(12)
+        vehicle_derivative(x, f, tr, tp, ty, P, xd)
+        return row, x0, x, xd
+
+    for V, gamma, chi_dot in ((0.6, 0.25, 0.3), (0.8, -0.3, -0.2), (0.4, 0.5, 0.5)):
+        row, x0, x, xd = fly(V, gamma, chi_dot)
+        assert row[6] < 1e-10                                             # no sway or heave force left
+        assert np.allclose(x[3:5], x0[3:5], atol=1e-6) and np.allclose(x[6:12], x0[6:12], atol=1e-6)
+        assert math.isclose(float(np.linalg.norm(xd[0:3])), V, rel_tol=1e-6)
+        assert math.isclose(-xd[2] / V, math.sin(gamma), rel_tol=1e-6, abs_tol=1e-9)
+        assert math.isclose(xd[5], chi_dot, rel_tol=1e-6)                 # ψ̇ = χ̇: the course turns with it
+        assert math.isclose(x[5], chi_dot * 3.0, rel_tol=1e-6)
+    # a helix: more than its turn and its climb each, and all of the motors at its demand fraction 1
+    V, gamma, chi_dot = 0.5, 0.35, 0.35
+    both = turning_climb_utilisation(V, gamma, chi_dot, 0.0, P)[0][4]
+    turn = turning_climb_utilisation(V, 0.0, chi_dot * math.cos(gamma), 0.0, P)[0][4]
+    climb = float(climb_utilisation(V, gamma, 0.0, P)[0])
+    assert both > max(turn, climb) + 0.05, (both, turn, climb)
+    frac = demand_fraction(V, gamma, chi_dot, 0.0, P)
+    edge = turning_climb_utilisation(V, math.asin(math.sin(gamma) / frac), chi_dot / frac, 0.0, P)[0]
+    assert math.isclose(edge[4], 1.0, rel_tol=1e-4)
+    T = np.abs(edge[0] / 4 + np.array([-1, 1, -1, 1]) * edge[1] / (4 * P[P_CD]) + np.array([-1, -1, 1, 1]) * edge[2] /
+               (4 * P[P_HA]) + np.array([1, -1, -1, 1]) * edge[3] / (4 * P[P_HA]))
+    assert math.isclose(T.max() / P[P_TMAX], edge[4], rel_tol=1e-12)   # L⁻¹ of spec §4, written out
+
+
+def test_the_feasibility_report_holds_a_helix_to_the_motors_at_once():
+    """A tight, steep helix the lateral and the vertical check each pass at 80 % needs more than 80 % of the
+    motors at once: the report says so, the draws of the missions preset keep no such mission, and a level
+    circle's combined fraction is its lateral one."""
+    from hippo_experiments import mission_draws as md
+
+    tr = make_trajectory("helix", {"radius": 1.0, "speed": 0.5, "pitch": 3.0})
+    f = tr.feasibility()
+    assert max(f.speed_fraction, f.lateral_fraction, f.vertical_fraction) <= 0.8 < f.combined_fraction < 1.0, f.report()
+    assert "turning climb" in f.report() and f.feasible
+    c = make_trajectory("circle", {"radius": 3, "speed": 0.6}).feasibility()
+    assert math.isclose(c.combined_fraction, c.lateral_fraction, rel_tol=5e-3)
+    for seed in range(3):
+        d = md.draw_mission("helix", seed)
+        assert d["combined_fraction"] <= md.FEASIBLE
+
+
 def test_vertical_plane_motion():
     """a_v is the acceleration normal to the path in its vertical plane: none along the path, all of the
     path's up-normal; a start from rest (a clamped spline's first bend) asks for no pull-up."""

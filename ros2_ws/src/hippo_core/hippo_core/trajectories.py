@@ -27,7 +27,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._jit import njit
+from .actuators import motors_from_wrench
 from .frames_viz import WORLD_NED
+from .model import body_forces
+from .params import P_D, P_M, P_TMAX
 from .reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE, infinity_reference
 
 KIND_INFINITY, KIND_HELIX, KIND_SEGMENTS, KIND_SPLINE = 0, 1, 2, 3
@@ -218,6 +221,174 @@ def climb_utilisation(V, gamma, a, P) -> np.ndarray:
     return util, np.abs(tq) / np.maximum(left, 1e-12)
 
 
+@njit
+def _turning_climb_residual(V, gamma, chi_dot, gamma_dot, v, w, P, wrench, x):
+    """The sway and heave forces left over by the body velocity (u, v, w) of the steady turning climb of
+    ``turning_climb`` (u = √(V² − v² − w²)), and its surge force and three torques into ``wrench``."""
+    u = math.sqrt(max(V * V - v * v - w * w, 0.0))
+    rho = math.sqrt(u * u + w * w)
+    s = V * math.sin(gamma) / max(rho, 1e-12)
+    s = min(max(s, -1.0), 1.0)
+    theta = math.atan2(w, u) + math.asin(s)        # ż = −sθ u + cθ w = −V sin γ (φ = 0)
+    x[4] = theta
+    x[6], x[7], x[8] = u, v, w
+    x[9], x[10], x[11] = -math.sin(theta) * chi_dot, gamma_dot, math.cos(theta) * chi_dot   # ω = T⁻¹ Θ̇
+    n0, n1, n2, n3, n4, n5 = body_forces(x, P, 0.0, 0.0, 0.0, 0.0)
+    wrench[0], wrench[1], wrench[2], wrench[3] = -n0, -n3, -n4, -n5
+    return n1, n2
+
+
+@njit
+def turning_climb(V, gamma, chi_dot, gamma_dot, P, out, warm=False):
+    """The steady turning climb (a helix, or any sample of a path at once turning and climbing) at speed
+    V, flight-path angle γ (rad, + up), course rate χ̇ (rad/s, the horizontal turn) and flight-path rate
+    γ̇ (rad/s, + curving up), from the model's own balance (``model.body_forces``) and allocation
+    (``actuators.motors_from_wrench``; docs/trajectories.md §4, *the motors at once*): φ = 0, Θ̇ =
+    (0, γ̇, χ̇), so ω = T⁻¹Θ̇ = (−sθ χ̇, γ̇, cθ χ̇); the body velocity (u, v, w), |ν| = V, whose
+    sideslip v and angle of attack w leave no sway and heave force (M ν̇ = 0; Newton from the
+    single-axis balances), the pitch θ that puts the path at γ; then the surge force and the roll,
+    pitch and yaw torques the motors must give, T = L⁻¹[f, τ_φ, τ_θ, τ_ψ]. Writes (f, τ_φ, τ_θ, τ_ψ,
+    max_i |T_i|/T̄ (utilisation), max_i |T_i − f/4| / (T̄ − |f|/4) (the torques over what the thrust
+    leaves: ≤ 1 is utilisation ≤ 1), residual, v, w, θ) into ``out`` (10,); ``warm``: Newton starts from the
+    (v, w) already in ``out`` (a neighbouring solution) instead of the single-axis balances."""
+    m0, dv, dw = P[P_M], P[P_D + 1], P[P_D + 2]
+    if warm and out[7] * out[7] + out[8] * out[8] < 0.99 * V * V:
+        v, w = out[7], out[8]
+    else:
+        r0 = math.cos(gamma) * chi_dot
+        v = -math.copysign(min(math.sqrt(m0 * V * abs(r0) / dv), 0.7 * V), r0) if dv > 0.0 else 0.0
+        w = math.copysign(min(math.sqrt(m0 * V * abs(gamma_dot) / dw), 0.7 * V), gamma_dot) if dw > 0.0 else 0.0
+    wrench = np.empty(4)
+    scratch = np.empty(4)
+    x = np.zeros(12)
+    h = 1e-7 * max(V, 1e-3)
+    g1, g2 = _turning_climb_residual(V, gamma, chi_dot, gamma_dot, v, w, P, wrench, x)
+    for _ in range(60):
+        res = abs(g1) + abs(g2)
+        if res < 1e-12:
+            break
+        a1, a2 = _turning_climb_residual(V, gamma, chi_dot, gamma_dot, v + h, w, P, scratch, x)
+        b1, b2 = _turning_climb_residual(V, gamma, chi_dot, gamma_dot, v, w + h, P, scratch, x)
+        j11, j21, j12, j22 = (a1 - g1) / h, (a2 - g2) / h, (b1 - g1) / h, (b2 - g2) / h
+        det = j11 * j22 - j12 * j21
+        if det == 0.0:
+            break
+        dv_ = -(j22 * g1 - j12 * g2) / det
+        dw_ = -(-j21 * g1 + j11 * g2) / det
+        step = 1.0
+        for _ in range(30):                 # halve the step until the residual falls, inside |ν| = V
+            vn, wn = v + step * dv_, w + step * dw_
+            if vn * vn + wn * wn < 0.99 * V * V:
+                c1, c2 = _turning_climb_residual(V, gamma, chi_dot, gamma_dot, vn, wn, P, scratch, x)
+                if abs(c1) + abs(c2) < res:
+                    break
+            step *= 0.5
+        v, w = vn, wn
+        g1, g2 = _turning_climb_residual(V, gamma, chi_dot, gamma_dot, v, w, P, wrench, x)
+    T = np.empty(4)
+    motors_from_wrench(wrench[0], wrench[1], wrench[2], wrench[3], P, T)
+    tmax, f4 = P[P_TMAX], 0.25 * wrench[0]
+    util, torq = 0.0, 0.0
+    for i in range(4):
+        util = max(util, abs(T[i]) / tmax)
+        torq = max(torq, abs(T[i] - f4))
+    out[0], out[1], out[2], out[3] = wrench[0], wrench[1], wrench[2], wrench[3]
+    out[4] = util
+    out[5] = torq / max(tmax - abs(f4), 1e-12)
+    out[6] = abs(g1) + abs(g2)
+    out[7], out[8], out[9] = v, w, x[4]
+
+
+@njit
+def _turning_climbs(V, gamma, chi_dot, gamma_dot, P, out):
+    buf = np.zeros(10)
+    for k in range(V.shape[0]):
+        turning_climb(V[k], gamma[k], chi_dot[k], gamma_dot[k], P, buf, False)
+        for j in range(10):
+            out[k, j] = buf[j]
+
+
+DEMAND_SCALE_MAX = 64.0   # the demand scale searched up to: a fraction below 1/64 is reported as 1/64
+
+
+@njit
+def _scaled_utilisation(V, sg, chi_dot, gamma_dot, s, P, buf):
+    """The turning climb's utilisation with its demand scaled by s: (s sin γ, s χ̇, s γ̇) at speed V."""
+    if abs(s * sg) >= 1.0:
+        return 2.0                          # steeper than vertical: beyond any limit
+    turning_climb(V, math.asin(s * sg), s * chi_dot, s * gamma_dot, P, buf, True)
+    return buf[4]
+
+
+@njit
+def demand_fraction(V, gamma, chi_dot, gamma_dot, P):
+    """The fraction of the motors' combined limit a turning climb uses (docs/trajectories.md §4, *the
+    motors at once*): 1/s*, s* the first scale of its demand (sin γ, χ̇, γ̇ together, at its speed V) at
+    which ``turning_climb`` needs more than the motors have. Level turns: (v²/r)/a_max(V); straight
+    climbs: sin γ / sin γ_max(V) (the lateral and vertical checks' fractions). A bisection on s in
+    [0, DEMAND_SCALE_MAX], then a check that no smaller s crosses first (8 points below it)."""
+    buf = np.zeros(10)
+    sg = math.sin(gamma)
+    if _scaled_utilisation(V, sg, chi_dot, gamma_dot, 0.0, P, buf) > 1.0:
+        return DEMAND_SCALE_MAX              # straight running at this speed is already beyond the motors
+    lo, hi = 0.0, 4.0
+    if _scaled_utilisation(V, sg, chi_dot, gamma_dot, hi, P, buf) <= 1.0:
+        lo, hi = hi, DEMAND_SCALE_MAX
+        if _scaled_utilisation(V, sg, chi_dot, gamma_dot, hi, P, buf) <= 1.0:
+            return 1.0 / DEMAND_SCALE_MAX
+    for rounds in range(2):
+        for _ in range(18):
+            mid = 0.5 * (lo + hi)
+            if _scaled_utilisation(V, sg, chi_dot, gamma_dot, mid, P, buf) > 1.0:
+                hi = mid
+            else:
+                lo = mid
+        first = -1
+        for k in range(1, 9):               # a crossing below the one found: bisect the first bracket
+            if _scaled_utilisation(V, sg, chi_dot, gamma_dot, lo * k / 9.0, P, buf) > 1.0:
+                first = k
+                break
+        if first < 0:
+            break
+        lo, hi = lo * (first - 1) / 9.0, lo * first / 9.0
+    return 1.0 / hi
+
+
+@njit
+def _demand_fractions(V, gamma, chi_dot, gamma_dot, P, out):
+    for k in range(V.shape[0]):
+        out[k] = demand_fraction(V[k], gamma[k], chi_dot[k], gamma_dot[k], P)
+
+
+def path_rates(v, a):
+    """(V, γ, χ̇, γ̇) of velocities ``v`` and accelerations ``a`` (n, 3) in NED: speed, flight-path angle
+    (+ up), course rate (the horizontal velocity's turn rate, rad/s) and flight-path rate a_v/V (+ curving
+    up, ``vertical_plane_motion``); below TRIM_SPEED both rates 0 (no steady turn from rest)."""
+    V, gamma, a_v = vertical_plane_motion(v, a)
+    vh2 = v[:, 0] ** 2 + v[:, 1] ** 2
+    chi_dot = np.where(vh2 > 1e-12, (v[:, 0] * a[:, 1] - v[:, 1] * a[:, 0]) / np.maximum(vh2, 1e-12), 0.0)
+    moving = V >= TRIM_SPEED
+    return V, gamma, np.where(moving, chi_dot, 0.0), np.where(moving, a_v / np.maximum(V, 1e-12), 0.0)
+
+
+def combined_fractions(v, a, P) -> np.ndarray:
+    """``demand_fraction`` of every sample of velocities ``v`` and accelerations ``a`` (n, 3) (0 at rest)."""
+    V, gamma, chi_dot, gamma_dot = (np.ascontiguousarray(x, dtype=float) for x in path_rates(v, a))
+    out = np.empty(V.size)
+    _demand_fractions(V, gamma, chi_dot, gamma_dot, np.ascontiguousarray(P, dtype=float), out)
+    return np.where(V > 1e-6, out, 0.0)
+
+
+def turning_climb_utilisation(V, gamma, chi_dot, gamma_dot, P) -> np.ndarray:
+    """``turning_climb`` at every sample: (n, 10) rows [f, τ_φ, τ_θ, τ_ψ, utilisation, torque fraction,
+    residual, v, w, θ] (V, γ, χ̇, γ̇ broadcast to one shape; each from the single-axis start)."""
+    V, gamma, chi_dot, gamma_dot = (np.ascontiguousarray(a, dtype=float).ravel()
+                                    for a in np.broadcast_arrays(V, gamma, chi_dot, gamma_dot))
+    out = np.empty((V.size, 10))
+    _turning_climbs(V, gamma, chi_dot, gamma_dot, np.ascontiguousarray(P, dtype=float), out)
+    return out
+
+
 @functools.lru_cache(maxsize=8)
 def _limits(P_bytes: bytes) -> VehicleLimits:
     """a_max(V) on a grid of V: the first a (scanning up from straight running) whose steady turn needs
@@ -267,6 +438,10 @@ class Feasibility:
     worst_climb_speed: float = 0.0   # V of that sample (m/s)
     worst_climb: float = 0.0         # its flight-path angle (deg, + up)
     peak_climb: float = 0.0          # the steepest flight-path angle over the horizon (deg, either way)
+    combined_fraction: float = 0.0   # max over samples of the turning climb's demand fraction (demand_fraction)
+    worst_combined_speed: float = 0.0   # V of that sample (m/s)
+    worst_combined_climb: float = 0.0   # its flight-path angle (deg, + up)
+    worst_combined_turn: float = 0.0    # its horizontal v²/r (m/s², the course rate times the horizontal speed)
 
     @property
     def speed_fraction(self) -> float:
@@ -274,7 +449,8 @@ class Feasibility:
 
     @property
     def feasible(self) -> bool:
-        return self.speed_fraction <= 1.0 and self.lateral_fraction <= 1.0 and self.vertical_fraction <= 1.0
+        return (self.speed_fraction <= 1.0 and self.lateral_fraction <= 1.0 and self.vertical_fraction <= 1.0
+                and self.combined_fraction <= 1.0)
 
     def report(self) -> str:
         verdict = "feasible" if self.feasible else "INFEASIBLE: it will be followed into saturation"
@@ -283,7 +459,10 @@ class Feasibility:
                 f"at full thrust), peak v^2/r {self.peak_lateral:.3f} m/s^2; worst turn at {self.worst_speed:.2f} m/s: "
                 f"{100 * self.lateral_fraction:.0f} % of the vehicle's {a_w:.3f} m/s^2 at that speed; steepest climb or dive "
                 f"{self.peak_climb:.0f} deg, worst at {self.worst_climb_speed:.2f} m/s and {self.worst_climb:+.0f} deg: "
-                f"{100 * self.vertical_fraction:.0f} % of the pitch torque left after the thrust: {verdict}")
+                f"{100 * self.vertical_fraction:.0f} % of the pitch torque left after the thrust; the motors at once "
+                f"(thrust, yaw and pitch torque), worst at {self.worst_combined_speed:.2f} m/s, "
+                f"{self.worst_combined_climb:+.0f} deg, v^2/r {self.worst_combined_turn:.3f} m/s^2: "
+                f"{100 * self.combined_fraction:.0f} % of the turning climb's limit: {verdict}")
 
 
 def vertical_plane_motion(v, a):
@@ -329,7 +508,9 @@ class Trajectory:
     def metadata(self) -> dict:
         return {"name": self.name, "file": self.file, "params": dict(self.params)}
 
-    def feasibility(self, vehicle=None, n: int = 20001) -> Feasibility:
+    def feasibility(self, vehicle=None, n: int = 20001, combined: bool = True, n_combined: int = 1001) -> Feasibility:
+        """Its peaks over the horizon (n samples) beside the vehicle's limits (docs/trajectories.md §4); the
+        motors at once (``demand_fraction``, the costly one) on n_combined of them, unless not ``combined``."""
         s = self.sample_many(np.linspace(0.0, self.horizon, n))
         v, a = s[:, 3:6], s[:, 6:9]
         sp = np.linalg.norm(v, axis=1)
@@ -342,8 +523,16 @@ class Trajectory:
         _util, vert = climb_utilisation(V, gamma, a_v, _packed(vehicle))
         vert = np.where(V > 1e-6, vert, 0.0)     # at rest: nothing to hold
         j = int(np.argmax(vert))
+        both = (0.0, 0.0, 0.0, 0.0)
+        if combined:
+            sc = self.sample_many(np.linspace(0.0, self.horizon, n_combined))
+            comb = combined_fractions(sc[:, 3:6], sc[:, 6:9], _packed(vehicle))
+            i = int(np.argmax(comb))
+            Vi, gi, ci, _ = (float(x[i]) for x in path_rates(sc[:, 3:6], sc[:, 6:9]))
+            both = (float(comb[i]), Vi, math.degrees(gi), abs(ci) * Vi * math.cos(gi))
         return Feasibility(float(sp.max()), float(lat.max()), float(ratio[k]), float(sp[k]), lim, float(vert[j]),
-                           float(V[j]), math.degrees(gamma[j]), math.degrees(float(np.abs(gamma[sp > 1e-6]).max(initial=0.0))))
+                           float(V[j]), math.degrees(gamma[j]), math.degrees(float(np.abs(gamma[sp > 1e-6]).max(initial=0.0))),
+                           *both)
 
 
 DEFAULTS = {

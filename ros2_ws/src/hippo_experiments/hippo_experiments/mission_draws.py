@@ -19,6 +19,7 @@ BOX = ((0.0, 10.0), (-2.5, 2.5), (0.0, 2.0))   # m, map_ned: north, east, down (
 FEASIBLE = 0.8          # of the vehicle's peak speed, its lateral limit a_max(V) and its pitch torque in climbs
                         # and dives (docs/trajectories.md §4)
 FEASIBLE_VERTICAL = FEASIBLE   # of the vertical limit: the same 80 % (a measurement may hold the draws tighter)
+FEASIBLE_COMBINED = FEASIBLE   # of the turning climb's combined limit (the motors at once, docs/trajectories.md §4)
 MAX_ATTEMPTS = 200
 CURRENT_SPEED = 0.2     # m/s, the issue's
 WALK = "0.1,0.05"       # Gauss–Markov about the mean: μ = 0.1 1/s, σ = 0.05 m/s per component (as §5)
@@ -72,8 +73,8 @@ def draw_mission(family: str, seed: int) -> Dict:
 @functools.lru_cache(maxsize=None)
 def _draw(family: str, seed: int) -> Dict:
     """The mission of (family, seed): candidates drawn from the seed's own stream until the library's
-    feasibility report puts it within ``FEASIBLE`` of the vehicle's speed, lateral and vertical limits.
-    Returns the Scenario fields (trajectory, trajectory_params, waypoints) and its description."""
+    feasibility report puts it within ``FEASIBLE`` of the vehicle's speed, lateral and vertical limits
+    and of the combined limit of the motors at once (a turning climb). Returns the Scenario fields (trajectory, trajectory_params, waypoints) and its description."""
     rng = np.random.default_rng([int(seed), _FAMILY_STREAM.get(family, 0)])
     for attempt in range(1, MAX_ATTEMPTS + 1):
         params, pts = _params(family, rng)
@@ -81,12 +82,16 @@ def _draw(family: str, seed: int) -> Dict:
             tr = (waypoints_trajectory(pts, _args(params)) if pts else build_trajectory(family, _args(params)))
         except ValueError:                      # e.g. an accel bound beyond the lateral limit at that speed
             continue
+        f = tr.feasibility(combined=False)       # the cheap checks first; the motors at once (costly) after
+        if max(f.speed_fraction, f.lateral_fraction) > FEASIBLE or f.vertical_fraction > FEASIBLE_VERTICAL:
+            continue
         f = tr.feasibility()
-        if max(f.speed_fraction, f.lateral_fraction) <= FEASIBLE and f.vertical_fraction <= FEASIBLE_VERTICAL:
+        if f.combined_fraction <= FEASIBLE_COMBINED:
             return {"family": family, "seed": int(seed), "attempts": attempt, "trajectory": family,
                     "trajectory_params": _args(params), "waypoints": pts,
                     "speed_fraction": round(f.speed_fraction, 4), "lateral_fraction": round(f.lateral_fraction, 4),
                     "vertical_fraction": round(f.vertical_fraction, 4), "peak_climb_deg": round(f.peak_climb, 2),
+                    "combined_fraction": round(f.combined_fraction, 4),
                     "peak_speed": round(f.peak_speed, 4)}
     raise RuntimeError(f"no feasible '{family}' mission in {MAX_ATTEMPTS} draws of seed {seed}")
 
