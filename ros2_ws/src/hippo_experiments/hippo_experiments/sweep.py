@@ -38,7 +38,7 @@ def _job(s: Scenario) -> dict:
     r = run(s)
     out = r.summary()
     out["peak_ref_speed"] = (InfinityReference(s.ax, s.ay, s.z_rate, s.period).peak_speed() if s.trajectory == "infinity"
-                             else s.reference.feasibility().peak_speed)
+                             else s.reference.feasibility(combined=False).peak_speed)
     return out
 
 
