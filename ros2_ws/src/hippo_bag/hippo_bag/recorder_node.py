@@ -79,8 +79,7 @@ if ActuatorSetpoint is not None:
         "torque_setpoint": (ActuatorSetpoint, "hippo_control_msgs/msg/ActuatorSetpoint", "adaptive"),
         "thruster_command": (ActuatorControls, "hippo_control_msgs/msg/ActuatorControls", "adaptive"),
     })
-# topics a run need not have (no planner, no Path): not waited for at the handshake, and no channel in a
-# bag that never saw a publisher of them
+# topics a run need not have (no planner, no Path): not waited for at the handshake
 OPTIONAL = ("path",)
 # topics whose messages are a sequence of stamped messages: logged at the stamp of the first one
 SEQUENCES = ("/tf", "/tf_static", "markers")
@@ -288,7 +287,7 @@ class RecorderNode(Node):
 
     def destroy_node(self):
         if not self.writer.closed:
-            for topic in list(self._subs) + [t for t in self._adaptive if t not in OPTIONAL]:   # never published: QoS []
+            for topic in list(self._subs) + self._adaptive:   # a topic that never had a publisher: QoS []
                 self._add_channel(topic, only_if_published=False)
             summary = self.recording_summary()
             self.writer.metadata("hippo_recording", {"missing_ticks": summary["missing_ticks"],
