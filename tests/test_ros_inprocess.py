@@ -199,8 +199,8 @@ def test_setpoint_source_not_yet_discovered_is_waited_for(suite_factory):
     # once matched, tick 0's setpoint comes with the next repeated /clock (the simulator's retransmission,
     # every 0.5 s): a timeout of 0.6 s from the match would race it
     assert s.ctl.set_parameters([Parameter("setpoint_timeout", value=3.0)])[0].successful
-    s.add(ReferenceNode(context=s.ctx, parameter_overrides=params({"tick_period": 0.01})))
-    s.run_to_end(timeout=60.0)
+    s.nodes.append(s.add(ReferenceNode(context=s.ctx, parameter_overrides=params({"tick_period": 0.01}))))
+    s.run_to_end(timeout=60.0)               # (in s.nodes: the suite's close destroys it, its latched path with it)
     assert s.sim.k == 5 and all(valid for _, _, valid, _ in s.probe.state) and s.ctl.invalid_inputs == 0, s.probe.state[:2]
 
 
