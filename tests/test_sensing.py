@@ -12,7 +12,7 @@ from hippo_core.design import design_for_estimate, make_design
 from hippo_core.estimator import BUFFER, Estimator, estimate_quality
 from hippo_core.plant import Plant
 from hippo_core.reference import InfinityReference
-from hippo_core.sensing import GRAVITY, HISTORY, SENSING_PROFILES, load_sensing, sensing_overrides
+from hippo_core.sensing import GRAVITY, HISTORY, SENSING_PROFILES, load_sensing, sensing_overrides, tags_seen
 from hippo_experiments.headless import Scenario, ScenarioError, controller_design, run
 
 TS = 0.01
@@ -159,6 +159,69 @@ def test_outages_scripted_and_random():
     lengths = (np.flatnonzero(runs == -1) - np.flatnonzero(runs == 1)) * TS
     assert lengths.mean() == pytest.approx(0.5, rel=0.15)
     assert plant.fixes_lost == int((have == 0).sum())
+
+
+@pytest.mark.unit
+def test_the_tag_field_gives_a_fix_only_with_a_tag_in_view():
+    """The apriltag profile's outages come from its tag field's geometry (docs/sensing.md §1): the
+    floor's tags 0.75 m below the start, the camera looking down."""
+    tags = load_sensing("apriltag")
+    assert len(tags.tag_positions) == 91 and tags.outage_every == 0.0
+    level = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    footprint = tags_seen(tags, level)
+    # the camera (0.123 m ahead, 0.021 m below the centre) 0.729 m above the floor sees ± 0.729 tan(34.4°)
+    # = ± 0.50 m across the hull (east: the tags at −0.3, 0, 0.3) and 0.123 ± 0.729 tan(23.15°) = −0.19 ..
+    # 0.44 m along it (north: the tags at 0 and 0.25): 3 × 2
+    assert footprint == 6
+    assert tags_seen(tags, [0.0, 0.0, 0.0, math.pi, 0.0, 0.0]) == 0          # upside down: facing away
+    assert tags_seen(tags, [0.0, 3.0, 0.0, 0.0, 0.0, 0.0]) == 0              # beyond the field's east end
+    assert tags_seen(tags, [0.0, 2.2, 0.0, 0.0, 0.0, 0.0]) > 0               # its edge seen across the hull
+    assert tags_seen(tags, [0.0, 2.2, 0.0, 0.0, 0.0, math.pi / 2]) == 0      # ... not along it
+    assert tags_seen(tags, [0.0, 0.0, 0.9, 0.0, 0.0, 0.0]) == 0              # below the floor's tags
+    # out of range: 0.5 m of detection range does not reach the floor 0.75 m down, 0.4 m deeper it does
+    near = tags.replace(tag_range=0.5)
+    assert tags_seen(near, level) == 0 and tags_seen(near, [0.0, 0.0, 0.4, 0.0, 0.0, 0.0]) > 0
+    # in the sensor step: fixes at 10 Hz, 100 ms late, while tags are seen; none (counted lost) when not
+    prof = tags.replace(gyro_bias_walk=0.0, gyro_bias_initial=0.0, accel_bias_walk=0.0, accel_bias_initial=0.0)
+    plant = Plant(TS, sensing=prof, seed=0)
+    have = []
+    for k in range(200):
+        plant.x[3] = math.pi if 100 <= k < 150 else 0.0      # upside down over ticks 100..149
+        have.append(int(plant.sense(k * NS)[0]["fix"]))
+    got = [k for k, f in enumerate(have) if f]
+    taken = [k - 10 for k in got]                            # a fix delivered at k was taken at k − 10
+    assert taken == [j for j in range(0, 190, 10) if not 100 <= j < 150]
+    assert plant.fixes_lost == 5
+
+
+@pytest.mark.unit
+def test_the_markov_profiles_give_the_samples_of_before():
+    """vision and mocap, bit for bit the samples of main before the tag field (d5e794c: this hash)."""
+    import hashlib
+    h = hashlib.sha256()
+    for name in ("vision", "mocap"):
+        plant = Plant(0.01, sensing=SENSING_PROFILES[name], seed=3)
+        for k in range(3000):
+            plant.x[0], plant.x[1], plant.x[5] = 0.01 * k, 0.002 * k, 0.001 * k
+            h.update(plant.sense(k * 10_000_000)[0].tobytes())
+        h.update(np.int64(plant.fixes_lost).tobytes())
+    assert h.hexdigest() == "0dbff97ceb454f8c2c8bf669438014b85e51deed4709b812e9d84aa6cb55a562"
+
+
+@pytest.mark.unit
+def test_a_tag_field_file_is_checked(tmp_path):
+    f = tmp_path / "field.yaml"
+    f.write_text("tag_grid: {first: [0, 0, 1], step: [0.5, 0.5], count: [2, 3]}\ncamera_fov: [60, 40]\n")
+    p = load_sensing(str(f))
+    assert p.tag_positions == ((0.0, 0.0, 1.0), (0.5, 0.0, 1.0), (0.0, 0.5, 1.0), (0.5, 0.5, 1.0), (0.0, 1.0, 1.0),
+                               (0.5, 1.0, 1.0)) and p.camera_fov == (60.0, 40.0)
+    for text, what in (("tag_grid: {first: [0, 0], step: [1, 1], count: [1, 1]}", "tag_grid|values"),
+                       ("tag_grid: [1, 2]", "tag_grid"), ("camera_fov: [200, 40]", "camera_fov"),
+                       ("tag_range: -1", "tag_range"), ("tag_normal: [0, 0, 2]", "tag_normal"),
+                       ("tag_positions: [[0, 0, .nan]]", "tag_positions")):
+        f.write_text(text + "\n")
+        with pytest.raises(ValueError, match=what):
+            load_sensing(str(f))
 
 
 @pytest.mark.unit

@@ -14,7 +14,10 @@ headless loop alike) writes the samples of one tick into a ``SENSOR_SAMPLE`` rec
 * a pose fix taken every ``fix_every`` ticks and delivered ``fix_delay_ticks`` later, stamped with the
   time it was taken: position and yaw (vision) or the full pose (motion capture), each with its σ;
   no fix during an outage (a seeded on/off Markov chain over the fix samples with the mean time
-  between outages and the mean length, and a scripted window for tests).
+  between outages and the mean length, and a scripted window for tests), or, with a tag field
+  (``tag_positions``), no fix unless a tag's centre lies in the camera's view (``tag_in_view``: a
+  pinhole camera at a mount pose on the vehicle, its field of view and a detection range;
+  docs/sensing.md §1, "Outages from the tag field").
 
 Every random number is counter-based (``hippo_core.step.gaussian``: a function of seed, tick and
 stream), so the node and the headless loop, and a rerun, draw the same.
@@ -31,10 +34,12 @@ from ._jit import njit
 from .actuators import wrench_from_motors
 from .design import MAX_IMU_PER_TICK
 from .integrators import plant_derivative
+from .model import rotation_matrix
 from .step import _uniform, gaussian
 
 GRAVITY = 9.81          # m/s² (the vehicle's restoring moment uses the same g, params.yaml)
 
+MAX_TAGS = 256          # tags of a field the kernel holds (the lab's: 91)
 SENSOR_OPTIONS = np.dtype([
     ("enabled", "u1"), ("period_ns", "i8"), ("seed", "u8"),
     ("imu_every", "i8"), ("imu_per_tick", "i8"), ("gyro_sigma", "f8"), ("gyro_walk", "f8"), ("gyro_bias0", "f8"),
@@ -43,6 +48,11 @@ SENSOR_OPTIONS = np.dtype([
     ("fix_every", "i8"), ("fix_delay_ticks", "i8"), ("fix_full", "u1"),
     ("fix_sigma_position", "f8"), ("fix_sigma_angle", "f8"),
     ("outage_start_p", "f8"), ("outage_end_p", "f8"), ("window_start_ns", "i8"), ("window_end_ns", "i8"),
+    # the tag field (tag_count 0: none, the Markov outages alone): tag centres (NED, m), their faces' normal,
+    # the camera (its position in the body frame FRD, m; R_bc: body ← camera optical frame; tan of half the
+    # field of view across the image's x and y) and the detection range (m)
+    ("tag_count", "i8"), ("tags", "f8", (MAX_TAGS, 3)), ("tag_normal", "f8", (3,)), ("cam_position", "f8", (3,)),
+    ("cam_R", "f8", (3, 3)), ("cam_tan_x", "f8"), ("cam_tan_y", "f8"), ("tag_range", "f8"),
 ])
 HISTORY = 128           # ticks of true pose kept for the delayed fixes (the longest fix delay)
 SENSOR_STATE = np.dtype([
@@ -89,6 +99,14 @@ class SensingProfile:
     outage_every: float = 20.0           # s, mean time between outages (0: none)
     outage_length: float = 1.0           # s, mean length of an outage
     outage_window: tuple = (0.0, 0.0)    # (start, length) s of a scripted outage (length 0: none)
+    # the tag field (docs/sensing.md §1, "Outages from the tag field"); empty: none (outages as above)
+    tag_positions: tuple = ()            # ((x, y, z), ...) tag centres, m, NED world frame
+    tag_normal: tuple = (0.0, 0.0, -1.0)     # the tags' faces' outward normal (NED; up: on the floor)
+    camera_position: tuple = (0.123, 0.0, 0.021)   # m, body frame FRD (HippoCampus vertical camera)
+    camera_rpy: tuple = (0.0, 0.0, 90.0)   # deg, ZYX Euler angles of the optical frame (x right, y down,
+    #                                       z the optical axis) in the body frame FRD (looking down)
+    camera_fov: tuple = (68.75, 46.3)    # deg, full field of view across the image's x and y
+    tag_range: float = 2.0               # m, the farthest camera-to-tag distance a tag is detected at
 
     @property
     def ideal(self) -> bool:
@@ -119,6 +137,7 @@ class SensingProfile:
         w = tuple(self.outage_window)
         if len(w) != 2 or not all(isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 for v in w):
             raise ValueError(f"sensing 'outage_window' must be (start, length) >= 0 in s, got {self.outage_window!r}")
+        self._validate_tags()
         if rate_hz is None or self.ideal:
             return
         m = self.imu_rate / rate_hz
@@ -140,6 +159,36 @@ class SensingProfile:
                              f"(1/{rate_hz:g} s)")
         if round(d) >= HISTORY:
             raise ValueError(f"sensing 'fix_delay' = {self.fix_delay:g} s is longer than the {HISTORY} ticks kept")
+
+    def _validate_tags(self) -> None:
+        tags = self.tag_positions
+        if not isinstance(tags, tuple) or len(tags) > MAX_TAGS or not all(
+                isinstance(t, tuple) and len(t) == 3 and all(_finite(v) for v in t) for t in tags):
+            raise ValueError(f"sensing 'tag_positions' must be at most {MAX_TAGS} (x, y, z) tuples of finite m")
+        for name, n in (("tag_normal", 3), ("camera_position", 3), ("camera_rpy", 3), ("camera_fov", 2)):
+            v = getattr(self, name)
+            if not (isinstance(v, tuple) and len(v) == n and all(_finite(e) for e in v)):
+                raise ValueError(f"sensing '{name}' must be {n} finite numbers, got {v!r}")
+        if not math.isclose(math.sqrt(sum(e * e for e in self.tag_normal)), 1.0, abs_tol=1e-6):
+            raise ValueError(f"sensing 'tag_normal' must be a unit vector, got {self.tag_normal!r}")
+        if not all(0.0 < v < 180.0 for v in self.camera_fov):
+            raise ValueError(f"sensing 'camera_fov' must be two angles in (0, 180) deg, got {self.camera_fov!r}")
+        if not (_finite(self.tag_range) and self.tag_range > 0):
+            raise ValueError(f"sensing 'tag_range' must be a positive number of m, got {self.tag_range!r}")
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def tag_grid(first, step, count) -> tuple:
+    """The centres of a rectangular tag grid: ``first`` (x, y, z) m, ``step`` (dx, dy) m, ``count`` (nx, ny),
+    x fastest; the YAML form ``tag_grid: {first:, step:, count:}`` of a profile."""
+    (x0, y0, z0), (dx, dy), (nx, ny) = (tuple(float(v) for v in first), tuple(float(v) for v in step),
+                                        tuple(int(v) for v in count))
+    if nx < 1 or ny < 1:
+        raise ValueError(f"sensing 'tag_grid': count must be two numbers >= 1, got {count!r}")
+    return tuple((x0 + i * dx, y0 + j * dy, z0) for j in range(ny) for i in range(nx))
 
 
 FIX_KINDS = ("vision", "mocap", "none")
@@ -183,12 +232,25 @@ def load_sensing(spec) -> SensingProfile:
     base = SENSING_PROFILES.get(str(data.pop("base", "vision")))
     if base is None:
         raise ValueError(f"sensing file {text}: 'base' must be one of {', '.join(SENSING_PROFILES)}")
+    try:
+        if "tag_grid" in data:
+            g = data.pop("tag_grid")
+            if not isinstance(g, dict) or set(g) != {"first", "step", "count"}:
+                raise ValueError("'tag_grid' must be a mapping of first: [x, y, z], step: [dx, dy], count: [nx, ny]")
+            if "tag_positions" in data:
+                raise ValueError("give 'tag_grid' or 'tag_positions', not both")
+            data["tag_positions"] = tag_grid(g["first"], g["step"], g["count"])
+        for name in ("outage_window", "tag_normal", "camera_position", "camera_rpy", "camera_fov"):
+            if name in data:
+                data[name] = tuple(float(v) for v in data[name])
+        if "tag_positions" in data:
+            data["tag_positions"] = tuple(tuple(float(v) for v in t) for t in data["tag_positions"])
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"sensing file {text}: {exc}") from None
     fields = {f.name for f in dataclasses.fields(SensingProfile)}
     unknown = sorted(set(data) - fields)
     if unknown:
-        raise ValueError(f"sensing file {text}: unknown field(s) {', '.join(unknown)}; valid: {', '.join(sorted(fields))}")
-    if "outage_window" in data:
-        data["outage_window"] = tuple(float(v) for v in data["outage_window"])
+        raise ValueError(f"sensing file {text}: unknown field(s) {', '.join(unknown)}; valid: {', '.join(sorted(fields | {'tag_grid'}))}")
     data.setdefault("name", os.path.splitext(os.path.basename(text))[0])
     try:
         return base.replace(**data)
@@ -257,6 +319,14 @@ def sensor_options(profile: SensingProfile, period: float, seed: int = 0) -> np.
     if length > 0:
         r["window_start_ns"] = int(round(start * 1e9))
         r["window_end_ns"] = int(round((start + length) * 1e9))
+    if profile.tag_positions:
+        r["tag_count"] = len(profile.tag_positions)
+        r["tags"][: len(profile.tag_positions)] = np.asarray(profile.tag_positions, dtype=float)
+        r["tag_normal"] = profile.tag_normal
+        r["cam_position"] = profile.camera_position
+        r["cam_R"] = rotation_matrix(*(math.radians(a) for a in profile.camera_rpy))
+        r["cam_tan_x"], r["cam_tan_y"] = (math.tan(math.radians(a) / 2.0) for a in profile.camera_fov)
+        r["tag_range"] = profile.tag_range
     return o
 
 
@@ -309,6 +379,46 @@ def _imu_sample(t, x, motor, P, dist_scale, injection, dt, seed, c, base, walk_b
         s.accel_bias[i] += accel_walk * math.sqrt(dt) * gaussian(seed, c, walk_base + 3 + i)
         gyro[i] = x[9 + i] + s.gyro_bias[i] + gyro_sigma * gaussian(seed, c, base + i)
         accel[i] = sf[i] + s.accel_bias[i] + accel_sigma * gaussian(seed, c, base + 3 + i)
+
+
+@njit
+def tag_in_view(pose, o) -> int:
+    """How many of the field's tags the camera sees from the vehicle's pose (x, y, z, φ, θ, ψ) (NED,
+    rad): a tag is seen iff its centre lies in front of the pinhole camera inside its field of view
+    (|x_c/z_c| ≤ tan(fov_x/2), |y_c/z_c| ≤ tan(fov_y/2) in the optical frame), no farther than
+    ``tag_range`` from it, and its face turned to the camera (docs/sensing.md §1)."""
+    R = rotation_matrix(pose[3], pose[4], pose[5])
+    cam = np.empty(3)
+    for i in range(3):
+        cam[i] = pose[i] + R[i, 0] * o.cam_position[0] + R[i, 1] * o.cam_position[1] + R[i, 2] * o.cam_position[2]
+    seen = 0
+    d = np.empty(3)
+    db = np.empty(3)
+    for n in range(o.tag_count):
+        face = 0.0
+        for i in range(3):
+            d[i] = o.tags[n, i] - cam[i]
+            face -= d[i] * o.tag_normal[i]
+        if face <= 0.0 or d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > o.tag_range * o.tag_range:
+            continue
+        for i in range(3):          # body frame: Rᵀ d
+            db[i] = R[0, i] * d[0] + R[1, i] * d[1] + R[2, i] * d[2]
+        xc = o.cam_R[0, 0] * db[0] + o.cam_R[1, 0] * db[1] + o.cam_R[2, 0] * db[2]
+        yc = o.cam_R[0, 1] * db[0] + o.cam_R[1, 1] * db[1] + o.cam_R[2, 1] * db[2]
+        zc = o.cam_R[0, 2] * db[0] + o.cam_R[1, 2] * db[1] + o.cam_R[2, 2] * db[2]
+        if zc > 0.0 and abs(xc) <= o.cam_tan_x * zc and abs(yc) <= o.cam_tan_y * zc:
+            seen += 1
+    return seen
+
+
+@njit
+def _tags_seen(pose, so):
+    return tag_in_view(pose, so[0])
+
+
+def tags_seen(profile: SensingProfile, pose, period: float = 0.01) -> int:
+    """How many tags of ``profile``'s field the camera sees from ``pose`` (x, y, z, φ, θ, ψ)."""
+    return int(_tags_seen(np.asarray(pose, dtype=float)[:6].copy(), sensor_options(profile, period).view(np.ndarray)))
 
 
 @njit
@@ -375,10 +485,11 @@ def sense(t_ns, x, motor, sub_x, sub_motor, P, dist_scale, injection, so, ss, ou
         elif u < o.outage_end_p:
             s.outage = 0
     t_fix = j * o.period_ns
-    if s.outage != 0 or (o.window_start_ns <= t_fix < o.window_end_ns):
+    hs = j % HISTORY
+    if (s.outage != 0 or (o.window_start_ns <= t_fix < o.window_end_ns)
+            or (o.tag_count > 0 and tag_in_view(s.history[hs], o) == 0)):
         s.fixes_lost += 1
         return
-    hs = j % HISTORY
     for i in range(3):
         r.fix_position[i] = s.history[hs, i] + o.fix_sigma_position * gaussian(o.seed, j, _S_FIX + i)
         r.fix_attitude[i] = s.history[hs, 3 + i] + o.fix_sigma_angle * gaussian(o.seed, j, _S_FIX + 3 + i)
@@ -388,5 +499,5 @@ def sense(t_ns, x, motor, sub_x, sub_motor, P, dist_scale, injection, so, ss, ou
 
 
 __all__ = ["SensingProfile", "SENSING_PROFILES", "PROFILE_FILES", "FIX_KINDS", "load_sensing", "sensing_overrides", "sensor_options",
-           "sensor_state", "sensor_sample", "sense", "imu_timing", "MAX_IMU_PER_TICK", "specific_force", "SENSOR_OPTIONS", "SENSOR_STATE",
+           "sensor_state", "sensor_sample", "sense", "imu_timing", "tag_in_view", "tags_seen", "tag_grid", "MAX_TAGS", "MAX_IMU_PER_TICK", "specific_force", "SENSOR_OPTIONS", "SENSOR_STATE",
            "SENSOR_SAMPLE", "GRAVITY", "HISTORY"]
