@@ -195,6 +195,26 @@ def test_the_tag_field_gives_a_fix_only_with_a_tag_in_view():
 
 
 @pytest.mark.unit
+def test_the_profiles_tank_reference_keeps_a_tag_in_view():
+    """Along the apriltag profile's reference (level, heading along the path) a tag is in view at every
+    instant of a period; along the paper's curve the field is left (docs/sensing.md §1)."""
+    tags = load_sensing("apriltag")
+    assert tags.reference == (0.6, 1.2, 0.0, 60.0)
+
+    def seen(ref):
+        out = []
+        for t in np.arange(0.0, ref.period, 0.1):
+            p, v, _ = ref.sample(t)
+            out.append(tags_seen(tags, [p[0], p[1], p[2], 0.0, 0.0, math.atan2(v[1], v[0])]))
+        return np.array(out)
+
+    tank = seen(InfinityReference(*tags.reference))
+    assert tank.min() >= 1
+    paper = seen(InfinityReference())
+    assert (paper == 0).mean() > 0.9
+
+
+@pytest.mark.unit
 def test_the_markov_profiles_give_the_samples_of_before():
     """vision and mocap, bit for bit the samples of main before the tag field (d5e794c: this hash)."""
     import hashlib

@@ -92,6 +92,22 @@ def test_lockstep_with_an_imu_faster_than_the_tick_equals_headless(tmp_path):
 
 
 @pytest.mark.ros
+def test_lockstep_with_the_tag_field_equals_headless():
+    """The apriltag profile on the paper's curve: fixes while a tag of the field is in the camera's view,
+    none once the vehicle has left it (docs/sensing.md §1), the lockstep run still the headless one."""
+    duration = 4.0
+    T, X, got, summary, _ = _sensed_lockstep(6, "apriltag", duration)
+    r = run(Scenario(law="concave_passive", mode="sampled", duration=duration, disturbance=True, seed=6,
+                     design=make_design("robust"), sensing="apriltag"))
+    assert np.max(np.abs(T[:, :3] - r.state[:, :3])) < 1e-9
+    assert np.max(np.abs(X[:, :3] - r.estimate[:, :3])) < 1e-9
+    fixes = sorted(set(got["vision_pose"]))
+    assert fixes and fixes[0] == 0 and r.sensor_counts["lost"] > 0            # some frames saw no tag
+    assert len(fixes) + r.sensor_counts["lost"] >= int(duration * 10) - 1    # every frame a fix or lost
+    assert summary["zero_torque_ticks"] == 0
+
+
+@pytest.mark.ros
 def test_a_recorded_sensed_run_keeps_the_senses_and_is_analysed_on_the_truth(tmp_path):
     """A recorded lockstep run with vision: the bag holds imu, pressure, vision_pose and sensor_tick
     beside the estimator's odometry and the truth, and the analysis's states are the truth (the headless

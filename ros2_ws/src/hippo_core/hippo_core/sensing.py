@@ -107,6 +107,9 @@ class SensingProfile:
     #                                       z the optical axis) in the body frame FRD (looking down)
     camera_fov: tuple = (68.75, 46.3)    # deg, full field of view across the image's x and y
     tag_range: float = 2.0               # m, the farthest camera-to-tag distance a tag is detected at
+    # the infinity reference (a_x m, a_y m, ż m/s, P s) the setup is flown on (the tag field is placed
+    # about its origin); empty: none named
+    reference: tuple = ()
 
     @property
     def ideal(self) -> bool:
@@ -173,6 +176,9 @@ class SensingProfile:
             raise ValueError(f"sensing 'tag_normal' must be a unit vector, got {self.tag_normal!r}")
         if not all(0.0 < v < 180.0 for v in self.camera_fov):
             raise ValueError(f"sensing 'camera_fov' must be two angles in (0, 180) deg, got {self.camera_fov!r}")
+        ref = self.reference
+        if ref != () and not (isinstance(ref, tuple) and len(ref) == 4 and all(_finite(v) for v in ref) and ref[3] > 0):
+            raise ValueError(f"sensing 'reference' must be (a_x, a_y, z_rate, period > 0) in m, m, m/s, s, got {ref!r}")
         if not (_finite(self.tag_range) and self.tag_range > 0):
             raise ValueError(f"sensing 'tag_range' must be a positive number of m, got {self.tag_range!r}")
 
@@ -240,6 +246,11 @@ def load_sensing(spec) -> SensingProfile:
             if "tag_positions" in data:
                 raise ValueError("give 'tag_grid' or 'tag_positions', not both")
             data["tag_positions"] = tag_grid(g["first"], g["step"], g["count"])
+        if "reference" in data:
+            r = data["reference"]
+            if not isinstance(r, dict) or set(r) != {"ax", "ay", "z_rate", "period"}:
+                raise ValueError("'reference' must be a mapping of ax, ay, z_rate, period (m, m, m/s, s)")
+            data["reference"] = tuple(float(r[k]) for k in ("ax", "ay", "z_rate", "period"))
         for name in ("outage_window", "tag_normal", "camera_position", "camera_rpy", "camera_fov"):
             if name in data:
                 data[name] = tuple(float(v) for v in data[name])

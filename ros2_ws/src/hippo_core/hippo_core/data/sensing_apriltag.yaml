@@ -51,3 +51,13 @@ camera_fov: [68.75, 46.3]              # deg, across the image's x and y
 # decimated px per cell of the tag's 8-cell black square. In the tank (the floor 0.75 m below the start,
 # at most 1.45 m below any depth) it binds only near the surface at the image's corners.
 tag_range: 2.0                         # m
+# The reference to fly with this profile (docs/sensing.md §1, "A tank-sized reference"): the paper's
+# infinity curve (a_x 4 m, a_y 8 m, P 60 s) scaled by 0.15 in space, its period kept, at one depth (the
+# lab's tank lemniscate is flat: bernoulli_default.yaml, z -0.7 throughout). It spans ±1.2 m east and
+# ±0.6 m north about the origin, inside the field's ±1.8 m and ±0.75 m (a tag stays in view along it;
+# the lab's own lemniscate spans 2.5 m x 0.9 m); peak speed 0.18 m/s, tightest turn radius 0.25 m, peak acceleration 0.03 m/s².
+reference:
+  ax: 0.6        # m
+  ay: 1.2        # m
+  z_rate: 0.0    # m/s
+  period: 60.0   # s
