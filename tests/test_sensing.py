@@ -238,7 +238,9 @@ def test_a_tag_field_file_is_checked(tmp_path):
     for text, what in (("tag_grid: {first: [0, 0], step: [1, 1], count: [1, 1]}", "tag_grid|values"),
                        ("tag_grid: [1, 2]", "tag_grid"), ("camera_fov: [200, 40]", "camera_fov"),
                        ("tag_range: -1", "tag_range"), ("tag_normal: [0, 0, 2]", "tag_normal"),
-                       ("tag_positions: [[0, 0, .nan]]", "tag_positions")):
+                       ("tag_positions: [[0, 0, .nan]]", "tag_positions"),
+                       ("reference: {ax: 1, ay: 2}", "reference"),
+                       ("reference: {ax: 1, ay: 2, z_rate: 0, period: 0}", "reference")):
         f.write_text(text + "\n")
         with pytest.raises(ValueError, match=what):
             load_sensing(str(f))

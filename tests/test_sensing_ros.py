@@ -102,7 +102,8 @@ def test_lockstep_with_the_tag_field_equals_headless():
     assert np.max(np.abs(T[:, :3] - r.state[:, :3])) < 1e-9
     assert np.max(np.abs(X[:, :3] - r.estimate[:, :3])) < 1e-9
     fixes = sorted(set(got["vision_pose"]))
-    assert fixes and fixes[0] == 0 and r.sensor_counts["lost"] > 0            # some frames saw no tag
+    # the curve leaves the field within 2 s (the Markov outages of before kept fixes coming to the end)
+    assert fixes and fixes[0] == 0 and fixes[-1] < 2_500_000_000
     assert len(fixes) + r.sensor_counts["lost"] >= int(duration * 10) - 1    # every frame a fix or lost
     assert summary["zero_torque_ticks"] == 0
 
