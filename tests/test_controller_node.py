@@ -324,6 +324,28 @@ def test_with_sensing_the_node_designs_for_the_estimator_it_is_fed(bench_factory
     assert not res.successful and "estimator process noise" in res.reason
 
 
+def test_with_sensing_the_nodes_guidance_cap_follows_its_trajectory_as_headless(bench_factory):
+    """The node's design for an estimate takes the guidance cap of the reference its trajectory parameters
+    describe (the reference node's, which the launcher gives both): on the apriltag tank curve the headless
+    runner's cap exactly (V_rms/σ_p, 8.2 1/s), and a change to the paper's curve asks for the uncapped
+    design of before (docs/sensing.md §3 item 4)."""
+    from hippo_core.design import make_design
+    from hippo_experiments.headless import Scenario, controller_design
+
+    b = bench_factory(6, [Parameter("control_law", value="concave_passive"), Parameter("design", value="robust"),
+                          Parameter("sensing", value="apriltag"), Parameter("ax", value=0.6), Parameter("ay", value=1.2),
+                          Parameter("trajectory_params", value="z_rate=0")])
+    want = controller_design(Scenario(mode="sampled", sensing="apriltag", design=make_design("robust"),
+                                      ax=0.6, ay=1.2, z_rate=0.0, period=60.0))
+    assert want.guidance_gain == pytest.approx(8.22, abs=0.01)
+    assert b.ctl.controller.design == want
+    for name, value in (("ax", 4.0), ("ay", 8.0), ("trajectory_params", "")):
+        assert b.set(name, value).successful
+    assert b.ctl._pending_design[1].guidance_gain == 0.0
+    assert b.ctl._pending_design[1] == controller_design(Scenario(mode="sampled", sensing="apriltag",
+                                                                  design=make_design("robust")))
+
+
 def test_odometry_that_stops_gets_zero_torque_but_not_while_a_tick_waits(bench_factory):
     """Without odometry for odometry_timeout the node commands zero torque (stamped with the last tick
     answered); but not while a tick of its own waits for its setpoint: a lockstep simulator is then

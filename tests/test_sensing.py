@@ -497,3 +497,101 @@ def test_the_design_takes_the_sigma_of_the_filter_as_it_is_run():
     assert controller_design(dataclasses.replace(s, estimator_process="nominal")).guidance_gain == pytest.approx(20.0)
     assert controller_design(Scenario(mode="sampled", sensing="vision", design=make_design("robust"))
                              ).estimator_noise == pytest.approx(nominal)
+
+
+# The designs for an estimate on the paper's infinity curve, as they were before the speed rule (the
+# guidance cap Q̄1 of docs/sensing.md §3; the position σ of estimate_quality at 100 Hz): the sensing
+# preset's figures stand on these
+PAPER_CURVE_DESIGNS = {   # (profile, estimator process, motor lag assumed): (guidance_gain, σ_p)
+    ("vision", "nominal", 0.0): (0.0, 0.010902), ("vision", "nominal", 0.025): (20.0, 0.010902),
+    ("vision", "robust", 0.0): (10.0, 0.019781), ("vision", "robust", 0.025): (10.0, 0.019781),
+    ("mocap", "nominal", 0.0): (0.0, 0.00031657), ("mocap", "nominal", 0.025): (20.0, 0.00031657),
+    ("mocap", "robust", 0.0): (10.0, 0.00033196), ("mocap", "robust", 0.025): (10.0, 0.00033196),
+    ("apriltag", "nominal", 0.0): (0.0, 0.015293), ("apriltag", "nominal", 0.025): (20.0, 0.015293),
+    ("apriltag", "robust", 0.0): (10.0, 0.034293), ("apriltag", "robust", 0.025): (10.0, 0.034293),
+}
+
+
+def _rms_speed(trajectory):
+    """|Ẋ_ref| RMS over the trajectory's horizon, worked out here apart from reference_speed."""
+    t = np.linspace(0.0, trajectory.horizon, 20001)
+    return float(np.sqrt(np.mean([np.sum(trajectory.sample(ti)[1] ** 2) for ti in t])))
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("key", sorted(PAPER_CURVE_DESIGNS))
+def test_on_the_paper_curve_the_design_for_an_estimate_is_that_of_before(key):
+    """On the paper's infinity curve (RMS speed 0.84 m/s) the reference's speed over the estimate's σ is
+    above the published gain range (k_max 50 1/s), or above the cap the design has anyway (the robust
+    process's σ: apriltag 24.6 against 10), so the speed rule leaves the design as it was: guidance cap,
+    σ and every other field equal to the design made without the reference's speed, and the cap the
+    value of before."""
+    profile, process, lag = key
+    gain, sigma_p = PAPER_CURVE_DESIGNS[key]
+    s = Scenario(mode="sampled", sensing=profile, estimator_process=process, design=make_design("robust", model_motor_lag=lag))
+    d = controller_design(s)
+    q = estimate_quality(s.sensing_profile, TS, process=process)
+    assert d == design_for_estimate(s.design, q, off_model=process == "robust")       # no speed given: before
+    assert d.guidance_gain == gain and d.estimator_noise[0] == pytest.approx(sigma_p, rel=1e-4)
+    v = _rms_speed(s.reference)
+    assert v == pytest.approx(0.8437, abs=1e-4)
+    assert v / q[0] >= 50.0 or v / q[0] > gain > 0.0, v / q[0]       # above k_max, or above the other cap
+
+
+@pytest.mark.unit
+def test_on_the_tank_curve_the_guidance_cap_is_its_speed_over_the_estimates_sigma():
+    """On the apriltag profile's tank curve (the paper's ×0.15, RMS speed 0.126 m/s) the guidance cap is
+    Q̄1 = V_rms/σ_p = 0.1257 / 0.0153 = 8.22 1/s (docs/sensing.md §3 item 4), below the lag's 1/(2τ) and
+    the off-model 10 1/s, which it replaces where it is lower. The design before left Q1 uncapped
+    (0: up to k_max 50) here and C-Passive saturated 79 % of the time."""
+    tags = load_sensing("apriltag")
+    ax, ay, z_rate, period = tags.reference
+
+    def design(process="nominal", lag=0.0):
+        return controller_design(Scenario(mode="sampled", sensing="apriltag", ax=ax, ay=ay, z_rate=z_rate, period=period,
+                                          estimator_process=process, design=make_design("robust", model_motor_lag=lag)))
+
+    tank = Scenario(ax=ax, ay=ay, z_rate=z_rate, period=period).reference
+    v = _rms_speed(tank)
+    assert v == pytest.approx(0.12567, abs=1e-4)
+    sigma_p = estimate_quality(tags, TS)[0]
+    assert design().guidance_gain == pytest.approx(v / sigma_p, rel=1e-12) == pytest.approx(8.22, abs=0.01)
+    assert design(lag=0.025).guidance_gain == pytest.approx(8.22, abs=0.01)          # below 1/(2τ) = 20
+    robust_sigma = estimate_quality(tags, TS, process="robust")[0]
+    assert design("robust").guidance_gain == pytest.approx(v / robust_sigma) == pytest.approx(3.66, abs=0.01)  # below 10
+
+
+@pytest.mark.unit
+def test_the_speed_cap_of_a_reference_at_rest_or_a_fast_one_is_none():
+    """speed_cap: none (0) for a reference at rest or where V/σ_p reaches the published gain range
+    (k_max of C-Passive's Q1, 50 1/s); a bad speed is refused with a reason. The path trajectory before
+    a Path (at rest) is given its cruise speed, the speed any Path will be flown at."""
+    from hippo_core.design import guidance_top, speed_cap
+    from hippo_core.trajectories import make_trajectory, reference_speed
+
+    assert guidance_top() == 50.0
+    assert speed_cap(0.0, 0.01) == 0.0 and speed_cap(0.5, 0.01) == 0.0 and speed_cap(0.49, 0.01) == pytest.approx(49.0)
+    with pytest.raises(ValueError, match="reference speed"):
+        speed_cap(float("nan"), 0.01)
+    assert reference_speed(make_trajectory("path", {"speed": 0.4})) == 0.4
+    assert reference_speed(make_trajectory("circle", {"speed": 0.3})) == pytest.approx(0.3)
+
+
+@pytest.mark.closed_loop
+def test_on_the_tank_curve_the_speed_cap_stops_c_passive_chattering(monkeypatch):
+    """apriltag on its tank curve, no disturbance, 100 s, seed 0 (the bench's run): with the design's speed cap C-Passive
+    saturates under 10 % of the time and tracks better than with Q1 uncapped, the design of before
+    (the speed rule switched off), which chatters: saturated most of the time."""
+    import hippo_core.design
+
+    tags = load_sensing("apriltag")
+    ax, ay, z_rate, period = tags.reference
+    s = Scenario(law="concave_passive", mode="sampled", sensing="apriltag", seed=0, duration=100.0, ax=ax, ay=ay,
+                 z_rate=z_rate, period=period, design=make_design("robust"))
+    assert controller_design(s).guidance_gain > 0.0
+    capped = run(s).summary()
+    monkeypatch.setattr(hippo_core.design, "speed_cap", lambda speed, sigma_p: 0.0)
+    assert controller_design(s).guidance_gain == 0.0
+    uncapped = run(s).summary()
+    assert capped["saturation_fraction"] < 0.1 < 0.5 < uncapped["saturation_fraction"], (capped, uncapped)
+    assert capped["mean_after_20s"] < uncapped["mean_after_20s"], (capped, uncapped)

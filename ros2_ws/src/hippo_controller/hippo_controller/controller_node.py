@@ -106,14 +106,17 @@ def _design(values, vehicle=None) -> SampledDesign:
     with the governor settings, the noise and motor lag the controller assumes, and the overrides
     (-1 / '': the preset's value); with a ``sensing`` profile other than ideal the robust design made for
     the estimator's output (``hippo_core.estimator.design_for_sensing``, as the headless runner's
-    ``controller_design``), for the estimator's process noise ``estimator_process``."""
+    ``controller_design``), for the estimator's process noise ``estimator_process`` and the trajectory of
+    the reference parameters (trajectory, trajectory_params, ax, ay, z_rate, period: the reference node's,
+    which the launcher gives both), whose speed bounds the guidance gain as the headless runner's does."""
     if not values["sampled_design"]:
         return make_design(published=True)
     d = _preset_design(values)
     prof = profile_from_params(values)
     if prof.ideal:
         return d
-    return design_for_sensing(d, prof, values["control_period"], vehicle, values["estimator_process"])
+    return design_for_sensing(d, prof, values["control_period"], vehicle, values["estimator_process"],
+                              reference=trajectory_of(values))
 
 
 def _preset_design(values) -> SampledDesign:
@@ -359,7 +362,8 @@ class ControllerNode(Node):
         v = self._values
         law = v["control_law"]
         self._lazy = bool(v["lazy_publishers"])
-        if any(k in changes for k in DESIGN_PARAMETERS):
+        if any(k in changes for k in DESIGN_PARAMETERS) or (any(k in changes for k in REFERENCE_NAMES)
+                                                             and not profile_from_params(v).ideal):
             self._pending_design = (float(v["control_period"]), _design(v))
         if any(k in changes for k in REFERENCE_NAMES):
             self._reference = _reference(v)        # any_source: the next tick samples the new curve

@@ -5,6 +5,7 @@ Topics, parameters, modes and formats in full: docs/modules.md#design-records.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Tuple
 
 import numpy as np
@@ -225,7 +226,32 @@ def make_design(preset: str = "sampled", published: bool = False, governor: bool
     return d
 
 
-def design_for_estimate(design: SampledDesign, sigma, off_model: bool = False) -> SampledDesign:
+@functools.lru_cache(maxsize=1)
+def guidance_top() -> float:
+    """The top of the published Σ1 gain range: the largest k_max of Q1 in the default gain tables
+    (``data/gains.yaml``; C-Passive's 50 1/s). A guidance cap at or above it cannot bind on those gains."""
+    from .gains import default_gain_table
+
+    return max(float(default_gain_table(law)[0, 1]) for law in ("passive", "concave_passive"))
+
+
+def speed_cap(speed, sigma_p: float) -> float:
+    """The guidance cap the reference's speed allows over the estimate's position σ (docs/sensing.md §3,
+    item 4): Q̄1 = V_ref/σ_p (1/s), ``speed`` the RMS speed of the reference (m/s,
+    ``hippo_core.trajectories.reference_speed``), ``sigma_p`` the estimate's position σ per axis (m).
+    Below it the noise part Q1·n of the velocity command D = Ẋ_ref − Q1 (X_e + n) carries less power than
+    the reference's part Ẋ_ref, so D's direction, which sets Θ_d, is the reference's, not the noise's.
+    0 (no cap) for a reference at rest or at or above the published gain range (``guidance_top``)."""
+    v, s = float(speed), float(sigma_p)
+    if not (np.isfinite(v) and v >= 0.0):
+        raise ValueError(f"a reference speed must be a finite number >= 0 (m/s), got {speed!r}")
+    if v == 0.0:
+        return 0.0
+    cap = v / s
+    return cap if cap < guidance_top() else 0.0
+
+
+def design_for_estimate(design: SampledDesign, sigma, off_model: bool = False, speed=None) -> SampledDesign:
     """The robust design made for an estimator's output (docs/sensing.md §3): its filter assumes the
     estimate's σ (``hippo_core.estimator.estimate_quality``: position m, attitude rad, velocity m/s,
     rate rad/s) instead of a noise profile, and the guidance gain's cap follows the motors' lag the
@@ -233,7 +259,10 @@ def design_for_estimate(design: SampledDesign, sigma, off_model: bool = False) -
     odometry noise, an estimate's error is slow and small; with slow motors an uncapped guidance
     saturates them: measured in docs/sensing.md §3). ``off_model``: the plant is declared off the
     model (the estimator's robust process noise), the lag assumed may be wrong too, and the robust
-    design's own cap (``ROBUST``, 10 1/s) bounds Q1 as well. Any other design is returned unchanged."""
+    design's own cap (``ROBUST``, 10 1/s) bounds Q1 as well. ``speed``: the RMS speed of the reference
+    flown (m/s, ``hippo_core.trajectories.reference_speed``; None: not known, no such bound); a slow
+    reference bounds Q1 by ``speed_cap`` = V_ref/σ_p as well (§3 item 4). Any other design is returned
+    unchanged."""
     if not design.enabled or design.preset != "robust":
         return design
     sig = tuple(float(v) for v in sigma)
@@ -243,6 +272,9 @@ def design_for_estimate(design: SampledDesign, sigma, off_model: bool = False) -
     cap = 0.5 / tau if tau > 0.0 else 0.0
     if off_model:
         cap = min(cap, ROBUST["guidance_gain"]) if cap > 0.0 else ROBUST["guidance_gain"]
+    by_speed = speed_cap(speed, sig[0]) if speed is not None else 0.0
+    if by_speed > 0.0:
+        cap = min(cap, by_speed) if cap > 0.0 else by_speed
     d = dataclasses.replace(design, estimator_noise=sig, guidance_gain=cap)
     d.validate()
     return d
@@ -437,5 +469,5 @@ def step_output() -> np.ndarray:
 
 
 __all__ = ["CONTROLLER_OPTIONS", "CONTROLLER_STATE", "PLANT_OPTIONS", "PLANT_STATE", "MAX_IMU_PER_TICK", "STEP_OUTPUT", "SampledDesign",
-           "PUBLISHED", "design_for", "design_for_estimate", "robust_design", "make_design", "DESIGN_PRESETS", "ROBUST", "controller_options", "velocity_gains", "estimator_gains", "NOISE_PROFILES", "noise_sigmas", "motor_lag", "controller_state", "plant_options", "plant_state", "step_output",
+           "PUBLISHED", "design_for", "design_for_estimate", "speed_cap", "guidance_top", "robust_design", "make_design", "DESIGN_PRESETS", "ROBUST", "controller_options", "velocity_gains", "estimator_gains", "NOISE_PROFILES", "noise_sigmas", "motor_lag", "controller_state", "plant_options", "plant_state", "step_output",
            "SIGMA_LOOPS", "RATE_AXES", "GAIN_ROWS"]

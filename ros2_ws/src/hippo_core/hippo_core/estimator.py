@@ -591,14 +591,20 @@ def estimate_quality(profile: SensingProfile, period: float, vehicle=None, durat
 _QUALITY = {}
 
 
-def design_for_sensing(design, profile: SensingProfile, period: float, vehicle=None, process=ESTIMATOR_PROCESS):
+def design_for_sensing(design, profile: SensingProfile, period: float, vehicle=None, process=ESTIMATOR_PROCESS,
+                       reference=None):
     """The controller's design for the output of this estimator (docs/sensing.md §3): ``design_for_estimate``
-    with the σ of the filter as it runs (``estimate_quality`` for its process noise), and a plant declared
-    off the model when that process noise is not the nominal one. The headless runner and the controller
-    node both take their design from here."""
+    with the σ of the filter as it runs (``estimate_quality`` for its process noise), a plant declared
+    off the model when that process noise is not the nominal one, and the guidance cap the reference's
+    speed allows over that σ (``reference``: the ``hippo_core.trajectories.Trajectory`` flown, through
+    ``reference_speed``; None: no such cap). The headless runner and the controller node both take their
+    design from here, each with the trajectory it builds from the same description."""
+    from .trajectories import reference_speed
+
     process = estimator_process(process)
     return design_for_estimate(design, estimate_quality(profile, period, vehicle, process=process),
-                               off_model=process != ESTIMATOR_PROCESS_PRESETS["nominal"])
+                               off_model=process != ESTIMATOR_PROCESS_PRESETS["nominal"],
+                               speed=None if reference is None else reference_speed(reference))
 
 
 def _estimate_quality(profile, period, vehicle, duration, seed, process):

@@ -345,6 +345,21 @@ class Trajectory:
                            float(V[j]), math.degrees(gamma[j]), math.degrees(float(np.abs(gamma[sp > 1e-6]).max(initial=0.0))))
 
 
+SPEED_SAMPLES = 20001      # samples over a trajectory's horizon for its RMS speed
+
+
+def reference_speed(trajectory: Trajectory) -> float:
+    """The RMS speed |Ẋ_ref| of a trajectory over its horizon (its period, or to its end), m/s, from
+    ``SPEED_SAMPLES`` evenly spaced samples, so the headless runner and the controller node, which build
+    the same trajectory, get the same number; the ``path`` trajectory before a Path arrives (at rest) gives
+    its cruise ``speed``, the speed any Path will be flown at. The guidance cap of a design for an
+    estimate follows it (``hippo_core.design.speed_cap``, docs/sensing.md §3 item 4)."""
+    if trajectory.name == "path" and trajectory.description.size == 4 + PIECE_WIDTH:     # hold_trajectory
+        return float(trajectory.params["speed"])
+    s = trajectory.sample_many(np.linspace(0.0, trajectory.horizon, SPEED_SAMPLES))
+    return float(np.sqrt(np.mean(np.sum(s[:, 3:6] ** 2, axis=1))))
+
+
 DEFAULTS = {
     "infinity": {"ax": PAPER_AX, "ay": PAPER_AY, "z_rate": PAPER_Z_RATE, "period": PAPER_PERIOD},
     "circle": {"radius": 3.0, "speed": 0.8, "direction": 1.0, "depth": 0.0},

@@ -414,11 +414,13 @@ def build(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None):
 
 def controller_design(scenario: Scenario, vehicle: VehicleParams | None = None) -> SampledDesign:
     """The controller's design of a sampled scenario: the scenario's, made for the estimator's output
-    when the vehicle senses for itself (``hippo_core.estimator.design_for_sensing``)."""
+    when the vehicle senses for itself (``hippo_core.estimator.design_for_sensing``, for the scenario's
+    trajectory: its guidance cap follows the reference's speed)."""
     prof = scenario.sensing_profile
     if prof.ideal:
         return scenario.design
-    return design_for_sensing(scenario.design, prof, scenario.sample_period, vehicle, scenario.estimator_process)
+    return design_for_sensing(scenario.design, prof, scenario.sample_period, vehicle, scenario.estimator_process,
+                              reference=scenario.reference)
 
 
 def build_estimator(scenario: Scenario, vehicle: VehicleParams | None = None) -> Optional[Estimator]:
