@@ -573,6 +573,8 @@ def test_the_speed_cap_of_a_reference_at_rest_or_a_fast_one_is_none():
     assert speed_cap(0.0, 0.01) == 0.0 and speed_cap(0.5, 0.01) == 0.0 and speed_cap(0.49, 0.01) == pytest.approx(49.0)
     with pytest.raises(ValueError, match="reference speed"):
         speed_cap(float("nan"), 0.01)
+    with pytest.raises(ValueError, match="position σ"):
+        speed_cap(0.1, 0.0)
     assert reference_speed(make_trajectory("path", {"speed": 0.4})) == 0.4
     assert reference_speed(make_trajectory("circle", {"speed": 0.3})) == pytest.approx(0.3)
 

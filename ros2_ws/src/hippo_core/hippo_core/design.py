@@ -245,6 +245,8 @@ def speed_cap(speed, sigma_p: float) -> float:
     v, s = float(speed), float(sigma_p)
     if not (np.isfinite(v) and v >= 0.0):
         raise ValueError(f"a reference speed must be a finite number >= 0 (m/s), got {speed!r}")
+    if not (np.isfinite(s) and s > 0.0):
+        raise ValueError(f"an estimate's position σ must be a positive number (m), got {sigma_p!r}")
     if v == 0.0:
         return 0.0
     cap = v / s
