@@ -11,18 +11,20 @@ from sensor_msgs.msg import FluidPressure, Imu
 
 from hippo_core.conventions import YawUnwrapper, state_from_odometry
 from hippo_core.design import make_design
-from hippo_experiments.headless import Scenario, run
+from hippo_experiments.headless import Scenario, controller_design, run
 from hippo_ros.common import RELIABLE, ns_from_stamp
 from ros_harness import Suite
 
 DURATION = 6.0
 
 
-def _sensed_lockstep(seed, sensing="vision", duration=DURATION, process="nominal"):
+def _sensed_lockstep(seed, sensing="vision", duration=DURATION, process="nominal", reference=None):
     shared = {"sensing": sensing}
+    reference = reference or {}            # the reference node's and the controller's trajectory parameters
     s = Suite(sim={"duration": duration, "disturbance": True, "seed": seed, **shared},
-              ctl={"control_law": "concave_passive", "design": "robust", "estimator_process": process, **shared},
-              est={"estimator_process": process, **shared})
+              ctl={"control_law": "concave_passive", "design": "robust", "estimator_process": process, **shared,
+                   **reference},
+              est={"estimator_process": process, **shared}, ref=dict(reference))
     truth, got = [], {"imu": [], "pressure": [], "vision_pose": []}
     node = s.probe.node
     node.create_subscription(Odometry, "ground_truth/odometry", lambda m: truth.append((ns_from_stamp(m.header.stamp), m)),
@@ -105,6 +107,25 @@ def test_lockstep_with_the_tag_field_equals_headless():
     # the curve leaves the field within 2 s (the Markov outages of before kept fixes coming to the end)
     assert fixes and fixes[0] == 0 and fixes[-1] < 2_500_000_000
     assert len(fixes) + r.sensor_counts["lost"] >= int(duration * 10) - 1    # every frame a fix or lost
+    assert summary["zero_torque_ticks"] == 0
+
+
+@pytest.mark.ros
+def test_lockstep_on_the_tank_curve_takes_the_headless_guidance_cap():
+    """The apriltag profile on its tank curve, the trajectory given to the reference node and the
+    controller as the launcher does: the controller node's design takes the guidance cap of that curve's
+    speed (8.22 1/s, docs/sensing.md §3 item 4) as the headless runner does, so the lockstep run is the
+    headless one to 1e-9 m (a node designing for another speed, e.g. uncapped, would part from it)."""
+    duration = 3.0
+    tank = {"ax": 0.6, "ay": 1.2, "trajectory_params": "z_rate=0"}
+    T, X, got, summary, _ = _sensed_lockstep(6, "apriltag", duration, reference=tank)
+    s = Scenario(law="concave_passive", mode="sampled", duration=duration, disturbance=True, seed=6,
+                 design=make_design("robust"), sensing="apriltag", ax=0.6, ay=1.2, z_rate=0.0, period=60.0)
+    assert controller_design(s).guidance_gain == pytest.approx(8.22, abs=0.01)
+    r = run(s)
+    assert np.max(np.abs(T[:, :3] - r.state[:, :3])) < 1e-9
+    assert np.max(np.abs(X[:, :3] - r.estimate[:, :3])) < 1e-9
+    assert len(set(got["vision_pose"])) >= int(duration * 10) - 1        # over the field: a fix every frame
     assert summary["zero_torque_ticks"] == 0
 
 
