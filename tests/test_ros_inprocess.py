@@ -178,23 +178,28 @@ def test_missing_setpoint_gives_zero_torque(suite_factory):
     assert s.ctl.invalid_inputs == 6            # 5 ticks and the final state (run_to_end waits for its answer)
 
 
-def test_setpoint_source_not_yet_discovered_is_waited_for(suite_factory):
+@pytest.mark.parametrize("early", ["best_effort", "silent"])
+def test_setpoint_source_not_yet_discovered_is_waited_for(suite_factory, early):
     """While no setpoint publisher is matched, a tick waits setpoint_discovery_timeout, not setpoint_timeout:
     a reference discovered late (a loaded machine) still answers tick 0, so a lockstep run stays the same.
     Matched means matched to the controller's reader: a best-effort setpoint publisher, which the graph
     lists but a reliable reader never matches, does not end the wait (the graph's count_publishers did:
-    a first run in CI knew the reference 29 s before its setpoints came, and answered zero torque)."""
+    a first run in CI knew the reference 29 s before its setpoints came, and answered zero torque).
+    Nor does a matched publisher that has sent nothing yet ("silent": a reference still in its start-up,
+    or one that has just gone; the determinism stress test once gave tick 0 zero torque so)."""
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
     from hippo_controller.reference_node import ReferenceNode
 
     s = suite_factory(sim={"duration": 0.05}, ctl={"setpoint_timeout": 0.6}, nodes=("simulator", "controller"))
-    s.probe.node.create_publisher(TrajectorySetpoint, "setpoint",
-                                  QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+    reliability = ReliabilityPolicy.BEST_EFFORT if early == "best_effort" else ReliabilityPolicy.RELIABLE
+    pub = s.probe.node.create_publisher(TrajectorySetpoint, "setpoint", QoSProfile(depth=10, reliability=reliability))
     s.spin_until(lambda: s.sim.started, timeout=30.0, what="the simulator's first tick")
+    if early == "silent":                           # matched to the controller's reader (the only one)
+        s.spin_until(lambda: pub.get_subscription_count() >= 1, timeout=30.0, what="the match")
     t_end = time.monotonic() + 2.0                  # over three setpoint timeouts
     s.spin_until(lambda: time.monotonic() > t_end, timeout=5.0)
-    assert s.ctl.count_publishers("/setpoint") >= 1          # the graph has it: it is the match that is missing
+    assert s.ctl.count_publishers("/setpoint") >= 1          # the graph has it
     assert s.sim.k == 0 and not s.probe.state and s.ctl.invalid_inputs == 0
     # once matched, tick 0's setpoint comes with the next repeated /clock (the simulator's retransmission,
     # every 0.5 s): a timeout of 0.6 s from the match would race it

@@ -164,9 +164,10 @@ class ControllerNode(Node):
             ParameterSpec("setpoint_timeout", 5.0, "a tick whose setpoint is this late gets zero torque (long enough "
                           "that a reference stalled for a moment does not change a lockstep run)",
                           low=1e-3, high=60.0, unit="s (wall)"),
-            ParameterSpec("setpoint_discovery_timeout", 60.0, "while no setpoint publisher is matched, a tick "
-                          "waits this long instead (discovery on a loaded machine takes seconds; a lockstep run "
-                          "stays the same)", low=1e-3, high=600.0, unit="s (wall)"),
+            ParameterSpec("setpoint_discovery_timeout", 60.0, "while no setpoint publisher is matched, or none "
+                          "has sent a setpoint yet, a tick waits this long instead (discovery and a reference's "
+                          "start-up on a loaded machine take seconds; a lockstep run stays the same)",
+                          low=1e-3, high=600.0, unit="s (wall)"),
             ParameterSpec("odometry_timeout", 1.0, "without odometry for this long, command zero torque",
                           low=1e-3, high=60.0, unit="s (wall)"),
             ParameterSpec("saturation", "clip", "the actuators' saturation the controller assumes (its allocation, "
@@ -277,6 +278,7 @@ class ControllerNode(Node):
         self._odom_stale_sent = False
         self._setpoint_warned = False
         self._setpoint_unmatched_at = -math.inf     # the watchdog's last sight of no setpoint publisher
+        self._setpoint_seen = False                 # a setpoint has come (before it, a tick waits for discovery)
         self.ticks = 0
         self.invalid_inputs = 0
         self.future_stamps = 0
@@ -504,6 +506,7 @@ class ControllerNode(Node):
                                       f"({self._clock_reading()}) than the reference may publish (future_tolerance + "
                                       f"setpoint_buffer periods); ignored", throttle_duration_sec=1.0)
             return
+        self._setpoint_seen = True
         if not finite:
             self.invalid_inputs += 1
             reason = f"setpoint at t = {ns / 1e9:.4f} s is not finite"
@@ -745,7 +748,10 @@ class ControllerNode(Node):
                     matched = self._setpoint_sub.get_publisher_count() > 0
                     if not matched:
                         self._setpoint_unmatched_at = now
-                if not matched and now - since <= float(self._values["setpoint_discovery_timeout"]):
+                # before the first setpoint a matched writer may still be starting (a reference busy in its
+                # start-up, or a ghost of a reference that has just gone): the discovery wait too
+                discovering = not matched or not self._setpoint_seen
+                if discovering and now - since <= float(self._values["setpoint_discovery_timeout"]):
                     continue
                 if matched and now - self._setpoint_unmatched_at <= timeout:
                     continue                   # just matched: the tick's setpoint is on its way
