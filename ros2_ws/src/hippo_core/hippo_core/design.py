@@ -28,6 +28,7 @@ CONTROLLER_OPTIONS = np.dtype([
     ("model_tau_up", "f8"), ("model_tau_down", "f8"), ("attitude_cap", "f8"), ("approach_speed", "f8"),
     ("disturbance_ff", "u1"),
     ("allocation", "u1"), ("curve", "f8", (C_SIZE,)),
+    ("rotor_model", "u1"), ("rotor_substeps", "i8"),
 ])
 CONTROLLER_STATE = np.dtype([
     ("mem", "f8", (MEM_SIZE,)), ("t_mem", "f8"), ("has_mem", "u1"), ("lam", "f8"),
@@ -300,6 +301,9 @@ def controller_options(sample_period: float = 0.0, design: SampledDesign = Sampl
     The design applies only with a positive period (a continuous-time loop has no Ts to design for).
     ``allocation``: "linear" (the commands are the thrusts L⁻¹U) or a thruster profile
     (``hippo_core.thrusters.load_thrusters``) whose curve the controller inverts (the stack's mixer).
+    With a profile and a lag (the design's ``model_motor_lag``, or else the profile's own ``lag``) the
+    controller's model of its motors is that of the rotors (``rotor_model``, docs/hippocampus.md §7): the
+    lag acts on the rotor speed, the thrust is the curve's of it, in the prediction and the estimator.
     """
     design.validate()
     if saturation not in SATURATION_MODES:
@@ -315,6 +319,7 @@ def controller_options(sample_period: float = 0.0, design: SampledDesign = Sampl
     r["saturation"] = SATURATION_MODES[saturation]
     r["predict_ticks"] = int(predict_ticks)
     r["predict_substeps"] = substeps_for(period_ns / 1e9, max_substep) if predict_ticks else 1
+    prof = None
     if allocation not in (None, "", "linear"):
         from .thrusters import load_thrusters
 
@@ -322,6 +327,8 @@ def controller_options(sample_period: float = 0.0, design: SampledDesign = Sampl
         if not prof.ideal:
             r["allocation"] = 1
             r["curve"][:] = prof.curve_array()
+        else:
+            prof = None
     r["gov_tau_down"], r["gov_tau_up"] = design.governor_tau_down, design.governor_tau_up
     if design.enabled and period_ns > 0:
         r["ts"] = period_ns / 1e9
@@ -339,6 +346,11 @@ def controller_options(sample_period: float = 0.0, design: SampledDesign = Sampl
             r["estimator_model"] = 1
             r["velocity_gain"][:] = velocity_gains(design.estimator_noise, design.estimator_process, period_ns / 1e9)
         r["model_tau_up"], r["model_tau_down"] = motor_lag(design.model_motor_lag)
+        if prof is not None and r["model_tau_up"] == 0.0 and r["model_tau_down"] == 0.0:
+            r["model_tau_up"] = r["model_tau_down"] = prof.lag       # the rotor lag of the thrusters it assumes
+        if prof is not None and (r["model_tau_up"] > 0.0 or r["model_tau_down"] > 0.0):
+            r["rotor_model"] = 1                                     # the lag on the rotor speed, thrust by the curve
+            r["rotor_substeps"] = substeps_for(period_ns / 1e9, max_substep)
         if design.bandwidth_ratio > 0.0:
             r["attitude_cap"] = design.bandwidth_ratio / (period_ns / 1e9 + max(r["model_tau_up"], r["model_tau_down"]))
         r["guidance"] = 1 if design.guidance == "velocity" else 0

@@ -135,6 +135,35 @@ def motor_response(target, motor, tau_up, tau_down, h, mean):
 
 
 @njit
+def rotor_response(target, rotor, tau_up, tau_down, h, C, limit, mean, thrust):
+    """The rotors over h with the normalised speed command ``target`` held (docs/hippocampus.md §7): each
+    speed follows it with the first-order lag (``motor_response`` on the speed: ``rotor`` the new speeds,
+    ``mean`` their mean over h), and ``thrust`` receives the thrust of that mean speed through the curve C
+    scaled to ``limit`` (``curve_thrust``: 0 in the dead band, × reverse below 0). The plant's thrusters
+    and the controller's model of them (``rotor_tick``, the prediction) take this one step."""
+    motor_response(target, rotor, tau_up, tau_down, h, mean)
+    for i in range(4):
+        thrust[i] = curve_thrust(mean[i], C, limit)
+
+
+@njit
+def rotor_tick(u, rotor, o, limit, acting):
+    """The controller's model of the rotors over one tick (``o.rotor_model``, docs/hippocampus.md §7): the
+    normalised speed command u held, ``o.rotor_substeps`` steps of ``rotor_response`` (the plant's substeps),
+    ``acting`` the mean of their thrusts over the tick, ``rotor`` the speeds at its end."""
+    ns = o.rotor_substeps
+    h = o.period_ns / 1e9 / ns
+    mean = np.empty(4)
+    thrust = np.empty(4)
+    for i in range(4):
+        acting[i] = 0.0
+    for m in range(ns):
+        rotor_response(u, rotor, o.model_tau_up, o.model_tau_down, h, o.curve, limit, mean, thrust)
+        for i in range(4):
+            acting[i] += thrust[i] / ns
+
+
+@njit
 def estimate(x, o, s, xl):
     """The estimator's measurement update (robust design, docs/sampled-data-design.md §10); writes xl.
 
@@ -183,10 +212,15 @@ def estimate(x, o, s, xl):
 def estimate_predict(t, acting, P, o, s):
     """The model-based estimator's time update over one tick from t: x̂ through the model (one RK4 step,
     no disturbance) under the torques that act over the tick (``acting``, through the motors' lag the
-    controller assumes, ``o.model_tau_up/down``, whose state is ``s.motor``), plus Ts·d̂ on ν and ω."""
+    controller assumes, ``o.model_tau_up/down``, whose state is ``s.motor``), plus Ts·d̂ on ν and ω.
+    With ``o.rotor_model`` ``acting`` holds the normalised speed commands and ``s.motor`` the rotor
+    speeds: the mean thrust of ``rotor_tick``."""
     ts = o.period_ns / 1e9
     mean = np.empty(4)
-    motor_response(acting, s.motor, o.model_tau_up, o.model_tau_down, ts, mean)
+    if o.rotor_model != 0:
+        rotor_tick(acting, s.motor, o, P[P_TMAX], mean)
+    else:
+        motor_response(acting, s.motor, o.model_tau_up, o.model_tau_down, ts, mean)
     f, tr, tp, ty = wrench_from_motors(mean, P)
     k1 = np.empty(12)
     k2 = np.empty(12)
@@ -240,8 +274,17 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
         lagged = o.model_tau_up > 0.0 or o.model_tau_down > 0.0
         motor = s.motor.copy()
         mean = np.empty(4)
+        thrust = np.empty(4)
+        hs = ts / o.predict_substeps
         for j in range(n):
             q = queue[(s.head + j) % n]
+            if o.rotor_model != 0:          # the rotors substep by substep, as the plant's thrusters
+                t0 = (t_ns + j * o.period_ns) / 1e9
+                for m in range(o.predict_substeps):
+                    rotor_response(q, motor, o.model_tau_up, o.model_tau_down, hs, o.curve, P[P_TMAX], mean, thrust)
+                    f, tr, tp, ty = wrench_from_motors(thrust, P)
+                    advance_plant(t0 + m * hs, xl, hs, 1, f, tr, tp, ty, P, 0.0, 0, k1, k2, k3, k4, xs)
+                continue
             if lagged:
                 motor_response(q, motor, o.model_tau_up, o.model_tau_down, ts, mean)
                 f, tr, tp, ty = wrench_from_motors(mean, P)
@@ -273,13 +316,18 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
         for i in range(4):
             r.torque_sat[i] = r.torque[i]
     acting = np.empty(4)                   # the thrusts the controller expects of its saturated commands
-    for i in range(4):
-        acting[i] = curve_thrust(r.torque_sat[i] / lim, o.curve, lim) if curved else r.torque_sat[i]
+    for i in range(4):                     # (with the rotor model: the rotor speeds they ask for)
+        if o.rotor_model != 0:
+            acting[i] = r.torque_sat[i] / lim
+        else:
+            acting[i] = curve_thrust(r.torque_sat[i] / lim, o.curve, lim) if curved else r.torque_sat[i]
     if o.estimator_model != 0:                            # the torques that act over this tick:
         if n > 0:                                         # the command sent n ticks ago (the queue's
             estimate_predict(t_ns / 1e9, queue[s.head], P, o, s)   # oldest, about to be replaced)
         else:
             estimate_predict(t_ns / 1e9, acting, P, o, s)
+    elif n > 0 and o.rotor_model != 0:    # no estimator: the rotors the prediction starts from, still
+        rotor_tick(queue[s.head], s.motor, o, lim, np.empty(4))   # advanced by the command now acting
     if n > 0:
         for i in range(4):
             queue[s.head, i] = acting[i]
@@ -378,9 +426,8 @@ def _curve_thrusters(t_ns, x, P, o, s, k1, k2, k3, k4, xs):
     for i in range(4):
         target[i] = s.applied[i] / lim
     for j in range(o.n_sub):
-        motor_response(target, s.rotor, o.motor_tau_up, o.motor_tau_down, h, mean)
+        rotor_response(target, s.rotor, o.motor_tau_up, o.motor_tau_down, h, o.curve, lim, mean, thrust)
         for i in range(4):
-            thrust[i] = curve_thrust(mean[i], o.curve, lim)
             acted[i] += thrust[i] / o.n_sub
         f, tr, tp, ty = wrench_from_motors(thrust, P)
         rk4_plant_step(t_ns / 1e9 + j * h, x, h, f, tr, tp, ty, P, o.dist_scale, o.injection, k1, k2, k3, k4, xs)
@@ -396,4 +443,4 @@ def _curve_thrusters(t_ns, x, P, o, s, k1, k2, k3, k4, xs):
     return _all_finite(x)
 
 
-__all__ = ["controller_step", "plant_step", "measure", "gaussian", "current_update", "advance_plant", "STEP_EVALUATED", "STEP_REPEATED", "STEP_STALE"]
+__all__ = ["controller_step", "plant_step", "measure", "rotor_response", "rotor_tick", "gaussian", "current_update", "advance_plant", "STEP_EVALUATED", "STEP_REPEATED", "STEP_STALE"]
