@@ -152,3 +152,73 @@ def test_the_sensing_estimator_takes_the_thrusts_of_a_curve_allocation(P):
         by_thrust.step(k * 10_000_000, s, thrust)
         bare.step(k * 10_000_000, s, cmd)
     assert np.array_equal(curved.x, by_thrust.x) and not np.allclose(curved.x, bare.x, atol=1e-9)
+
+
+def _rotor_loop(vehicle, design, ticks=300):
+    """C-Passive (``design``) with the ``hippocampus`` allocation and the 11-tick prediction on the
+    ``hippocampus`` thrusters (curve, dead band, reverse, rotor lag, delay), on the true state, toward a
+    point 0.3 m off: per tick the state the law ran on (x_law), the true state, the controller's and the
+    plant's rotor speeds."""
+    n = HC.delay_ticks(TS)
+    c = Controller("concave_passive", vehicle=vehicle, sample_period=TS, design=design, predict_ticks=n,
+                   allocation="hippocampus")
+    p = _plant(vehicle, "hippocampus")
+    out, cstate = c.kernel_args()[6], c.kernel_args()[4]
+    ref = np.array([0.3, -0.2, 0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    X, XL, Rc, Rp = (np.empty((ticks, k)) for k in (12, 12, 4, 4))
+    for k in range(ticks):
+        X[k] = p.x
+        res = c.step(k * 10_000_000, p.x, ref)
+        XL[k] = out[0]["x_law"]
+        p.step(k * 10_000_000, res.torque)
+        Rc[k], Rp[k] = cstate[0]["motor"], p._state[0]["rotor"]
+    return n, X, XL, Rc, Rp
+
+
+def test_the_prediction_lags_the_rotor_speed_through_the_curve(vehicle):
+    """With a curve allocation the controller's model of its motors is the plant's thrusters (docs/
+    hippocampus.md §7): the rotor speed lags the command (the profile's 50 ms), the thrust is the curve's
+    of it, substep by substep. So over curve + lag + 110 ms delay the state the law runs on, predicted 11
+    ticks ahead from the true state, is the plant's state 11 ticks later to 1e-9 (the code before, whose
+    model lagged the thrust and took no lag from the profile: 7.8e-3 m off in position on this run)."""
+    from hippo_core.design import robust_design
+
+    n, X, XL, _, _ = _rotor_loop(vehicle, robust_design("none"))    # no estimator: x_law = prediction of x
+    err = np.abs(XL[:-n] - X[n:])
+    assert np.max(np.abs(X[:, :3] - X[0, :3])) > 0.02               # it moved, through the dead band
+    assert err[:, :3].max() < 1e-9 and err[:, 9:].max() < 1e-8
+
+
+def test_the_estimator_model_tracks_the_plants_rotors(vehicle):
+    """The robust design's model-based estimator propagates the same rotor model: its rotor speeds are
+    the plant's at every tick (the code before held thrusts in N there: 3.6 off)."""
+    from hippo_core.design import robust_design
+
+    _, _, _, Rc, Rp = _rotor_loop(vehicle, robust_design("tank"), ticks=150)
+    assert np.max(np.abs(Rp)) > 0.2 and np.max(np.abs(Rc - Rp)) < 1e-12
+
+
+def test_linear_allocation_keeps_the_thrust_lag_model():
+    """The rotor model is selected by a curve allocation with a lag only: ``linear`` (and no lag) keep
+    the model of before (the thrust lags), so those runs stay bit for bit."""
+    from hippo_core.design import controller_options, robust_design
+
+    lin = controller_options(TS, robust_design("tank", 0.05), 11)[0]
+    curved = controller_options(TS, robust_design("tank"), 11, allocation="hippocampus")[0]
+    nolag = controller_options(TS, robust_design("tank"), 11, allocation=thruster_overrides(HC, lag=0.0))[0]
+    assert lin["rotor_model"] == 0 and nolag["rotor_model"] == 0 and nolag["model_tau_up"] == 0.0
+    assert curved["rotor_model"] == 1 and curved["model_tau_up"] == HC.lag and curved["rotor_substeps"] == 10
+
+
+def test_closed_loop_on_the_stacks_thrusters_tracks():
+    """hippo3 on the ``hippocampus`` thrusters, C-Passive (robust design) with their allocation and the
+    prediction: it tracks, unsaturated (the thrust-lag model before: 1.7 m over 20–30 s, 3 m over 100 s;
+    docs/hippocampus.md §11)."""
+    from hippo_core.design import robust_design
+    from hippo_experiments.headless import Scenario, run
+
+    r = run(Scenario(law="concave_passive", mode="sampled", duration=30.0, vehicle_file="hippo3",
+                     design=robust_design("tank", 0.05), thrusters="hippocampus", allocation="hippocampus",
+                     predict=True, log_rate_hz=1.0))
+    late = r.t >= 20.0
+    assert r.error[late].mean() < 0.2 and r.saturated[late].mean() < 0.1
