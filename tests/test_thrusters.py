@@ -221,4 +221,26 @@ def test_closed_loop_on_the_stacks_thrusters_tracks():
                      design=robust_design("tank", 0.05), thrusters="hippocampus", allocation="hippocampus",
                      predict=True, log_rate_hz=1.0))
     late = r.t >= 20.0
-    assert r.error[late].mean() < 0.2 and r.saturated[late].mean() < 0.1
+    assert r.error[late].mean() < 0.01 and r.saturated[late].mean() < 0.1
+
+
+def test_the_command_across_the_dead_band_leads_the_rotor(vehicle, P):
+    """``rotor_lead``: a rotor that must cross the dead band gets the command whose first-order rotor
+    ends the tick at the speed of the thrust a first-order thrust lag would reach, T_d + (T_now − T_d)
+    e^(−Ts/τ) (exactly, through the plant's own rotor step); a rotor out of the band, with a command of its
+    sign, gets the stack's mixer's command unchanged."""
+    from hippo_core.design import controller_options, robust_design
+    from hippo_core.step import rotor_lead, rotor_tick
+
+    o = controller_options(TS, robust_design("tank"), 11, allocation="hippocampus")[0]
+    C, lim, e = HC.curve_array(), P[P_TMAX], math.exp(-TS / HC.lag)
+    for u_now, u_d in ((0.0, 0.4), (0.3, -0.5), (0.05, 0.2), (-0.2, 0.6)):
+        u = rotor_lead(u_d, u_now, o, lim)
+        assert u != u_d
+        rotor = np.full(4, u_now)
+        rotor_tick(np.full(4, u), rotor, o, lim, np.empty(4))
+        T_now, T_d = curve_thrust(u_now, C, lim), curve_thrust(u_d, C, lim)
+        if abs(u) < 1.0:
+            assert curve_thrust(rotor[0], C, lim) == pytest.approx(T_d + (T_now - T_d) * e, rel=1e-9, abs=1e-12)
+    assert rotor_lead(0.4, 0.0, o, lim) > 0.4                      # from rest it drives the rotor through the band
+    assert rotor_lead(0.5, 0.3, o, lim) == 0.5 and rotor_lead(-0.4, -0.6, o, lim) == -0.4

@@ -164,6 +164,29 @@ def rotor_tick(u, rotor, o, limit, acting):
 
 
 @njit
+def rotor_lead(u_d, u_now, o, limit):
+    """The command of one motor across the dead band (docs/hippocampus.md §7): where its rotor, at the
+    speed u_now when the command starts to act, must cross the band to give the thrust of u_d (u_now in
+    the band, or u_d of the other sign), the speed command whose rotor reaches at the end of the tick the
+    speed of T_end = T_d + (T_now − T_d) e^(−Ts/τ) (the thrust a first-order thrust lag would give):
+    u_c = (u_end − u_now e^(−Ts/τ)) / (1 − e^(−Ts/τ)), clipped to [−1, 1]. Elsewhere u_d itself (the
+    stack's mixer). Without it the band acts as a relay with the lag for hysteresis: a limit cycle."""
+    C = o.curve
+    if not (u_now * u_d < 0.0 or curve_thrust(u_now, C, limit) == 0.0):
+        return u_d
+    T_d = curve_thrust(u_d, C, limit)
+    T_now = curve_thrust(u_now, C, limit)
+    ts = o.period_ns / 1e9
+    tau = o.model_tau_up if abs(u_d) > abs(u_now) else o.model_tau_down
+    if tau <= 0.0:
+        return u_d
+    e = math.exp(-ts / tau)
+    u_end = curve_command(T_d + (T_now - T_d) * e, C, limit)
+    u = (u_end - u_now * e) / (1.0 - e)
+    return 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
+
+
+@njit
 def estimate(x, o, s, xl):
     """The estimator's measurement update (robust design, docs/sampled-data-design.md §10); writes xl.
 
@@ -242,7 +265,9 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
       through the n commands already sent (``queue``, oldest at ``s.head``) with the model P and no
       disturbance, at t = t_ns + n·Ts, on the reference ``xref`` of that time;
     * the law (``hippo_core.laws``), L⁻¹, saturation in the mode the controller assumes (the HippoCampus
-      law's mixer scales all four down together in the command itself, docs/hippocampus.md §3);
+      law's mixer scales all four down together in the command itself, docs/hippocampus.md §3); with the
+      rotor model (``o.rotor_model``) the other laws' commands lead a rotor across the dead band
+      (``rotor_lead``, at the rotor speed predicted for when the command acts);
     * state update: derivative memory and governor λ committed, the saturated command queued.
 
     Returns STEP_EVALUATED, or STEP_REPEATED for the tick it ran for last (``out`` untouched: it
@@ -264,6 +289,7 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
     if o.estimator_gain[0] > 0.0 or o.estimator_gain[1] > 0.0 or o.estimator_model != 0:
         estimate(x, o, s, xl)
     t_law_ns = t_ns
+    motor_at = s.motor.copy()
     if n > 0:
         ts = o.period_ns / 1e9
         k1 = np.empty(12)
@@ -293,6 +319,8 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
             advance_plant(((t_ns + j * o.period_ns) / 1e9), xl, ts, o.predict_substeps, f, tr, tp, ty, P, 0.0, 0,
                           k1, k2, k3, k4, xs)
         t_law_ns = t_ns + n * o.period_ns
+        for i in range(4):
+            motor_at[i] = motor[i]
     t = t_law_ns / 1e9
     dnew = np.empty(MEM_SIZE)
     lam = evaluate_law(law_id, t, xl, xref, G, P, o, s, dnew, r.wrench, r.diag)
@@ -315,6 +343,11 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
         saturate(r.torque, P, SAT_SCALE, r.torque)
         for i in range(4):
             r.torque_sat[i] = r.torque[i]
+    if o.rotor_model != 0 and law_id != LAW_HIPPOCAMPUS and law_id != LAW_HIPPOCAMPUS_TUNED:
+        for i in range(4):                 # (the stack's laws keep the stack's mixer)
+            u = rotor_lead(r.torque_sat[i] / lim, motor_at[i], o, lim)
+            r.torque[i] = lim * u
+            r.torque_sat[i] = lim * u
     acting = np.empty(4)                   # the thrusts the controller expects of its saturated commands
     for i in range(4):                     # (with the rotor model: the rotor speeds they ask for)
         if o.rotor_model != 0:
@@ -443,4 +476,4 @@ def _curve_thrusters(t_ns, x, P, o, s, k1, k2, k3, k4, xs):
     return _all_finite(x)
 
 
-__all__ = ["controller_step", "plant_step", "measure", "rotor_response", "rotor_tick", "gaussian", "current_update", "advance_plant", "STEP_EVALUATED", "STEP_REPEATED", "STEP_STALE"]
+__all__ = ["controller_step", "plant_step", "measure", "rotor_response", "rotor_tick", "rotor_lead", "gaussian", "current_update", "advance_plant", "STEP_EVALUATED", "STEP_REPEATED", "STEP_STALE"]
