@@ -135,6 +135,58 @@ def motor_response(target, motor, tau_up, tau_down, h, mean):
 
 
 @njit
+def rotor_response(target, rotor, tau_up, tau_down, h, C, limit, mean, thrust):
+    """The rotors over h with the normalised speed command ``target`` held (docs/hippocampus.md §7): each
+    speed follows it with the first-order lag (``motor_response`` on the speed: ``rotor`` the new speeds,
+    ``mean`` their mean over h), and ``thrust`` receives the thrust of that mean speed through the curve C
+    scaled to ``limit`` (``curve_thrust``: 0 in the dead band, × reverse below 0). The plant's thrusters
+    and the controller's model of them (``rotor_tick``, the prediction) take this one step."""
+    motor_response(target, rotor, tau_up, tau_down, h, mean)
+    for i in range(4):
+        thrust[i] = curve_thrust(mean[i], C, limit)
+
+
+@njit
+def rotor_tick(u, rotor, o, limit, acting):
+    """The controller's model of the rotors over one tick (``o.rotor_model``, docs/hippocampus.md §7): the
+    normalised speed command u held, ``o.rotor_substeps`` steps of ``rotor_response`` (the plant's substeps),
+    ``acting`` the mean of their thrusts over the tick, ``rotor`` the speeds at its end."""
+    ns = o.rotor_substeps
+    h = o.period_ns / 1e9 / ns
+    mean = np.empty(4)
+    thrust = np.empty(4)
+    for i in range(4):
+        acting[i] = 0.0
+    for m in range(ns):
+        rotor_response(u, rotor, o.model_tau_up, o.model_tau_down, h, o.curve, limit, mean, thrust)
+        for i in range(4):
+            acting[i] += thrust[i] / ns
+
+
+@njit
+def rotor_lead(u_d, u_now, o, limit):
+    """The command of one motor across the dead band (docs/hippocampus.md §7): where its rotor, at the
+    speed u_now when the command starts to act, must cross the band to give the thrust of u_d (u_now in
+    the band, or u_d of the other sign), the speed command whose rotor reaches at the end of the tick the
+    speed of T_end = T_d + (T_now − T_d) e^(−Ts/τ) (the thrust a first-order thrust lag would give):
+    u_c = (u_end − u_now e^(−Ts/τ)) / (1 − e^(−Ts/τ)), clipped to [−1, 1]. Elsewhere u_d itself (the
+    stack's mixer). Without it the band acts as a relay with the lag for hysteresis: a limit cycle."""
+    C = o.curve
+    if not (u_now * u_d < 0.0 or curve_thrust(u_now, C, limit) == 0.0):
+        return u_d
+    T_d = curve_thrust(u_d, C, limit)
+    T_now = curve_thrust(u_now, C, limit)
+    ts = o.period_ns / 1e9
+    tau = o.model_tau_up if abs(u_d) > abs(u_now) else o.model_tau_down
+    if tau <= 0.0:
+        return u_d
+    e = math.exp(-ts / tau)
+    u_end = curve_command(T_d + (T_now - T_d) * e, C, limit)
+    u = (u_end - u_now * e) / (1.0 - e)
+    return 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
+
+
+@njit
 def estimate(x, o, s, xl):
     """The estimator's measurement update (robust design, docs/sampled-data-design.md §10); writes xl.
 
@@ -183,10 +235,15 @@ def estimate(x, o, s, xl):
 def estimate_predict(t, acting, P, o, s):
     """The model-based estimator's time update over one tick from t: x̂ through the model (one RK4 step,
     no disturbance) under the torques that act over the tick (``acting``, through the motors' lag the
-    controller assumes, ``o.model_tau_up/down``, whose state is ``s.motor``), plus Ts·d̂ on ν and ω."""
+    controller assumes, ``o.model_tau_up/down``, whose state is ``s.motor``), plus Ts·d̂ on ν and ω.
+    With ``o.rotor_model`` ``acting`` holds the normalised speed commands and ``s.motor`` the rotor
+    speeds: the mean thrust of ``rotor_tick``."""
     ts = o.period_ns / 1e9
     mean = np.empty(4)
-    motor_response(acting, s.motor, o.model_tau_up, o.model_tau_down, ts, mean)
+    if o.rotor_model != 0:
+        rotor_tick(acting, s.motor, o, P[P_TMAX], mean)
+    else:
+        motor_response(acting, s.motor, o.model_tau_up, o.model_tau_down, ts, mean)
     f, tr, tp, ty = wrench_from_motors(mean, P)
     k1 = np.empty(12)
     k2 = np.empty(12)
@@ -208,7 +265,9 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
       through the n commands already sent (``queue``, oldest at ``s.head``) with the model P and no
       disturbance, at t = t_ns + n·Ts, on the reference ``xref`` of that time;
     * the law (``hippo_core.laws``), L⁻¹, saturation in the mode the controller assumes (the HippoCampus
-      law's mixer scales all four down together in the command itself, docs/hippocampus.md §3);
+      law's mixer scales all four down together in the command itself, docs/hippocampus.md §3); with the
+      rotor model (``o.rotor_model``) the other laws' commands lead a rotor across the dead band
+      (``rotor_lead``, at the rotor speed predicted for when the command acts);
     * state update: derivative memory and governor λ committed, the saturated command queued.
 
     Returns STEP_EVALUATED, or STEP_REPEATED for the tick it ran for last (``out`` untouched: it
@@ -230,6 +289,7 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
     if o.estimator_gain[0] > 0.0 or o.estimator_gain[1] > 0.0 or o.estimator_model != 0:
         estimate(x, o, s, xl)
     t_law_ns = t_ns
+    motor_at = s.motor.copy()
     if n > 0:
         ts = o.period_ns / 1e9
         k1 = np.empty(12)
@@ -240,8 +300,17 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
         lagged = o.model_tau_up > 0.0 or o.model_tau_down > 0.0
         motor = s.motor.copy()
         mean = np.empty(4)
+        thrust = np.empty(4)
+        hs = ts / o.predict_substeps
         for j in range(n):
             q = queue[(s.head + j) % n]
+            if o.rotor_model != 0:          # the rotors substep by substep, as the plant's thrusters
+                t0 = (t_ns + j * o.period_ns) / 1e9
+                for m in range(o.predict_substeps):
+                    rotor_response(q, motor, o.model_tau_up, o.model_tau_down, hs, o.curve, P[P_TMAX], mean, thrust)
+                    f, tr, tp, ty = wrench_from_motors(thrust, P)
+                    advance_plant(t0 + m * hs, xl, hs, 1, f, tr, tp, ty, P, 0.0, 0, k1, k2, k3, k4, xs)
+                continue
             if lagged:
                 motor_response(q, motor, o.model_tau_up, o.model_tau_down, ts, mean)
                 f, tr, tp, ty = wrench_from_motors(mean, P)
@@ -250,6 +319,8 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
             advance_plant(((t_ns + j * o.period_ns) / 1e9), xl, ts, o.predict_substeps, f, tr, tp, ty, P, 0.0, 0,
                           k1, k2, k3, k4, xs)
         t_law_ns = t_ns + n * o.period_ns
+        for i in range(4):
+            motor_at[i] = motor[i]
     t = t_law_ns / 1e9
     dnew = np.empty(MEM_SIZE)
     lam = evaluate_law(law_id, t, xl, xref, G, P, o, s, dnew, r.wrench, r.diag)
@@ -272,14 +343,24 @@ def controller_step(t_ns, x, xref, law_id, G, P, opts, state, queue, out):
         saturate(r.torque, P, SAT_SCALE, r.torque)
         for i in range(4):
             r.torque_sat[i] = r.torque[i]
+    if o.rotor_model != 0 and law_id != LAW_HIPPOCAMPUS and law_id != LAW_HIPPOCAMPUS_TUNED:
+        for i in range(4):                 # (the stack's laws keep the stack's mixer)
+            u = rotor_lead(r.torque_sat[i] / lim, motor_at[i], o, lim)
+            r.torque[i] = lim * u
+            r.torque_sat[i] = lim * u
     acting = np.empty(4)                   # the thrusts the controller expects of its saturated commands
-    for i in range(4):
-        acting[i] = curve_thrust(r.torque_sat[i] / lim, o.curve, lim) if curved else r.torque_sat[i]
+    for i in range(4):                     # (with the rotor model: the rotor speeds they ask for)
+        if o.rotor_model != 0:
+            acting[i] = r.torque_sat[i] / lim
+        else:
+            acting[i] = curve_thrust(r.torque_sat[i] / lim, o.curve, lim) if curved else r.torque_sat[i]
     if o.estimator_model != 0:                            # the torques that act over this tick:
         if n > 0:                                         # the command sent n ticks ago (the queue's
             estimate_predict(t_ns / 1e9, queue[s.head], P, o, s)   # oldest, about to be replaced)
         else:
             estimate_predict(t_ns / 1e9, acting, P, o, s)
+    elif n > 0 and o.rotor_model != 0:    # no estimator: the rotors the prediction starts from, still
+        rotor_tick(queue[s.head], s.motor, o, lim, np.empty(4))   # advanced by the command now acting
     if n > 0:
         for i in range(4):
             queue[s.head, i] = acting[i]
@@ -378,9 +459,8 @@ def _curve_thrusters(t_ns, x, P, o, s, k1, k2, k3, k4, xs):
     for i in range(4):
         target[i] = s.applied[i] / lim
     for j in range(o.n_sub):
-        motor_response(target, s.rotor, o.motor_tau_up, o.motor_tau_down, h, mean)
+        rotor_response(target, s.rotor, o.motor_tau_up, o.motor_tau_down, h, o.curve, lim, mean, thrust)
         for i in range(4):
-            thrust[i] = curve_thrust(mean[i], o.curve, lim)
             acted[i] += thrust[i] / o.n_sub
         f, tr, tp, ty = wrench_from_motors(thrust, P)
         rk4_plant_step(t_ns / 1e9 + j * h, x, h, f, tr, tp, ty, P, o.dist_scale, o.injection, k1, k2, k3, k4, xs)
@@ -396,4 +476,4 @@ def _curve_thrusters(t_ns, x, P, o, s, k1, k2, k3, k4, xs):
     return _all_finite(x)
 
 
-__all__ = ["controller_step", "plant_step", "measure", "gaussian", "current_update", "advance_plant", "STEP_EVALUATED", "STEP_REPEATED", "STEP_STALE"]
+__all__ = ["controller_step", "plant_step", "measure", "rotor_response", "rotor_tick", "rotor_lead", "gaussian", "current_update", "advance_plant", "STEP_EVALUATED", "STEP_REPEATED", "STEP_STALE"]
