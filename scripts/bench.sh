@@ -25,7 +25,7 @@ source "$ROOT/scripts/env.sh"
 what="${1:-all}"
 case "$what" in
   headless) python "$ROOT/bench/headless_compare.py" ;;
-  ros) python "$ROOT/bench/ros_rtf.py" ;;
+  ros) shift; python "$ROOT/bench/ros_rtf.py" "$@" ;;
   ticks) python "$ROOT/bench/tick_profile.py" ;;
   any_source) python "$ROOT/bench/any_source.py" ;;
   crash) python "$ROOT/bench/crash_loss.py" ;;
