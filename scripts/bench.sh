@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Benchmarks (not timed tests): scripts/bench.sh [headless|ros|ticks|any_source|crash|nees|process|campaign|live|
 #   missions|any_source_path|climb_envelope|apriltag|
-#   waypoint_losses|all] [ARGS...]
+#   waypoint_losses|guidance_cap|all] [ARGS...]
 #   headless    bench/headless_compare.py   the paper-mode comparison's wall time
 #   ros         bench/ros_rtf.py            real-time factors: three processes (plain, recorded), one process
 #   ticks       bench/tick_profile.py       where one lockstep tick's time goes (cProfile, one process)
@@ -16,9 +16,10 @@
 #   climb_envelope   bench/climb_envelope.py   the feasibility report's vertical limit in closed loop
 #   apriltag    bench/apriltag_tank.py      the apriltag profile's tag field on its tank-sized reference
 #   waypoint_losses  bench/waypoint_losses.py  a missions campaign's lost waypoint cells taken apart (ARGS: its DIR)
+#   guidance_cap     bench/guidance_cap.py     C-Passive's nominal floor against its guidance cap, beside HC-tuned
 # (default: all but campaign's long options)
 set -euo pipefail
-case "${1:-}" in -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
+case "${1:-}" in -h|--help) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$ROOT/scripts/setup.sh" >&2
 source "$ROOT/scripts/env.sh"
@@ -38,6 +39,7 @@ case "$what" in
   climb_envelope) python "$ROOT/bench/climb_envelope.py" ;;
   apriltag) shift; python "$ROOT/bench/apriltag_tank.py" "$@" ;;
   waypoint_losses) shift; python "$ROOT/bench/waypoint_losses.py" "$@" ;;
+  guidance_cap) shift; python "$ROOT/bench/guidance_cap.py" "$@" ;;
   all) for b in headless_compare ros_rtf tick_profile any_source crash_loss estimator_nees campaign_bench; do python "$ROOT/bench/$b.py"; done ;;
-  *) echo "bench.sh: unknown benchmark '$what' (known: headless, ros, ticks, any_source, crash, nees, process, campaign, live, missions, any_source_path, climb_envelope, apriltag, waypoint_losses, all)" >&2; exit 2 ;;
+  *) echo "bench.sh: unknown benchmark '$what' (known: headless, ros, ticks, any_source, crash, nees, process, campaign, live, missions, any_source_path, climb_envelope, apriltag, waypoint_losses, guidance_cap, all)" >&2; exit 2 ;;
 esac
