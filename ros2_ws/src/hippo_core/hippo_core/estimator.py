@@ -3,7 +3,9 @@ fuses the IMU, the depth and delayed pose fixes, with a buffer of the past for t
 
 State (24): p (3, NED), Θ (3, ZYX Euler), ν (3), ω (3), the disturbance accelerations d_ν, d_ω (6,
 random walks: they take the paper's d(t) and the model's error), the gyro and accelerometer
-biases b_g, b_a (6, random walks). Time update over a tick: the model (spec §3) under the motor
+biases b_g, b_a (6, random walks), and with a profile's ``estimator_current_walk`` > 0 the water's
+current v̂_c (3, NED, a random walk; 27 states): the model is then the plant's in a current, ν the
+velocity over ground and n(x) of ν_r = ν − Rᵀv̂_c (docs/sensing.md §2, "A current state"). Time update over a tick: the model (spec §3) under the motor
 torques the commands give through the motors' lag the estimator assumes, one RK4 step for the mean
 and F = I + A·Ts + (A·Ts)²/2 for the covariance, A = ∂f/∂x by differences. Measurements (batch
 updates in Joseph form): gyro ω + b_g; accelerometer ν̇(x) + d_ν + ω × ν − Rᵀ(0, 0, g) + b_a;
@@ -29,7 +31,7 @@ from ._jit import kernel_view, njit
 from .actuators import C_SIZE, SATURATION_MODES, curve_thrust, saturate, wrench_from_motors
 from .model import vehicle_derivative
 from .design import MAX_IMU_PER_TICK, design_for_estimate
-from .params import P_TMAX
+from .params import P_TMAX, P_VC
 from .sensing import GRAVITY, SensingProfile, imu_timing
 from .step import STEP_EVALUATED, STEP_REPEATED, STEP_STALE, motor_response
 
@@ -37,29 +39,45 @@ N_X = 24
 BUFFER = 128            # ticks of the past kept (1.28 s at 100 Hz): a fix older than that is rejected
 I_D, I_BG, I_BA = 12, 18, 21
 
-ESTIMATOR_OPTIONS = np.dtype([
-    ("period_ns", "i8"), ("saturation", "i8"), ("delay_ticks", "i8"),
-    ("model_tau_up", "f8"), ("model_tau_down", "f8"),
-    ("q", "f8", (N_X,)),                 # process noise variance per tick
-    ("sigma0", "f8", (N_X,)),            # initial σ
-    ("x0", "f8", (12,)),                 # initial estimate of the vehicle state
-    ("gyro_sigma", "f8"), ("accel_sigma", "f8"), ("depth_sigma", "f8"), ("rho_g", "f8"), ("p_atm", "f8"),
-    ("fix_sigma_position", "f8"), ("fix_sigma_angle", "f8"),
-    ("imu_per_tick", "i8"),              # m > 1: an IMU faster than the tick (its samples split the time update)
-    ("allocation", "u1"), ("curve", "f8", (C_SIZE,)),   # the commands invert this curve: its thrusts act
-])
-ESTIMATOR_STATE = np.dtype([
-    ("x", "f8", (N_X,)), ("P", "f8", (N_X, N_X)), ("motor", "f8", (4,)), ("last_k", "i8"), ("first_k", "i8"),
-    ("buf_x", "f8", (BUFFER, N_X)), ("buf_P", "f8", (BUFFER, N_X, N_X)), ("buf_motor", "f8", (BUFFER, 4)),
-    ("buf_cmd", "f8", (BUFFER, 4)),
-    ("buf_imu", "u1", (BUFFER,)), ("buf_gyro", "f8", (BUFFER, 3)), ("buf_accel", "f8", (BUFFER, 3)),
-    # the IMU samples between a tick and the one before (an IMU faster than the tick), oldest first
-    ("buf_sub_n", "i8", (BUFFER,)), ("buf_sub_ok", "u1", (BUFFER, MAX_IMU_PER_TICK - 1)),
-    ("buf_sub_gyro", "f8", (BUFFER, MAX_IMU_PER_TICK - 1, 3)), ("buf_sub_accel", "f8", (BUFFER, MAX_IMU_PER_TICK - 1, 3)),
-    ("buf_depth", "u1", (BUFFER,)), ("buf_z", "f8", (BUFFER,)),
-    ("buf_fix", "u1", (BUFFER,)), ("buf_fix_full", "u1", (BUFFER,)), ("buf_pose", "f8", (BUFFER, 6)),
-    ("fixes_used", "i8"), ("rejected", "i8"), ("replayed", "i8"),
-])
+N_CURRENT = 3           # the world-frame current state v̂_c (NED, m/s), when the profile asks for it
+N_X_CURRENT = N_X + N_CURRENT
+I_C = N_X               # v̂_c's index: after the biases, so the 24 states of before keep their places
+
+
+def _options_dtype(n):
+    return np.dtype([
+        ("period_ns", "i8"), ("saturation", "i8"), ("delay_ticks", "i8"),
+        ("model_tau_up", "f8"), ("model_tau_down", "f8"),
+        ("q", "f8", (n,)),                   # process noise variance per tick
+        ("sigma0", "f8", (n,)),              # initial σ
+        ("x0", "f8", (12,)),                 # initial estimate of the vehicle state
+        ("gyro_sigma", "f8"), ("accel_sigma", "f8"), ("depth_sigma", "f8"), ("rho_g", "f8"), ("p_atm", "f8"),
+        ("fix_sigma_position", "f8"), ("fix_sigma_angle", "f8"),
+        ("imu_per_tick", "i8"),              # m > 1: an IMU faster than the tick (its samples split the time update)
+        ("allocation", "u1"), ("curve", "f8", (C_SIZE,)),   # the commands invert this curve: its thrusts act
+    ])
+
+
+def _state_dtype(n):
+    return np.dtype([
+        ("x", "f8", (n,)), ("P", "f8", (n, n)), ("motor", "f8", (4,)), ("last_k", "i8"), ("first_k", "i8"),
+        ("buf_x", "f8", (BUFFER, n)), ("buf_P", "f8", (BUFFER, n, n)), ("buf_motor", "f8", (BUFFER, 4)),
+        ("buf_cmd", "f8", (BUFFER, 4)),
+        ("buf_imu", "u1", (BUFFER,)), ("buf_gyro", "f8", (BUFFER, 3)), ("buf_accel", "f8", (BUFFER, 3)),
+        # the IMU samples between a tick and the one before (an IMU faster than the tick), oldest first
+        ("buf_sub_n", "i8", (BUFFER,)), ("buf_sub_ok", "u1", (BUFFER, MAX_IMU_PER_TICK - 1)),
+        ("buf_sub_gyro", "f8", (BUFFER, MAX_IMU_PER_TICK - 1, 3)),
+        ("buf_sub_accel", "f8", (BUFFER, MAX_IMU_PER_TICK - 1, 3)),
+        ("buf_depth", "u1", (BUFFER,)), ("buf_z", "f8", (BUFFER,)),
+        ("buf_fix", "u1", (BUFFER,)), ("buf_fix_full", "u1", (BUFFER,)), ("buf_pose", "f8", (BUFFER, 6)),
+        ("fixes_used", "i8"), ("rejected", "i8"), ("replayed", "i8"),
+    ])
+
+
+# the records of the 24-state filter (no current state) and of the 27-state one (with v̂_c): numba
+# compiles the kernel once for each, every loop sized by the state's own length
+ESTIMATOR_OPTIONS, ESTIMATOR_STATE = _options_dtype(N_X), _state_dtype(N_X)
+ESTIMATOR_OPTIONS_CURRENT, ESTIMATOR_STATE_CURRENT = _options_dtype(N_X_CURRENT), _state_dtype(N_X_CURRENT)
 ESTIMATOR_OUTPUT = np.dtype([("x", "f8", (12,)), ("cov", "f8", (12, 12)), ("t_ns", "i8")])
 
 # the process noise (σ_a m/s², σ_ḋ m/s³, σ_α rad/s², σ_ḋω rad/s³), docs/sensing.md §2: "nominal" for a
@@ -98,7 +116,9 @@ def estimator_options(profile: SensingProfile, period: float, saturation: str = 
     if profile.ideal:
         raise ValueError("the estimator needs a sensing profile other than 'ideal' (ideal: the odometry itself)")
     profile.validate(1.0 / period)
-    o = np.zeros(1, dtype=ESTIMATOR_OPTIONS).view(np.recarray)
+    current = profile.estimator_current_walk > 0
+    n = N_X_CURRENT if current else N_X
+    o = np.zeros(1, dtype=ESTIMATOR_OPTIONS_CURRENT if current else ESTIMATOR_OPTIONS).view(np.recarray)
     r = o[0]
     ts = float(period)
     r["period_ns"] = int(round(ts * 1e9))
@@ -113,7 +133,7 @@ def estimator_options(profile: SensingProfile, period: float, saturation: str = 
             r["curve"][:] = prof.curve_array()
     r["model_tau_up"], r["model_tau_down"] = (float(v) for v in model_motor_lag)
     sa, sj, sw, swj = estimator_process(process)
-    q = np.zeros(N_X)
+    q = np.zeros(n)
     q[0:3] = 0.0
     q[3:6] = 0.0
     q[6:9] = (sa * ts) ** 2
@@ -122,8 +142,10 @@ def estimator_options(profile: SensingProfile, period: float, saturation: str = 
     q[15:18] = (swj * ts) ** 2
     q[18:21] = profile.gyro_bias_walk ** 2 * ts
     q[21:24] = profile.accel_bias_walk ** 2 * ts
+    if current:
+        q[I_C:I_C + N_CURRENT] = profile.estimator_current_walk ** 2 * ts
     r["q"][:] = q
-    s0 = np.zeros(N_X)
+    s0 = np.zeros(n)
     s0[0:3] = 0.5
     s0[3:5] = 0.1
     s0[5] = 0.2
@@ -133,6 +155,8 @@ def estimator_options(profile: SensingProfile, period: float, saturation: str = 
     s0[15:18] = 0.2
     s0[18:21] = max(profile.gyro_bias_initial, 1e-4)
     s0[21:24] = max(profile.accel_bias_initial, 1e-3)
+    if current:
+        s0[I_C:I_C + N_CURRENT] = max(profile.estimator_current_initial, 1e-4)
     r["sigma0"][:] = s0
     if x0 is not None:
         r["x0"][:] = np.asarray(x0, dtype=float)
@@ -147,8 +171,9 @@ def estimator_options(profile: SensingProfile, period: float, saturation: str = 
     return o
 
 
-def estimator_state() -> np.ndarray:
-    s = np.zeros(1, dtype=ESTIMATOR_STATE).view(np.recarray)
+def estimator_state(n: int = N_X) -> np.ndarray:
+    """The estimator's state record for ``n`` states (N_X, or N_X_CURRENT with the current state)."""
+    s = np.zeros(1, dtype=ESTIMATOR_STATE_CURRENT if n == N_X_CURRENT else ESTIMATOR_STATE).view(np.recarray)
     s[0]["last_k"] = -1
     return s
 
@@ -159,18 +184,29 @@ def estimator_output() -> np.ndarray:
 
 @njit
 def _derivative(x, f, tr, tp, ty, P, out):
-    """ẋ of the estimator's state: the model (spec §3) on x[0:12] plus d on ν̇, ω̇; d and b constant."""
-    vehicle_derivative(x[0:12], f, tr, tp, ty, P, out[0:12])
+    """ẋ of the estimator's state: the model (spec §3) on x[0:12] plus d on ν̇, ω̇; d, b (and v̂_c)
+    constant. With the current state (27 states, docs/sensing.md §2 item "A current state") the model
+    is the plant's own in a current v̂_c: ``vehicle_derivative`` with v̂_c in P's v_c entries, so n(x)
+    takes ν_r = ν − Rᵀv̂_c and ν̇ gains −ω × Rᵀv̂_c, exactly as the plant step has it (ν stays the
+    velocity over ground: Ẋ = Rν = Rν_r + v̂_c)."""
+    n = x.shape[0]
+    if n > N_X:
+        Pl = P.copy()
+        for i in range(N_CURRENT):
+            Pl[P_VC + i] = x[I_C + i]
+        vehicle_derivative(x[0:12], f, tr, tp, ty, Pl, out[0:12])
+    else:
+        vehicle_derivative(x[0:12], f, tr, tp, ty, P, out[0:12])
     for i in range(6):
         out[6 + i] += x[I_D + i]
-    for i in range(12, N_X):
+    for i in range(12, n):
         out[i] = 0.0
 
 
 @njit
 def _accel_model(x, f, tr, tp, ty, P, out):
     """The accelerometer reading the estimator predicts: ν̇ + d_ν + ω × ν − Rᵀ(0, 0, g) + b_a."""
-    xd = np.empty(N_X)
+    xd = np.empty(x.shape[0])
     _derivative(x, f, tr, tp, ty, P, xd)
     u, v, w, p, q, r = x[6], x[7], x[8], x[9], x[10], x[11]
     phi, theta = x[3], x[4]
@@ -183,13 +219,16 @@ def _accel_model(x, f, tr, tp, ty, P, out):
 def _propagate(x, Pc, torque, ts, P, q):
     """x, P over one tick under the mean motor torques ``torque`` (4,): RK4 for x, the linearised F for P."""
     f, tr, tp, ty = wrench_from_motors(torque, P)
-    # A = ∂f/∂x at x by forward differences (the vehicle states; d enters ν̇, ω̇ with 1, b not at all)
-    f0 = np.empty(N_X)
+    # A = ∂f/∂x at x by forward differences (the vehicle states and v̂_c; d enters ν̇, ω̇ with 1, b not
+    # at all)
+    n = x.shape[0]
+    f0 = np.empty(n)
     _derivative(x, f, tr, tp, ty, P, f0)
-    A = np.zeros((N_X, N_X))
+    A = np.zeros((n, n))
     xp = x.copy()
-    fp = np.empty(N_X)
-    for j in range(12):
+    fp = np.empty(n)
+    for jj in range(12 + n - N_X):
+        j = jj if jj < 12 else I_C + jj - 12
         dx = 1e-6 * max(1.0, abs(x[j]))
         xp[j] = x[j] + dx
         _derivative(xp, f, tr, tp, ty, P, fp)
@@ -200,48 +239,49 @@ def _propagate(x, Pc, torque, ts, P, q):
         A[6 + i, I_D + i] = 1.0
     # the mean: one RK4 step
     k1 = f0
-    k2 = np.empty(N_X)
-    k3 = np.empty(N_X)
-    k4 = np.empty(N_X)
-    xs = np.empty(N_X)
-    for i in range(N_X):
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    xs = np.empty(n)
+    for i in range(n):
         xs[i] = x[i] + 0.5 * ts * k1[i]
     _derivative(xs, f, tr, tp, ty, P, k2)
-    for i in range(N_X):
+    for i in range(n):
         xs[i] = x[i] + 0.5 * ts * k2[i]
     _derivative(xs, f, tr, tp, ty, P, k3)
-    for i in range(N_X):
+    for i in range(n):
         xs[i] = x[i] + ts * k3[i]
     _derivative(xs, f, tr, tp, ty, P, k4)
-    for i in range(N_X):
+    for i in range(n):
         x[i] += ts / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     # the covariance: F = I + A Ts + (A Ts)²/2
     At = A * ts
-    F = np.eye(N_X) + At + 0.5 * (At @ At)
+    F = np.eye(n) + At + 0.5 * (At @ At)
     Pn = F @ Pc @ F.T
-    for i in range(N_X):
-        for j in range(N_X):
+    for i in range(n):
+        for j in range(n):
             Pc[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
         Pc[i, i] += q[i]
 
 
 @njit
 def _update(x, Pc, H, y, R):
-    """The measurement update with innovation y (m,), H (m, N_X), R diagonal (m,): Joseph form."""
+    """The measurement update with innovation y (m,), H (m, n), R diagonal (m,): Joseph form."""
     m = y.shape[0]
+    n = x.shape[0]
     PHt = Pc @ H.T
     S = H @ PHt
     for i in range(m):
         S[i, i] += R[i]
     K = PHt @ np.linalg.inv(S)
     dx = K @ y
-    for i in range(N_X):
+    for i in range(n):
         x[i] += dx[i]
-    IKH = np.eye(N_X) - K @ H
+    IKH = np.eye(n) - K @ H
     KRK = (K * R) @ K.T
     Pn = IKH @ Pc @ IKH.T + KRK
-    for i in range(N_X):
-        for j in range(N_X):
+    for i in range(n):
+        for j in range(n):
             Pc[i, j] = 0.5 * (Pn[i, j] + Pn[j, i])
 
 
@@ -253,7 +293,8 @@ def _wrap(a):
 @njit
 def _imu_update(x, Pc, gyro, accel, motor, P, o):
     """The update with one IMU sample (gyro, accel (3,)) under the motors' torques ``motor`` at its instant."""
-    H = np.zeros((6, N_X))
+    n = x.shape[0]
+    H = np.zeros((6, n))
     y = np.empty(6)
     R = np.empty(6)
     for i in range(3):
@@ -266,7 +307,8 @@ def _imu_update(x, Pc, gyro, accel, motor, P, o):
     _accel_model(x, f, tr, tp, ty, P, h0)
     xp = x.copy()
     hp = np.empty(3)
-    for j in range(12):
+    for jj in range(12 + n - N_X):         # the vehicle states and v̂_c (ν̇ of ν_r)
+        j = jj if jj < 12 else I_C + jj - 12
         dx = 1e-6 * max(1.0, abs(x[j]))
         xp[j] = x[j] + dx
         _accel_model(xp, f, tr, tp, ty, P, hp)
@@ -288,7 +330,7 @@ def _apply_slot(x, Pc, slot, motor, P, o, s):
     if s.buf_imu[slot]:
         _imu_update(x, Pc, s.buf_gyro[slot], s.buf_accel[slot], motor, P, o)
     if s.buf_depth[slot]:
-        H = np.zeros((1, N_X))
+        H = np.zeros((1, x.shape[0]))
         H[0, 2] = 1.0
         y = np.array([s.buf_z[slot] - x[2]])
         R = np.array([o.depth_sigma ** 2])
@@ -296,7 +338,7 @@ def _apply_slot(x, Pc, slot, motor, P, o, s):
     if s.buf_fix[slot]:
         full = s.buf_fix_full[slot] != 0
         m = 6 if full else 4
-        H = np.zeros((m, N_X))
+        H = np.zeros((m, x.shape[0]))
         y = np.empty(m)
         R = np.empty(m)
         for i in range(3):
@@ -346,7 +388,7 @@ def _advance(k, P, o, s):
             _propagate(s.x, s.P, mean, h, P, qh)
             if j < n and s.buf_sub_ok[slot, j]:
                 _imu_update(s.x, s.P, s.buf_sub_gyro[slot, j], s.buf_sub_accel[slot, j], s.motor, P, o)
-    for i in range(N_X):
+    for i in range(s.x.shape[0]):
         s.buf_x[slot, i] = s.x[i]
     s.buf_P[slot] = s.P
     for i in range(4):
@@ -429,7 +471,7 @@ def _take_fix(k, sample, P, o, s):
         s.buf_pose[js, 3 + i] = r.fix_attitude[i]
     s.fixes_used += 1
     # rerun from the fix's tick: its prior, all its measurements, then tick by tick to now
-    for i in range(N_X):
+    for i in range(s.x.shape[0]):
         s.x[i] = s.buf_x[js, i]
     s.P[:, :] = s.buf_P[js]
     for i in range(4):
@@ -471,15 +513,15 @@ def estimator_step(t_ns, sample, command, P, opts, state, out):
         return STEP_EVALUATED
     if s.last_k < 0:
         s.first_k = k
-        for i in range(N_X):
+        for i in range(s.x.shape[0]):
             s.x[i] = o.x0[i] if i < 12 else 0.0
-            for j in range(N_X):
+            for j in range(s.x.shape[0]):
                 s.P[i, j] = 0.0
             s.P[i, i] = o.sigma0[i] ** 2
         for i in range(4):
             s.motor[i] = 0.0
         slot = k % BUFFER
-        for i in range(N_X):
+        for i in range(s.x.shape[0]):
             s.buf_x[slot, i] = s.x[i]
         s.buf_P[slot] = s.P
         for i in range(4):
@@ -522,7 +564,8 @@ class Estimator:
         self._P = self.vehicle.packed()
         self._opts = estimator_options(profile, period, saturation, delay_ticks, model_motor_lag, process, x0,
                                        allocation)
-        self._state = estimator_state()
+        self.n_states = int(self._opts[0]["q"].shape[0])
+        self._state = estimator_state(self.n_states)
         self._out = estimator_output()
         self._kopts, self._kstate, self._kout = kernel_view(self._opts), kernel_view(self._state), kernel_view(self._out)
         self._period_ns = int(self._opts[0]["period_ns"])
@@ -555,8 +598,23 @@ class Estimator:
 
     @property
     def full_state(self) -> np.ndarray:
-        """x̂ (24,): the vehicle state, the disturbance accelerations d_ν, d_ω and the biases b_g, b_a."""
+        """x̂ (24,) or (27,): the vehicle state, the disturbance accelerations d_ν, d_ω, the biases b_g,
+        b_a (and the current v̂_c, with the profile's current state)."""
         return self._state[0]["x"].copy()
+
+    @property
+    def current(self) -> np.ndarray:
+        """The estimated current v̂_c (3,) NED m/s; zeros without the current state."""
+        if self.n_states == N_X:
+            return np.zeros(3)
+        return self._state[0]["x"][I_C:I_C + N_CURRENT].copy()
+
+    @property
+    def current_sigma(self) -> np.ndarray:
+        """σ of v̂_c (3,) m/s (zeros without the current state)."""
+        if self.n_states == N_X:
+            return np.zeros(3)
+        return np.sqrt(np.diag(self._state[0]["P"])[I_C:I_C + N_CURRENT])
 
     @property
     def counts(self) -> dict:
@@ -565,7 +623,7 @@ class Estimator:
 
     def restart(self) -> None:
         """Forget everything (a clock that jumped back): the next tick starts from the initial estimate."""
-        self._state[0] = estimator_state()[0]
+        self._state[0] = estimator_state(self.n_states)[0]
 
 
 
@@ -629,5 +687,6 @@ def _estimate_quality(profile, period, vehicle, duration, seed, process):
     return tuple(float(np.sqrt(var[3 * g:3 * g + 3].mean())) for g in range(4))
 
 
-__all__ = ["Estimator", "estimate_quality", "design_for_sensing", "estimator_step", "estimator_options", "estimator_state", "estimator_output", "N_X", "BUFFER", "ESTIMATOR_PROCESS", "ESTIMATOR_PROCESS_PRESETS", "estimator_process",
-           "ESTIMATOR_OPTIONS", "ESTIMATOR_STATE", "ESTIMATOR_OUTPUT"]
+__all__ = ["Estimator", "estimate_quality", "design_for_sensing", "estimator_step", "estimator_options", "estimator_state", "estimator_output", "N_X", "N_X_CURRENT", "I_C", "BUFFER", "ESTIMATOR_PROCESS", "ESTIMATOR_PROCESS_PRESETS", "estimator_process",
+           "ESTIMATOR_OPTIONS", "ESTIMATOR_STATE", "ESTIMATOR_OUTPUT",
+           "ESTIMATOR_OPTIONS_CURRENT", "ESTIMATOR_STATE_CURRENT"]

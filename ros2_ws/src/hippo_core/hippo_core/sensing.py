@@ -110,6 +110,11 @@ class SensingProfile:
     # the infinity reference (a_x m, a_y m, ż m/s, P s) the setup is flown on (the tag field is placed
     # about its origin); empty: none named
     reference: tuple = ()
+    # the estimator's world-frame current state v̂_c (docs/sensing.md §2, "A current state"): a random walk
+    # of this σ per component (m/s per √s; 0: no current state, the 24-state filter of before) from a
+    # start of v̂_c = 0 with the σ below (m/s per component)
+    estimator_current_walk: float = 0.0
+    estimator_current_initial: float = 0.3
 
     @property
     def ideal(self) -> bool:
@@ -129,7 +134,8 @@ class SensingProfile:
                 raise ValueError(f"sensing '{name}' must be a positive number, got {v!r}")
         for name in ("gyro_noise", "gyro_bias_walk", "gyro_bias_initial", "accel_noise", "accel_bias_walk",
                      "accel_bias_initial", "pressure_noise", "p_atm", "fix_delay", "fix_sigma_position",
-                     "fix_sigma_angle", "outage_every", "outage_length"):
+                     "fix_sigma_angle", "outage_every", "outage_length", "estimator_current_walk",
+                     "estimator_current_initial"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"sensing '{name}' must be a finite number >= 0, got {v!r}")
