@@ -5,7 +5,8 @@ logging the NEES of the 12 vehicle states at every tick; per tick the average ov
 whose N-fold is χ²(12 N) for a consistent filter (Bar-Shalom, Li, Kirubarajan 2001, §5.4). Prints one
 JSON object per disturbance setting: the mean ANEES after 20 s against its expectation 12, the
 two-sided 95 % band of χ²(12 N)/N, the fraction of ticks inside it, and the position and velocity RMS
-errors of the estimate.   Run: scripts/bench.sh nees  (HIPPO_BENCH_RUNS, 50; HIPPO_BENCH_DURATION, 100 s)
+errors of the estimate.   Run: scripts/bench.sh nees  (HIPPO_BENCH_RUNS, 50; HIPPO_BENCH_DURATION, 100 s;
+HIPPO_BENCH_SENSING, vision: a profile name or file, e.g. one with the current state)
 """
 import json
 import os
@@ -15,6 +16,7 @@ from scipy import stats
 
 RUNS = int(os.environ.get("HIPPO_BENCH_RUNS", "50"))
 DURATION = float(os.environ.get("HIPPO_BENCH_DURATION", "100"))
+SENSING = os.environ.get("HIPPO_BENCH_SENSING", "vision")
 
 
 def main():
@@ -23,7 +25,7 @@ def main():
 
     for dist in (False, True):
         scen = [Scenario(law="concave_passive", mode="sampled", duration=DURATION, disturbance=dist, seed=sd,
-                         design=make_design("robust"), sensing="vision", log_rate_hz=10.0) for sd in range(RUNS)]
+                         design=make_design("robust"), sensing=SENSING, log_rate_hz=10.0) for sd in range(RUNS)]
         res = run_many(scen, keep_results=True)
         t = res[0].t
         keep = t >= 20.0
@@ -31,7 +33,7 @@ def main():
         lo, hi = stats.chi2.ppf([0.025, 0.975], 12 * RUNS) / RUNS
         em = [r.estimator_metrics() for r in res]
         print(json.dumps({
-            "disturbance": dist, "runs": RUNS, "duration_s": DURATION,
+            "sensing": SENSING, "disturbance": dist, "runs": RUNS, "duration_s": DURATION,
             "anees_mean": round(float(anees.mean()), 3), "expected": 12,
             "band_95": [round(float(lo), 3), round(float(hi), 3)],
             "fraction_of_ticks_inside": round(float(np.mean((anees >= lo) & (anees <= hi))), 3),

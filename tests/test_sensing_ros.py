@@ -5,7 +5,7 @@ import time
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import PoseWithCovarianceStamped
+from geometry_msgs.msg import PoseWithCovarianceStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import FluidPressure, Imu
 
@@ -18,15 +18,17 @@ from ros_harness import Suite
 DURATION = 6.0
 
 
-def _sensed_lockstep(seed, sensing="vision", duration=DURATION, process="nominal", reference=None):
+def _sensed_lockstep(seed, sensing="vision", duration=DURATION, process="nominal", reference=None, current=""):
     shared = {"sensing": sensing}
     reference = reference or {}            # the reference node's and the controller's trajectory parameters
-    s = Suite(sim={"duration": duration, "disturbance": True, "seed": seed, **shared},
+    s = Suite(sim={"duration": duration, "disturbance": True, "seed": seed, "current": current, **shared},
               ctl={"control_law": "concave_passive", "design": "robust", "estimator_process": process, **shared,
                    **reference},
               est={"estimator_process": process, **shared}, ref=dict(reference))
-    truth, got = [], {"imu": [], "pressure": [], "vision_pose": []}
+    truth, got = [], {"imu": [], "pressure": [], "vision_pose": [], "estimated_current": []}
     node = s.probe.node
+    node.create_subscription(Vector3Stamped, "estimated_current", lambda m: got["estimated_current"].append(
+        (ns_from_stamp(m.header.stamp), (m.vector.x, m.vector.y, m.vector.z))), RELIABLE)
     node.create_subscription(Odometry, "ground_truth/odometry", lambda m: truth.append((ns_from_stamp(m.header.stamp), m)),
                              RELIABLE)
     for topic, typ in (("imu", Imu), ("pressure", FluidPressure), ("vision_pose", PoseWithCovarianceStamped)):
@@ -73,6 +75,31 @@ def test_lockstep_with_a_plant_declared_off_the_model_equals_headless():
     nominal = run(Scenario(law="concave_passive", mode="sampled", duration=duration, disturbance=True, seed=4,
                            design=make_design("robust"), sensing="vision"))
     assert np.max(np.abs(nominal.state[:, :3] - r.state[:, :3])) > 1e-6     # the process noise does matter
+    assert summary["zero_torque_ticks"] == 0
+
+
+@pytest.mark.ros
+def test_lockstep_with_the_current_state_in_a_current_equals_headless(tmp_path):
+    """vision with the estimator's current state (docs/sensing.md §2, "A current state") on a plant in a
+    0.2 m/s current: the 27-state kernel on the node is the headless loop's to 1e-8 m, and the node
+    publishes its v̂_c on ``estimated_current`` once per tick. (1e-8, not the 24-state runs' 1e-9: the
+    fix's yaw reaches the node as a quaternion, a round trip of ~1e-16 rad, and the 27-state filter's
+    first fix, v̂_c not yet observable at rest, turns such a perturbation into ~1e-10 m where the
+    24-state one gives ~1e-15 m; measured 2.3e-9 m after 2 s. The headless loop and the kernel called
+    tick by tick from Python are equal bit for bit, docs/sensing.md §2.)"""
+    profile = tmp_path / "vision_current.yaml"
+    profile.write_text("base: vision\nestimator_current_walk: 0.01\n")
+    duration = 2.0
+    T, X, got, summary, _ = _sensed_lockstep(6, str(profile), duration, current="0.2,45")
+    r = run(Scenario(law="concave_passive", mode="sampled", duration=duration, disturbance=True, seed=6,
+                     design=make_design("robust"), sensing=str(profile), current="0.2,45"))
+    assert np.max(np.abs(T[:, :3] - r.state[:, :3])) < 1e-8
+    assert np.max(np.abs(X[:, :3] - r.estimate[:, :3])) < 1e-8
+    still = run(Scenario(law="concave_passive", mode="sampled", duration=duration, disturbance=True, seed=6,
+                         design=make_design("robust"), sensing="vision", current="0.2,45"))
+    assert np.max(np.abs(still.estimate[:, :3] - r.estimate[:, :3])) > 1e-6     # the current state does matter
+    vc = dict(got["estimated_current"])
+    assert len(vc) >= T.shape[0] - 1 and any(v != (0.0, 0.0, 0.0) for v in vc.values())
     assert summary["zero_torque_ticks"] == 0
 
 

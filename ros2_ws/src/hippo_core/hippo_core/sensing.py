@@ -214,7 +214,9 @@ SENSING_PROFILES = {
     # fake_vision 100 ms and 5 cm), yaw 2°, an outage of 1 s on average every 20 s
     "vision": SensingProfile(name="vision"),
 }
-PROFILE_FILES = {"apriltag": "sensing_apriltag.yaml"}     # named profiles that are data files (hippo_core/data)
+# named profiles that are data files (hippo_core/data); vision_current: vision with the estimator's current
+# state (docs/sensing.md §2, "A current state")
+PROFILE_FILES = {"apriltag": "sensing_apriltag.yaml", "vision_current": "sensing_vision_current.yaml"}
 
 
 def load_sensing(spec) -> SensingProfile:

@@ -4,7 +4,8 @@ Subscribes ``imu`` (sensor_msgs/Imu), ``pressure`` (sensor_msgs/FluidPressure), 
 (geometry_msgs/PoseWithCovarianceStamped, stamped when the fix was taken) and ``motor_commands``
 (hippo_msgs/MotorCommands: what the vehicle was told to do, the model's input); publishes ``odometry``
 (nav_msgs/Odometry in ``map_ned`` / ``<prefix>/base_link_frd`` with the estimate's covariance) once
-per tick, stamped with the tick. The filter is ``hippo_core.estimator`` (the kernel the headless loop
+per tick, stamped with the tick, and with a profile's current state (``estimator_current_walk`` > 0)
+``estimated_current`` (geometry_msgs/Vector3Stamped, map_ned, m/s) after it. The filter is ``hippo_core.estimator`` (the kernel the headless loop
 runs), made for the sensing profile of the parameters (``hippo_ros.sensors``: the σ it assumes).
 
 ``sync``:
@@ -20,7 +21,7 @@ sample, is rejected with a warning and counted; the estimate is unharmed.
 from __future__ import annotations
 
 import numpy as np
-from geometry_msgs.msg import PoseWithCovarianceStamped
+from geometry_msgs.msg import PoseWithCovarianceStamped, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sensor_msgs.msg import FluidPressure, Imu
@@ -96,6 +97,12 @@ class EstimatorNode(Node):
         self.ticks = 0
         self.rejected = 0
         self._pub = self.create_publisher(Odometry, "odometry", PUBLISHED)
+        # the estimated current v̂_c (NED, m/s), with a profile's current state (docs/sensing.md §2)
+        self._current_pub, self._current = None, None
+        if self.est.n_states > 24:
+            self._current = Vector3Stamped()
+            self._current.header.frame_id = fv.WORLD_NED
+            self._current_pub = self.create_publisher(Vector3Stamped, "estimated_current", PUBLISHED)
         self.create_subscription(Imu, "imu", self._on_imu, PUBLISHED)
         self.create_subscription(FluidPressure, "pressure", self._on_pressure, PUBLISHED)
         self.create_subscription(PoseWithCovarianceStamped, "vision_pose", self._on_fix, PUBLISHED)
@@ -228,6 +235,11 @@ class EstimatorNode(Node):
         m.pose.covariance = P[0:6, 0:6].reshape(-1).tolist()
         m.twist.covariance = P[6:12, 6:12].reshape(-1).tolist()
         self._pub.publish(m)
+        if self._current_pub is not None:
+            c = self.est.current
+            self._current.header.stamp = m.header.stamp
+            self._current.vector.x, self._current.vector.y, self._current.vector.z = float(c[0]), float(c[1]), float(c[2])
+            self._current_pub.publish(self._current)
 
 
 def main(args=None):

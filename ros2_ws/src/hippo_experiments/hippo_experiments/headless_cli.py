@@ -113,7 +113,9 @@ def add_sensing_options(parser) -> None:
                    help="ideal (the full odometry, with --odom-noise), mocap (pose 100 Hz, 10 ms late, 1 mm, 0.1°), "
                         "vision (position and yaw 10 Hz, 100 ms late, 5 cm, 2°, outages of 1 s every 20 s on "
                         "average), apriltag (the lab's AprilTag localisation: vision with 10 cm and 5.7°, "
-                        "hippo_core/data/sensing_apriltag.yaml), each with IMU and depth, or a YAML file of the "
+                        "hippo_core/data/sensing_apriltag.yaml), vision_current (vision with the estimator's "
+                        "current state, for water that moves: hippo_core/data/sensing_vision_current.yaml), each "
+                        "with IMU and depth, or a YAML file of the "
                         "profile's fields; the controller "
                         "then sees the estimator's output (default: ideal)")
     g.add_argument("--vision-rate", type=positive_float("--vision-rate"), default=None, metavar="HZ",

@@ -23,7 +23,7 @@ UNKNOWN = 1e6      # the variance of what a fix does not measure (vision: roll a
 def sensing_parameters():
     """The sensing profile and its single overrides, as node parameters (read-only)."""
     return [
-        ParameterSpec("sensing", "ideal", "what the vehicle measures: ideal (the full odometry), mocap, vision, apriltag or a "
+        ParameterSpec("sensing", "ideal", "what the vehicle measures: ideal (the full odometry), mocap, vision, apriltag, vision_current or a "
                       "profile YAML (docs/sensing.md); not ideal: the simulator publishes imu, pressure and "
                       "vision_pose instead of odometry, and the estimator makes the odometry", read_only=True,
                       validate=reason_of(load_sensing)),

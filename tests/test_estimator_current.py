@@ -1,0 +1,100 @@
+"""The sensing estimator's world-frame current state v̂_c (issue 22, docs/sensing.md §2 "A current
+state"): its model is the plant's own in a current, it finds a constant current and keeps the
+position where the filter without it is metres off, it stays near zero in still water, and without
+it the filter is the 24-state one of before."""
+import numpy as np
+import pytest
+
+from hippo_core.design import make_design
+from hippo_core.estimator import I_C, N_X, N_X_CURRENT, Estimator, _derivative
+from hippo_core.model import vehicle_derivative
+from hippo_core.params import P_VC, load_vehicle
+from hippo_core.sensing import SENSING_PROFILES, load_sensing
+from hippo_experiments.headless import Scenario, build, build_estimator
+
+WALK = 0.01          # m/s per √s: the σ of the tests' current state
+
+
+def _fly(current, walk, seconds, seed=0, trajectory="circle"):
+    """The closed loop tick by tick through the classes the nodes use (plant → sensors → estimator →
+    C-Passive, the robust design made for the estimate) on a trajectory in a current; returns (the
+    estimate's position RMS after 20 s, the tracking error after 20 s, v̂_c and the true v_c per tick)."""
+    prof = SENSING_PROFILES["vision"].replace(estimator_current_walk=walk)
+    sc = Scenario(law="concave_passive", mode="sampled", odom_noise="tank", seed=seed, duration=seconds,
+                  sensing=prof, design=make_design("robust"), trajectory=trajectory, current=current)
+    ctrl, plant = build(sc)
+    est = build_estimator(sc)
+    cmd = np.zeros(4)
+    pe, err, vch, vc = [], [], [], []
+    for k in range(int(round(seconds / sc.sample_period)) + 1):
+        t_ns = k * plant.period_ns
+        est.step(t_ns, plant.sense(t_ns), cmd)
+        ref = sc.reference.sample(t_ns / 1e9)
+        cmd = ctrl.step(t_ns, est.x, np.concatenate(ref)).torque
+        if k * sc.sample_period >= 20.0:
+            pe.append(np.sum((est.x[0:3] - plant.x[0:3]) ** 2))
+            err.append(np.linalg.norm(plant.x[0:3] - ref[0]))
+        vch.append(est.current)
+        vc.append(plant.current)
+        plant.step(t_ns, cmd)
+    return float(np.sqrt(np.mean(pe))), float(np.mean(err)), np.array(vch), np.array(vc)
+
+
+def test_the_current_states_model_is_the_plants():
+    """ẋ of the 27-state filter is ``vehicle_derivative`` with v̂_c in P's v_c entries (the plant's
+    current model: n(x) of ν_r = ν − Rᵀv_c, ν̇ − ω × Rᵀv_c), and v̂_c enters nothing else."""
+    P = load_vehicle().packed()
+    rng = np.random.default_rng(3)
+    x = np.zeros(N_X_CURRENT)
+    x[0:12] = rng.normal(0.0, 0.3, 12)
+    x[12:24] = rng.normal(0.0, 0.01, 12)
+    x[I_C:I_C + 3] = (0.15, -0.1, 0.03)
+    f, tr, tp, ty = 3.0, 0.1, -0.2, 0.05
+    got = np.empty(N_X_CURRENT)
+    _derivative(x, f, tr, tp, ty, P, got)
+    Pc = P.copy()
+    Pc[P_VC:P_VC + 3] = x[I_C:I_C + 3]
+    want = np.empty(12)
+    vehicle_derivative(x[0:12], f, tr, tp, ty, Pc, want)
+    want[6:12] += x[12:18]
+    assert np.array_equal(got[0:12], want)
+    assert np.all(got[12:] == 0.0)                      # d, b and v̂_c: random walks
+    still = np.empty(N_X)
+    _derivative(x[:N_X].copy(), f, tr, tp, ty, P, still)
+    assert np.max(np.abs(still[6:9] - got[6:9])) > 1e-3   # the current does change ν̇
+    assert np.all(P[P_VC:P_VC + 3] == 0.0)              # the controller's P is left alone
+
+
+def test_the_current_state_is_a_profile_field():
+    vis = load_sensing("vision")
+    assert Estimator(vis, 0.01).n_states == N_X
+    assert np.all(Estimator(vis, 0.01).current == 0.0)
+    est = Estimator(vis.replace(estimator_current_walk=WALK), 0.01)
+    assert est.n_states == N_X_CURRENT and est.full_state.shape == (N_X_CURRENT,)
+    with pytest.raises(ValueError, match="estimator_current_walk"):
+        vis.replace(estimator_current_walk=-0.01)
+
+
+def test_the_estimator_finds_a_constant_current_and_keeps_the_position():
+    """A 0.2 m/s current toward 135° on the circle: v̂_c within 0.03 m/s of it from 30 s on, the
+    estimate's position RMS ≤ 3 cm and the reference kept (≈ 0.11 m: the controller's design for the
+    estimate, not the estimate, is what is left, docs/sensing.md §2), where the filter without the
+    current state (the one of before, bit for bit) is far off and loses the reference (1-3 m)."""
+    rms, err, vch, vc = _fly("0.2,135", WALK, 40.0)
+    late = slice(3000, None)
+    assert np.max(np.linalg.norm(vch[late] - vc[late], axis=1)) < 0.03
+    assert rms <= 0.03 and err < 0.2
+    rms0, err0, vch0, _ = _fly("0.2,135", 0.0, 40.0)
+    assert np.all(vch0 == 0.0)
+    assert rms0 > 0.3 and err0 > 0.3                    # the filter of before loses the reference
+
+
+def test_in_still_water_the_current_estimate_stays_near_zero():
+    """No current: |v̂_c| stays below a quarter of the missions' 0.2 m/s after 20 s, and the estimate and
+    the tracking stay near the 24-state filter's (measured, seeds 1 / 2: position RMS 3.0 / 2.1 cm
+    against 2.0 / 1.3 cm, error 0.031 / 0.018 m against 0.023 / 0.014 m, |v̂_c| ≤ 0.029 / 0.039 m/s:
+    the current state's start-up from σ 0.3 m/s is inside this short run)."""
+    for seed in (1, 2):
+        rms, err, vch, _ = _fly("", WALK, 40.0, seed=seed)
+        assert np.max(np.linalg.norm(vch[2000:], axis=1)) < 0.05
+        assert rms <= 0.035 and err < 0.04
