@@ -11,7 +11,6 @@ beside the truth. Usage:
 from __future__ import annotations
 
 import argparse
-import dataclasses
 
 import numpy as np
 

@@ -5,8 +5,9 @@ Subscribes ``imu`` (sensor_msgs/Imu), ``pressure`` (sensor_msgs/FluidPressure), 
 (hippo_msgs/MotorCommands: what the vehicle was told to do, the model's input); publishes ``odometry``
 (nav_msgs/Odometry in ``map_ned`` / ``<prefix>/base_link_frd`` with the estimate's covariance) once
 per tick, stamped with the tick, and with a profile's current state (``estimator_current_walk`` > 0)
-``estimated_current`` (geometry_msgs/Vector3Stamped, map_ned, m/s) after it. The filter is ``hippo_core.estimator`` (the kernel the headless loop
-runs), made for the sensing profile of the parameters (``hippo_ros.sensors``: the σ it assumes).
+``estimated_current`` (geometry_msgs/Vector3Stamped, map_ned, m/s) after it. The filter is
+``hippo_core.estimator`` (the kernel the headless loop runs), made for the sensing profile of the
+parameters (``hippo_ros.sensors``: the σ it assumes).
 
 ``sync``:
 * ``lockstep`` (with the simulator): tick k is processed once its ``sensor_tick`` (hippo_msgs/SensorTick)
