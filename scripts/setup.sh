@@ -73,9 +73,11 @@ if [ "$FORCE" = 1 ] || [ "$want" != "$have" ]; then
   say "installing $(grep -cvE '^\s*(#|$)' "$REQ") pinned packages from ${REQ#$ROOT/} (first time: about a minute)"
   quiet_pip install -q --disable-pip-version-check --upgrade "pip>=23" >/dev/null
   if [ "$WORLD" = pypi ]; then
-    # uv (requirements/uv.txt) installs the lock in parallel; pip where uv cannot be had or fails
+    # uv (requirements/uv.txt) installs the lock in parallel; pip where uv cannot be had or fails.
+    # --native-tls: the system's certificate store, as pip's (without it uv trusts only its own bundled
+    # roots, and behind a TLS-inspecting proxy with SSL_CERT_FILE unset it failed: UnknownIssuer)
     if quiet_pip install -q --disable-pip-version-check -r "$ROOT/requirements/uv.txt" >/dev/null 2>&1 \
-       && "$VENV/bin/uv" pip install --quiet --python "$VENV/bin/python" --no-deps -r "$REQ"; then
+       && "$VENV/bin/uv" pip install --quiet --native-tls --python "$VENV/bin/python" --no-deps -r "$REQ"; then
       :
     else
       say "uv was not available or failed: installing with pip"

@@ -145,7 +145,7 @@ BAD = [
     (("--disturbance", "yes"), "--disturbance must be on or off, got 'yes'"),
     (("--mode", "fast"), "--mode must be lockstep or realtime, got 'fast'"),
     (("--domain", "999"), "--domain must be a whole number in 0..232, got '999'"),
-    (("--sensing", "sonar"), "--sensing: sensing 'sonar': give one of ideal, mocap, vision, apriltag or a YAML file of a profile"),
+    (("--sensing", "sonar"), "--sensing: sensing 'sonar': give one of ideal, mocap, vision, apriltag, vision_current or a YAML file of a profile"),
     (("--sensing", "vision", "--rate", "30"), "--sensing: sensing 'imu_rate' = 100 Hz must divide the tick rate 30 Hz or be a whole multiple of it, at most 20×"),
     (("--sensing", "vision", "--estimator-process", "fast"), "--estimator-process: estimator process noise 'fast': give "
                                                              "nominal or robust or four numbers 'σa,σj,σα,σjω' > 0 "
