@@ -8,6 +8,8 @@ it joined, and from its first one on it gets every tick. Eager (``lazy_publisher
 ``launch.sh --record`` sets), the same late subscriber receives the history: the test sees the
 difference.
 """
+import time
+
 import rclpy
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry
@@ -46,8 +48,15 @@ def _late_subscriber_run(lazy):
         joined = s.sim.k * P
         late = s.add(rclpy.create_node("late_viewer", context=s.ctx))
         got = {t: [] for t in {**PER_TICK, **AT_20_HZ}}
-        for topic, typ in {**PER_TICK, **AT_20_HZ}.items():
-            late.create_subscription(typ, topic, lambda m, t=topic: got[t].append(_stamp(m)), LATE)
+        subs = [late.create_subscription(typ, topic, lambda m, t=topic: got[t].append(_stamp(m)), LATE)
+                for topic, typ in {**PER_TICK, **AT_20_HZ}.items()]
+        # matched before the run goes on (the nodes are not spun meanwhile, so the run stands still at
+        # `joined`; discovery runs in DDS's own threads): on a fast machine the lockstep ran past the writers'
+        # history of 100 ticks while the late reader was being matched, and the eager history was gone
+        deadline = time.monotonic() + 30.0
+        while not all(sub.get_publisher_count() >= 1 for sub in subs):
+            assert time.monotonic() < deadline, "the late subscriber did not match every publisher within 30 s"
+            time.sleep(0.01)
         s.run_to_end()
         s.spin_until(lambda: all(got[t] and got[t][-1] >= 2 * 10**9 - (P if t == "motor_torques" else 0)
                                  for t in PER_TICK), timeout=30.0, what="the last tick at the late subscriber")
