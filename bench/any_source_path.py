@@ -23,10 +23,10 @@ PARAMS = "speed=0.6,accel=0.3"
 
 
 def main():
-    from geometry_msgs.msg import PoseStamped
     from nav_msgs.msg import Path
 
     import test_any_source as tas
+    from ros_harness import path_message
     from hippo_core.trajectories import path_trajectory
     from hippo_experiments.headless import Scenario, run
     from hippo_ros.common import RELIABLE
@@ -40,13 +40,7 @@ def main():
         pub = src.create_publisher(Path, "path", RELIABLE)
         rig.spin_until(lambda: src.pub.get_subscription_count() >= 1 and src.cmd_sub.get_publisher_count() >= 1
                        and rig.answers.matched() and pub.get_subscription_count() >= 1, what="discovery")
-        m = Path()
-        m.header.frame_id = "map_ned"
-        for x, y, z in POINTS:
-            ps = PoseStamped()
-            ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = x, y, z
-            m.poses.append(ps)
-        pub.publish(m)
+        pub.publish(path_message(POINTS))
         rig.spin_until(lambda: rig.ctl.paths == 1, what="the Path at the controller")
         assert np.array_equal(rig.ctl.trajectory.description, src.ref.description)
         src.begin()

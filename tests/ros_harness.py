@@ -252,6 +252,24 @@ class Suite:
         close(self.ctx, self.executor, self.nodes + ([self.probe.node] if self.probe else []))
 
 
+def path_message(points, stamp_sec=0, pose_stamps_sec=None):
+    """A nav_msgs/Path in map_ned through ``points`` ((x, y, z), m), its header stamped ``stamp_sec``
+    and each pose ``pose_stamps_sec`` (s; None: 0), as a planner would send it on ``path``."""
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+
+    m = Path()
+    m.header.frame_id = "map_ned"
+    m.header.stamp.sec = int(stamp_sec)
+    for i, (x, y, z) in enumerate(points):
+        ps = PoseStamped()
+        if pose_stamps_sec is not None:
+            ps.header.stamp.sec = int(pose_stamps_sec[i])
+        ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = float(x), float(y), float(z)
+        m.poses.append(ps)
+    return m
+
+
 def bag_content(mcap_path):
     """topic → {stamp: comparable content} of a recorded .mcap, one message per stamp (a retransmitted tick
     is recorded twice with the same bytes): the raw CDR bytes, but for controller_state, which carries the

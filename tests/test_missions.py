@@ -175,11 +175,11 @@ def test_a_received_path_becomes_both_nodes_trajectory(suite_factory):
     """trajectory 'path': a nav_msgs/Path received at run time becomes the reference node's and the controller's
     trajectory alike (the same description, from its header stamp on), reference_path shows it; a Path whose
     poses' stamps go back is rejected by both with a warning and the last valid trajectory kept."""
-    from geometry_msgs.msg import PoseStamped
     from nav_msgs.msg import Path
 
     from hippo_core.trajectories import path_trajectory
     from hippo_ros.common import LATCHED, RELIABLE
+    from ros_harness import path_message
 
     desc = {"trajectory": "path", "trajectory_params": "speed=0.5,accel=0.2"}
     s = suite_factory(nodes=("controller", "reference"), ctl={"sync": "any_source", **desc}, ref=desc)
@@ -190,15 +190,7 @@ def test_a_received_path_becomes_both_nodes_trajectory(suite_factory):
     pts = [(0.0, 0.0, 0.0), (3.0, 1.0, 0.2), (5.0, -1.0, 0.5), (8.0, 0.0, 0.5)]
 
     def path(stamps):
-        m = Path()
-        m.header.frame_id = "map_ned"
-        m.header.stamp.sec = 2
-        for (x, y, z), st in zip(pts, stamps):
-            ps = PoseStamped()
-            ps.header.stamp.sec = st
-            ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = x, y, z
-            m.poses.append(ps)
-        return m
+        return path_message(pts, 2, stamps)
 
     s.spin_until(lambda: pub.get_subscription_count() >= 2, timeout=10.0, what="the nodes' path subscriptions")
     pub.publish(path([0, 0, 0, 0]))
@@ -220,12 +212,11 @@ def _recorded_path_run(tmp_path, name, ctl, nodes, pts, params, duration=2.0):
     """A lockstep run of trajectory 'path' recorded to a bag: the controller (and the reference node, if in
     ``nodes``) and the recorder up first, a latched Path of ``pts`` (stamp 0) published to them, the
     simulator started once every node holds it. Returns (the closed suite, the bag, the live (t, X))."""
-    from geometry_msgs.msg import PoseStamped
     from nav_msgs.msg import Path
 
     from hippo_ros.common import LATCHED
     from hippo_sim.simulator_node import SimulatorNode
-    from ros_harness import Suite, params as node_params
+    from ros_harness import Suite, path_message, params as node_params
 
     desc = {"trajectory": "path", "trajectory_params": params}
     info = {"law": ctl.get("control_law", "passive"), "disturbance": "off", "rate_hz": 100.0, "mode": "lockstep",
@@ -237,13 +228,7 @@ def _recorded_path_run(tmp_path, name, ctl, nodes, pts, params, duration=2.0):
         pub = s.probe.node.create_publisher(Path, "path", LATCHED)
         readers = 1 + len(nodes)                       # the nodes and the recorder
         s.spin_until(lambda: pub.get_subscription_count() >= readers, timeout=20.0, what="the path subscriptions")
-        m = Path()
-        m.header.frame_id = "map_ned"
-        for x, y, z in pts:
-            ps = PoseStamped()
-            ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = x, y, z
-            m.poses.append(ps)
-        pub.publish(m)
+        pub.publish(path_message(pts))
         holders = [n for n in (s.ctl, s.ref) if n is not None]
         s.spin_until(lambda: all(n.paths == 1 for n in holders), timeout=10.0, what="the Path at the nodes")
         s.sim = SimulatorNode(context=s.ctx, parameter_overrides=node_params(

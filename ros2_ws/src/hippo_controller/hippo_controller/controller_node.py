@@ -20,7 +20,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from hippo_controller.reference_node import PARAMS as REFERENCE_PARAMS
-from hippo_controller.reference_node import trajectory_from_path, trajectory_of
+from hippo_controller.reference_node import trajectory_of
 from hippo_core import frames
 from hippo_core.actuators import SATURATION_MODES, saturate
 from hippo_core.controller import Controller, StaleTick
@@ -33,7 +33,7 @@ from hippo_core.gains import (CHANNELS, GainError, channel_spec, channel_values,
 from hippo_core.laws import LAW_IDS
 from hippo_core.params import P_CD, P_HA, P_TMAX, load_vehicle, vehicle_file_problem
 from hippo_core.reference import InfinityReference
-from hippo_core.trajectories import Trajectory, TrajectoryError, trajectory_reference
+from hippo_core.trajectories import Trajectory, TrajectoryError, trajectory_from_path, trajectory_reference
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
 from hippo_ros.common import (LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, reason_of,
                               run_node, wanted)

@@ -36,8 +36,8 @@ from hippo_ros.common import (LATCHED, LAZY_PUBLISHERS, PUBLISHED, RELIABLE, Par
                               seconds_from_ns, stamp_from_ns, wanted)
 
 from hippo_core.reference import PAPER_AX, PAPER_AY, PAPER_PERIOD, PAPER_Z_RATE
-from hippo_core.trajectories import Trajectory, TrajectoryError, build_trajectory, trajectory_reference
-from hippo_core.trajectories import trajectory_from_path as path_trajectory_of_message
+from hippo_core.trajectories import (Trajectory, TrajectoryError, build_trajectory, trajectory_from_path,
+                                     trajectory_reference)
 
 TRAJECTORY_PARAMS = ("trajectory", "trajectory_params", "ax", "ay", "z_rate", "period")
 
@@ -46,13 +46,6 @@ def trajectory_of(values) -> Trajectory:
     """The trajectory of a node's parameters (the reference node's and the controller's, which share the names)."""
     return build_trajectory(values["trajectory"], values["trajectory_params"],
                             (values["ax"], values["ay"], values["z_rate"], values["period"]))
-
-
-def trajectory_from_path(msg: Path, params_text: str) -> Trajectory:
-    """The ``path`` trajectory of a received nav_msgs/Path (map_ned; docs/trajectories.md §2): its poses
-    time-parameterised under the trajectory_params' speed and accel, from the Path's header stamp
-    (``hippo_core.trajectories.trajectory_from_path``, which the bag analysis uses too)."""
-    return path_trajectory_of_message(msg, params_text)
 
 
 TRAJECTORY_SPECS = [

@@ -30,7 +30,7 @@ from sensor_msgs.msg import FluidPressure, Imu
 from hippo_core import frames_viz as fv
 from hippo_core.actuators import SATURATION_MODES
 from hippo_core.conventions import values_from_state
-from hippo_core.estimator import Estimator, estimator_process
+from hippo_core.estimator import N_X, Estimator, estimator_process
 from hippo_core.params import load_vehicle, vehicle_file_problem
 from hippo_core.sensing import imu_timing
 from hippo_core.thrusters import load_thrusters
@@ -100,7 +100,7 @@ class EstimatorNode(Node):
         self._pub = self.create_publisher(Odometry, "odometry", PUBLISHED)
         # the estimated current v̂_c (NED, m/s), with a profile's current state (docs/sensing.md §2)
         self._current_pub, self._current = None, None
-        if self.est.n_states > 24:
+        if self.est.n_states > N_X:
             self._current = Vector3Stamped()
             self._current.header.frame_id = fv.WORLD_NED
             self._current_pub = self.create_publisher(Vector3Stamped, "estimated_current", PUBLISHED)
