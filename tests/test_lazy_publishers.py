@@ -60,6 +60,10 @@ def _late_subscriber_run(lazy):
         s.run_to_end()
         s.spin_until(lambda: all(got[t] and got[t][-1] >= 2 * 10**9 - (P if t == "motor_torques" else 0)
                                  for t in PER_TICK), timeout=30.0, what="the last tick at the late subscriber")
+        if not lazy:    # DDS repairs a late reader's history after the match, beside the live ticks: on busy
+            # cores (CI) the run's last tick came first, so the history is waited for, not assumed delivered
+            s.spin_until(lambda: all(got[t] and min(got[t]) < joined for t in PER_TICK), timeout=30.0,
+                         what="the writers' history at the late subscriber")
         return joined, got
     finally:
         s.close()
