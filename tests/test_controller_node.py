@@ -346,6 +346,21 @@ def test_with_sensing_the_nodes_guidance_cap_follows_its_trajectory_as_headless(
                                                                   design=make_design("robust")))
 
 
+def test_with_sensing_and_a_curve_allocation_the_node_assumes_the_thrusters_lag_as_headless(bench_factory):
+    """The node's design for an estimate with the ``hippocampus`` allocation and no motor lag of its own
+    assumes the thrusters' 50 ms (the cap Q1 <= 1/(2 tau) = 10 1/s), the headless runner's design exactly
+    (hippo_core.estimator.design_for_sensing; docs/hippocampus.md §7)."""
+    from hippo_core.design import make_design
+    from hippo_experiments.headless import Scenario, controller_design
+
+    b = bench_factory(6, [Parameter("control_law", value="concave_passive"), Parameter("design", value="robust"),
+                          Parameter("sensing", value="vision"), Parameter("allocation", value="hippocampus")])
+    want = controller_design(Scenario(mode="sampled", sensing="vision", design=make_design("robust"),
+                                      allocation="hippocampus"))
+    assert want.model_motor_lag == (0.05, 0.05) and want.guidance_gain == pytest.approx(10.0)
+    assert b.ctl.controller.design == want
+
+
 def test_odometry_that_stops_gets_zero_torque_but_not_while_a_tick_waits(bench_factory):
     """Without odometry for odometry_timeout the node commands zero torque (stamped with the last tick
     answered); but not while a tick of its own waits for its setpoint: a lockstep simulator is then

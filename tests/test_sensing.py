@@ -597,3 +597,20 @@ def test_on_the_tank_curve_the_speed_cap_stops_c_passive_chattering(monkeypatch)
     uncapped = run(s).summary()
     assert capped["saturation_fraction"] < 0.1 < 0.5 < uncapped["saturation_fraction"], (capped, uncapped)
     assert capped["mean_after_20s"] < uncapped["mean_after_20s"], (capped, uncapped)
+
+
+def test_the_design_for_an_estimate_assumes_a_curve_allocations_lag():
+    """With a curve allocation whose thrusters lag and no motor lag of the design's own, the design for an
+    estimate assumes the thrusters' lag (the cap Q1 <= 1/(2 tau)), as the controller's rotor model and the
+    estimator do; a lag of the design's own and the linear allocation keep the design as it was
+    (docs/hippocampus.md §7)."""
+    from hippo_core.estimator import design_for_sensing
+
+    prof, d = load_sensing("vision"), make_design("robust")
+    plain = design_for_sensing(d, prof, 0.01)
+    assert plain.model_motor_lag == (0.0, 0.0)
+    curved = design_for_sensing(d, prof, 0.01, allocation="hippocampus")
+    assert curved == dataclasses.replace(plain, model_motor_lag=(0.05, 0.05), guidance_gain=10.0)
+    own = dataclasses.replace(d, model_motor_lag=(0.02, 0.02))
+    assert design_for_sensing(own, prof, 0.01, allocation="hippocampus") == design_for_sensing(own, prof, 0.01)
+    assert design_for_sensing(d, prof, 0.01, allocation="linear") == plain

@@ -18,13 +18,14 @@ from ros_harness import Suite
 DURATION = 6.0
 
 
-def _sensed_lockstep(seed, sensing="vision", duration=DURATION, process="nominal", reference=None, current=""):
+def _sensed_lockstep(seed, sensing="vision", duration=DURATION, process="nominal", reference=None, current="",
+                     sim=None, ctl=None, est=None):
     shared = {"sensing": sensing}
     reference = reference or {}            # the reference node's and the controller's trajectory parameters
-    s = Suite(sim={"duration": duration, "disturbance": True, "seed": seed, "current": current, **shared},
+    s = Suite(sim={"duration": duration, "disturbance": True, "seed": seed, "current": current, **shared, **(sim or {})},
               ctl={"control_law": "concave_passive", "design": "robust", "estimator_process": process, **shared,
-                   **reference},
-              est={"estimator_process": process, **shared}, ref=dict(reference))
+                   **reference, **(ctl or {})},
+              est={"estimator_process": process, **shared, **(est or {})}, ref=dict(reference))
     truth, got = [], {"imu": [], "pressure": [], "vision_pose": [], "estimated_current": []}
     node = s.probe.node
     node.create_subscription(Vector3Stamped, "estimated_current", lambda m: got["estimated_current"].append(
@@ -76,6 +77,25 @@ def test_lockstep_with_a_plant_declared_off_the_model_equals_headless():
                            design=make_design("robust"), sensing="vision"))
     assert np.max(np.abs(nominal.state[:, :3] - r.state[:, :3])) > 1e-6     # the process noise does matter
     assert summary["zero_torque_ticks"] == 0
+
+
+@pytest.mark.ros
+def test_lockstep_with_vision_on_the_stacks_thrusters_equals_headless():
+    """Vision on the stack's thrusters (curve, dead band, rotor lag, 110 ms delay) with the ``hippocampus``
+    allocation and the 11-tick prediction: the estimator node lags the rotor as the headless loop's
+    estimator, and the controller node's design assumes the thrusters' lag as the headless one, to 1e-9 m
+    (docs/hippocampus.md §12)."""
+    duration = 2.0
+    T, X, _, summary, _ = _sensed_lockstep(5, duration=duration, sim={"thrusters": "hippocampus"},
+                                           ctl={"allocation": "hippocampus", "predict_ticks": 11},
+                                           est={"allocation": "hippocampus", "command_delay_ticks": 11})
+    r = run(Scenario(law="concave_passive", mode="sampled", duration=duration, disturbance=True, seed=5,
+                     design=make_design("robust"), sensing="vision", thrusters="hippocampus",
+                     allocation="hippocampus", predict=True))
+    assert T.shape == r.state.shape and summary["zero_torque_ticks"] == 0
+    assert np.max(np.abs(T[:, :3] - r.state[:, :3])) < 1e-9
+    assert np.max(np.abs(X[:, :3] - r.estimate[:, :3])) < 1e-9
+    assert np.max(np.abs(r.state[-1, :3])) > 0.05          # it moved (after the 110 ms delay)
 
 
 @pytest.mark.ros

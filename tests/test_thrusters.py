@@ -130,16 +130,19 @@ def test_lockstep_with_the_stack_equals_headless():
     assert np.max(np.abs(r.state[-1, :3])) > 0.05          # it moved (after the 110 ms delay)
 
 
-def test_the_sensing_estimator_takes_the_thrusts_of_a_curve_allocation(P):
+def test_the_sensing_estimator_takes_the_thrusts_of_a_curve_allocation(P, tmp_path):
     """With a curve allocation the motor commands are rotor speeds: the estimator (node and headless alike,
     ``estimator_step``) propagates the thrusts the curve gives them, as the controller step's own model
-    does, bit for bit an estimator fed those thrusts; fed the bare commands it is not."""
+    does. Without a lag (an allocation file with ``lag: 0``): bit for bit an estimator fed those thrusts;
+    fed the bare commands it is not."""
     from hippo_core.estimator import Estimator
     from hippo_core.sensing import load_sensing
 
     prof = load_sensing("vision")
     plant = Plant(TS, sensing=prof, seed=2)
-    curved, by_thrust, bare = (Estimator(prof, TS, allocation="hippocampus"), Estimator(prof, TS),
+    no_lag = tmp_path / "no_lag.yaml"
+    no_lag.write_text("base: hippocampus\nlag: 0\n")
+    curved, by_thrust, bare = (Estimator(prof, TS, allocation=str(no_lag)), Estimator(prof, TS),
                                Estimator(prof, TS))
     C, lim = load_thrusters("hippocampus").curve_array(), P[P_TMAX]
     for k in range(60):
@@ -152,6 +155,35 @@ def test_the_sensing_estimator_takes_the_thrusts_of_a_curve_allocation(P):
         by_thrust.step(k * 10_000_000, s, thrust)
         bare.step(k * 10_000_000, s, cmd)
     assert np.array_equal(curved.x, by_thrust.x) and not np.allclose(curved.x, bare.x, atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", [2, 3, 4])
+def test_the_sensing_estimator_lags_the_rotor_as_the_controller_does(P, tmp_path, seed):
+    """With the ``hippocampus`` allocation the estimator assumes the thrusters' 50 ms rotor lag, on the
+    rotor speed with the thrust through the curve (``rotor_over``, the controller step's model), and on a
+    plant with those thrusters (no transport delay, so the command's tick is known) it keeps the velocity
+    (an open-loop flight of 6 s through the dead band, vision fixes): a few cm/s RMS, against 0.26-0.40
+    m/s with the curve and no lag, the model it had (docs/hippocampus.md §7; it lost the vehicle: 2.5 m)."""
+    from hippo_core.estimator import Estimator
+    from hippo_core.sensing import load_sensing
+
+    prof = load_sensing("vision")
+    no_lag = tmp_path / "no_lag.yaml"
+    no_lag.write_text("base: hippocampus\nlag: 0\n")
+    plant = Plant(TS, sensing=prof, seed=seed, thrusters=thruster_overrides(HC, delay=0.0))
+    ests = {"rotor": Estimator(prof, TS, allocation="hippocampus"), "no lag": Estimator(prof, TS, allocation=str(no_lag))}
+    err = {n: [] for n in ests}
+    lim, prev = P[P_TMAX], np.zeros(4)
+    for k in range(600):
+        cmd = lim * (np.array([0.6, 0.4, -0.3, 0.2]) * math.cos(0.05 * k) + 0.1 * math.sin(0.3 * k))
+        s = plant.sense(k * 10_000_000)
+        for n, e in ests.items():
+            e.step(k * 10_000_000, s, prev)        # the command that acted over the tick just ended
+            err[n].append(np.linalg.norm(e.x[6:9] - plant.x[6:9]))
+        plant.step(k * 10_000_000, cmd)
+        prev = cmd
+    rms = {n: float(np.sqrt(np.mean(np.square(v[100:])))) for n, v in err.items()}
+    assert rms["rotor"] < 0.05 and rms["rotor"] < 0.25 * rms["no lag"], rms
 
 
 def _rotor_loop(vehicle, design, ticks=300):

@@ -116,7 +116,7 @@ def _design(values, vehicle=None) -> SampledDesign:
     if prof.ideal:
         return d
     return design_for_sensing(d, prof, values["control_period"], vehicle, values["estimator_process"],
-                              reference=trajectory_of(values))
+                              reference=trajectory_of(values), allocation=values["allocation"])
 
 
 def _preset_design(values) -> SampledDesign:

@@ -23,6 +23,7 @@ loop (docs/sensing.md §2 says why not filterpy).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -30,10 +31,11 @@ import numpy as np
 from ._jit import kernel_view, njit
 from .actuators import C_SIZE, SATURATION_MODES, curve_thrust, saturate, wrench_from_motors
 from .model import vehicle_derivative
-from .design import MAX_IMU_PER_TICK, design_for_estimate
+from .design import MAX_IMU_PER_TICK, design_for_estimate, motor_lag
 from .params import P_TMAX, P_VC
 from .sensing import GRAVITY, SensingProfile, imu_timing
-from .step import STEP_EVALUATED, STEP_REPEATED, STEP_STALE, motor_response
+from .integrators import DEFAULT_MAX_SUBSTEP, substeps_for
+from .step import STEP_EVALUATED, STEP_REPEATED, STEP_STALE, motor_response, rotor_over
 
 N_X = 24
 BUFFER = 128            # ticks of the past kept (1.28 s at 100 Hz): a fix older than that is rejected
@@ -55,6 +57,8 @@ def _options_dtype(n):
         ("fix_sigma_position", "f8"), ("fix_sigma_angle", "f8"),
         ("imu_per_tick", "i8"),              # m > 1: an IMU faster than the tick (its samples split the time update)
         ("allocation", "u1"), ("curve", "f8", (C_SIZE,)),   # the commands invert this curve: its thrusts act
+        # with a curve and a lag: the lag on the rotor speed, the thrust the curve's (the controller's model)
+        ("rotor_model", "u1"), ("rotor_substeps", "i8"),
     ])
 
 
@@ -132,6 +136,12 @@ def estimator_options(profile: SensingProfile, period: float, saturation: str = 
             r["allocation"] = 1
             r["curve"][:] = prof.curve_array()
     r["model_tau_up"], r["model_tau_down"] = (float(v) for v in model_motor_lag)
+    if r["allocation"]:          # the controller's model of its thrusters (hippo_core.design.controller_options)
+        if r["model_tau_up"] == 0.0 and r["model_tau_down"] == 0.0:
+            r["model_tau_up"] = r["model_tau_down"] = prof.lag
+        if r["model_tau_up"] > 0.0 or r["model_tau_down"] > 0.0:
+            r["rotor_model"] = 1
+            r["rotor_substeps"] = substeps_for(ts, DEFAULT_MAX_SUBSTEP)
     sa, sj, sw, swj = estimator_process(process)
     q = np.zeros(n)
     q[0:3] = 0.0
@@ -292,7 +302,8 @@ def _wrap(a):
 
 @njit
 def _imu_update(x, Pc, gyro, accel, motor, P, o):
-    """The update with one IMU sample (gyro, accel (3,)) under the motors' torques ``motor`` at its instant."""
+    """The update with one IMU sample (gyro, accel (3,)) under the motors' state ``motor`` at its instant
+    (their torques, or with ``o.rotor_model`` the rotor speeds, whose thrusts ``_thrusts`` gives)."""
     n = x.shape[0]
     H = np.zeros((6, n))
     y = np.empty(6)
@@ -302,7 +313,7 @@ def _imu_update(x, Pc, gyro, accel, motor, P, o):
         H[i, I_BG + i] = 1.0
         y[i] = gyro[i] - (x[9 + i] + x[I_BG + i])
         R[i] = o.gyro_sigma ** 2
-    f, tr, tp, ty = wrench_from_motors(motor, P)
+    f, tr, tp, ty = wrench_from_motors(_thrusts(motor, o, P[P_TMAX]), P)
     h0 = np.empty(3)
     _accel_model(x, f, tr, tp, ty, P, h0)
     xp = x.copy()
@@ -326,7 +337,7 @@ def _imu_update(x, Pc, gyro, accel, motor, P, o):
 @njit
 def _apply_slot(x, Pc, slot, motor, P, o, s):
     """The measurements stored in ``slot`` applied to x, P (the prior of that tick); ``motor``: the
-    motors' torques at that instant (for the accelerometer's ν̇)."""
+    motors' state at that instant (for the accelerometer's ν̇; ``_imu_update``)."""
     if s.buf_imu[slot]:
         _imu_update(x, Pc, s.buf_gyro[slot], s.buf_accel[slot], motor, P, o)
     if s.buf_depth[slot]:
@@ -358,6 +369,27 @@ def _apply_slot(x, Pc, slot, motor, P, o, s):
 
 
 @njit
+def _thrusts(motor, o, limit):
+    """The thrusts of the motors' state: the torques themselves, or with ``o.rotor_model`` the curve's
+    thrusts of the rotor speeds (normalised)."""
+    out = np.empty(4)
+    for i in range(4):
+        out[i] = motor[i] if o.rotor_model == 0 else curve_thrust(motor[i], o.curve, limit)
+    return out
+
+
+@njit
+def _motors_over(target, motor, o, h, limit, mean):
+    """The motors over h with ``target`` held: ``motor_response`` (the lag on the torque), or with
+    ``o.rotor_model`` the controller step's model of the rotors (``rotor_over``: the lag on the normalised
+    speed ``target``, the thrust the curve's; docs/hippocampus.md §7). ``mean``: the mean thrust over h."""
+    if o.rotor_model == 0:
+        motor_response(target, motor, o.model_tau_up, o.model_tau_down, h, mean)
+    else:
+        rotor_over(target, motor, o, limit, h, mean)
+
+
+@njit
 def _advance(k, P, o, s):
     """From the prior of tick k − 1 with its measurements (in s.x, s.P, s.motor) to the prior of tick k:
     the motors' lag over the tick under the command acting, the time update; stores the prior in slot k
@@ -370,21 +402,24 @@ def _advance(k, P, o, s):
             acting[i] = 0.0
     else:
         saturate(s.buf_cmd[j % BUFFER], P, o.saturation, acting)
-        if o.allocation != 0:              # commands of a curve allocation: the thrusts they ask for
+        if o.rotor_model != 0:             # commands of a curve allocation: the rotor speeds they ask for
+            for i in range(4):
+                acting[i] = acting[i] / P[P_TMAX]
+        elif o.allocation != 0:            # (without a lag: the thrusts they ask for)
             for i in range(4):
                 acting[i] = curve_thrust(acting[i] / P[P_TMAX], o.curve, P[P_TMAX])
     mean = np.empty(4)
     slot = k % BUFFER
     n = s.buf_sub_n[slot]
     if n == 0:
-        motor_response(acting, s.motor, o.model_tau_up, o.model_tau_down, ts, mean)
+        _motors_over(acting, s.motor, o, ts, P[P_TMAX], mean)
         _propagate(s.x, s.P, mean, ts, P, o.q)
     else:
         # an IMU faster than the tick: the time update in n + 1 pieces, each sub-tick sample at its instant
         h = ts / (n + 1)
         qh = o.q / (n + 1)
         for j in range(n + 1):
-            motor_response(acting, s.motor, o.model_tau_up, o.model_tau_down, h, mean)
+            _motors_over(acting, s.motor, o, h, P[P_TMAX], mean)
             _propagate(s.x, s.P, mean, h, P, qh)
             if j < n and s.buf_sub_ok[slot, j]:
                 _imu_update(s.x, s.P, s.buf_sub_gyro[slot, j], s.buf_sub_accel[slot, j], s.motor, P, o)
@@ -650,15 +685,23 @@ _QUALITY = {}
 
 
 def design_for_sensing(design, profile: SensingProfile, period: float, vehicle=None, process=ESTIMATOR_PROCESS,
-                       reference=None):
+                       reference=None, allocation="linear"):
     """The controller's design for the output of this estimator (docs/sensing.md §3): ``design_for_estimate``
     with the σ of the filter as it runs (``estimate_quality`` for its process noise), a plant declared
     off the model when that process noise is not the nominal one, and the guidance cap the reference's
     speed allows over that σ (``reference``: the ``hippo_core.trajectories.Trajectory`` flown, through
-    ``reference_speed``; None: no such cap). The headless runner and the controller node both take their
-    design from here, each with the trajectory it builds from the same description."""
+    ``reference_speed``; None: no such cap). With a curve ``allocation`` and no motor lag of the design's
+    own, the lag assumed is the thrusters' (as the controller's rotor model and the estimator assume it,
+    docs/hippocampus.md §7), so the cap Q1 ≤ 1/(2τ) follows it. The headless runner and the controller
+    node both take their design from here, each with the trajectory it builds from the same description."""
     from .trajectories import reference_speed
 
+    if allocation not in (None, "", "linear") and design.enabled and not any(motor_lag(design.model_motor_lag)):
+        from .thrusters import load_thrusters
+
+        prof = load_thrusters(allocation)
+        if not prof.ideal and prof.lag > 0.0:
+            design = dataclasses.replace(design, model_motor_lag=(prof.lag, prof.lag))
     process = estimator_process(process)
     return design_for_estimate(design, estimate_quality(profile, period, vehicle, process=process),
                                off_model=process != ESTIMATOR_PROCESS_PRESETS["nominal"],

@@ -148,11 +148,18 @@ def rotor_response(target, rotor, tau_up, tau_down, h, C, limit, mean, thrust):
 
 @njit
 def rotor_tick(u, rotor, o, limit, acting):
-    """The controller's model of the rotors over one tick (``o.rotor_model``, docs/hippocampus.md §7): the
-    normalised speed command u held, ``o.rotor_substeps`` steps of ``rotor_response`` (the plant's substeps),
-    ``acting`` the mean of their thrusts over the tick, ``rotor`` the speeds at its end."""
+    """The controller's model of the rotors over one tick (``o.rotor_model``, docs/hippocampus.md §7):
+    ``rotor_over`` the tick period."""
+    rotor_over(u, rotor, o, limit, o.period_ns / 1e9, acting)
+
+
+@njit
+def rotor_over(u, rotor, o, limit, span, acting):
+    """The model of the rotors over ``span`` s (the controller's and the sensing estimator's): the
+    normalised speed command u held, ``o.rotor_substeps`` steps of ``rotor_response`` (the plant's substeps
+    over a tick), ``acting`` the mean of their thrusts, ``rotor`` the speeds at its end."""
     ns = o.rotor_substeps
-    h = o.period_ns / 1e9 / ns
+    h = span / ns
     mean = np.empty(4)
     thrust = np.empty(4)
     for i in range(4):

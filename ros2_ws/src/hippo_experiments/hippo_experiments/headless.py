@@ -420,7 +420,7 @@ def controller_design(scenario: Scenario, vehicle: VehicleParams | None = None) 
     if prof.ideal:
         return scenario.design
     return design_for_sensing(scenario.design, prof, scenario.sample_period, vehicle, scenario.estimator_process,
-                              reference=scenario.reference)
+                              reference=scenario.reference, allocation=scenario.allocation)
 
 
 def build_estimator(scenario: Scenario, vehicle: VehicleParams | None = None) -> Optional[Estimator]:
