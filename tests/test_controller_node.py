@@ -361,6 +361,50 @@ def test_with_sensing_and_a_curve_allocation_the_node_assumes_the_thrusters_lag_
     assert b.ctl.controller.design == want
 
 
+def test_in_a_current_each_tick_waits_for_its_estimated_current(bench_factory):
+    """With the estimator's current state (``vision_current``) a tick waits for the ``estimated_current``
+    of its stamp and the law's model takes it (the answer is a Controller's stepped with that v̂_c); a
+    non-finite one is refused (counted) and its tick answered at once with the last valid one; one that
+    never comes: after setpoint_timeout the tick takes the newest known, with a warning and a count
+    (docs/currents.md §3)."""
+    from geometry_msgs.msg import Vector3Stamped
+
+    b = bench_factory(8, [Parameter("control_law", value="concave_passive"), Parameter("design", value="robust"),
+                          Parameter("sensing", value="vision_current"), Parameter("setpoint_timeout", value=0.5)])
+    pub = b.probe.create_publisher(Vector3Stamped, "estimated_current", RELIABLE)
+    b.spin_until(lambda: pub.get_subscription_count() > 0)
+
+    def current(ns, v):
+        m = Vector3Stamped()
+        m.header.stamp = stamp_from_ns(ns)
+        m.vector.x, m.vector.y, m.vector.z = v
+        pub.publish(m)
+
+    def answered(ns):
+        return any(k == ns for k, _ in b.cmds)
+
+    x, ref = np.zeros(12), [1.0, 0.5, 0.2]
+    x[6] = 0.4
+    b.publish(0, x, ref)
+    t_end = time.monotonic() + 0.2
+    b.spin_until(lambda: time.monotonic() > t_end)
+    assert not answered(0)                               # its v̂_c has not come: the tick waits
+    vc = (0.15, -0.05, 0.0)
+    current(0, vc)
+    b.spin_until(lambda: answered(0))
+    want = Controller("concave_passive", sample_period=0.01, design=b.ctl.controller.design).step(0, x, ref, vc)
+    still = Controller("concave_passive", sample_period=0.01, design=b.ctl.controller.design).step(0, x, ref)
+    got = np.array(dict(b.cmds)[0])
+    assert np.allclose(got, want.torque, atol=1e-9) and not np.allclose(got, still.torque, atol=1e-6)
+    b.publish(PERIOD_NS, x, ref)
+    current(PERIOD_NS, (float("nan"), 0.0, 0.0))
+    b.spin_until(lambda: answered(PERIOD_NS))
+    assert b.ctl.invalid_inputs == 1 and b.ctl.missing_currents == 0    # at once, not by the timeout's path
+    b.publish(2 * PERIOD_NS, x, ref)
+    b.spin_until(lambda: answered(2 * PERIOD_NS), timeout=10.0)
+    assert b.ctl.missing_currents == 1
+
+
 def test_odometry_that_stops_gets_zero_torque_but_not_while_a_tick_waits(bench_factory):
     """Without odometry for odometry_timeout the node commands zero torque (stamped with the last tick
     answered); but not while a tick of its own waits for its setpoint: a lockstep simulator is then

@@ -43,6 +43,7 @@ def _sensed_lockstep(seed, sensing="vision", duration=DURATION, process="nominal
             seen.setdefault(ns, state_from_odometry(m, yaw))
         T = np.array([seen[k] for k in sorted(seen)])
         _, X = s.probe.odometry_array()
+        got["controller"] = {"missing_currents": s.ctl.missing_currents, "invalid_inputs": s.ctl.invalid_inputs}
         return T, X, got, s.sim.summary(), s.est.ticks
     finally:
         s.close()
@@ -102,7 +103,8 @@ def test_lockstep_with_vision_on_the_stacks_thrusters_equals_headless():
 def test_lockstep_with_the_current_state_in_a_current_equals_headless(tmp_path):
     """vision with the estimator's current state (docs/sensing.md §2, "A current state") on a plant in a
     0.2 m/s current: the 27-state kernel on the node is the headless loop's to 1e-8 m, and the node
-    publishes its v̂_c on ``estimated_current`` once per tick. (1e-8, not the 24-state runs' 1e-9: the
+    publishes its v̂_c on ``estimated_current`` once per tick, which the controller node takes into its
+    model tick by tick as the headless loop does (docs/currents.md §3; none missed). (1e-8, not the 24-state runs' 1e-9: the
     fix's yaw reaches the node as a quaternion, a round trip of ~1e-16 rad, and the 27-state filter's
     first fix, v̂_c not yet observable at rest, turns such a perturbation into ~1e-10 m where the
     24-state one gives ~1e-15 m; measured 2.3e-9 m after 2 s. The headless loop and the kernel called
@@ -121,6 +123,7 @@ def test_lockstep_with_the_current_state_in_a_current_equals_headless(tmp_path):
     vc = dict(got["estimated_current"])
     assert len(vc) >= T.shape[0] - 1 and any(v != (0.0, 0.0, 0.0) for v in vc.values())
     assert summary["zero_torque_ticks"] == 0
+    assert got["controller"] == {"missing_currents": 0, "invalid_inputs": 0}
 
 
 @pytest.mark.ros

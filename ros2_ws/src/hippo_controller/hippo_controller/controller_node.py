@@ -10,7 +10,7 @@ import time
 from collections import OrderedDict
 
 import numpy as np
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 try:                    # the HippoCampus stack's messages (or the vendored stand-in): optional for a controller-only install
     from hippo_control_msgs.msg import ActuatorControls, ActuatorSetpoint
 except ImportError:     # pragma: no cover - exercised by tests/test_controller_node.py::test_controller_only_install
@@ -35,8 +35,8 @@ from hippo_core.params import P_CD, P_HA, P_TMAX, load_vehicle, vehicle_file_pro
 from hippo_core.reference import InfinityReference
 from hippo_core.trajectories import Trajectory, TrajectoryError, trajectory_from_path, trajectory_reference
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
-from hippo_ros.common import (LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, reason_of,
-                              run_node, wanted)
+from hippo_ros.common import (LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp,
+                              reason_of, run_node, wanted)
 from hippo_ros.cdr import (CdrError, ControllerStateWriter, MotorCommandsWriter, WrenchWriter, read_odometry,
                            read_setpoint)
 from hippo_ros.time_guard import FUTURE, RESTART, STALE, StampGuard, clock_ns, watch_clock
@@ -270,6 +270,13 @@ class ControllerNode(Node):
         self._yaw = YawUnwrapper()
         self._odom = {}              # stamp ns -> (state, wall time)
         self._setpoints = OrderedDict()  # stamp ns -> [X_ref, Ẋ_ref, Ẍ_ref] (9,), or the reason it was rejected
+        # with an estimator's current state (a sensing profile's estimator_current_walk > 0) the model is in
+        # the estimated water: stamp ns -> v̂_c (3,) NED, each tick waits for its own (docs/currents.md §3)
+        self._in_current = profile_from_params(p).estimator_current_walk > 0
+        self._currents = OrderedDict()
+        self._current = None             # the newest valid v̂_c (any_source; a tick whose own never came)
+        self._current_warned = False
+        self.missing_currents = 0
         self._answers = OrderedDict()   # stamp ns -> (torque (4,), wrench (4,) or None) already published
         self._last_stamp = None      # stamp of the last tick the law ran for (the time guard's reference)
         self._guard = StampGuard(self._ctrl.period_ns, int(p["future_tolerance"]), int(p["restart_after"]))
@@ -308,6 +315,8 @@ class ControllerNode(Node):
         # retransmits its tick (the reference node answers a repeated /clock)
         sub = self.create_subscription(TrajectorySetpoint, "setpoint", self._on_setpoint, RELIABLE, raw=True)
         self._setpoint_sub = sub
+        if self._in_current:
+            self.create_subscription(Vector3Stamped, "estimated_current", self._on_current, RELIABLE)
         self.paths, self.rejected_paths = 0, 0      # trajectory 'path': the Path received, as the reference node
         self.create_subscription(Path, "path", self._on_path, RELIABLE)
         self.create_timer(0.05, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -393,6 +402,7 @@ class ControllerNode(Node):
         self._ctrl.restart()
         self._answers.clear()
         self._odom.clear()
+        self._currents.clear()
         self._yaw.reset()
         self._last_stamp, self._last_eval = None, None
         self._guard.reset()
@@ -522,6 +532,25 @@ class ControllerNode(Node):
             sp.popitem(last=False)
         self._try(ns)
 
+    def _on_current(self, msg):
+        """The estimator's v̂_c of a tick (geometry_msgs/Vector3Stamped, map_ned, m/s). Not finite: a warning
+        and a count, and its tick takes the last valid one at once (a known-bad input does not stall it)."""
+        ns = ns_from_stamp(msg.header.stamp)
+        vc = (msg.vector.x, msg.vector.y, msg.vector.z)
+        if all(map(math.isfinite, vc)):
+            self._current = vc
+        else:
+            self.invalid_inputs += 1
+            self.get_logger().warning(f"estimated_current at t = {ns / 1e9:.4f} s is not finite; the tick takes "
+                                      f"the last valid one", throttle_duration_sec=1.0)
+            vc = self._current
+        if self._any_source:
+            return
+        self._currents[ns] = vc
+        while len(self._currents) > int(self._values["setpoint_buffer"]):
+            self._currents.popitem(last=False)
+        self._try(ns)
+
     def _try(self, ns):
         """Evaluate tick ns once its odometry and the setpoint it needs (for t_ns, or for the predicted
         time t_ns + predict_ticks·Ts) are both there; called on every arrival of either. A tick whose
@@ -533,18 +562,24 @@ class ControllerNode(Node):
             if k not in self._odom:
                 continue
             sp = self._setpoints.get(k + ahead)
-            if sp is None:
+            if sp is None or (self._in_current and k not in self._currents):
                 continue
-            x, _ = self._odom.pop(k)
-            if isinstance(sp, str):
-                self.invalid_inputs += 1
-                self.get_logger().warning(f"tick t = {k / 1e9:.4f} s: {sp}: commanding zero torque",
-                                          throttle_duration_sec=1.0)
-                self._command(k, None)
-            else:
-                self._command(k, x, sp)
-            for old in [j for j in self._odom if j < k]:
-                del self._odom[old]
+            self._evaluate(k, sp, self._currents.pop(k, None))
+
+    def _evaluate(self, k, sp, current):
+        """Tick k with its setpoint ``sp`` (or the reason it was rejected) and, in a current, v̂_c."""
+        x, _ = self._odom.pop(k)
+        if isinstance(sp, str):
+            self.invalid_inputs += 1
+            self.get_logger().warning(f"tick t = {k / 1e9:.4f} s: {sp}: commanding zero torque",
+                                      throttle_duration_sec=1.0)
+            self._command(k, None)
+        else:
+            self._command(k, x, sp, current=current)
+        for old in [j for j in self._odom if j < k]:
+            del self._odom[old]
+        for old in [j for j in self._currents if j < k]:
+            del self._currents[old]
 
     # ---- any_source -------------------------------------------------------------------------
     def _on_path(self, msg):
@@ -590,7 +625,7 @@ class ControllerNode(Node):
             self._command(ns, None, hold=True)
             return
         x_ref = self._sample_reference(t_ns + self._ctrl.predict_ticks * self._ctrl.period_ns)
-        self._command(ns, x, x_ref, t_ns=t_ns)
+        self._command(ns, x, x_ref, t_ns=t_ns, current=self._current if self._in_current else None)
 
     # ---- the tick --------------------------------------------------------------------------
     def _apply_switch(self):
@@ -600,7 +635,7 @@ class ControllerNode(Node):
         self.get_logger().info(f"control law {'switched to' if changed_law else 'gains updated for'} {law}"
                                + (" (derivative memory reset)" if changed_law else ""))
 
-    def _command(self, ns, x, x_ref=None, t_ns=None, hold=False, remember=True):
+    def _command(self, ns, x, x_ref=None, t_ns=None, hold=False, remember=True, current=None):
         """Evaluate the law for the tick ``ns`` (or command zero torque when x is None; or, with ``hold``,
         repeat the last evaluated answer), publish the command first (it is on the lockstep's critical
         path), then the wrench and the diagnostics. ``t_ns``: the law's time of the tick (any_source:
@@ -625,7 +660,7 @@ class ControllerNode(Node):
             self._check_period(t_law)
             t0 = time.perf_counter()
             try:
-                out = self._ctrl.step(t_law, x, x_ref)
+                out = self._ctrl.step(t_law, x, x_ref, current)
             except StaleTick as exc:
                 self.invalid_inputs += 1
                 self.get_logger().warning(f"{exc}: commanding zero torque", throttle_duration_sec=1.0)
@@ -738,7 +773,19 @@ class ControllerNode(Node):
         now = time.monotonic()
         timeout = float(self._values["setpoint_timeout"])
         matched = None                         # (asked of the graph only when a tick is late)
+        ahead = self._ctrl.predict_ticks * self._ctrl.period_ns
         for ns, (_, since) in list(self._odom.items()):
+            if ns not in self._odom:           # (an older tick, dropped by a newer one answered here)
+                continue
+            if now - since > timeout and self._in_current and self._setpoints.get(ns + ahead) is not None:
+                # its setpoint is there, the estimator's v̂_c of the tick is not: the newest one known
+                self.missing_currents += 1
+                if not self._current_warned:
+                    self._current_warned = True
+                    self.get_logger().warning(f"no estimated_current for t = {ns / 1e9:.4f} s within {timeout:g} s: "
+                                              f"the tick takes the newest one known ({self._current})")
+                self._evaluate(ns, self._setpoints[ns + ahead], self._current)
+                continue
             if now - since > timeout:
                 if matched is None:
                     # writers matched to this reader (DDS endpoint matching), not the graph's count of

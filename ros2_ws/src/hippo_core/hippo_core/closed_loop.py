@@ -23,7 +23,8 @@ from ._jit import njit
 from .actuators import motors_from_wrench, saturate, wrench_from_motors
 from .integrators import ODE3_B1, ODE3_B2, ODE3_B3, ODE3_C2, ODE3_C3, plant_derivative
 from .laws import D_SIZE, MEM_SIZE, evaluate_law
-from .estimator import _wrap, estimator_step
+from .params import P_VC
+from .estimator import I_C, N_X, _wrap, estimator_step
 from .sensing import sense
 from .step import _all_finite, controller_step, measure, plant_step
 from .trajectories import trajectory_reference
@@ -150,7 +151,9 @@ def sampled_chunk(k0, k1, n_samples, ref, x, law_id, G, Pc, c_opts, c_state, c_q
     output instead: ``sense`` gives the tick's samples of the true state (IMU, pressure, the fixes
     delivered now), ``estimator_step`` fuses them under the command sent last tick (``command``, (4,)),
     and the estimate goes to the controller. ``El`` logs the estimate, ``nees`` its normalised error
-    squared (the 12 vehicle states) at every tick.
+    squared (the 12 vehicle states) at every tick. With the estimator's current state the controller's
+    model is in the estimated water: v̂_c of the tick in its P (``Controller.step``'s ``current``; the
+    laws' ``model_forces``, its filter and prediction; docs/currents.md §3).
     """
     c = c_opts[0]
     period_ns = p_opts[0].period_ns
@@ -166,6 +169,8 @@ def sampled_chunk(k0, k1, n_samples, ref, x, law_id, G, Pc, c_opts, c_state, c_q
     k4v = np.empty(12)
     xs = np.empty(12)
     sensed = s_opts[0].enabled != 0
+    in_current = sensed and e_state[0].x.shape[0] > N_X
+    Pq = Pc.copy()                   # the controller's P: with an estimator's current state, v̂_c in it
     for k in range(k0, k1):
         t_ns = k * period_ns
         trajectory_reference((t_ns + ahead_ns) / 1e9, ref, rbuf)
@@ -178,7 +183,10 @@ def sampled_chunk(k0, k1, n_samples, ref, x, law_id, G, Pc, c_opts, c_state, c_q
             nees[k] = _nees(e_out[0].x, e_out[0].cov, x)
         else:
             measure(t_ns, x, p_opts, p_state, z)
-        controller_step(t_ns, z, rbuf, law_id, G, Pc, c_opts, c_state, c_queue, out)
+        if in_current:       # the controller's model in the estimated water (docs/currents.md §3)
+            for i in range(3):
+                Pq[P_VC + i] = e_state[0].x[I_C + i]
+        controller_step(t_ns, z, rbuf, law_id, G, Pq, c_opts, c_state, c_queue, out)
         if sensed:
             for i in range(4):
                 command[i] = r.torque[i]

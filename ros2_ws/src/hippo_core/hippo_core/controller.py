@@ -16,7 +16,7 @@ from .design import SampledDesign, controller_options, controller_state, step_ou
 from .gains import resolve_gain_table
 from .integrators import DEFAULT_MAX_SUBSTEP
 from .laws import D_K, D_V, D_Y, LAW_IDS
-from .params import VehicleParams, load_vehicle
+from .params import P_VC, VehicleParams, load_vehicle
 from .step import STEP_EVALUATED, STEP_REPEATED, STEP_STALE, controller_step
 
 
@@ -155,7 +155,17 @@ class Controller:
         return self._law_id, self._G, self._P, self._kopts, self._kstate, self._queue, self._kout
 
     # ---- the tick ----------------------------------------------------------------------------
-    def step(self, t_ns: int, x, x_ref) -> ControlOutput:
+    def step(self, t_ns: int, x, x_ref, current=None) -> ControlOutput:
+        """The tick at stamp ``t_ns`` on the state x (12,) toward x_ref (3 or 9); ``current``: the water's
+        current the controller's model takes (NED, m/s: an estimator's v̂_c, docs/currents.md §3), None
+        for still water."""
+        if current is None:
+            self._P[P_VC:P_VC + 3] = 0.0
+        else:
+            vc = np.asarray(current, dtype=float)
+            if vc.shape != (3,) or not np.all(np.isfinite(vc)):
+                raise ValueError(f"current must be 3 finite numbers (NED, m/s), got {current!r}")
+            self._P[P_VC:P_VC + 3] = vc
         x = np.ascontiguousarray(x, dtype=float)
         x_ref = np.ascontiguousarray(x_ref, dtype=float)
         if x_ref.shape == (3,):                    # position only: velocity and acceleration 0

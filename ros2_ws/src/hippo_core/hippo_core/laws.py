@@ -16,7 +16,7 @@ import numpy as np
 
 from ._jit import njit
 from .actuators import motors_from_wrench
-from .model import body_forces, rotation_matrix
+from .model import model_forces, rotation_matrix
 from .params import P_CD, P_D, P_DL, P_HA, P_M, P_TMAX
 
 from .geometry import EPS, TWO_PI, direction, matlab_mod, slider, wrap_to_2pi, wrap_to_pi
@@ -227,7 +227,7 @@ def passive_law(t, x, xref, G, concave, P, o, s, dnew, U, diag):
     gam1 = g0 if g0 > 0.5 else 0.5
     y2 = u / gam1
     yh2 = y2 - nu_star
-    n0, n1, n2, o0, o1, o2 = body_forces(x, P, 0.0, 0.0, 0.0, 0.0)   # the model's n(x) (spec §3)
+    n0, n1, n2, o0, o1, o2 = model_forces(x, P)   # the model's n(x) (spec §3; in a current v̂_c, n(x_r))
     if o.disturbance_ff != 0:                                 # + M d̂: the estimator's disturbance (docs §10)
         n0, n1, n2 = n0 + m1 * s.d_hat[0], n1 + m2 * s.d_hat[1], n2 + m3 * s.d_hat[2]
         o0, o1, o2 = o0 + j1 * s.d_hat[3], o1 + j2 * s.d_hat[4], o2 + j3 * s.d_hat[5]

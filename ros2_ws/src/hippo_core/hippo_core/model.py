@@ -171,9 +171,7 @@ def vehicle_derivative(x, f, tau_roll, tau_pitch, tau_yaw, P, xdot):
     if vc0 != 0.0 or vc1 != 0.0 or vc2 != 0.0:
         # a current (docs/currents.md §1): n(x) of the relative velocity ν_r = ν − Rᵀv_c, and
         # ν̇ = ν̇_r + d/dt(Rᵀv_c) = ν̇_r − ω × Rᵀv_c (v_c held over the tick)
-        c0 = cp * ct * vc0 + sp * ct * vc1 - st * vc2
-        c1 = (cp * st * sf - sp * cf) * vc0 + (sp * st * sf + cp * cf) * vc1 + ct * sf * vc2
-        c2 = (cp * cf * st + sp * sf) * vc0 + (sp * cf * st - cp * sf) * vc1 + ct * cf * vc2
+        c0, c1, c2 = _current_in_body(cf, sf, ct, st, cp, sp, vc0, vc1, vc2)
         xr = x.copy()
         xr[6], xr[7], xr[8] = u - c0, v - c1, w - c2
         g0, g1, g2, g3, g4, g5 = body_forces(xr, P, f, tau_roll, tau_pitch, tau_yaw)
@@ -192,6 +190,34 @@ def vehicle_derivative(x, f, tau_roll, tau_pitch, tau_yaw, P, xdot):
     xdot[9] = g3 / P[P_M + 3]
     xdot[10] = g4 / P[P_M + 4]
     xdot[11] = g5 / P[P_M + 5]
+
+
+@njit
+def _current_in_body(cf, sf, ct, st, cp, sp, vc0, vc1, vc2):
+    """Rᵀ(Θ) v_c: the current in the body frame (the cosines and sines of φ, θ, ψ)."""
+    c0 = cp * ct * vc0 + sp * ct * vc1 - st * vc2
+    c1 = (cp * st * sf - sp * cf) * vc0 + (sp * st * sf + cp * cf) * vc1 + ct * sf * vc2
+    c2 = (cp * cf * st + sp * sf) * vc0 + (sp * cf * st - cp * sf) * vc1 + ct * cf * vc2
+    return c0, c1, c2
+
+
+@njit
+def model_forces(x, P):
+    """The laws' model terms n(x) (``body_forces`` at τ = 0, spec §3); with a current v_c in P (the
+    controller's: an estimator's v̂_c, docs/currents.md §3) the water-relative ones the plant has,
+    M ν̇ = τ + n(x_r) − M (ω × Rᵀv_c) with ν_r = ν − Rᵀv_c (``vehicle_derivative``)."""
+    vc0, vc1, vc2 = P[P_VC], P[P_VC + 1], P[P_VC + 2]
+    if vc0 == 0.0 and vc1 == 0.0 and vc2 == 0.0:
+        return body_forces(x, P, 0.0, 0.0, 0.0, 0.0)
+    phi, theta, psi = x[3], x[4], x[5]
+    c0, c1, c2 = _current_in_body(math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
+                                  math.cos(psi), math.sin(psi), vc0, vc1, vc2)
+    p, q, r = x[9], x[10], x[11]
+    xr = x.copy()
+    xr[6], xr[7], xr[8] = x[6] - c0, x[7] - c1, x[8] - c2
+    g0, g1, g2, g3, g4, g5 = body_forces(xr, P, 0.0, 0.0, 0.0, 0.0)
+    return (g0 - P[P_M] * (q * c2 - r * c1), g1 - P[P_M + 1] * (r * c0 - p * c2),
+            g2 - P[P_M + 2] * (p * c1 - q * c0), g3, g4, g5)
 
 
 @njit
