@@ -281,6 +281,13 @@ def test_profiles_files_and_overrides(tmp_path):
     f.write_text("base: vision\nfix_rate: 5\nfix_sigma_position: 0.02\noutage_window: [10, 2]\n")
     p = load_sensing(str(f))
     assert (p.name, p.fix_rate, p.fix_sigma_position, p.outage_window, p.fix_delay) == ("tags", 5.0, 0.02, (10.0, 2.0), 0.1)
+    # a bundled file's profile as the base: its fields, then the file's (the walk of the current state here)
+    f.write_text("base: vision_current\nestimator_current_walk: 0.022\n")
+    vc = load_sensing(str(f))
+    assert vc == load_sensing("vision_current").replace(name="tags", estimator_current_walk=0.022)
+    f.write_text("base: sonar\n")
+    with pytest.raises(ValueError, match="'base' must be one of ideal, mocap, vision, apriltag, vision_current"):
+        load_sensing(str(f))
     f.write_text("fix_rat: 5\n")
     with pytest.raises(ValueError, match="unknown field.*fix_rat"):
         load_sensing(str(f))

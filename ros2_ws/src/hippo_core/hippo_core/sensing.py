@@ -243,9 +243,13 @@ def load_sensing(spec) -> SensingProfile:
     if not isinstance(data, dict):
         raise ValueError(f"sensing file {text}: expected a mapping of profile fields")
     data = dict(data.get("sensing", data))
-    base = SENSING_PROFILES.get(str(data.pop("base", "vision")))
-    if base is None:
-        raise ValueError(f"sensing file {text}: 'base' must be one of {', '.join(SENSING_PROFILES)}")
+    name = str(data.pop("base", "vision"))
+    if name in SENSING_PROFILES:
+        base = SENSING_PROFILES[name]
+    elif name in PROFILE_FILES:                  # a bundled file's profile (apriltag, vision_current)
+        base = load_sensing(name)
+    else:
+        raise ValueError(f"sensing file {text}: 'base' must be one of {', '.join([*SENSING_PROFILES, *PROFILE_FILES])}")
     try:
         if "tag_grid" in data:
             g = data.pop("tag_grid")
