@@ -76,8 +76,9 @@ def test_sigterm_stops_every_node(root, tmp_path):
 
 def test_failing_node_fails_the_run(root):
     """--ax out of range: the reference and the controller (which checks the curve too) both reject it;
-    whichever exits first stops the run, the other may be stopped by SIGINT before its own check (then 0:
-    CI saw it so), so the run fails through the first, named in stderr with the reason in its log."""
+    whichever exits first stops the run, the others may be stopped by SIGINT before their own check (then
+    0, CI saw it so, or 130 while still importing: said to be stopped, not failed), so the run fails through
+    the first, named in stderr with the reason in its log."""
     p = launch(root, "--ax", "1000", "--duration", "5", domain=fresh_domain_id())
     out, err = p.communicate(timeout=120)
     assert p.returncode != 0
@@ -86,9 +87,12 @@ def test_failing_node_fails_the_run(root):
     assert len(early) == 1 and early[0][0] in ("reference", "controller"), err
     first = early[0][0]
     assert s["exit_codes"][first] not in (0, None) and f"{first} failed" in err
+    for other in ("simulator", "controller", "reference"):   # stopped by the launcher while starting: not "failed"
+        if other != first and s["exit_codes"][other] == 130:
+            assert f"{other} was stopped while starting" in err and f"{other} failed" not in err, err
     log = open(os.path.join(s["run_dir"], f"{first}.log")).read()
     assert "ax" in log and "out of range" in log
-    assert s["exit_codes"]["simulator"] == 0 and s["ticks"] in (0, None)    # no tick ran without its curve
+    assert s["exit_codes"]["simulator"] in (0, 130) and s["ticks"] in (0, None)   # no tick ran without its curve
     assert not any(_alive(pid) for pid in s["pids"])
 
 

@@ -770,7 +770,13 @@ class Launch:
         rc = 0
         for name in ["simulator"] + [n for n in PEERS if n in self.procs]:
             code = self.codes.get(name)
-            if code != 0:
+            if code == 130 and (peer_died or start_failed):
+                # stopped by this launcher's SIGINT while still starting, because another node failed: not a
+                # failure of its own (the run has failed through the other)
+                rc = 1
+                print(f"{PROG}: {name} was stopped while starting (exit 130); its output: {self.run_dir}/{name}.log",
+                      file=sys.stderr)
+            elif code != 0:
                 rc = 1
                 print(f"{PROG}: {name} failed (exit {'?' if code is None else code}); its output: "
                       f"{self.run_dir}/{name}.log", file=sys.stderr)
