@@ -405,6 +405,23 @@ def test_in_a_current_each_tick_waits_for_its_estimated_current(bench_factory):
     assert b.ctl.missing_currents == 1
 
 
+def test_in_a_current_without_an_estimated_current_the_model_stays_in_still_water(bench_factory):
+    """The controller's profile has the current state, the estimator's has not (nobody publishes
+    ``estimated_current``): the first tick waits setpoint_discovery_timeout for one, then the model stays
+    in still water with one warning and the ticks after it are not held up (docs/currents.md §3)."""
+    b = bench_factory(8, [Parameter("control_law", value="concave_passive"), Parameter("design", value="robust"),
+                          Parameter("sensing", value="vision_current"), Parameter("setpoint_discovery_timeout", value=0.5),
+                          Parameter("setpoint_timeout", value=30.0)])
+    x, ref = np.zeros(12), [1.0, 0.5, 0.2]
+    x[6] = 0.4
+    still = Controller("concave_passive", sample_period=0.01, design=b.ctl.controller.design)
+    for k in range(3):
+        b.publish(k * PERIOD_NS, x, ref)
+        b.spin_until(lambda: any(n == k * PERIOD_NS for n, _ in b.cmds), timeout=10.0)
+        assert np.allclose(dict(b.cmds)[k * PERIOD_NS], still.step(k * PERIOD_NS, x, ref).torque, atol=1e-9)
+    assert b.ctl.missing_currents == 1     # the first tick's wait only (a tick held 30 s would time the test out)
+
+
 def test_odometry_that_stops_gets_zero_torque_but_not_while_a_tick_waits(bench_factory):
     """Without odometry for odometry_timeout the node commands zero torque (stamped with the last tick
     answered); but not while a tick of its own waits for its setpoint: a lockstep simulator is then

@@ -166,7 +166,8 @@ class ControllerNode(Node):
                           low=1e-3, high=60.0, unit="s (wall)"),
             ParameterSpec("setpoint_discovery_timeout", 60.0, "while no setpoint publisher is matched, or none "
                           "has sent a setpoint yet, a tick waits this long instead (discovery and a reference's "
-                          "start-up on a loaded machine take seconds; a lockstep run stays the same)",
+                          "start-up on a loaded machine take seconds; a lockstep run stays the same); so for the "
+                          "first estimated_current with a sensing profile's current state",
                           low=1e-3, high=600.0, unit="s (wall)"),
             ParameterSpec("odometry_timeout", 1.0, "without odometry for this long, command zero torque",
                           low=1e-3, high=60.0, unit="s (wall)"),
@@ -276,6 +277,8 @@ class ControllerNode(Node):
         self._currents = OrderedDict()
         self._current = None             # the newest valid v̂_c (any_source; a tick whose own never came)
         self._current_warned = False
+        self._current_seen = False       # before the first v̂_c a tick waits setpoint_discovery_timeout for it
+        self._current_given_up = False   # none came within it: still water until one comes
         self.missing_currents = 0
         self._answers = OrderedDict()   # stamp ns -> (torque (4,), wrench (4,) or None) already published
         self._last_stamp = None      # stamp of the last tick the law ran for (the time guard's reference)
@@ -537,6 +540,7 @@ class ControllerNode(Node):
         and a count, and its tick takes the last valid one at once (a known-bad input does not stall it)."""
         ns = ns_from_stamp(msg.header.stamp)
         vc = (msg.vector.x, msg.vector.y, msg.vector.z)
+        self._current_seen, self._current_given_up = True, False
         if all(map(math.isfinite, vc)):
             self._current = vc
         else:
@@ -562,7 +566,7 @@ class ControllerNode(Node):
             if k not in self._odom:
                 continue
             sp = self._setpoints.get(k + ahead)
-            if sp is None or (self._in_current and k not in self._currents):
+            if sp is None or (self._in_current and not self._current_given_up and k not in self._currents):
                 continue
             self._evaluate(k, sp, self._currents.pop(k, None))
 
@@ -777,10 +781,19 @@ class ControllerNode(Node):
         for ns, (_, since) in list(self._odom.items()):
             if ns not in self._odom:           # (an older tick, dropped by a newer one answered here)
                 continue
-            if now - since > timeout and self._in_current and self._setpoints.get(ns + ahead) is not None:
-                # its setpoint is there, the estimator's v̂_c of the tick is not: the newest one known
+            if self._in_current and self._setpoints.get(ns + ahead) is not None:
+                # its setpoint is there, the estimator's v̂_c of the tick is not: the newest one known after
+                # setpoint_timeout (before the first one: setpoint_discovery_timeout, then still water
+                # without waiting until one comes: an estimator without the current state publishes none)
+                wait = timeout if self._current_seen else float(self._values["setpoint_discovery_timeout"])
+                if now - since <= wait:
+                    continue
                 self.missing_currents += 1
-                if not self._current_warned:
+                if not self._current_seen:
+                    self._current_given_up = True
+                    self.get_logger().warning(f"no estimated_current within {wait:g} s (an estimator without the "
+                                              f"current state?): the model stays in still water until one comes")
+                elif not self._current_warned:
                     self._current_warned = True
                     self.get_logger().warning(f"no estimated_current for t = {ns / 1e9:.4f} s within {timeout:g} s: "
                                               f"the tick takes the newest one known ({self._current})")
