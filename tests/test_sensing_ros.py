@@ -211,6 +211,36 @@ def test_a_recorded_sensed_run_keeps_the_senses_and_is_analysed_on_the_truth(tmp
 
 
 @pytest.mark.ros
+def test_a_recorded_run_in_a_current_keeps_the_water_the_controller_took(tmp_path):
+    """A recorded lockstep run with the estimator's current state in a 0.2 m/s current: the bag holds the
+    simulator's ``current`` (the truth) and the estimator's ``estimated_current`` (what the controller's
+    model took, docs/currents.md §3) at every tick, and the analysis's states are the headless run's."""
+    from hippo_bag.analysis import load_run
+    from hippo_bag.reader import read_bag
+
+    bag, duration = str(tmp_path / "water"), 2.0
+    shared = {"sensing": "vision_current"}
+    s = Suite(sim={"duration": duration, "disturbance": True, "seed": 4, "wait_for_recorder": True,
+                   "current": "0.2,45", **shared},
+              ctl={"control_law": "concave_passive", "design": "robust", **shared}, est=dict(shared),
+              rec={"path": bag})
+    try:
+        s.run_to_end()
+    finally:
+        s.close()
+    data = read_bag(bag)
+    n = int(round(duration / 0.01)) + 1
+    for topic, count in (("/current", n - 1), ("/estimated_current", n), ("/odometry", n)):
+        assert len({ns for ns, _ in data.messages[topic]}) == count, topic     # (current: over each tick)
+    truth = {tuple(round(v, 12) for v in (m.vector.x, m.vector.y, m.vector.z)) for _, m in data.messages["/current"]}
+    assert truth == {(round(0.2 * np.cos(np.radians(45)), 12), round(0.2 * np.sin(np.radians(45)), 12), 0.0)}
+    assert any(abs(m.vector.x) > 1e-3 for _, m in data.messages["/estimated_current"])
+    r = run(Scenario(law="concave_passive", mode="sampled", duration=duration, disturbance=True, seed=4,
+                     design=make_design("robust"), sensing="vision_current", current="0.2,45"))
+    assert np.max(np.abs(load_run(bag).state[:, :3] - r.state[:, :3])) < 1e-8
+
+
+@pytest.mark.ros
 @pytest.mark.parametrize("imu_rate", [100.0, 200.0])
 def test_any_source_estimator_ticks_on_a_vehicles_imu(tmp_path, imu_rate):
     """sync:=any_source, the IMU's stamps not on the ticks' (a vehicle's IMU, 3 ms off the 10 ms grid): an

@@ -10,7 +10,7 @@ import os
 import time
 
 import rclpy
-from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, WrenchStamped
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Vector3Stamped, WrenchStamped
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import ParameterEvent
 from rclpy.clock import Clock, ClockType
@@ -62,6 +62,10 @@ TOPICS = {
     "pressure": (FluidPressure, "sensor_msgs/msg/FluidPressure", "deep"),
     "vision_pose": (PoseWithCovarianceStamped, "geometry_msgs/msg/PoseWithCovarianceStamped", "deep"),
     "sensor_tick": (SensorTick, "hippo_msgs/msg/SensorTick", "deep"),
+    # the water (docs/currents.md): the simulator's current (the truth) and the estimator's v̂_c, which a
+    # controller with the estimator's current state takes into its model each tick (§3)
+    "current": (Vector3Stamped, "geometry_msgs/msg/Vector3Stamped", "deep"),
+    "estimated_current": (Vector3Stamped, "geometry_msgs/msg/Vector3Stamped", "deep"),
     "/parameter_events": (ParameterEvent, "rcl_interfaces/msg/ParameterEvent", "volatile"),
     # for viewers (Foxglove's 3D panel) and a vehicle's own mixer
     "pose": (PoseStamped, "geometry_msgs/msg/PoseStamped", "adaptive"),
