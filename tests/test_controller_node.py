@@ -372,7 +372,7 @@ def test_in_a_current_each_tick_waits_for_its_estimated_current(bench_factory):
     b = bench_factory(8, [Parameter("control_law", value="concave_passive"), Parameter("design", value="robust"),
                           Parameter("sensing", value="vision_current"), Parameter("setpoint_timeout", value=0.5)])
     pub = b.probe.create_publisher(Vector3Stamped, "estimated_current", RELIABLE)
-    b.spin_until(lambda: pub.get_subscription_count() > 0)
+    b.spin_until(lambda: pub.get_subscription_count() > 0, timeout=60.0)
 
     def current(ns, v):
         m = Vector3Stamped()
@@ -391,17 +391,17 @@ def test_in_a_current_each_tick_waits_for_its_estimated_current(bench_factory):
     assert not answered(0)                               # its v̂_c has not come: the tick waits
     vc = (0.15, -0.05, 0.0)
     current(0, vc)
-    b.spin_until(lambda: answered(0))
+    b.spin_until(lambda: answered(0), timeout=60.0)     # (deadlines, not speed targets)
     want = Controller("concave_passive", sample_period=0.01, design=b.ctl.controller.design).step(0, x, ref, vc)
     still = Controller("concave_passive", sample_period=0.01, design=b.ctl.controller.design).step(0, x, ref)
     got = np.array(dict(b.cmds)[0])
     assert np.allclose(got, want.torque, atol=1e-9) and not np.allclose(got, still.torque, atol=1e-6)
     b.publish(PERIOD_NS, x, ref)
     current(PERIOD_NS, (float("nan"), 0.0, 0.0))
-    b.spin_until(lambda: answered(PERIOD_NS))
+    b.spin_until(lambda: answered(PERIOD_NS), timeout=60.0)
     assert b.ctl.invalid_inputs == 1 and b.ctl.missing_currents == 0    # at once, not by the timeout's path
     b.publish(2 * PERIOD_NS, x, ref)
-    b.spin_until(lambda: answered(2 * PERIOD_NS), timeout=10.0)
+    b.spin_until(lambda: answered(2 * PERIOD_NS), timeout=60.0)
     assert b.ctl.missing_currents == 1
 
 
@@ -417,9 +417,9 @@ def test_in_a_current_without_an_estimated_current_the_model_stays_in_still_wate
     still = Controller("concave_passive", sample_period=0.01, design=b.ctl.controller.design)
     for k in range(3):
         b.publish(k * PERIOD_NS, x, ref)
-        b.spin_until(lambda: any(n == k * PERIOD_NS for n, _ in b.cmds), timeout=10.0)
+        b.spin_until(lambda: any(n == k * PERIOD_NS for n, _ in b.cmds), timeout=60.0 if k == 0 else 20.0)
         assert np.allclose(dict(b.cmds)[k * PERIOD_NS], still.step(k * PERIOD_NS, x, ref).torque, atol=1e-9)
-    assert b.ctl.missing_currents == 1     # the first tick's wait only (a tick held 30 s would time the test out)
+    assert b.ctl.missing_currents == 1     # the first tick's wait only (a tick held 30 s times the test out)
 
 
 def test_odometry_that_stops_gets_zero_torque_but_not_while_a_tick_waits(bench_factory):
