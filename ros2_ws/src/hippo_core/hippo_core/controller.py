@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 
 from ._jit import kernel_view
@@ -60,6 +62,7 @@ class Controller:
         (``hippo_core.thrusters``; the stack's mixer, docs/hippocampus.md §7)."""
         self._vehicle = vehicle or load_vehicle()
         self._P = self._vehicle.packed()
+        self._in_current = False         # the water's current in P's v_c entries (``step``'s ``current``)
         self._max_substep = float(max_substep)
         self._saturation = saturation
         self._allocation = allocation
@@ -159,13 +162,15 @@ class Controller:
         """The tick at stamp ``t_ns`` on the state x (12,) toward x_ref (3 or 9); ``current``: the water's
         current the controller's model takes (NED, m/s: an estimator's v̂_c, docs/currents.md §3), None
         for still water."""
-        if current is None:
-            self._P[P_VC:P_VC + 3] = 0.0
-        else:
-            vc = np.asarray(current, dtype=float)
-            if vc.shape != (3,) or not np.all(np.isfinite(vc)):
+        if current is not None or self._in_current:        # (still water on still water: nothing to write)
+            try:
+                vc = (0.0, 0.0, 0.0) if current is None else tuple(float(v) for v in current)
+            except (TypeError, ValueError):
+                vc = ()
+            if len(vc) != 3 or not all(map(math.isfinite, vc)):
                 raise ValueError(f"current must be 3 finite numbers (NED, m/s), got {current!r}")
             self._P[P_VC:P_VC + 3] = vc
+            self._in_current = current is not None
         x = np.ascontiguousarray(x, dtype=float)
         x_ref = np.ascontiguousarray(x_ref, dtype=float)
         if x_ref.shape == (3,):                    # position only: velocity and acceleration 0

@@ -327,6 +327,21 @@ def velocity_gains(sigma, process, ts: float):
     return out
 
 
+def assumed_motor_model(model_lag, allocation_profile=None, period: float = 0.0,
+                        max_substep: float = DEFAULT_MAX_SUBSTEP):
+    """The motors' model a controller assumes, and the sensing estimator with it (docs/hippocampus.md §7):
+    (τ_up, τ_down, rotor_substeps). ``model_lag``: the lag given (a ``motor_lag`` setting); with a curve
+    ``allocation_profile`` (``hippo_core.thrusters``) and no lag given, the profile's own; with a curve and
+    a lag, the rotor model: the lag on the rotor speed, in ``rotor_substeps`` steps per tick of ``period``
+    (0: the lag on the torque, ``motor_response``)."""
+    up, down = motor_lag(model_lag)
+    if allocation_profile is None or allocation_profile.ideal:
+        return up, down, 0
+    if up == 0.0 and down == 0.0:
+        up = down = float(allocation_profile.lag)
+    return up, down, (substeps_for(period, max_substep) if (up > 0.0 or down > 0.0) else 0)
+
+
 def controller_options(sample_period: float = 0.0, design: SampledDesign = SampledDesign(), predict_ticks: int = 0,
                        max_substep: float = DEFAULT_MAX_SUBSTEP, saturation: str = "clip",
                        allocation="linear") -> np.ndarray:
@@ -379,12 +394,11 @@ def controller_options(sample_period: float = 0.0, design: SampledDesign = Sampl
         if design.velocity_estimator:
             r["estimator_model"] = 1
             r["velocity_gain"][:] = velocity_gains(design.estimator_noise, design.estimator_process, period_ns / 1e9)
-        r["model_tau_up"], r["model_tau_down"] = motor_lag(design.model_motor_lag)
-        if prof is not None and r["model_tau_up"] == 0.0 and r["model_tau_down"] == 0.0:
-            r["model_tau_up"] = r["model_tau_down"] = prof.lag       # the rotor lag of the thrusters it assumes
-        if prof is not None and (r["model_tau_up"] > 0.0 or r["model_tau_down"] > 0.0):
+        up, down, rotor_substeps = assumed_motor_model(design.model_motor_lag, prof, period_ns / 1e9, max_substep)
+        r["model_tau_up"], r["model_tau_down"] = up, down
+        if rotor_substeps:
             r["rotor_model"] = 1                                     # the lag on the rotor speed, thrust by the curve
-            r["rotor_substeps"] = substeps_for(period_ns / 1e9, max_substep)
+            r["rotor_substeps"] = rotor_substeps
         if design.bandwidth_ratio > 0.0:
             r["attitude_cap"] = design.bandwidth_ratio / (period_ns / 1e9 + max(r["model_tau_up"], r["model_tau_down"]))
         r["guidance"] = 1 if design.guidance == "velocity" else 0

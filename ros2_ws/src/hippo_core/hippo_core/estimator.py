@@ -31,10 +31,9 @@ import numpy as np
 from ._jit import kernel_view, njit
 from .actuators import C_SIZE, SATURATION_MODES, curve_thrust, saturate, wrench_from_motors
 from .model import vehicle_derivative
-from .design import MAX_IMU_PER_TICK, design_for_estimate, motor_lag
+from .design import MAX_IMU_PER_TICK, assumed_motor_model, design_for_estimate, motor_lag
 from .params import P_TMAX, P_VC
 from .sensing import GRAVITY, SensingProfile, imu_timing
-from .integrators import DEFAULT_MAX_SUBSTEP, substeps_for
 from .step import STEP_EVALUATED, STEP_REPEATED, STEP_STALE, motor_response, rotor_over
 
 N_X = 24
@@ -128,6 +127,7 @@ def estimator_options(profile: SensingProfile, period: float, saturation: str = 
     r["period_ns"] = int(round(ts * 1e9))
     r["saturation"] = SATURATION_MODES[saturation]
     r["delay_ticks"] = int(delay_ticks)
+    prof = None
     if allocation not in (None, "", "linear"):
         from .thrusters import load_thrusters
 
@@ -135,13 +135,11 @@ def estimator_options(profile: SensingProfile, period: float, saturation: str = 
         if not prof.ideal:
             r["allocation"] = 1
             r["curve"][:] = prof.curve_array()
-    r["model_tau_up"], r["model_tau_down"] = (float(v) for v in model_motor_lag)
-    if r["allocation"]:          # the controller's model of its thrusters (hippo_core.design.controller_options)
-        if r["model_tau_up"] == 0.0 and r["model_tau_down"] == 0.0:
-            r["model_tau_up"] = r["model_tau_down"] = prof.lag
-        if r["model_tau_up"] > 0.0 or r["model_tau_down"] > 0.0:
-            r["rotor_model"] = 1
-            r["rotor_substeps"] = substeps_for(ts, DEFAULT_MAX_SUBSTEP)
+    # the controller's model of its motors (hippo_core.design.controller_options)
+    r["model_tau_up"], r["model_tau_down"], rotor_substeps = assumed_motor_model(model_motor_lag, prof, ts)
+    if rotor_substeps:
+        r["rotor_model"] = 1
+        r["rotor_substeps"] = rotor_substeps
     sa, sj, sw, swj = estimator_process(process)
     q = np.zeros(n)
     q[0:3] = 0.0
@@ -696,12 +694,12 @@ def design_for_sensing(design, profile: SensingProfile, period: float, vehicle=N
     node both take their design from here, each with the trajectory it builds from the same description."""
     from .trajectories import reference_speed
 
-    if allocation not in (None, "", "linear") and design.enabled and not any(motor_lag(design.model_motor_lag)):
+    if allocation not in (None, "", "linear") and design.enabled:
         from .thrusters import load_thrusters
 
-        prof = load_thrusters(allocation)
-        if not prof.ideal and prof.lag > 0.0:
-            design = dataclasses.replace(design, model_motor_lag=(prof.lag, prof.lag))
+        lag = assumed_motor_model(design.model_motor_lag, load_thrusters(allocation))[:2]
+        if lag != motor_lag(design.model_motor_lag):
+            design = dataclasses.replace(design, model_motor_lag=lag)
     process = estimator_process(process)
     return design_for_estimate(design, estimate_quality(profile, period, vehicle, process=process),
                                off_model=process != ESTIMATOR_PROCESS_PRESETS["nominal"],
