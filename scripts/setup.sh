@@ -94,9 +94,9 @@ else
 fi
 
 # ---- 3. colcon build, 4. the numba kernels compiled into the cache (side by side) ---------------
-# 4 (hippo_experiments.warm: the paper loop and the sampled loop, side by side on two cores; the test
-# processes, the nodes and the headless runs then load them instead of compiling the same kernels at
-# once; the cache is keyed by the sources' digest, so this follows every change) needs only
+# 4 (hippo_experiments.warm: the paper loop, then the loop with the estimator's current state, beside the sampled loop on
+# two cores; the test processes, the nodes and the headless runs then load them instead of compiling
+# the same kernels at once; the cache is keyed by the sources' digest, so this follows every change) needs only
 # hippo_core, which colcon links first: it starts then, while the message packages compile (C, most
 # of the build's time). numba keys its cache by the source's path, so the kernels are compiled from
 # the path the workspace imports them from, build/hippo_core.
@@ -118,7 +118,7 @@ warm_kernels() {
   done
   (
     export PYTHONPATH="$WS/build/hippo_core:$WS/src/hippo_experiments${PYTHONPATH:+:$PYTHONPATH}"
-    "$VENV/bin/python" -m hippo_experiments.warm paper > "$WS/log/warm-paper.log" 2>&1 &
+    "$VENV/bin/python" -m hippo_experiments.warm paper sensing > "$WS/log/warm-paper.log" 2>&1 &
     p1=$!
     "$VENV/bin/python" -m hippo_experiments.warm sampled > "$WS/log/warm-sampled.log" 2>&1 || { cat "$WS/log/warm-sampled.log" >&2; exit 1; }
     wait "$p1" || { cat "$WS/log/warm-paper.log" >&2; exit 1; }

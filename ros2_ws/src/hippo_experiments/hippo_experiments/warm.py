@@ -1,12 +1,15 @@
 """Compile the kernels into numba's cache once, so the first run (or test) does not: ``python -m
-hippo_experiments.warm [paper|sampled|all]``.
+hippo_experiments.warm [paper|sampled|sensing|all ...]``.
 
 numba compiles a kernel at its first call and caches it (``hippo_core._jit``: one cache per source
 digest). The paper loop and the sampled loop each inline the laws, the model and the plant, about
 30 s of compilation each on the 2-core machine; the controller and plant steps the nodes call come
-with the sampled loop's. scripts/setup.sh runs ``paper`` and ``sampled`` in two processes side by
-side after a build whose sources changed, so a fresh clone's test processes load the cache instead
-of compiling the same kernels at once.
+with the sampled loop's (the 24-state sensing estimator's too: its state records type the loop's
+unused arguments). ``sensing`` adds the loop and the estimator with the current state (``vision_current``,
+docs/sensing.md §2.1): a record of 27 states is another numba type, so another compilation of the whole
+loop (about 35 s). scripts/setup.sh runs ``paper`` then ``sensing`` beside ``sampled`` (two processes)
+after a build whose sources changed, so a fresh clone's test processes load the cache instead of
+compiling the same kernels at once, one worker beside the other.
 """
 from __future__ import annotations
 
@@ -38,18 +41,38 @@ def sampled() -> None:
     InfinityReference().sample(0.0)
 
 
+def sensing() -> None:
+    import numpy as np
+
+    from hippo_core.design import make_design
+    from hippo_experiments.headless import Scenario, build, build_estimator, run
+
+    sc = Scenario(law="concave_passive", mode="sampled", duration=0.05, odom_noise="tank",
+                  design=make_design("robust"), sensing="vision_current", current="0.2,135")
+    run(sc)
+    ctrl, plant = build(sc)
+    est = build_estimator(sc)
+    cmd = np.zeros(4)
+    for k in range(3):
+        t_ns = k * plant.period_ns
+        est.step(t_ns, plant.sense(t_ns), cmd)
+        cmd = ctrl.step(t_ns, est.x, np.concatenate(sc.reference.sample(t_ns / 1e9)), est.current).torque
+        plant.step(t_ns, cmd)
+
+
 def main(argv=None) -> int:
     args = sys.argv[1:] if argv is None else argv
-    what = args[0] if args else "all"
-    if what not in ("paper", "sampled", "all"):
-        print(f"hippo_experiments.warm: give paper, sampled or all, got '{what}'", file=sys.stderr)
+    names = args or ["all"]
+    kinds = {"paper": paper, "sampled": sampled, "sensing": sensing}
+    bad = [n for n in names if n not in (*kinds, "all")]
+    if bad:
+        print(f"hippo_experiments.warm: give paper, sampled, sensing or all, got '{bad[0]}'", file=sys.stderr)
         return 2
-    t0 = time.monotonic()
-    if what in ("paper", "all"):
-        paper()
-    if what in ("sampled", "all"):
-        sampled()
-    print(f"[warm] {what} kernels ready in {time.monotonic() - t0:.1f} s", file=sys.stderr)
+    for name in names:
+        t0 = time.monotonic()
+        for kind in (kinds if name == "all" else [name]):
+            kinds[kind]()
+        print(f"[warm] {name} kernels ready in {time.monotonic() - t0:.1f} s", file=sys.stderr)
     return 0
 
 
