@@ -135,7 +135,8 @@ OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", 
            "--namespace", "--record", "--published", "--no-governor", "--delay", "--predict", "--quiet",
            "--odom-noise", "--motor-lag", "--vehicle", "--plant-vehicle", "--mismatch", "--seed", "--design", "--estimator-noise",
            "--model-motor-lag", "--sensing", "--estimator-process", "--live", "--trajectory", "--trajectory-param",
-           "--current", "--current-walk", "--thrusters", "--allocation", "--command-input")
+           "--current", "--current-walk", "--thrusters", "--allocation", "--command-input", "--vision-rate",
+           "--vision-delay", "--vision-sigma", "--vision-outage")
 BAD = [
     (("--law", "lqr"), "--law: unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd, hippocampus, hippocampus_tuned"),
     (("--delay", "1.5"), "--delay must be a whole number of periods in 0..100, got '1.5'"),
@@ -165,6 +166,11 @@ BAD = [
     (("--trajectory", "circle", "--trajectory-param", "radius=-1"), "--trajectory: trajectory 'circle': 'radius' must "
                                                                      "be > 0 (m), got -1.0"),
     (("--command-input", "wrench"), "--command-input must be motor_commands or thruster_command, got 'wrench'"),
+    (("--vision-rate", "5"), "--vision-rate: the --vision-* overrides need a sensing profile other than 'ideal'"),
+    (("--sensing", "vision", "--vision-sigma", "0.1"), "--vision-sigma needs 2 numbers separated by a comma, got '0.1'"),
+    (("--sensing", "vision", "--vision-delay", "0.005"), "--vision-delay: sensing 'fix_delay' = 0.005 s must be a whole "
+                                                         "number of ticks (1/100 s)"),
+    (("--sensing", "vision", "--vision-rate", "0"), "--vision-rate: must be > 0, got '0'"),
     (("--rate",), "option --rate needs a value"),
     (("--frob",), "unknown option '--frob' (see --help)"),
 ]
@@ -254,6 +260,60 @@ def test_trajectory_reaches_both_nodes_and_the_metadata(tmp_path):
     info = json.loads(launcher.run_info(s, "7"))
     assert (info["trajectory"], info["trajectory_params"]) == (f"waypoints:{wp}", "speed=0.5,accel=0.2")
     assert info["waypoints"] == [[0, 0, 0], [3, 1, 0], [5, 0, 0.5]]     # the bag names its points without the file
+
+
+def test_vision_overrides_make_the_headless_runs_profile_in_every_node():
+    """--vision-rate/-delay/-sigma/-outage become the vision_* parameters of the simulator, the estimator and
+    the controller (each makes its profile of them) and the run's metadata; the profile the nodes make of
+    them is the one headless.sh makes of the same options."""
+    import yaml
+
+    from hippo_bringup import launch as launcher
+    from hippo_experiments.headless_cli import build_parser as headless_parser
+    from hippo_experiments.headless_cli import sensing_from_args
+    from hippo_ros.sensors import profile_from_params
+
+    opts = ["--sensing", "vision", "--vision-rate", "5", "--vision-delay", "0.2", "--vision-sigma", "0.02,3",
+            "--vision-outage", "0,0"]
+    s = launcher.settings_from(launcher.build_parser().parse_args(opts))
+    nodes = {n.name: dict(n.params) for n in launcher.plan(s, "/tmp/x", None, "7")}
+    want = sensing_from_args(headless_parser().parse_args(opts))
+    assert (want.fix_rate, want.fix_delay, want.fix_sigma_position, want.outage_every) == (5.0, 0.2, 0.02, 0.0)
+    for name in ("simulator", "estimator", "controller"):
+        values = {k: yaml.safe_load(v) for k, v in nodes[name].items() if k == "sensing" or k.startswith("vision_")}
+        assert profile_from_params(values) == want, name
+    info = json.loads(json.loads(launcher.run_info(s, "7"))["vision_overrides"])
+    assert info == {"vision_rate": 5.0, "vision_delay": 0.2, "vision_sigma": [0.02, 3.0], "vision_outage": [0.0, 0.0]}
+
+
+def test_run_experiment_forwards_only_options_the_launcher_knows(root):
+    """Every option scripts/run_experiment.sh hands on to launch.sh as it is, launch.sh takes (its
+    --vision-* options were once refused by the launcher: every such run failed)."""
+    from hippo_bringup.launch import build_parser
+
+    text = open(os.path.join(root, "scripts", "run_experiment.sh")).read()
+    block = re.search(r"--odom-noise\|.*?\)\n\s*need", text, re.S).group(0)
+    forwarded = set(re.findall(r"--[a-z-]+", block)) | {"--published", "--no-governor"}
+    known = {o for a in build_parser()._actions for o in a.option_strings}
+    assert "--vision-rate" in forwarded and forwarded <= known, forwarded - known
+
+
+def test_a_vision_rate_override_sets_the_fixes_of_a_run(root, tmp_path):
+    """A recorded run with --vision-rate 5 --vision-outage 0,0: the fixes on vision_pose, logged at their
+    stamps, come every 0.2 s (the profile's 10 Hz without the option)."""
+    from ros_harness import bag_content
+
+    bag = tmp_path / "bag"
+    p = launch(root, "--law", "concave_passive", "--duration", "2", "--sensing", "vision", "--vision-rate", "5",
+               "--vision-outage", "0,0", "--record", str(bag), domain=fresh_domain_id())
+    out, err = p.communicate(timeout=180)
+    assert p.returncode == 0, err
+    stamps = sorted(bag_content(str(bag / "bag_0.mcap"))["/vision_pose"])
+    assert len(stamps) >= 8 and set(_gaps(stamps)) == {200_000_000}, stamps
+
+
+def _gaps(values):
+    return [b - a for a, b in zip(values, values[1:])]
 
 
 def test_check_law(root):

@@ -37,7 +37,7 @@ from hippo_core.design import DESIGN_PRESETS, design_for, motor_lag, noise_sigma
 from hippo_core.estimator import estimator_process
 from hippo_core.laws import LAW_IDS
 from hippo_core.params import vehicle_file_problem, vehicle_path
-from hippo_core.sensing import load_sensing
+from hippo_core.sensing import load_sensing, sensing_overrides
 from hippo_core.thrusters import load_thrusters
 
 PROG = "launch.sh"
@@ -57,7 +57,7 @@ LIVE_PORT = 8765            # --live without a port (foxglove_bridge's default)
 # ``--law --quiet`` is the unknown law '--quiet'), as the shell version took it
 VALUE_OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", "--ax", "--ay",
                  "--domain", "--namespace", "--record", "--delay", "--trajectory", "--trajectory-param",
-                 "--current", "--current-walk")
+                 "--current", "--current-walk", "--vision-rate", "--vision-delay", "--vision-sigma", "--vision-outage")
 
 DESCRIPTION = """\
 Start the hippo suite (simulator, controller, reference; with --record also the recorder) as
@@ -128,7 +128,8 @@ def build_parser() -> argparse.ArgumentParser:
                       "                 [--current SPEED,HEADING[,ELEVATION] [--current-walk MU,SIGMA]]\n"
                       "                 [--namespace NS] [--record PATH] [--published] [--no-governor]\n"
                       "                 [--design sampled|robust] [--estimator-noise P] [--model-motor-lag S]\n"
-                      "                 [--delay N [--predict]] [--sensing P [--estimator-process P]]\n"
+                      "                 [--delay N [--predict]] [--sensing P [--estimator-process P]\n"
+                      "                 [--vision-rate HZ] [--vision-delay S] [--vision-sigma M,DEG] [--vision-outage S,S]]\n"
                       "                 [--thrusters P] [--allocation P]\n"
                       "                 [--live [PORT]] [--quiet]")
     run = p.add_argument_group("the run")
@@ -190,9 +191,16 @@ def build_parser() -> argparse.ArgumentParser:
                       help="a seeded Gauss-Markov current about --current (1/s, m/s)")
     sens = p.add_argument_group("sensing (issue 19, docs/sensing.md)")
     sens.add_argument("--sensing", metavar="PROFILE", default="ideal",
-                      help="what the vehicle measures: ideal (the full odometry), mocap, vision, apriltag or a profile YAML; not "
-                           "ideal: the simulator publishes imu, pressure and vision_pose, and an estimator node makes "
-                           "the odometry (default: ideal)")
+                      help="what the vehicle measures: ideal (the full odometry), mocap, vision, apriltag, vision_current "
+                           "or a profile YAML; not ideal: the simulator publishes imu, pressure and vision_pose, and an "
+                           "estimator node makes the odometry (default: ideal)")
+    sens.add_argument("--vision-rate", metavar="HZ", default="", help="rate of the pose fixes (default: the profile's)")
+    sens.add_argument("--vision-delay", metavar="S", default="",
+                      help="delay of each fix from the time it was taken, a whole number of ticks (default: the profile's)")
+    sens.add_argument("--vision-sigma", metavar="M,DEG", default="",
+                      help="σ of a fix's position and angles (default: the profile's)")
+    sens.add_argument("--vision-outage", metavar="S_EVERY,S_LONG", default="",
+                      help="mean time between outages and their mean length, 0,0: none (default: the profile's)")
     sens.add_argument("--estimator-process", metavar="NAME", default="nominal",
                       help="the estimator's process noise: nominal, robust or 'sa,sj,sw,swj' (default: nominal)")
     thr = p.add_argument_group("thrusters (issue 18, docs/hippocampus.md §7)")
@@ -322,6 +330,8 @@ class Settings:
     mismatch: str = "0.0"
     seed: int = 0
     sensing: str = "ideal"
+    vision: Tuple[float, float, Tuple[float, float], Tuple[float, float]] = (0.0, -1.0, (-1.0, -1.0), (-1.0, -1.0))
+    # the --vision-* overrides as the nodes' vision_rate, vision_delay, vision_sigma, vision_outage (0 / -1: the profile's)
     estimator_process: str = "nominal"
     trajectory: str = "infinity"
     trajectory_params: str = ""      # "k=v,k=v", the nodes' trajectory_params
@@ -389,6 +399,7 @@ def settings_from(args: argparse.Namespace) -> Settings:
             check()
         except ValueError as exc:
             raise UsageError(f"{option}: {exc}") from None
+    vision = check_vision(args, rate)
     sensing = os.path.abspath(args.sensing) if os.path.isfile(args.sensing) else args.sensing
     trajectory, trajectory_params = check_trajectory(args, ax, ay)
     profiles = {}
@@ -421,12 +432,59 @@ def settings_from(args: argparse.Namespace) -> Settings:
                     live_nice=int(live_nice), live_address=os.environ.get("HIPPO_LIVE_ADDRESS") or "127.0.0.1",
                     plant_vehicle=vehicles["--plant-vehicle"], vehicle=vehicles["--vehicle"],
                     mismatch=mismatch, seed=seed, design=design, estimator_noise=args.estimator_noise,
-                    model_motor_lag=motor_lag(args.model_motor_lag), sensing=sensing,
+                    model_motor_lag=motor_lag(args.model_motor_lag), sensing=sensing, vision=vision,
                     estimator_process=args.estimator_process, trajectory=trajectory,
                     trajectory_params=trajectory_params, current=args.current, current_walk=args.current_walk,
                     thrusters=profiles["--thrusters"], allocation=profiles["--allocation"],
                     command_input=check_choice("--command-input", args.command_input,
                                                ("motor_commands", "thruster_command")))
+
+
+def check_vision(args: argparse.Namespace, rate: str):
+    """The --vision-* overrides as the nodes' sensing parameters (``hippo_ros.sensors.sensing_parameters``:
+    0 / -1 keep the profile's), checked by the nodes' own parameter specs and by the profile they make
+    (``hippo_core.sensing.sensing_overrides``), so a bad one is a usage error before any node starts."""
+    given = {o: v for o, v in (("--vision-rate", args.vision_rate), ("--vision-delay", args.vision_delay),
+                               ("--vision-sigma", args.vision_sigma), ("--vision-outage", args.vision_outage)) if v != ""}
+    if not given:
+        return Settings.vision
+    from hippo_ros.sensors import sensing_parameters
+
+    specs = {spec.name: spec for spec in sensing_parameters()}
+    values = dict(vision_rate=0.0, vision_delay=-1.0, vision_sigma=(-1.0, -1.0), vision_outage=(-1.0, -1.0))
+    for option, text in given.items():
+        name = option[2:].replace("-", "_")
+        try:
+            v = tuple(float(x) for x in text.split(","))
+        except ValueError:
+            v = ()
+        n = specs[name].length or 1
+        if len(v) != n or not all(math.isfinite(x) for x in v):
+            raise UsageError(f"{option} needs {'a number' if n == 1 else f'{n} numbers separated by a comma'}, got '{text}'")
+        bad = specs[name].check(list(v) if n > 1 else v[0])
+        if bad is None and (min(v) < 0.0 or (name == "vision_rate" and v[0] == 0.0)):
+            bad = f"must be {'> 0' if name == 'vision_rate' else '>= 0'}, got '{text}'"
+        if bad:
+            raise UsageError(f"{option}: {bad}")
+        values[name] = v if n > 1 else v[0]
+    try:
+        prof = sensing_overrides(load_sensing(args.sensing), values["vision_rate"] or None,
+                                 None if values["vision_delay"] < 0 else values["vision_delay"],
+                                 None if min(values["vision_sigma"]) < 0 else values["vision_sigma"],
+                                 None if min(values["vision_outage"]) < 0 else values["vision_outage"])
+        prof.validate(float(rate))
+    except ValueError as exc:
+        raise UsageError(f"{', '.join(given)}: {exc}") from None
+    return (values["vision_rate"], values["vision_delay"], values["vision_sigma"], values["vision_outage"])
+
+
+def vision_params(s: "Settings") -> list:
+    """The sensing overrides as node parameters (the simulator, the estimator and the controller make the
+    same profile of them)."""
+    rate, delay, sigma, outage = s.vision
+    return [("vision_rate", repr(float(rate))), ("vision_delay", repr(float(delay))),
+            ("vision_sigma", "[" + ", ".join(map(repr, map(float, sigma))) + "]"),
+            ("vision_outage", "[" + ", ".join(map(repr, map(float, outage))) + "]")]
 
 
 def check_trajectory(args: argparse.Namespace, ax: str, ay: str) -> Tuple[str, str]:
@@ -530,6 +588,8 @@ def run_info(s: Settings, domain: str) -> str:
         "predict_ticks": str(s.predict_ticks), "real_time_factor": s.rtf, "domain": domain,
         "namespace": s.namespace or "/", "odom_noise": s.odom_noise, "motor_lag": ",".join(map(repr, s.motor_lag)),
         "vehicle": s.vehicle, "plant_vehicle": s.plant_vehicle, "mismatch": s.mismatch, "seed": str(s.seed), "sensing": s.sensing,
+        "vision_overrides": json.dumps(dict(zip(("vision_rate", "vision_delay", "vision_sigma", "vision_outage"),
+                                                (s.vision[0], s.vision[1], list(s.vision[2]), list(s.vision[3]))))),
         "estimator_process": s.estimator_process, "trajectory": s.trajectory,
         "trajectory_params": s.trajectory_params, "current": s.current, "current_walk": s.current_walk,
         "thrusters": s.thrusters, "allocation": s.allocation, "command_input": s.command_input}
@@ -565,14 +625,14 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("motor_lag", "[" + ", ".join(map(repr, s.motor_lag)) + "]"), ("vehicle_file", s.plant_vehicle or s.vehicle or "''"),
         ("mismatch", s.mismatch), ("seed", s.seed), ("lazy_publishers", not bag), ("sensing", yaml_string(s.sensing)),
         ("current", yaml_string(s.current)), ("current_walk", yaml_string(s.current_walk)),
-        ("thrusters", yaml_string(s.thrusters)), ("command_input", s.command_input)]))
+        ("thrusters", yaml_string(s.thrusters)), ("command_input", s.command_input)] + vision_params(s)))
     if s.sensing != "ideal":
         nodes.append(Node("estimator", "hippo_estimation", "estimator", [
             ("sensing", yaml_string(s.sensing)), ("control_period", s.period),
             ("sync", "lockstep" if s.mode == "lockstep" else "any_source"),
             ("estimator_process", yaml_string(s.estimator_process)), ("command_delay_ticks", s.plant_delay),
             ("model_motor_lag", "[" + ", ".join(map(repr, s.model_motor_lag)) + "]"),
-            ("vehicle_file", s.vehicle or "''"), ("allocation", yaml_string(s.allocation))]))
+            ("vehicle_file", s.vehicle or "''"), ("allocation", yaml_string(s.allocation))] + vision_params(s)))
     nodes.append(Node("controller", "hippo_controller", "controller", [
         ("control_law", s.law), ("use_sim_time", sim_time), ("control_period", s.period),
         ("sampled_design", s.sampled_design), ("saturation_governor", s.governor),
@@ -581,7 +641,7 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("sensing", yaml_string(s.sensing)), ("estimator_process", yaml_string(s.estimator_process)),
         ("trajectory", yaml_string(s.trajectory)),
         ("trajectory_params", yaml_string(s.trajectory_params)), ("ax", s.ax), ("ay", s.ay),
-        ("allocation", yaml_string(s.allocation)), ("vehicle_file", s.vehicle or "''")]))
+        ("allocation", yaml_string(s.allocation)), ("vehicle_file", s.vehicle or "''")] + vision_params(s)))
     nodes.append(Node("reference", "hippo_controller", "reference", [
         ("ax", s.ax), ("ay", s.ay), ("lookahead_ticks", max(s.plant_delay, 1)),
         ("trajectory", yaml_string(s.trajectory)), ("trajectory_params", yaml_string(s.trajectory_params)),
