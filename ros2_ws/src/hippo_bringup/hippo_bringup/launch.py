@@ -37,7 +37,7 @@ from hippo_core.design import DESIGN_PRESETS, design_for, motor_lag, noise_sigma
 from hippo_core.estimator import estimator_process
 from hippo_core.laws import LAW_IDS
 from hippo_core.params import vehicle_file_problem, vehicle_path
-from hippo_core.sensing import load_sensing, sensing_overrides
+from hippo_core.sensing import load_sensing
 from hippo_core.thrusters import load_thrusters
 
 PROG = "launch.sh"
@@ -443,12 +443,12 @@ def settings_from(args: argparse.Namespace) -> Settings:
 def check_vision(args: argparse.Namespace, rate: str):
     """The --vision-* overrides as the nodes' sensing parameters (``hippo_ros.sensors.sensing_parameters``:
     0 / -1 keep the profile's), checked by the nodes' own parameter specs and by the profile they make
-    (``hippo_core.sensing.sensing_overrides``), so a bad one is a usage error before any node starts."""
+    (``hippo_ros.sensors.profile_from_params``), so a bad one is a usage error before any node starts."""
     given = {o: v for o, v in (("--vision-rate", args.vision_rate), ("--vision-delay", args.vision_delay),
                                ("--vision-sigma", args.vision_sigma), ("--vision-outage", args.vision_outage)) if v != ""}
     if not given:
         return Settings.vision
-    from hippo_ros.sensors import sensing_parameters
+    from hippo_ros.sensors import profile_from_params, sensing_parameters
 
     specs = {spec.name: spec for spec in sensing_parameters()}
     values = dict(vision_rate=0.0, vision_delay=-1.0, vision_sigma=(-1.0, -1.0), vision_outage=(-1.0, -1.0))
@@ -468,11 +468,7 @@ def check_vision(args: argparse.Namespace, rate: str):
             raise UsageError(f"{option}: {bad}")
         values[name] = v if n > 1 else v[0]
     try:
-        prof = sensing_overrides(load_sensing(args.sensing), values["vision_rate"] or None,
-                                 None if values["vision_delay"] < 0 else values["vision_delay"],
-                                 None if min(values["vision_sigma"]) < 0 else values["vision_sigma"],
-                                 None if min(values["vision_outage"]) < 0 else values["vision_outage"])
-        prof.validate(float(rate))
+        profile_from_params(dict(values, sensing=args.sensing)).validate(float(rate))      # as each node makes it
     except ValueError as exc:
         raise UsageError(f"{', '.join(given)}: {exc}") from None
     return (values["vision_rate"], values["vision_delay"], values["vision_sigma"], values["vision_outage"])
