@@ -3,7 +3,7 @@
 
 ``--sensing vision_current`` (the estimator's current state) on the default circle in a 0.2 m/s current
 toward 135°, C-Passive and Passive, robust design, 100 Hz, mean error after 20 s, seeds 0..N−1. The loop is
-the one of the nodes, tick by tick through the classes (plant → sensors → estimator → controller), once with
+the one of the nodes, tick by tick through the classes (``headless.fly_sensed``), once with
 each tick's v̂_c handed to ``Controller.step`` (what the controller node and the headless runner do) and once
 without (the still-water model of before). Prints per law and model the errors per seed and the
 estimate's position RMS.
@@ -14,27 +14,17 @@ import sys
 import numpy as np
 
 from hippo_core.design import make_design
-from hippo_core.estimator import N_X
-from hippo_experiments.headless import Scenario, build, build_estimator
+from hippo_experiments.headless import Scenario, fly_sensed
 
 
 def fly(law, seed, duration, in_water):
     sc = Scenario(law=law, mode="sampled", seed=seed, duration=duration, sensing="vision_current",
                   design=make_design("robust"), trajectory="circle", current="0.2,135")
-    ctrl, plant = build(sc)
-    est = build_estimator(sc)
-    cmd = np.zeros(4)
     err, pe = [], []
-    for k in range(int(round(duration / sc.sample_period)) + 1):
-        t_ns = k * plant.period_ns
-        est.step(t_ns, plant.sense(t_ns), cmd)
-        ref = sc.reference.sample(t_ns / 1e9)
-        vc = est.current if (in_water and est.n_states > N_X) else None
-        cmd = ctrl.step(t_ns, est.x, np.concatenate(ref), vc).torque
-        if k * sc.sample_period >= 20.0:
+    for t, ref, plant, est in fly_sensed(sc, in_water):
+        if t >= 20.0:
             err.append(np.linalg.norm(plant.x[0:3] - ref[0]))
             pe.append(np.sum((est.x[0:3] - plant.x[0:3]) ** 2))
-        plant.step(t_ns, cmd)
     return float(np.mean(err)), float(np.sqrt(np.mean(pe)))
 
 

@@ -10,36 +10,27 @@ from hippo_core.estimator import I_C, N_X, N_X_CURRENT, Estimator, _derivative
 from hippo_core.model import vehicle_derivative
 from hippo_core.params import P_M, P_VC, load_vehicle
 from hippo_core.sensing import SENSING_PROFILES, load_sensing
-from hippo_experiments.headless import Scenario, build, build_estimator
+from hippo_experiments.headless import Scenario, fly_sensed
 
 WALK = 0.01          # m/s per √s: the σ of the tests' current state
 
 
 def _fly(current, walk, seconds, seed=0, trajectory="circle", in_water=True):
-    """The closed loop tick by tick through the classes the nodes use (plant → sensors → estimator →
-    C-Passive, the robust design made for the estimate) on a trajectory in a current; with the current
-    state the controller's model takes v̂_c of the tick (the controller node's ``estimated_current``;
-    ``in_water`` False: still water, as before); returns (the estimate's position RMS after 20 s, the
-    tracking error after 20 s, v̂_c and the true v_c per tick)."""
+    """The closed loop tick by tick through the classes the nodes use (``headless.fly_sensed``: plant →
+    sensors → estimator → C-Passive, the robust design made for the estimate) on a trajectory in a current;
+    with the current state the controller's model takes v̂_c of the tick (the controller node's
+    ``estimated_current``; ``in_water`` False: still water, as before); returns (the estimate's position
+    RMS after 20 s, the tracking error after 20 s, v̂_c and the true v_c per tick)."""
     prof = SENSING_PROFILES["vision"].replace(estimator_current_walk=walk)
     sc = Scenario(law="concave_passive", mode="sampled", odom_noise="tank", seed=seed, duration=seconds,
                   sensing=prof, design=make_design("robust"), trajectory=trajectory, current=current)
-    ctrl, plant = build(sc)
-    est = build_estimator(sc)
-    cmd = np.zeros(4)
     pe, err, vch, vc = [], [], [], []
-    for k in range(int(round(seconds / sc.sample_period)) + 1):
-        t_ns = k * plant.period_ns
-        est.step(t_ns, plant.sense(t_ns), cmd)
-        ref = sc.reference.sample(t_ns / 1e9)
-        vc_hat = est.current if (in_water and est.n_states > N_X) else None
-        cmd = ctrl.step(t_ns, est.x, np.concatenate(ref), vc_hat).torque
-        if k * sc.sample_period >= 20.0:
+    for t, ref, plant, est in fly_sensed(sc, in_water):
+        if t >= 20.0:
             pe.append(np.sum((est.x[0:3] - plant.x[0:3]) ** 2))
             err.append(np.linalg.norm(plant.x[0:3] - ref[0]))
         vch.append(est.current)
         vc.append(plant.current)
-        plant.step(t_ns, cmd)
     return float(np.sqrt(np.mean(pe))), float(np.mean(err)), np.array(vch), np.array(vc)
 
 

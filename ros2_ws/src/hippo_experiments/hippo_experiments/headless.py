@@ -32,7 +32,7 @@ from hippo_core.laws import D_K, D_SIZE, D_V, D_Y
 from hippo_core.metrics import tracking_metrics
 from hippo_core.params import VehicleParams, load_vehicle, mismatched
 from hippo_core.plant import Plant
-from hippo_core.estimator import Estimator, design_for_sensing, estimator_process
+from hippo_core.estimator import N_X, Estimator, design_for_sensing, estimator_process
 from hippo_core.model import rotation_matrix as _rotation
 from hippo_core.trajectories import Trajectory, TrajectoryError, build_trajectory, parse_spec, waypoints_trajectory
 from hippo_core.sensing import SensingProfile, load_sensing
@@ -432,6 +432,27 @@ def build_estimator(scenario: Scenario, vehicle: VehicleParams | None = None) ->
     return Estimator(prof, scenario.sample_period, vehicle=vehicle or load_vehicle(scenario.vehicle_file), saturation=scenario.saturation,
                      delay_ticks=scenario.plant_delay_ticks, model_motor_lag=scenario.design.model_motor_lag,
                      process=scenario.estimator_process, x0=scenario.x0, allocation=scenario.allocation)
+
+
+def fly_sensed(scenario: Scenario, in_water: bool = True):
+    """A sensed scenario's closed loop tick by tick through the classes the nodes use (plant → sensors →
+    estimator → controller, from ``build`` and ``build_estimator``): yields (t s, the reference sample
+    (X_ref, Ẋ_ref, Ẍ_ref), plant, estimator) after each tick's command, before the plant steps. With the
+    estimator's current state each tick's v̂_c goes to ``Controller.step``, as the controller node does;
+    ``in_water`` False keeps the controller's model in still water (the model of before, docs/currents.md §3)."""
+    ctrl, plant = build(scenario)
+    est = build_estimator(scenario)
+    if est is None:
+        raise ScenarioError("fly_sensed needs a sensing profile other than ideal (and the sampled mode)")
+    cmd = np.zeros(4)
+    for k in range(int(round(scenario.duration / scenario.sample_period)) + 1):
+        t_ns = k * plant.period_ns
+        est.step(t_ns, plant.sense(t_ns), cmd)
+        ref = scenario.reference.sample(t_ns / 1e9)
+        vc = est.current if (in_water and est.n_states > N_X) else None
+        cmd = ctrl.step(t_ns, est.x, np.concatenate(ref), vc).torque
+        yield t_ns / 1e9, ref, plant, est
+        plant.step(t_ns, cmd)
 
 
 def run(scenario: Scenario, vehicle: VehicleParams | None = None, gains=None,

@@ -42,22 +42,14 @@ def sampled() -> None:
 
 
 def sensing() -> None:
-    import numpy as np
-
     from hippo_core.design import make_design
-    from hippo_experiments.headless import Scenario, build, build_estimator, run
+    from hippo_experiments.headless import Scenario, fly_sensed, run
 
-    sc = Scenario(law="concave_passive", mode="sampled", duration=0.05, odom_noise="tank",
+    sc = Scenario(law="concave_passive", mode="sampled", duration=0.03, odom_noise="tank",
                   design=make_design("robust"), sensing="vision_current", current="0.2,135")
     run(sc)
-    ctrl, plant = build(sc)
-    est = build_estimator(sc)
-    cmd = np.zeros(4)
-    for k in range(3):
-        t_ns = k * plant.period_ns
-        est.step(t_ns, plant.sense(t_ns), cmd)
-        cmd = ctrl.step(t_ns, est.x, np.concatenate(sc.reference.sample(t_ns / 1e9)), est.current).torque
-        plant.step(t_ns, cmd)
+    for _ in fly_sensed(sc):        # the classes the nodes step (their kernels: the loop's, loaded)
+        pass
 
 
 def main(argv=None) -> int:
