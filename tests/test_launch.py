@@ -74,6 +74,32 @@ def test_sigterm_stops_every_node(root, tmp_path):
     assert not any(_alive(pid) for pid in s["pids"])
 
 
+def test_sigusr1_writes_a_nodes_stacks_and_it_runs_on(tmp_path):
+    """What the launcher sends a node that has not stopped 15 s after SIGINT, before it kills it: run_node's
+    faulthandler writes every thread's stack to the node's output (its log), and the node spins on; SIGINT
+    then stops it with exit code 0."""
+    code = ("import sys, rclpy.node\nfrom hippo_ros.common import run_node\n"
+            "def make():\n    n = rclpy.node.Node('stack_probe')\n    print('up', flush=True)\n    return n\n"
+            "sys.exit(run_node(make))\n")
+    env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain_id()))
+    p = subprocess.Popen(["python", "-c", code], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "up"
+        p.send_signal(signal.SIGUSR1)
+        dump = []
+        deadline = time.monotonic() + 30.0
+        while not any("in run_node" in line for line in dump):
+            assert time.monotonic() < deadline and p.poll() is None, (p.poll(), dump)
+            dump.append(p.stderr.readline())
+        assert any("most recent call first" in line for line in dump), dump
+        assert p.poll() is None
+        p.send_signal(signal.SIGINT)
+        assert p.wait(timeout=30) == 0
+    finally:
+        if p.poll() is None:
+            p.kill()
+
+
 def test_failing_node_fails_the_run(root):
     """--ax out of range: the reference and the controller (which checks the curve too) both reject it;
     whichever exits first stops the run, the others may be stopped by SIGINT before their own check (then

@@ -5,7 +5,7 @@ with a message that names the option), find the nodes' executables (``ros2 run``
 exists, else the same ament-index look-up by hand), start the simulator, the controller, the
 reference and, with ``--record``, the recorder (at ``nice HIPPO_RECORDER_NICE``), wait for the
 simulator to finish (a peer that dies first fails the run), stop every node with SIGINT (SIGKILL
-after 5 s) and print one JSON line on stdout. SIGINT or SIGTERM stops the run the same way and
+after 15 s) and print one JSON line on stdout. SIGINT or SIGTERM stops the run the same way and
 exits 130.
 
 Children inherit the launcher's process group (tests and users stop a run through the launcher's
@@ -41,7 +41,9 @@ from hippo_core.sensing import load_sensing
 from hippo_core.thrusters import load_thrusters
 
 PROG = "launch.sh"
-STOP_GRACE_S = 5.0          # SIGINT, then SIGKILL after this long
+STOP_GRACE_S = 15.0         # SIGINT, then SIGKILL after this long: starved by busy cores, a node's stop took
+# 1.3-1.9 s (six CPU-bound processes beside a run) and once more than 5 s in a full test run
+STACK_DUMP_S = 0.5          # and before the SIGKILL, SIGUSR1 (a node's stacks into its log) this long
 RECORDER_GRACE_S = 60.0     # the recorder's: at nice 19 on busy cores, draining and closing the bag may take a while
 # (and the live node's: at nice 10 on busy cores, taking its DDS participant down took longer than 5 s)
 POLL_S = 0.05               # the wait loop's period
@@ -80,7 +82,7 @@ isolation and logs:
 
 stopping, output, exit status:
   The run ends when the simulator has run --duration; a controller, reference or recorder that exits
-  before it fails the run. Ctrl-C or SIGTERM stops every node cleanly (SIGINT, SIGKILL after 5 s; the
+  before it fails the run. Ctrl-C or SIGTERM stops every node cleanly (SIGINT, SIGKILL after 15 s; the
   recorder, which may still be closing its bag, after 60 s) and
   exits 130; no process is left behind. At the end one line of JSON goes to stdout: the simulator's
   summary (sim_time_s, wall_time_s, real_time_factor, ticks, rejected_commands, ...) plus law,
@@ -707,7 +709,10 @@ class Launch:
             while p.poll() is None and time.monotonic() < deadline:
                 time.sleep(POLL_S)
             if p.poll() is None:
-                print(f"{PROG}: {name} did not stop on SIGINT, killing it", file=sys.stderr, flush=True)
+                p.send_signal(signal.SIGUSR1)     # run_node's faulthandler: every thread's stack to its log
+                time.sleep(STACK_DUMP_S)
+                print(f"{PROG}: {name} did not stop on SIGINT, killing it (its threads' stacks at that moment: "
+                      f"the end of {self.run_dir}/{name}.log)", file=sys.stderr, flush=True)
                 p.kill()
 
     def collect(self) -> None:

@@ -219,9 +219,13 @@ def run_node(factory: Callable[..., Any], args=None) -> int:
     (With rclpy's handlers the EventsExecutor's spin_once occasionally missed a SIGINT here.)
     A node may set ``exit_code`` (e.g. the simulator after a divergence).
     """
+    import faulthandler
     import signal
 
     from rclpy.signals import SignalHandlerOptions
+
+    if hasattr(signal, "SIGUSR1"):      # the launcher asks a node that does not stop where it hangs
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
 
     stop = {"signal": None}
 
