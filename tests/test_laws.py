@@ -308,3 +308,20 @@ def test_governor_keeps_concave_passive_ahead_of_passive_near_the_speed_limit(ax
     a = run(Scenario(law="concave_passive", design=SampledDesign(governor=False), **calm)).metrics["mean_after_20s"]
     b = run(Scenario(law="concave_passive", **calm)).metrics["mean_after_20s"]
     assert b < run(Scenario(law="passive", **calm)).metrics["mean_after_20s"] and abs(b - a) < 0.01
+
+
+@pytest.mark.unit
+def test_kernels_load_numba_without_coverage_and_leave_it_importable():
+    """hippo_core._jit holds coverage off while numba imports (numba imports it when installed: 0.15-0.2 s
+    of every node and CLI process); afterwards it imports as before, and a coverage run keeps it."""
+    probe = ("import sys, hippo_core._jit as j\n"
+             "print(j.ENABLED, 'coverage' in sys.modules)\n"
+             "import coverage\nprint(coverage.__name__)\n")
+    env = {k: v for k, v in os.environ.items() if k not in ("HIPPO_JIT", "COVERAGE_PROCESS_START")}
+    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["True", "False", "coverage"], out.stdout
+    out = subprocess.run([sys.executable, "-c", "import coverage, numba.misc.coverage_support as c\n"
+                          "import hippo_core._jit\nprint(c.coverage_available)"], env=env, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.split() == ["True"], (out.stdout, out.stderr)

@@ -7,10 +7,8 @@ import os
 import sys
 import tempfile
 
-from .analysis import load_run
 from .reader import BagError
 from .rosbag2 import is_bag_directory
-from .report import table, write_csv, write_report
 
 EXIT_BAG_ERROR, EXIT_USAGE, EXIT_INCOMPLETE = 1, 2, 3
 
@@ -116,6 +114,10 @@ def main(argv=None) -> int:
     created = _prepare_report_dir(args.report) if args.report else []
     if args.csv:
         _check_csv(args.csv)
+    # the analysis (hippo_core, numba: about a second) only now that the options are good
+    from .analysis import load_run
+    from .report import table, write_csv, write_report
+
     runs, failed = [], 0
     for item in _expand(args.bags):
         if isinstance(item, tuple):

@@ -12,7 +12,18 @@ _WANT = os.environ.get("HIPPO_JIT", "1").strip().lower() not in ("0", "false", "
 try:
     if not _WANT:
         raise ImportError("disabled by HIPPO_JIT=0")
-    import numba as _numba
+    import sys as _sys
+
+    # numba imports coverage at import when it is installed (colcon-core pulls it in): 0.15-0.2 s of every
+    # process that has kernels (each node, each CLI). Held off unless a coverage run is already on.
+    _hold = "coverage" not in _sys.modules and not os.environ.get("COVERAGE_PROCESS_START")
+    if _hold:
+        _sys.modules["coverage"] = None
+    try:
+        import numba as _numba
+    finally:
+        if _hold:
+            del _sys.modules["coverage"]
 
     ENABLED = True
 except ImportError as _exc:  # pragma: no cover - depends on the environment
