@@ -74,27 +74,38 @@ def test_sigterm_stops_every_node(root, tmp_path):
     assert not any(_alive(pid) for pid in s["pids"])
 
 
-def test_sigusr1_writes_a_nodes_stacks_and_it_runs_on(tmp_path):
-    """What the launcher sends a node that has not stopped 15 s after SIGINT, before it kills it: run_node's
-    faulthandler writes every thread's stack to the node's output (its log), and the node spins on; SIGINT
-    then stops it with exit code 0."""
-    code = ("import sys, rclpy.node\nfrom hippo_ros.common import run_node\n"
-            "def make():\n    n = rclpy.node.Node('stack_probe')\n    print('up', flush=True)\n    return n\n"
-            "sys.exit(run_node(make))\n")
+_PROBE = ("import sys, rclpy.node\nfrom hippo_ros.common import run_node\n"
+          "def make():\n    n = rclpy.node.Node('stack_probe')\n    print('up', file=sys.stderr, flush=True)\n"
+          "    return n\nsys.exit(run_node(make))\n")
+
+
+@pytest.mark.parametrize("who", ["run_node", "recorder"])
+def test_sigusr1_writes_a_nodes_stacks_and_it_runs_on(who, tmp_path):
+    """What the launcher sends a node that has not stopped 15 s after SIGINT, before it kills it: every
+    thread's stack goes to the node's output (its log; faulthandler, hippo_ros.common.stacks_on_sigusr1), in
+    run_node's nodes and in the recorder's own main, and the node runs on; SIGINT then stops it with 0."""
+    argv, up, frame = {
+        "run_node": (["-c", _PROBE], "up", "in run_node"),
+        "recorder": (["-m", "hippo_bag.recorder_node", "--ros-args", "-p", f"path:={tmp_path / 'bag'}"],
+                     "recording to", "in main"),
+    }[who]
     env = dict(os.environ, ROS_DOMAIN_ID=str(fresh_domain_id()))
-    p = subprocess.Popen(["python", "-c", code], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen(["python", *argv], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        assert p.stdout.readline().strip() == "up"
+        lines = []
+        deadline = time.monotonic() + 60.0
+        while not any(up in line for line in lines):
+            assert time.monotonic() < deadline and p.poll() is None, (p.poll(), lines)
+            lines.append(p.stderr.readline())
         p.send_signal(signal.SIGUSR1)
         dump = []
-        deadline = time.monotonic() + 30.0
-        while not any("in run_node" in line for line in dump):
+        while not any(frame in line for line in dump):
             assert time.monotonic() < deadline and p.poll() is None, (p.poll(), dump)
             dump.append(p.stderr.readline())
         assert any("most recent call first" in line for line in dump), dump
         assert p.poll() is None
         p.send_signal(signal.SIGINT)
-        assert p.wait(timeout=30) == 0
+        assert p.wait(timeout=60) == 0
     finally:
         if p.poll() is None:
             p.kill()

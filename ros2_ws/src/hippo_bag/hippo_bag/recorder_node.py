@@ -355,8 +355,9 @@ def main(args=None):
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 
-    from hippo_ros.common import make_executor
+    from hippo_ros.common import make_executor, stacks_on_sigusr1
 
+    stacks_on_sigusr1()
     stop = {"at": None}
 
     def on_signal(signum, frame):

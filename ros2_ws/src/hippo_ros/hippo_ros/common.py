@@ -210,6 +210,17 @@ def make_executor(context=None):
     return SingleThreadedExecutor(context=context)
 
 
+def stacks_on_sigusr1() -> None:
+    """SIGUSR1 writes every thread's stack to stderr (faulthandler, also while the main thread is stuck in
+    C): the launcher sends it to a node that has not stopped on SIGINT, before it kills it, so the
+    node's log says where it hung."""
+    import faulthandler
+    import signal
+
+    if hasattr(signal, "SIGUSR1"):
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
+
+
 def run_node(factory: Callable[..., Any], args=None) -> int:
     """Create the node with ``factory()``, spin until it says ``done`` or the process is stopped.
 
@@ -219,13 +230,11 @@ def run_node(factory: Callable[..., Any], args=None) -> int:
     (With rclpy's handlers the EventsExecutor's spin_once occasionally missed a SIGINT here.)
     A node may set ``exit_code`` (e.g. the simulator after a divergence).
     """
-    import faulthandler
     import signal
 
     from rclpy.signals import SignalHandlerOptions
 
-    if hasattr(signal, "SIGUSR1"):      # the launcher asks a node that does not stop where it hangs
-        faulthandler.register(signal.SIGUSR1, all_threads=True)
+    stacks_on_sigusr1()
 
     stop = {"signal": None}
 
