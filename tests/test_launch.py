@@ -308,19 +308,25 @@ def test_vision_overrides_make_the_headless_runs_profile_in_every_node():
     from hippo_bringup import launch as launcher
     from hippo_experiments.headless_cli import build_parser as headless_parser
     from hippo_experiments.headless_cli import sensing_from_args
-    from hippo_ros.sensors import profile_from_params
+    from hippo_ros.sensors import profile_from_params, sensing_parameters
 
-    opts = ["--sensing", "vision", "--vision-rate", "5", "--vision-delay", "0.2", "--vision-sigma", "0.02,3",
-            "--vision-outage", "0,0"]
-    s = launcher.settings_from(launcher.build_parser().parse_args(opts))
-    nodes = {n.name: dict(n.params) for n in launcher.plan(s, "/tmp/x", None, "7")}
-    want = sensing_from_args(headless_parser().parse_args(opts))
-    assert (want.fix_rate, want.fix_delay, want.fix_sigma_position, want.outage_every) == (5.0, 0.2, 0.02, 0.0)
-    for name in ("simulator", "estimator", "controller"):
-        values = {k: yaml.safe_load(v) for k, v in nodes[name].items() if k == "sensing" or k.startswith("vision_")}
-        assert profile_from_params(values) == want, name
-    info = json.loads(json.loads(launcher.run_info(s, "7"))["vision_overrides"])
-    assert info == {"vision_rate": 5.0, "vision_delay": 0.2, "vision_sigma": [0.02, 3.0], "vision_outage": [0.0, 0.0]}
+    defaults = {spec.name: spec.default for spec in sensing_parameters()}      # a parameter not given: the profile's
+    every = ["--vision-rate", "5", "--vision-delay", "0.2", "--vision-sigma", "0.02,3", "--vision-outage", "0,0"]
+    for given, meta in ((every, {"vision_rate": 5.0, "vision_delay": 0.2, "vision_sigma": [0.02, 3.0],
+                                 "vision_outage": [0.0, 0.0]}),
+                        (["--vision-rate", "5"], {"vision_rate": 5.0})):
+        opts = ["--sensing", "vision", *given]
+        s = launcher.settings_from(launcher.build_parser().parse_args(opts))
+        nodes = {n.name: dict(n.params) for n in launcher.plan(s, "/tmp/x", None, "7")}
+        want = sensing_from_args(headless_parser().parse_args(opts))
+        assert want.fix_rate == 5.0
+        if given is every:
+            assert (want.fix_delay, want.fix_sigma_position, want.outage_every) == (0.2, 0.02, 0.0)
+        for name in ("simulator", "estimator", "controller"):
+            values = dict(defaults, **{k: yaml.safe_load(v) for k, v in nodes[name].items()
+                                       if k == "sensing" or k.startswith("vision_")})
+            assert profile_from_params(values) == want, (name, given)
+        assert json.loads(json.loads(launcher.run_info(s, "7"))["vision_overrides"]) == meta
 
 
 def test_run_experiment_forwards_only_options_the_launcher_knows(root):

@@ -31,7 +31,7 @@ import sys
 import tempfile
 import threading
 import time
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from hippo_core.design import DESIGN_PRESETS, design_for, motor_lag, noise_sigmas
 from hippo_core.estimator import estimator_process
@@ -332,8 +332,7 @@ class Settings:
     mismatch: str = "0.0"
     seed: int = 0
     sensing: str = "ideal"
-    vision: Tuple[float, float, Tuple[float, float], Tuple[float, float]] = (0.0, -1.0, (-1.0, -1.0), (-1.0, -1.0))
-    # the --vision-* overrides as the nodes' vision_rate, vision_delay, vision_sigma, vision_outage (0 / -1: the profile's)
+    vision: Tuple[Tuple[str, Any], ...] = ()    # the --vision-* overrides given, as (the nodes' vision_* parameter, value)
     estimator_process: str = "nominal"
     trajectory: str = "infinity"
     trajectory_params: str = ""      # "k=v,k=v", the nodes' trajectory_params
@@ -443,17 +442,19 @@ def settings_from(args: argparse.Namespace) -> Settings:
 
 
 def check_vision(args: argparse.Namespace, rate: str):
-    """The --vision-* overrides as the nodes' sensing parameters (``hippo_ros.sensors.sensing_parameters``:
-    0 / -1 keep the profile's), checked by the nodes' own parameter specs and by the profile they make
-    (``hippo_ros.sensors.profile_from_params``), so a bad one is a usage error before any node starts."""
+    """The --vision-* overrides given, as the nodes' sensing parameters (``hippo_ros.sensors.sensing_parameters``;
+    one not given keeps its default there, the profile's), checked by the nodes' own parameter specs and by
+    the profile they make (``hippo_ros.sensors.profile_from_params``), so a bad one is a usage error before
+    any node starts."""
     given = {o: v for o, v in (("--vision-rate", args.vision_rate), ("--vision-delay", args.vision_delay),
                                ("--vision-sigma", args.vision_sigma), ("--vision-outage", args.vision_outage)) if v != ""}
     if not given:
-        return Settings.vision
+        return ()
     from hippo_ros.sensors import profile_from_params, sensing_parameters
 
     specs = {spec.name: spec for spec in sensing_parameters()}
-    values = dict(vision_rate=0.0, vision_delay=-1.0, vision_sigma=(-1.0, -1.0), vision_outage=(-1.0, -1.0))
+    values = {name: spec.default for name, spec in specs.items() if name.startswith("vision_")}
+    overrides = []
     for option, text in given.items():
         name = option[2:].replace("-", "_")
         try:
@@ -469,20 +470,19 @@ def check_vision(args: argparse.Namespace, rate: str):
         if bad:
             raise UsageError(f"{option}: {bad}")
         values[name] = v if n > 1 else v[0]
+        overrides.append((name, values[name]))
     try:
         profile_from_params(dict(values, sensing=args.sensing)).validate(float(rate))      # as each node makes it
     except ValueError as exc:
         raise UsageError(f"{', '.join(given)}: {exc}") from None
-    return (values["vision_rate"], values["vision_delay"], values["vision_sigma"], values["vision_outage"])
+    return tuple(overrides)
 
 
 def vision_params(s: "Settings") -> list:
-    """The sensing overrides as node parameters (the simulator, the estimator and the controller make the
-    same profile of them)."""
-    rate, delay, sigma, outage = s.vision
-    return [("vision_rate", repr(float(rate))), ("vision_delay", repr(float(delay))),
-            ("vision_sigma", "[" + ", ".join(map(repr, map(float, sigma))) + "]"),
-            ("vision_outage", "[" + ", ".join(map(repr, map(float, outage))) + "]")]
+    """The sensing overrides given, as node parameters (the simulator, the estimator and the controller make
+    the same profile of them)."""
+    return [(name, "[" + ", ".join(map(repr, map(float, v))) + "]" if isinstance(v, tuple) else repr(float(v)))
+            for name, v in s.vision]
 
 
 def check_trajectory(args: argparse.Namespace, ax: str, ay: str) -> Tuple[str, str]:
@@ -586,8 +586,7 @@ def run_info(s: Settings, domain: str) -> str:
         "predict_ticks": str(s.predict_ticks), "real_time_factor": s.rtf, "domain": domain,
         "namespace": s.namespace or "/", "odom_noise": s.odom_noise, "motor_lag": ",".join(map(repr, s.motor_lag)),
         "vehicle": s.vehicle, "plant_vehicle": s.plant_vehicle, "mismatch": s.mismatch, "seed": str(s.seed), "sensing": s.sensing,
-        "vision_overrides": json.dumps(dict(zip(("vision_rate", "vision_delay", "vision_sigma", "vision_outage"),
-                                                (s.vision[0], s.vision[1], list(s.vision[2]), list(s.vision[3]))))),
+        "vision_overrides": json.dumps({name: list(v) if isinstance(v, tuple) else v for name, v in s.vision}),
         "estimator_process": s.estimator_process, "trajectory": s.trajectory,
         "trajectory_params": s.trajectory_params, "current": s.current, "current_walk": s.current_walk,
         "thrusters": s.thrusters, "allocation": s.allocation, "command_input": s.command_input}
@@ -709,7 +708,7 @@ class Launch:
             while p.poll() is None and time.monotonic() < deadline:
                 time.sleep(POLL_S)
             if p.poll() is None:
-                p.send_signal(signal.SIGUSR1)     # run_node's faulthandler: every thread's stack to its log
+                p.send_signal(signal.SIGUSR1)     # hippo_ros.common.stacks_on_sigusr1: every thread's stack to its log
                 time.sleep(STACK_DUMP_S)
                 print(f"{PROG}: {name} did not stop on SIGINT, killing it (its threads' stacks at that moment: "
                       f"the end of {self.run_dir}/{name}.log)", file=sys.stderr, flush=True)
