@@ -146,3 +146,26 @@ def test_controller_state_writer(stamp, law, v, saturating, valid, dt):
     w = cdr.ControllerStateWriter()
     w.pack(0, "another law first", [0.0] * 32, False, False, 0.0)
     _roundtrip(w.pack(stamp[0] * 10**9 + stamp[1], law, v, saturating, valid, dt), m)
+
+
+@settings(max_examples=100)
+@given(stamps, frames, st.lists(floats, min_size=3, max_size=3))
+def test_actuator_setpoint_writer(stamp, frame, v):
+    from hippo_control_msgs.msg import ActuatorSetpoint
+
+    m = ActuatorSetpoint()
+    m.header.stamp.sec, m.header.stamp.nanosec = stamp
+    m.header.frame_id = frame
+    m.x, m.y, m.z = v
+    _roundtrip(cdr.ActuatorSetpointWriter(frame).pack(stamp[0] * 10**9 + stamp[1], v), m)
+
+
+@settings(max_examples=100)
+@given(stamps, st.lists(floats, min_size=8, max_size=8))
+def test_actuator_controls_writer(stamp, v):
+    from hippo_control_msgs.msg import ActuatorControls
+
+    m = ActuatorControls()
+    m.header.stamp.sec, m.header.stamp.nanosec = stamp
+    m.control = v
+    _roundtrip(cdr.ActuatorControlsWriter().pack(stamp[0] * 10**9 + stamp[1], v), m)

@@ -217,6 +217,39 @@ class WrenchWriter:
         return bytes(self._buf)
 
 
+class ActuatorSetpointWriter:
+    """hippo_control_msgs/ActuatorSetpoint (the HippoCampus stack's mixer input) with a fixed frame id and
+    no axis ignored; ``pack(ns, xyz)``."""
+
+    def __init__(self, frame_id: str):
+        t = _Template()
+        t.header(frame_id)
+        t.buf += bytes(3)                                # ignore_x, ignore_y, ignore_z: false
+        self._at = t.doubles([0.0] * 3)
+        self._buf, self._values = t.buf, struct.Struct("<3d")
+
+    def pack(self, ns: int, values) -> bytes:
+        _pack_stamp(self._buf, ns)
+        self._values.pack_into(self._buf, self._at, *values)
+        return bytes(self._buf)
+
+
+class ActuatorControlsWriter:
+    """hippo_control_msgs/ActuatorControls (the stack's thruster interface), empty frame id;
+    ``pack(ns, control8)`` (a fixed array: no length in CDR)."""
+
+    def __init__(self):
+        t = _Template()
+        t.header("")
+        self._at = t.doubles([0.0] * 8)
+        self._buf, self._values = t.buf, struct.Struct("<8d")
+
+    def pack(self, ns: int, control) -> bytes:
+        _pack_stamp(self._buf, ns)
+        self._values.pack_into(self._buf, self._at, *control)
+        return bytes(self._buf)
+
+
 class ControllerStateWriter:
     """hippo_msgs/ControllerState (empty frame id); ``pack(ns, law, values32, saturating, valid, compute_time)``
     with values32 = storage (4), gains (8), outputs (8), wrench (4), requested (4), saturated (4), the
@@ -260,4 +293,5 @@ class ClockWriter:
 
 
 __all__ = ["CdrError", "read_odometry", "read_setpoint", "read_motor_commands", "read_clock", "OdometryWriter",
-           "SetpointWriter", "MotorCommandsWriter", "WrenchWriter", "ControllerStateWriter", "ClockWriter"]
+           "SetpointWriter", "MotorCommandsWriter", "WrenchWriter", "ActuatorSetpointWriter", "ActuatorControlsWriter",
+           "ControllerStateWriter", "ClockWriter"]
