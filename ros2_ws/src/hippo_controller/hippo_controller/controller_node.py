@@ -37,8 +37,8 @@ from hippo_core.trajectories import Trajectory, TrajectoryError, trajectory_from
 from hippo_msgs.msg import ControllerState, MotorCommands, TrajectorySetpoint
 from hippo_ros.common import (LAZY_PUBLISHERS, PUBLISHED, RELIABLE, ParameterSpec, declare_parameters, ns_from_stamp,
                               reason_of, run_node, wanted)
-from hippo_ros.cdr import (CdrError, ControllerStateWriter, MotorCommandsWriter, WrenchWriter, read_odometry,
-                           read_setpoint)
+from hippo_ros.cdr import (ActuatorControlsWriter, ActuatorSetpointWriter, CdrError, ControllerStateWriter,
+                           MotorCommandsWriter, WrenchWriter, read_odometry, read_setpoint)
 from hippo_ros.time_guard import FUTURE, RESTART, STALE, StampGuard, clock_ns, watch_clock
 
 _DESIGN = SampledDesign()
@@ -311,6 +311,9 @@ class ControllerNode(Node):
         self._cmd_writer = MotorCommandsWriter()
         self._wrench_writer = WrenchWriter(self._body_frame)
         self._state_writer = ControllerStateWriter()
+        self._setpoint_writer = ActuatorSetpointWriter(self._body_frame)
+        self._thruster_writer = ActuatorControlsWriter()
+        self._packed = (None, None)                 # (the vehicle, its packed parameters): read per tick
         # raw: the messages of the tick are read from their CDR bytes (hippo_ros.cdr; docs/reliability.md §4)
         self.create_subscription(Odometry, "odometry", self._on_odometry, RELIABLE, raw=True)
         # volatile, so any reliable publisher matches (a transient-local subscription would refuse a volatile
@@ -711,15 +714,13 @@ class ControllerNode(Node):
             self._pub_thruster.publish(self._thruster_command(ns, torque))
 
     def _thruster_command(self, ns, torque):
-        """The stack's ActuatorControls of tick ns: channels 0-3 (the model's motors 1-4) the command
-        saturated as the controller assumes the actuators do, over the motor limit, in [−1, 1]; 4-7 zero."""
-        P = self._ctrl.vehicle.packed()
+        """The stack's ActuatorControls of tick ns (CDR bytes): channels 0-3 (the model's motors 1-4) the
+        command saturated as the controller assumes the actuators do, over the motor limit, in [−1, 1];
+        4-7 zero."""
+        P = self._vehicle_packed()
         sat = np.empty(4)
         saturate(np.asarray(torque, dtype=float), P, SATURATION_MODES[self._values["saturation"]], sat)
-        m = ActuatorControls()
-        m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(ns), 1_000_000_000)
-        m.control = [min(1.0, max(-1.0, float(v) / P[P_TMAX])) for v in sat] + [0.0] * 4
-        return m
+        return self._thruster_writer.pack(ns, [min(1.0, max(-1.0, float(v) / P[P_TMAX])) for v in sat] + [0.0] * 4)
 
     def _publish(self, ns, torque, wrench, out=None, dt=0.0, held=False, remember=True):
         """Publish (and remember) the answer to tick ns: the command, the wrench (zero when None), the
@@ -749,22 +750,24 @@ class ControllerNode(Node):
         force, torque = frames.wrench_from_core(_ZERO4 if wrench is None else wrench, self._convention)
         return self._wrench_writer.pack(ns, (*force, *torque))
 
+    def _vehicle_packed(self):
+        """The controller's vehicle parameters as the kernels read them (packed once per vehicle)."""
+        vehicle, packed = self._packed
+        if vehicle is not self._ctrl.vehicle:
+            vehicle = self._ctrl.vehicle
+            self._packed = (vehicle, vehicle.packed())
+        return self._packed[1]
+
     def _stack_setpoints(self, ns, wrench):
         """The wrench as the HippoCampus stack's mixer inputs (docs/hippocampus.md §8): thrust_setpoint
         x = f [N]; torque_setpoint in the mixer's units (N of motor thrust: τ_roll/C_d, τ_pitch/h_a,
-        τ_yaw/h_a, so the stack's ±0.25 mixer rows give L⁻¹U), both in the body frame of the convention."""
+        τ_yaw/h_a, so the stack's ±0.25 mixer rows give L⁻¹U), both in the body frame of the convention,
+        as the CDR bytes of two ActuatorSetpoint."""
         U = _ZERO4 if wrench is None else wrench
-        P = self._ctrl.vehicle.packed()
+        P = self._vehicle_packed()
         force, torque = frames.wrench_from_core((U[0], U[1] / P[P_CD], U[2] / P[P_HA], U[3] / P[P_HA]),
                                                 self._convention)
-        out = []
-        for v in (force, torque):
-            m = ActuatorSetpoint()
-            m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(ns), 1_000_000_000)
-            m.header.frame_id = self._body_frame
-            m.x, m.y, m.z = (float(c) for c in v)
-            out.append(m)
-        return out
+        return self._setpoint_writer.pack(ns, force), self._setpoint_writer.pack(ns, torque)
 
     def _remember(self, ns, torque, wrench):
         """The one record of answered ticks: a repeated stamp gets this answer, whatever path made it."""
