@@ -28,6 +28,7 @@ try:        # the HippoCampus stack's messages (the real package or the vendored
     from hippo_control_msgs.msg import ActuatorControls, ActuatorSetpoint
 except ImportError:         # pragma: no cover - an install without it records the suite's own topics
     ActuatorControls = ActuatorSetpoint = None
+from hippo_ros.cdr import ClockWriter
 from hippo_ros.common import LATCHED, RELIABLE, ParameterSpec, declare_parameters, parameter_value
 
 
@@ -88,6 +89,7 @@ OPTIONAL = ("path",)
 # topics whose messages are a sequence of stamped messages: logged at the stamp of the first one
 SEQUENCES = ("/tf", "/tf_static", "markers")
 # (and /parameter_events, or a sequence without elements, at the sim time of the last /clock)
+HOUSEKEEPING_S = 0.02        # the housekeeping timer's period (wall)
 CHANNEL_CHECK_S = 0.25       # how often the housekeeping looks for the publishers of topics without a channel
 HANDSHAKE_TOPIC = "motor_torques"
 # topics with one message per tick: their stamps make the progress report and the loss count
@@ -139,7 +141,9 @@ class RecorderNode(Node):
         self._stamps = {t: set() for t in PROGRESS_TOPICS}
         self._period_ns = None
         self._progress_sent = -1
+        self._progress_sent_at = 0.0                   # (monotonic) when the last report went out
         self._pub_progress = self.create_publisher(ClockMsg, "recorder_progress", RELIABLE)
+        self._progress_writer = ClockWriter()
         self._resolved_topics = {t: self._resolved(t) for t in TOPICS}
         self._adaptive = [t for t, (_, _, kind) in TOPICS.items() if kind == "adaptive"]   # not subscribed yet
         for topic, (typ, name, kind) in TOPICS.items():
@@ -150,7 +154,7 @@ class RecorderNode(Node):
         self._param_pending = {}
         self._param_names = {}
         self._params_done = set()
-        self.create_timer(0.02, self._housekeeping, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(HOUSEKEEPING_S, self._housekeeping, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"recording to {self.writer.directory}")
 
     def _lower_priority(self):
@@ -237,10 +241,8 @@ class RecorderNode(Node):
             self._send_progress(progress)       # (the housekeeping timer sends the rest)
 
     def _send_progress(self, progress):
-        self._progress_sent = progress
-        m = ClockMsg()
-        m.clock.sec, m.clock.nanosec = int(progress // 1_000_000_000), int(progress % 1_000_000_000)
-        self._pub_progress.publish(m)
+        self._progress_sent, self._progress_sent_at = progress, time.monotonic()
+        self._pub_progress.publish(self._progress_writer.pack(int(progress)))
 
     def recording_summary(self) -> dict:
         """Messages and missing ticks per per-tick topic (between the run's first tick, the earliest stamp of
@@ -261,8 +263,10 @@ class RecorderNode(Node):
         return out
 
     def _housekeeping(self):
-        # a lockstep simulator may wait for the last few ticks' report: send any progress not sent yet
-        if self._period_ns is not None and all(v is not None for v in self._last.values()):
+        # a lockstep simulator may wait for the last few ticks' report: send any progress not sent yet, once
+        # the reports of the message flow (every progress_every ticks) have paused for a period of this timer
+        if (self._period_ns is not None and time.monotonic() - self._progress_sent_at >= HOUSEKEEPING_S
+                and all(v is not None for v in self._last.values())):
             progress = min(v + (self._period_ns if t == "motor_torques" else 0) for t, v in self._last.items())
             if progress > self._progress_sent:
                 self._send_progress(progress)
