@@ -9,6 +9,8 @@
 #    installed by uv (requirements/uv.txt; pip where uv cannot be had);
 #    where a ROS 2 Jazzy install is already sourced (Ubuntu 24.04, apt) the venv sees the system
 #    packages instead and only the non-ROS tools are installed into it (requirements/system-ros.txt),
+#    with every module compiled to bytecode (beside the build: a shell with PYTHONDONTWRITEBYTECODE=1 never
+#    writes it, and each process then compiles numba, numpy and rclpy at its start),
 # 3. colcon-builds ros2_ws,
 # 4. compiles the numba kernels into their cache (python -m hippo_experiments.warm),
 # 5. with --viewer only: scripts/setup_viewer.sh, the browser side of scripts/view.sh (Debian's
@@ -24,7 +26,7 @@ for a in "$@"; do
   case "$a" in
     --force) FORCE=1 ;;
     --viewer) VIEWER=1 ;;
-    -h|--help) sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "setup.sh: unknown option '$a' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -93,6 +95,21 @@ else
   say "venv up to date ($VENV)"
 fi
 
+# ---- 2b. bytecode ------------------------------------------------------------------------------
+# The venv's modules compiled to bytecode once, here, beside the build: a shell with
+# PYTHONDONTWRITEBYTECODE=1 (set in many container images) never writes the caches, and every node,
+# CLI and test process then compiled numba, numpy and rclpy from source at its start, about 1.5 s of
+# CPU each (docs/reliability.md §5). Tests directories of the packages are left out.
+mkdir -p "$ROOT/ros2_ws/log"
+bytecode=0
+if [ "$FORCE" = 1 ] || [ "$want" != "$(cat "$VENV/.hippo-bytecode" 2>/dev/null || true)" ]; then bytecode=1; fi
+if [ "$bytecode" = 1 ]; then
+  say "compiling the venv's modules to bytecode"
+  site="$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
+  "$VENV/bin/python" -m compileall -q -j 0 -x '/tests?/' "$site" > "$ROOT/ros2_ws/log/bytecode.log" 2>&1 &
+  bytecode_pid=$!
+fi
+
 # ---- 3. colcon build, 4. the numba kernels compiled into the cache (side by side) ---------------
 # 4 (hippo_experiments.warm: the paper loop, then the loop with the estimator's current state, beside the sampled loop on
 # two cores; the test processes, the nodes and the headless runs then load them instead of compiling
@@ -159,6 +176,8 @@ if [ "$warm" = 1 ]; then
 fi
 if [ "$build" = 1 ]; then
   wait "$build_pid" || { [ "$warm" = 1 ] && kill "$warm_pid" 2>/dev/null; exit 1; }
+  # the workspace's own modules and the generated message modules, to bytecode as the venv's (2b)
+  "$VENV/bin/python" -m compileall -q -j 0 "$WS/src" "$WS/install" > "$WS/log/bytecode-ws.log" 2>&1 || true
   echo "$src_sha" > "$WS/install/.hippo-stamp"
 else
   say "workspace up to date"
@@ -167,6 +186,11 @@ if [ "$warm" = 1 ]; then
   wait "$warm_pid" || exit 1
   mkdir -p "$(dirname "$warm_stamp")"
   echo "$src_sha" > "$warm_stamp"
+fi
+if [ "$bytecode" = 1 ]; then
+  # (compileall exits 1 when a file does not compile: some packages ship templates named .py)
+  wait "$bytecode_pid" || true
+  echo "$want" > "$VENV/.hippo-bytecode"
 fi
 if [ "$VIEWER" = 1 ]; then
   if [ "$FORCE" = 1 ]; then "$ROOT/scripts/setup_viewer.sh" --force; else "$ROOT/scripts/setup_viewer.sh"; fi
