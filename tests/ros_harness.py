@@ -15,7 +15,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from hippo_msgs.msg import ControllerState, MotorCommands
 from hippo_core.conventions import YawUnwrapper, odometry_problem, odometry_values, state_from_odometry
-from hippo_ros.common import make_executor, ns_from_stamp
+from hippo_ros.common import close_nodes, make_executor, ns_from_stamp
 
 # ---- ROS domain ids: each test run owns its own ----------------------------------------------------
 # The rule. Every in-process context of a test run gets its domain id from domain_id(). The first call
@@ -105,11 +105,7 @@ def close(ctx, executor=None, nodes=()):
     (rclpy's EventsExecutor keeps the publishers and subscriptions of a destroyed node alive, and with
     them their history: a later test in the same domain received a closed test's transient-local
     messages), then the nodes destroyed, then the context."""
-    if executor is not None:
-        executor.shutdown()
-    for n in nodes:
-        n.destroy_node()
-    ctx.try_shutdown()
+    close_nodes(executor, nodes, ctx)
 
 
 def params(d: dict):

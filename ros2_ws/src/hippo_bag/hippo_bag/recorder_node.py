@@ -359,7 +359,7 @@ def main(args=None):
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 
-    from hippo_ros.common import make_executor, stacks_on_sigusr1
+    from hippo_ros.common import close_nodes, make_executor, stacks_on_sigusr1
 
     stacks_on_sigusr1()
     stop = {"at": None}
@@ -371,7 +371,8 @@ def main(args=None):
     rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    node, code = None, 0
+    node = ex = None
+    code = 0
     try:
         node = RecorderNode()
         ex = make_executor()
@@ -394,9 +395,7 @@ def main(args=None):
         print(f"[recorder] error: {exc}", file=sys.stderr, flush=True)
         code = 1
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        close_nodes(ex, [node] if node is not None else [])     # (destroy_node writes the bag's end)
     raise SystemExit(code)
 
 

@@ -210,6 +210,24 @@ def make_executor(context=None):
     return SingleThreadedExecutor(context=context)
 
 
+def close_nodes(executor=None, nodes=(), context=None) -> None:
+    """Take nodes down in the one order that leaves nothing behind: the executor shut down first, then
+    the nodes destroyed, then the context (``rclpy.try_shutdown``). rclpy's EventsExecutor keeps a
+    destroyed node's endpoints alive until it is shut down itself; torn down implicitly afterwards (at
+    the return of the function that held it, the node destroyed and the context shut down) it hung a
+    node's exit in ``EventHandler.__exit__`` (docs/reliability.md §5). An error of one step does not
+    stop the next; the first is raised at the end."""
+    steps = ([executor.shutdown] if executor is not None else []) + [n.destroy_node for n in nodes]
+    first = None
+    for step in steps + [lambda: rclpy.try_shutdown(context=context)]:
+        try:
+            step()
+        except Exception as exc:  # noqa: BLE001 - the nodes and the context still go down
+            first = first or exc
+    if first is not None:
+        raise first
+
+
 def stacks_on_sigusr1() -> None:
     """SIGUSR1 writes every thread's stack to stderr (faulthandler, also while the main thread is stuck in
     C): the launcher sends it to a node that has not stopped on SIGINT, before it kills it, so the
@@ -244,7 +262,7 @@ def run_node(factory: Callable[..., Any], args=None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
+    node = executor = None
     code = 0
     try:
         node = factory()
@@ -266,10 +284,9 @@ def run_node(factory: Callable[..., Any], args=None) -> int:
             print(f"[{getattr(factory, '__name__', 'node')}] error: {exc}", file=sys.stderr, flush=True)
             code = 1
     finally:
-        if node is not None:
-            try:
-                node.destroy_node()
-            except Exception:  # noqa: BLE001
-                pass
-        rclpy.try_shutdown()
+        try:
+            close_nodes(executor, [node] if node is not None else [])
+        except Exception as exc:  # noqa: BLE001 - report and exit non-zero
+            print(f"[{getattr(factory, '__name__', 'node')}] error while closing: {exc}", file=sys.stderr, flush=True)
+            code = code or 1
     return code
