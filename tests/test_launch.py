@@ -173,7 +173,8 @@ OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", 
            "--odom-noise", "--motor-lag", "--vehicle", "--plant-vehicle", "--mismatch", "--seed", "--design", "--estimator-noise",
            "--model-motor-lag", "--sensing", "--estimator-process", "--live", "--trajectory", "--trajectory-param",
            "--current", "--current-walk", "--thrusters", "--allocation", "--command-input", "--vision-rate",
-           "--vision-delay", "--vision-sigma", "--vision-outage")
+           "--vision-delay", "--vision-sigma", "--vision-outage", "--thruster-curve", "--thruster-nmax",
+           "--thruster-reverse", "--thruster-lag", "--thruster-delay")
 BAD = [
     (("--law", "lqr"), "--law: unknown control law 'lqr'; valid: pd, passive, concave_passive, concave_pd, hippocampus, hippocampus_tuned"),
     (("--delay", "1.5"), "--delay must be a whole number of periods in 0..100, got '1.5'"),
@@ -208,6 +209,11 @@ BAD = [
     (("--sensing", "vision", "--vision-delay", "0.005"), "--vision-delay: sensing 'fix_delay' = 0.005 s must be a whole "
                                                          "number of ticks (1/100 s)"),
     (("--sensing", "vision", "--vision-rate", "0"), "--vision-rate: must be > 0, got '0'"),
+    (("--thruster-lag", "0.05"), "--thruster-lag: the thruster overrides need a curve: --thrusters hippocampus, a "
+                                 "file, or --thruster-curve"),
+    (("--thrusters", "hippocampus", "--thruster-reverse", "1.5"), "--thruster-reverse: thrusters 'hippocampus*': "
+                                                                  "reverse must be in (0, 1], got 1.5"),
+    (("--thrusters", "hippocampus", "--thruster-delay", "x"), "--thruster-delay must be a finite number, got 'x'"),
     (("--rate",), "option --rate needs a value"),
     (("--frob",), "unknown option '--frob' (see --help)"),
 ]
@@ -280,6 +286,30 @@ def test_command_input_reaches_the_simulator_and_the_metadata():
         s = launcher.settings_from(launcher.build_parser().parse_args(["--command-input", value]))
         sim = dict(next(n for n in launcher.plan(s, "/tmp/x", None, "7") if n.name == "simulator").params)
         assert sim["command_input"] == json.loads(launcher.run_info(s, "7"))["command_input"] == value
+
+
+def test_thruster_overrides_reach_the_simulator_and_the_metadata(tmp_path):
+    """--thruster-* replace the --thrusters profile's fields: the simulator reads the result from a profile file
+    in the run's directory, the estimator and the controller's prediction count its delay, the metadata keeps
+    the overrides given; without one the simulator gets the profile by name."""
+    from hippo_bringup import launch as launcher
+    from hippo_core.thrusters import load_thrusters, thruster_overrides
+
+    args = ["--thrusters", "hippocampus", "--thruster-lag", "0.08", "--thruster-delay", "0.05",
+            "--thruster-curve", "0.004,0.1,-0.5", "--sensing", "vision", "--predict"]
+    s = launcher.settings_from(launcher.build_parser().parse_args(args))
+    path = launcher.write_thruster_file(s, str(tmp_path))
+    nodes = {n.name: dict(n.params) for n in launcher.plan(s, str(tmp_path), None, "7")}
+    assert nodes["simulator"]["thrusters"] == launcher.yaml_string(path)
+    want = thruster_overrides(load_thrusters("hippocampus"), lag=0.08, delay=0.05, curve="0.004,0.1,-0.5")
+    assert load_thrusters(path).fields() == want.fields()
+    assert nodes["estimator"]["command_delay_ticks"] == nodes["controller"]["predict_ticks"] == 5    # 0.05 s, not 0.11
+    assert json.loads(json.loads(launcher.run_info(s, "7"))["thruster_overrides"]) == {
+        "--thruster-lag": "0.08", "--thruster-delay": "0.05", "--thruster-curve": "0.004,0.1,-0.5"}
+    s = launcher.settings_from(launcher.build_parser().parse_args(["--thrusters", "hippocampus"]))
+    assert launcher.write_thruster_file(s, str(tmp_path / "none")) is None
+    sim = dict(next(n for n in launcher.plan(s, str(tmp_path), None, "7") if n.name == "simulator").params)
+    assert sim["thrusters"] == launcher.yaml_string("hippocampus")
 
 
 def test_trajectory_reaches_both_nodes_and_the_metadata(tmp_path):

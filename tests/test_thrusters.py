@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
 from hippo_core.actuators import SATURATION_MODES, curve_thrust, saturate, wrench_from_motors
 from hippo_core.controller import Controller
@@ -55,6 +56,10 @@ def test_profile_values_and_overrides(tmp_path):
     f.write_text("base: hippocampus\nspeed: 3\n")
     with pytest.raises(ValueError, match="unknown field"):
         load_thrusters(str(f))
+    # fields(): the profile as a file that loads back to it (launch.sh writes the --thruster-* overrides so)
+    for p in (HC, o, load_thrusters("ideal"), thruster_overrides(HC, curve="0.004,0.1,-0.5", n_max=40)):
+        f.write_text(yaml.safe_dump({"thrusters": p.fields()}))
+        assert load_thrusters(str(f)).fields() == p.fields(), p
 
 
 def test_step_response_delay_then_first_order_rotor(vehicle, P):

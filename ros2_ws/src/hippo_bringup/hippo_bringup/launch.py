@@ -38,7 +38,7 @@ from hippo_core.estimator import estimator_process
 from hippo_core.laws import LAW_IDS
 from hippo_core.params import vehicle_file_problem, vehicle_path
 from hippo_core.sensing import load_sensing
-from hippo_core.thrusters import load_thrusters
+from hippo_core.thrusters import ThrusterProfile, load_thrusters, thruster_overrides
 
 PROG = "launch.sh"
 STOP_GRACE_S = 15.0         # SIGINT, then SIGKILL after this long: starved by busy cores, a node's stop took
@@ -59,7 +59,19 @@ LIVE_PORT = 8765            # --live without a port (foxglove_bridge's default)
 # ``--law --quiet`` is the unknown law '--quiet'), as the shell version took it
 VALUE_OPTIONS = ("--law", "--disturbance", "--duration", "--rate", "--mode", "--rtf", "--ax", "--ay",
                  "--domain", "--namespace", "--record", "--delay", "--trajectory", "--trajectory-param",
-                 "--current", "--current-walk", "--vision-rate", "--vision-delay", "--vision-sigma", "--vision-outage")
+                 "--current", "--current-walk", "--vision-rate", "--vision-delay", "--vision-sigma", "--vision-outage",
+                 "--thruster-curve", "--thruster-nmax", "--thruster-reverse", "--thruster-lag", "--thruster-delay")
+
+# the single thruster overrides (as headless.sh's): option, metavar, what; their values replace the
+# --thrusters profile's fields (hippo_core.thrusters.thruster_overrides) in a profile file the simulator reads
+THRUSTER_OVERRIDES = (
+    ("--thruster-curve", "A,B,C", "the thrust curve F(n) = A n² + B n + C [N, n in rev/s]"),
+    ("--thruster-nmax", "REV_S", "the rotor speed of the full command"),
+    ("--thruster-reverse", "R", "reverse thrust over forward thrust, in (0, 1]"),
+    ("--thruster-lag", "S", "the rotor speed's first-order time constant (--motor-lag, when given, wins)"),
+    ("--thruster-delay", "S", "the transport delay from command to rotor (whole ticks, added to --delay)"),
+)
+THRUSTER_FILE = "thrusters.yaml"     # in the run's log directory, when an override is given
 
 DESCRIPTION = """\
 Start the hippo suite (simulator, controller, reference; with --record also the recorder) as
@@ -132,7 +144,8 @@ def build_parser() -> argparse.ArgumentParser:
                       "                 [--design sampled|robust] [--estimator-noise P] [--model-motor-lag S]\n"
                       "                 [--delay N [--predict]] [--sensing P [--estimator-process P]\n"
                       "                 [--vision-rate HZ] [--vision-delay S] [--vision-sigma M,DEG] [--vision-outage S,S]]\n"
-                      "                 [--thrusters P] [--allocation P]\n"
+                      "                 [--thrusters P [--thruster-curve A,B,C] [--thruster-nmax N] [--thruster-reverse R]\n"
+                      "                 [--thruster-lag S] [--thruster-delay S]] [--allocation P]\n"
                       "                 [--live [PORT]] [--quiet]")
     run = p.add_argument_group("the run")
     run.add_argument("--law", metavar="L", default="passive", help=f"control law: {laws} (default: passive)")
@@ -209,6 +222,8 @@ def build_parser() -> argparse.ArgumentParser:
     thr.add_argument("--thrusters", metavar="PROFILE", default="ideal",
                      help="how the simulator's thrusters turn a command into thrust: ideal, hippocampus (quadratic "
                           "curve, dead band, reverse 0.78, rotor lag, 110 ms delay) or a profile YAML (default: ideal)")
+    for option, meta, what in THRUSTER_OVERRIDES:
+        thr.add_argument(option, metavar=meta, default="", help=f"{what} (default: the profile's)")
     thr.add_argument("--allocation", metavar="PROFILE", default="linear",
                      help="the controller's allocation: linear or a thruster profile whose curve it inverts, the "
                           "stack's mixer (default: linear)")
@@ -339,6 +354,7 @@ class Settings:
     current: str = ""
     current_walk: str = ""
     thrusters: str = "ideal"
+    thruster_overrides: Tuple[Tuple[str, str], ...] = ()   # the --thruster-* given, as (option, value)
     allocation: str = "linear"
     command_input: str = "motor_commands"
 
@@ -348,9 +364,14 @@ class Settings:
         return repr(round(1e9 / float(self.rate)) / 1e9)
 
     @property
+    def thruster_profile(self) -> ThrusterProfile:
+        """The simulator's thrusters: the --thrusters profile with the --thruster-* overrides."""
+        return thruster_profile(self.thrusters, self.thruster_overrides)
+
+    @property
     def plant_delay(self) -> int:
         """The simulator's whole command latency in ticks: --delay plus the thrusters' transport delay."""
-        return int(self.delay) + load_thrusters(self.thrusters).delay_ticks(float(self.period))
+        return int(self.delay) + self.thruster_profile.delay_ticks(float(self.period))
 
     @property
     def predict_ticks(self) -> int:
@@ -413,6 +434,15 @@ def settings_from(args: argparse.Namespace) -> Settings:
         except ValueError as exc:
             raise UsageError(f"{option}: {exc}") from None
         profiles[option] = os.path.abspath(value) if os.path.isfile(value) else value
+    overrides = tuple((option, getattr(args, option[2:].replace("-", "_"))) for option, _, _ in THRUSTER_OVERRIDES
+                      if getattr(args, option[2:].replace("-", "_")) != "")
+    for option, value in overrides:
+        if option != "--thruster-curve":
+            check_number(option, value, positive=False)
+    try:
+        thruster_profile(profiles["--thrusters"], overrides)
+    except ValueError as exc:
+        raise UsageError(f"{', '.join(o for o, _ in overrides)}: {exc}") from None
     vehicles = {}
     for option, value in (("--vehicle", args.vehicle), ("--plant-vehicle", args.plant_vehicle)):
         bad = vehicle_file_problem(value)
@@ -436,9 +466,28 @@ def settings_from(args: argparse.Namespace) -> Settings:
                     model_motor_lag=motor_lag(args.model_motor_lag), sensing=sensing, vision=vision,
                     estimator_process=args.estimator_process, trajectory=trajectory,
                     trajectory_params=trajectory_params, current=args.current, current_walk=args.current_walk,
-                    thrusters=profiles["--thrusters"], allocation=profiles["--allocation"],
+                    thrusters=profiles["--thrusters"], thruster_overrides=overrides, allocation=profiles["--allocation"],
                     command_input=check_choice("--command-input", args.command_input,
                                                ("motor_commands", "thruster_command")))
+
+
+def thruster_profile(thrusters: str, overrides: Sequence[Tuple[str, str]]) -> ThrusterProfile:
+    """The profile ``thrusters`` with the --thruster-* ``overrides`` (option, value) applied."""
+    given = {option[len("--thruster-"):]: value for option, value in overrides}
+    return thruster_overrides(load_thrusters(thrusters), given.get("reverse"), given.get("lag"), given.get("delay"),
+                              given.get("curve"), given.get("nmax"))
+
+
+def write_thruster_file(s: Settings, run_dir: str) -> Optional[str]:
+    """With --thruster-* overrides, the simulator's profile as a file in ``run_dir`` (its path), else None."""
+    if not s.thruster_overrides:
+        return None
+    import yaml
+
+    path = os.path.join(run_dir, THRUSTER_FILE)
+    with open(path, "w") as fh:
+        yaml.safe_dump({"thrusters": s.thruster_profile.fields()}, fh, sort_keys=False)
+    return path
 
 
 def check_vision(args: argparse.Namespace, rate: str):
@@ -589,7 +638,8 @@ def run_info(s: Settings, domain: str) -> str:
         "vision_overrides": json.dumps({name: list(v) if isinstance(v, tuple) else v for name, v in s.vision}),
         "estimator_process": s.estimator_process, "trajectory": s.trajectory,
         "trajectory_params": s.trajectory_params, "current": s.current, "current_walk": s.current_walk,
-        "thrusters": s.thrusters, "allocation": s.allocation, "command_input": s.command_input}
+        "thrusters": s.thrusters, "thruster_overrides": json.dumps(dict(s.thruster_overrides)),
+        "allocation": s.allocation, "command_input": s.command_input}
     from hippo_core.trajectories import parse_spec, read_waypoints
 
     name, f = parse_spec(s.trajectory)
@@ -622,7 +672,8 @@ def plan(s: Settings, run_dir: str, bag: Optional[str], domain: str) -> List[Nod
         ("motor_lag", "[" + ", ".join(map(repr, s.motor_lag)) + "]"), ("vehicle_file", s.plant_vehicle or s.vehicle or "''"),
         ("mismatch", s.mismatch), ("seed", s.seed), ("lazy_publishers", not bag), ("sensing", yaml_string(s.sensing)),
         ("current", yaml_string(s.current)), ("current_walk", yaml_string(s.current_walk)),
-        ("thrusters", yaml_string(s.thrusters)), ("command_input", s.command_input)] + vision_params(s)))
+        ("thrusters", yaml_string(os.path.join(run_dir, THRUSTER_FILE) if s.thruster_overrides else s.thrusters)),
+        ("command_input", s.command_input)] + vision_params(s)))
     if s.sensing != "ideal":
         nodes.append(Node("estimator", "hippo_estimation", "estimator", [
             ("sensing", yaml_string(s.sensing)), ("control_period", s.period),
@@ -791,6 +842,7 @@ class Launch:
             return 1
         self.run_dir = tempfile.mkdtemp(prefix="hippo-run.", dir=os.environ.get("TMPDIR") or "/tmp")
         os.environ["ROS_LOG_DIR"] = os.path.join(self.run_dir, "ros_log")
+        write_thruster_file(s, self.run_dir)
         self.say(f"ROS_DOMAIN_ID={domain}  logs: {self.run_dir}  "
                  f"(switch the law: scripts/param.sh set {s.namespace}/controller control_law LAW)")
         # caught before the first node starts: the nodes then begin with the default dispositions (exec

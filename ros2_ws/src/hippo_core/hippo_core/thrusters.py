@@ -68,6 +68,12 @@ class ThrusterProfile:
             C[:] = (*self.curve, self.n_max, HIPPOCAMPUS_CURVE[4], self.reverse)
         return C
 
+    def fields(self) -> dict:
+        """The profile as the fields of a profile file (``load_thrusters`` of a file of them gives it back)."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "name"}
+        out["curve"] = None if self.curve is None else [float(v) for v in self.curve]
+        return out
+
     def replace(self, **changes) -> "ThrusterProfile":
         out = dataclasses.replace(self, **changes)
         out.validate()
