@@ -7,19 +7,25 @@
 #                             [--design sampled|robust] [--estimator-noise P] [--model-motor-lag S]
 #                             [--sensing ideal|mocap|vision|apriltag|FILE] [--vision-rate HZ] [--vision-delay S]
 #                             [--vision-sigma M,DEG] [--vision-outage S_EVERY,S_LONG] [--estimator-process P]
+#                             [--vehicle FILE] [--trajectory NAME[:FILE] [--trajectory-param K=V ...]]
+#                             [--current SPEED,HEADING[,ELEVATION] [--current-walk MU,SIGMA]]
+#                             [--thrusters P [--thruster-curve A,B,C] [--thruster-nmax N] [--thruster-reverse R]
+#                             [--thruster-lag S] [--thruster-delay S]] [--allocation P] [--command-input TOPIC]
 #
 # With no arguments: PD, Passive and C-Passive, each without and with disturbance, 100 s of sim time
 # at 100 Hz in lockstep, six bag directories in runs/<timestamp>/, the metrics table on stdout, and
 # runs/<timestamp>/report.md (+ figures), metrics.csv and metrics.json. --law may be repeated or
-# comma-separated (pd, passive, concave_passive, concave_pd). Passive and C-Passive run the
+# comma-separated (launch.sh's laws: pd, passive, concave_passive, concave_pd, hippocampus,
+# hippocampus_tuned). Passive and C-Passive run the
 # sampled-data design (--published: as published; --no-governor: without C-Passive's saturation
 # governor; --design robust: the robust design of docs §10). The reality options go to every run's
 # simulator, the design options to its controller; --sensing starts the estimator too, and the bags
 # hold imu, pressure, vision_pose and the estimate as odometry, the analysis the truth (docs/sensing.md;
-# see scripts/launch.sh --help). Exit status non-zero if a run failed.
+# see scripts/launch.sh --help); the mission, the water and the thrusters options go to every run as
+# launch.sh takes them, and the analysis takes each bag's own trajectory. Exit status non-zero if a run failed.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; }
 LAWS=() DIST=both DURATION=100 RATE=100 AX=4 AY=8 OUT="" EXTRA=()
 source "$ROOT/scripts/_common.sh"
 while [ $# -gt 0 ]; do
@@ -34,7 +40,9 @@ while [ $# -gt 0 ]; do
     --published) EXTRA+=(--published); shift ;;
     --no-governor) EXTRA+=(--no-governor); shift ;;
     --odom-noise|--motor-lag|--plant-vehicle|--mismatch|--seed|--design|--estimator-noise|--model-motor-lag|\
-    --sensing|--vision-rate|--vision-delay|--vision-sigma|--vision-outage|--estimator-process)
+    --sensing|--vision-rate|--vision-delay|--vision-sigma|--vision-outage|--estimator-process|\
+    --vehicle|--trajectory|--trajectory-param|--current|--current-walk|--thrusters|--allocation|--command-input|\
+    --thruster-curve|--thruster-nmax|--thruster-reverse|--thruster-lag|--thruster-delay)
       need "$@"; EXTRA+=("$1" "$2"); shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) die "unknown option '$1' (see --help)" ;;

@@ -368,7 +368,10 @@ def test_run_experiment_forwards_only_options_the_launcher_knows(root):
     block = re.search(r"--odom-noise\|.*?\)\n\s*need", text, re.S).group(0)
     forwarded = set(re.findall(r"--[a-z-]+", block)) | {"--published", "--no-governor"}
     known = {o for a in build_parser()._actions for o in a.option_strings}
-    assert "--vision-rate" in forwarded and forwarded <= known, forwarded - known
+    assert {"--vision-rate", "--thruster-lag", "--trajectory", "--current"} <= forwarded <= known, forwarded - known
+    usage = subprocess.run([os.path.join(root, "scripts", "run_experiment.sh"), "--help"], capture_output=True,
+                           text=True, timeout=60).stdout
+    assert all(o in usage for o in forwarded), sorted(o for o in forwarded if o not in usage)
 
 
 def test_a_vision_rate_override_sets_the_fixes_of_a_run(root, tmp_path):
