@@ -313,7 +313,6 @@ class ControllerNode(Node):
         self._state_writer = ControllerStateWriter()
         self._setpoint_writer = ActuatorSetpointWriter(self._body_frame)
         self._thruster_writer = ActuatorControlsWriter()
-        self._packed = (None, None)                 # (the vehicle, its packed parameters): read per tick
         # raw: the messages of the tick are read from their CDR bytes (hippo_ros.cdr; docs/reliability.md §4)
         self.create_subscription(Odometry, "odometry", self._on_odometry, RELIABLE, raw=True)
         # volatile, so any reliable publisher matches (a transient-local subscription would refuse a volatile
@@ -717,7 +716,7 @@ class ControllerNode(Node):
         """The stack's ActuatorControls of tick ns (CDR bytes): channels 0-3 (the model's motors 1-4) the
         command saturated as the controller assumes the actuators do, over the motor limit, in [−1, 1];
         4-7 zero."""
-        P = self._vehicle_packed()
+        P = self._ctrl.packed_vehicle
         sat = np.empty(4)
         saturate(np.asarray(torque, dtype=float), P, SATURATION_MODES[self._values["saturation"]], sat)
         return self._thruster_writer.pack(ns, [min(1.0, max(-1.0, float(v) / P[P_TMAX])) for v in sat] + [0.0] * 4)
@@ -750,21 +749,13 @@ class ControllerNode(Node):
         force, torque = frames.wrench_from_core(_ZERO4 if wrench is None else wrench, self._convention)
         return self._wrench_writer.pack(ns, (*force, *torque))
 
-    def _vehicle_packed(self):
-        """The controller's vehicle parameters as the kernels read them (packed once per vehicle)."""
-        vehicle, packed = self._packed
-        if vehicle is not self._ctrl.vehicle:
-            vehicle = self._ctrl.vehicle
-            self._packed = (vehicle, vehicle.packed())
-        return self._packed[1]
-
     def _stack_setpoints(self, ns, wrench):
         """The wrench as the HippoCampus stack's mixer inputs (docs/hippocampus.md §8): thrust_setpoint
         x = f [N]; torque_setpoint in the mixer's units (N of motor thrust: τ_roll/C_d, τ_pitch/h_a,
         τ_yaw/h_a, so the stack's ±0.25 mixer rows give L⁻¹U), both in the body frame of the convention,
         as the CDR bytes of two ActuatorSetpoint."""
         U = _ZERO4 if wrench is None else wrench
-        P = self._vehicle_packed()
+        P = self._ctrl.packed_vehicle
         force, torque = frames.wrench_from_core((U[0], U[1] / P[P_CD], U[2] / P[P_HA], U[3] / P[P_HA]),
                                                 self._convention)
         return self._setpoint_writer.pack(ns, force), self._setpoint_writer.pack(ns, torque)

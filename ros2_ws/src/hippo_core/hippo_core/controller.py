@@ -127,6 +127,12 @@ class Controller:
         return self._vehicle
 
     @property
+    def packed_vehicle(self) -> np.ndarray:
+        """The vehicle's parameters as the kernels read them (``VehicleParams.packed``, packed once; the
+        P_VC entries hold the water of the last ``step``). Read-only for callers."""
+        return self._P
+
+    @property
     def last_tick_ns(self):
         """Stamp of the last tick the law ran for (None before the first)."""
         v = int(self._last_ns[0])

@@ -170,84 +170,68 @@ class OdometryWriter:
         return bytes(self._buf)
 
 
-class SetpointWriter:
+class _DoublesWriter:
+    """A stamped message whose fields after the header (and ``after_header``'s fixed bytes) are ``n``
+    doubles: ``pack(ns, values)`` overwrites the stamp and the doubles in a template made once."""
+
+    def __init__(self, n: int, frame_id: str = "", after_header=None):
+        t = _Template()
+        t.header(frame_id)
+        if after_header is not None:
+            after_header(t)
+        self._at = t.doubles([0.0] * n)
+        self._buf, self._values = t.buf, struct.Struct(f"<{n}d")
+
+    def pack(self, ns: int, values) -> bytes:
+        _pack_stamp(self._buf, ns)
+        self._values.pack_into(self._buf, self._at, *values)
+        return bytes(self._buf)
+
+
+def _length_four(t):
+    t.align(4)
+    t.buf += struct.pack("<I", 4)                    # the sequence's length
+
+
+def _three_false(t):
+    t.buf += bytes(3)                                # ignore_x, ignore_y, ignore_z: false
+
+
+class SetpointWriter(_DoublesWriter):
     """hippo_msgs/TrajectorySetpoint with a fixed frame id; ``pack(ns, values9)``."""
 
     def __init__(self, frame_id: str):
-        t = _Template()
-        t.header(frame_id)
-        self._at = t.doubles([0.0] * 9)
-        self._buf, self._values = t.buf, struct.Struct("<9d")
-
-    def pack(self, ns: int, values) -> bytes:
-        _pack_stamp(self._buf, ns)
-        self._values.pack_into(self._buf, self._at, *values)
-        return bytes(self._buf)
+        super().__init__(9, frame_id)
 
 
-class MotorCommandsWriter:
+class MotorCommandsWriter(_DoublesWriter):
     """hippo_msgs/MotorCommands with four torques and an empty frame id; ``pack(ns, torque4)``."""
 
     def __init__(self):
-        t = _Template()
-        t.header("")
-        t.align(4)
-        t.buf += struct.pack("<I", 4)
-        self._at = t.doubles([0.0] * 4)
-        self._buf, self._values = t.buf, struct.Struct("<4d")
-
-    def pack(self, ns: int, torque) -> bytes:
-        _pack_stamp(self._buf, ns)
-        self._values.pack_into(self._buf, self._at, *torque)
-        return bytes(self._buf)
+        super().__init__(4, "", _length_four)
 
 
-class WrenchWriter:
+class WrenchWriter(_DoublesWriter):
     """geometry_msgs/WrenchStamped with a fixed frame id; ``pack(ns, force3 + torque3)``."""
 
     def __init__(self, frame_id: str):
-        t = _Template()
-        t.header(frame_id)
-        self._at = t.doubles([0.0] * 6)
-        self._buf, self._values = t.buf, struct.Struct("<6d")
-
-    def pack(self, ns: int, values) -> bytes:
-        _pack_stamp(self._buf, ns)
-        self._values.pack_into(self._buf, self._at, *values)
-        return bytes(self._buf)
+        super().__init__(6, frame_id)
 
 
-class ActuatorSetpointWriter:
+class ActuatorSetpointWriter(_DoublesWriter):
     """hippo_control_msgs/ActuatorSetpoint (the HippoCampus stack's mixer input) with a fixed frame id and
     no axis ignored; ``pack(ns, xyz)``."""
 
     def __init__(self, frame_id: str):
-        t = _Template()
-        t.header(frame_id)
-        t.buf += bytes(3)                                # ignore_x, ignore_y, ignore_z: false
-        self._at = t.doubles([0.0] * 3)
-        self._buf, self._values = t.buf, struct.Struct("<3d")
-
-    def pack(self, ns: int, values) -> bytes:
-        _pack_stamp(self._buf, ns)
-        self._values.pack_into(self._buf, self._at, *values)
-        return bytes(self._buf)
+        super().__init__(3, frame_id, _three_false)
 
 
-class ActuatorControlsWriter:
+class ActuatorControlsWriter(_DoublesWriter):
     """hippo_control_msgs/ActuatorControls (the stack's thruster interface), empty frame id;
     ``pack(ns, control8)`` (a fixed array: no length in CDR)."""
 
     def __init__(self):
-        t = _Template()
-        t.header("")
-        self._at = t.doubles([0.0] * 8)
-        self._buf, self._values = t.buf, struct.Struct("<8d")
-
-    def pack(self, ns: int, control) -> bytes:
-        _pack_stamp(self._buf, ns)
-        self._values.pack_into(self._buf, self._at, *control)
-        return bytes(self._buf)
+        super().__init__(8)
 
 
 class ControllerStateWriter:
