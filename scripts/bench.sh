@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Benchmarks (not timed tests): scripts/bench.sh [headless|ros|ticks|any_source|crash|nees|process|campaign|live|
 #   missions|any_source_path|climb_envelope|apriltag|
-#   waypoint_losses|guidance_cap|sensed_thrusters|water_model|governor|all] [ARGS...]
+#   waypoint_losses|guidance_cap|sensed_thrusters|water_model|governor|discovery|all] [ARGS...]
 #   headless    bench/headless_compare.py   the paper-mode comparison's wall time
 #   ros         bench/ros_rtf.py            real-time factors: three processes (plain, recorded), one process
 #   ticks       bench/tick_profile.py       where one lockstep tick's time goes (cProfile, one process)
@@ -20,9 +20,10 @@
 #   sensed_thrusters bench/sensed_thrusters.py vision on the stack's thrusters: tracking and the estimate
 #   water_model      bench/water_model.py      the controller's model in the estimated water against still water
 #   governor         bench/governor_screen.py  C-Passive's saturation governor screened on everything at once with vision
+#   discovery        bench/discovery.py        a new node's endpoint matching: the project's Fast DDS profile against the defaults
 # (default: all but campaign's long options)
 set -euo pipefail
-case "${1:-}" in -h|--help) sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
+case "${1:-}" in -h|--help) sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;; esac
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$ROOT/scripts/setup.sh" >&2
 source "$ROOT/scripts/env.sh"
@@ -46,6 +47,7 @@ case "$what" in
   sensed_thrusters) shift; python "$ROOT/bench/sensed_thrusters.py" "$@" ;;
   water_model) shift; python "$ROOT/bench/water_model.py" "$@" ;;
   governor) shift; python "$ROOT/bench/governor_screen.py" "$@" ;;
+  discovery) shift; python "$ROOT/bench/discovery.py" "$@" ;;
   all) for b in headless_compare ros_rtf tick_profile any_source crash_loss estimator_nees campaign_bench; do python "$ROOT/bench/$b.py"; done ;;
-  *) echo "bench.sh: unknown benchmark '$what' (known: headless, ros, ticks, any_source, crash, nees, process, campaign, live, missions, any_source_path, climb_envelope, apriltag, waypoint_losses, guidance_cap, sensed_thrusters, water_model, governor, all)" >&2; exit 2 ;;
+  *) echo "bench.sh: unknown benchmark '$what' (known: headless, ros, ticks, any_source, crash, nees, process, campaign, live, missions, any_source_path, climb_envelope, apriltag, waypoint_losses, guidance_cap, sensed_thrusters, water_model, governor, discovery, all)" >&2; exit 2 ;;
 esac

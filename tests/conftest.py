@@ -80,7 +80,7 @@ MODULE_TIERS = {
     "test_laws.py": "unit", "test_model.py": "unit",
     "test_actuators.py": "unit", "test_geometry.py": "unit", "test_params.py": "unit", "test_reference.py": "unit",
     "test_frames.py": "unit", "test_any_source.py": "ros", "test_determinism.py": "ros", "test_time_guard.py": "unit", "test_time_jumps.py": "ros",
-    "test_lazy_publishers.py": "ros", "test_cdr.py": "unit", "test_sensing.py": "unit", "test_sensing_ros.py": "ros",
+    "test_lazy_publishers.py": "ros", "test_dds_profile.py": "unit", "test_cdr.py": "unit", "test_sensing.py": "unit", "test_sensing_ros.py": "ros",
     "test_estimator_current.py": "closed_loop",
     "test_viewer.py": "viewer", "test_live.py": "launch", "test_trajectories.py": "unit", "test_missions.py": "closed_loop", "test_currents.py": "unit",
     "test_hippocampus.py": "unit", "test_thrusters.py": "unit", "test_stack_interface.py": "ros",
