@@ -389,6 +389,9 @@ def turning_climb_utilisation(V, gamma, chi_dot, gamma_dot, P) -> np.ndarray:
     return out
 
 
+_ACC_CHUNK = 128     # the scan of ``_limits`` stops at the chunk of the first crossing (elementwise: the same bits)
+
+
 @functools.lru_cache(maxsize=8)
 def _limits(P_bytes: bytes) -> VehicleLimits:
     """a_max(V) on a grid of V: the first a (scanning up from straight running) whose steady turn needs
@@ -401,11 +404,17 @@ def _limits(P_bytes: bytes) -> VehicleLimits:
     speed = math.sqrt(f / dq) if dl == 0.0 else 2.0 * f / (dl + math.sqrt(dl * dl + 4.0 * dq * f))
     speeds = np.linspace(0.0, speed, 163)
     acc = np.linspace(0.0, 5.0, 2001)
-    lat = np.zeros_like(speeds)
-    for i, V in enumerate(speeds[1:], start=1):
-        over = turn_utilisation(np.full_like(acc, V), acc, P) > 1.0
-        lat[i] = acc[np.argmax(over)] if over.any() else acc[-1]
-    lat[-1] = 0.0
+    lat = np.full_like(speeds, acc[-1])          # no crossing on the grid: its top
+    todo = np.arange(1, speeds.size)
+    for lo in range(0, acc.size, _ACC_CHUNK):    # every speed at once, up the grid a chunk at a time
+        a = acc[lo:lo + _ACC_CHUNK]
+        over = turn_utilisation(speeds[todo, None], a[None, :], P) > 1.0
+        hit = over.any(axis=1)
+        lat[todo[hit]] = a[np.argmax(over[hit], axis=1)]
+        todo = todo[~hit]
+        if todo.size == 0:
+            break
+    lat[0] = lat[-1] = 0.0
     return VehicleLimits(speed=float(speed), speeds=speeds, laterals=lat)
 
 
