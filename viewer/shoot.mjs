@@ -32,6 +32,7 @@ function fail(code, message) {
   process.exit(code);
 }
 
+const LIVE_FRAMES = 200;   // the live source's messages before it counts as sending (at 100 Hz: well under a second)
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 async function main() {
@@ -73,6 +74,15 @@ async function main() {
       }
     }, job.local_storage);
     const page = await context.newPage();
+    // the live source's messages: binary frames over a websocket of the page or of one of its workers
+    let liveFrames = 0;
+    const countFrames = (ws) => ws.on("framereceived", (f) => {
+      if (typeof f.payload !== "string") {
+        liveFrames += 1;
+      }
+    });
+    page.on("websocket", countFrames);
+    page.on("worker", (w) => w.on && w.on("websocket", countFrames));
     page.on("console", (m) => consoleLog.push({ t: now(), type: m.type(), text: m.text() }));
     page.on("pageerror", (e) => consoleLog.push({ t: now(), type: "pageerror", text: String(e && e.stack ? e.stack : e) }));
     const deadline = Date.now() + job.timeout_s * 1000;
@@ -113,9 +123,7 @@ async function main() {
       return true;
     });
     timings.panels_mounted = now();
-    // a bag's player has data once the playback time shows a time other than the first one shown; a
-    // live source has no playback controls: it has data once the page keeps changing (3 screenshots
-    // in a row, 0.5 s apart, each unlike the one before)
+    // a bag's player has data once the playback time shows a time other than the first one shown
     const clock = () => page.locator('[data-testid="PlaybackTime-text"] input').inputValue({ timeout: 1000 }).catch(() => "");
     if (job.mode === "bag") {
       const first = await clock();
@@ -124,17 +132,21 @@ async function main() {
         return v && v !== first;
       });
     } else {
+      // a live source has no playback controls: it has data once its messages come (LIVE_FRAMES binary
+      // frames over the websocket) and the page changes with them (two screenshots 0.5 s apart differ;
+      // a screenshot of a page drawing live data takes seconds on SwiftShader, so the frames come first)
+      await waitFor("messages from the live source", async () => liveFrames >= LIVE_FRAMES);
       let prev = await page.screenshot({ timeout: shotTimeout });
-      let changes = 0;
       await waitFor("data from the live source (a changing page)", async () => {
         await sleep(500);
         const png = await page.screenshot({ timeout: shotTimeout });
-        changes = png.equals(prev) ? 0 : changes + 1;
+        const changed = !png.equals(prev);
         prev = png;
-        return changes >= 3;
+        return changed;
       });
     }
     timings.data = now();
+    timings.live_frames = liveFrames;
 
     const shots = [];
     if (job.mode === "bag") {
