@@ -144,9 +144,9 @@ async function main() {
         prev = png;
         return changed;
       });
+      timings.live_frames = liveFrames;
     }
     timings.data = now();
-    timings.live_frames = liveFrames;
 
     const shots = [];
     if (job.mode === "bag") {
