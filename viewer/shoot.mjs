@@ -133,16 +133,17 @@ async function main() {
       });
     } else {
       // a live source has no playback controls: it has data once its messages come (LIVE_FRAMES binary
-      // frames over the websocket) and the page changes with them (two screenshots 0.5 s apart differ;
-      // a screenshot of a page drawing live data takes seconds on SwiftShader, so the frames come first)
+      // frames over the websocket) and the page keeps changing with them (3 screenshots in a row, 0.5 s
+      // apart, each unlike the one before: the 3D panel drawing; one changed pair was not enough under load)
       await waitFor("messages from the live source", async () => liveFrames >= LIVE_FRAMES);
       let prev = await page.screenshot({ timeout: shotTimeout });
+      let changes = 0;
       await waitFor("data from the live source (a changing page)", async () => {
         await sleep(500);
         const png = await page.screenshot({ timeout: shotTimeout });
-        const changed = !png.equals(prev);
+        changes = png.equals(prev) ? 0 : changes + 1;
         prev = png;
-        return changed;
+        return changes >= 3;
       });
       timings.live_frames = liveFrames;
     }
