@@ -102,6 +102,9 @@ def reference_size(undisturbed):
     return undisturbed[1]
 
 
+# the load's longest window: alone here the bag reached four fifths in 5.9 s (76 recorder waits), and 8 s
+# of it gave 40 waits; the 20 s it was took the other test worker's cores for 20 s in full runs
+LOAD_S = 8.0
 VICTIMS = ("recorder", "simulator", "controller", "reference")
 
 
@@ -136,7 +139,7 @@ def test_each_process_stalled_in_turn_leaves_the_bag_of_an_undisturbed_run(tmp_p
 
 def test_cpu_bound_load_on_both_cores_loses_nothing(tmp_path, reference_bag, reference_size):
     """Two CPU-bound processes on both cores while the run is under way (from a fifth of the undisturbed
-    run's bag to four fifths of it, 20 s at most: the start-up under such load, with the recorder at nice 19,
+    run's bag to four fifths of it, LOAD_S at most: the start-up under such load, with the recorder at nice 19,
     takes a minute and tests nothing more): the simulator waits for the starved recorder instead of
     thinning the bag, which equals the undisturbed run's message for message."""
     bag = str(tmp_path / "loaded.mcap")
@@ -147,7 +150,7 @@ def test_cpu_bound_load_on_both_cores_loses_nothing(tmp_path, reference_bag, ref
               "the run did not get going")
         burners = [subprocess.Popen(["python3", "-c", "while True: pass"]) for _ in range(2)]
         t_load = time.monotonic()
-        while os.path.getsize(_mcap(bag)) < 0.8 * reference_size and time.monotonic() - t_load < 20.0 \
+        while os.path.getsize(_mcap(bag)) < 0.8 * reference_size and time.monotonic() - t_load < LOAD_S \
                 and proc.poll() is None:
             time.sleep(0.05)
     finally:
