@@ -203,6 +203,33 @@ def test_the_estimator_process_option_reaches_every_sensed_run():
 
 
 
+def test_the_vision_overrides_reach_every_sensed_run_as_in_headless(capsys):
+    """--vision-rate/-delay/-sigma/-outage (headless.sh's options, robustness.sh lacked them): each sensed
+    run gets headless.sh's profile for the same options; an ideal run is untouched; the preset's runs without
+    random outages keep none; no sensed condition, or a bad value, is an error before any run."""
+    from hippo_core.sensing import load_sensing, sensing_overrides
+    from hippo_experiments import headless_cli
+
+    over = ["--vision-rate", "5", "--vision-delay", "0.2", "--vision-sigma", "0.1,3", "--vision-outage", "30,2"]
+    ns = rb.build_parser().parse_args(["--sensing", "vision", "ideal"] + over)
+    conds = rb.with_vision_overrides(rb.custom_conditions(ns), ns)
+    by = {c.sensing: c for c in conds}
+    want = headless_cli.sensing_from_args(headless_cli.build_parser().parse_args(["--sensing", "vision"] + over))
+    got = rb.jobs([by["vision"]], ("passive",), {"duration": 25.0})[0].scenario.sensing
+    assert got == dataclasses.replace(want, outage_window=(0.0, 0.0)) and got != load_sensing("vision")
+    assert (got.fix_rate, got.fix_delay, got.outage_every) == (5.0, 0.2, 30.0)
+    assert by["ideal"].vision == () and "--vision-rate 5" in by["vision"].describe()
+    preset = {c.name: c for c in rb.with_vision_overrides(rb.preset_conditions("sensing", ns)[0], ns)}
+    steady = preset["vision_steady"].sensing_profile()
+    assert steady.fix_rate == 5.0 and steady.outage_every == 0.0
+    assert preset["vision"].sensing_profile() == sensing_overrides(load_sensing("vision"), 5, 0.2, "0.1,3", "30,2")
+    assert rb.main(["--odom-noise", "tank", "--vision-rate", "5", "--draws", "1"]) == 2
+    assert "--vision-* overrides need" in capsys.readouterr().err
+    assert rb.main(["--sensing", "vision", "--vision-sigma", "0.1", "--draws", "1"]) == 2
+    assert "--vision-sigma M,DEG" in capsys.readouterr().err
+
+
+
 # ---- issue 22: the missions preset -----------------------------------------------------------
 
 def test_mission_draws_are_seeded_feasible_and_inside_the_box():

@@ -18,7 +18,7 @@ import numpy as np
 from hippo_core.design import SampledDesign, motor_lag, noise_sigmas
 from hippo_core.gains import check_law
 from hippo_core.laws import LAW_LABELS
-from hippo_core.sensing import load_sensing
+from hippo_core.sensing import load_sensing, sensing_overrides
 
 from . import headless_cli
 from .campaign import add_engine_options, check_engine_options, run_or_report, stderr_progress
@@ -53,6 +53,7 @@ class Condition:
     estimator_process: str = "nominal"  # the estimator's process noise (hippo_core.estimator)
     family: str = ""                  # issue 22: a random mission of this family per seed (mission_draws)
     water: str = "still"              # ... in this water: still, current (0.2 m/s), walk (Gauss–Markov about it)
+    vision: tuple = ()                # the --vision-* overrides (rate, delay, sigma, outage; None: the profile's)
 
     def random(self, bias_walk=(0.0, 0.0, 0.0, 0.0)) -> bool:
         return (any(noise_sigmas(self.odom_noise)) or self.mismatch > 0.0 or any(bias_walk)
@@ -63,6 +64,7 @@ class Condition:
         prof = load_sensing(self.sensing)
         if prof.ideal:
             return prof
+        prof = sensing_overrides(prof, *self.vision)
         ch = {"outage_window": tuple(float(v) for v in self.outage_window)}
         if not self.outages:
             ch.update(outage_every=0.0, outage_length=0.0)
@@ -81,6 +83,7 @@ class Condition:
                 parts.append(f"estimator process noise {self.estimator_process}")
             if self.outage_window[1] > 0:
                 parts.append(f"one outage of {self.outage_window[1]:g} s at {self.outage_window[0]:g} s")
+            parts += [f"{flag} {v}" for flag, v in zip(VISION_FLAGS, self.vision) if v is not None]
         else:
             parts = [f"noise {self.odom_noise}"]
         if self.family:
@@ -614,6 +617,9 @@ SHARED_SCENARIO_OPTIONS = {"duration": "duration", "ax": "ax", "ay": "ay", "z_ra
                            "current_walk": "current_walk", "current_max": "current_max",
                            "thrusters": "thrusters", "allocation": "allocation"}
 DESIGN_SWITCHES = ("preset", "published", "no_governor")   # preset: headless.sh's --design
+# headless.sh's single overrides of a sensing profile, applied to every condition with one (Condition.vision)
+VISION_DESTS = ("vision_rate", "vision_delay", "vision_sigma", "vision_outage")
+VISION_FLAGS = tuple("--" + d.replace("_", "-") for d in VISION_DESTS)
 # this command line's own options (grid axes): a headless option of the same name is not taken over
 GRID_DESTS = ("law", "disturbance", "rate", "odom_noise", "motor_lag", "model_motor_lag", "mismatch", "seed", "sensing")
 
@@ -628,7 +634,7 @@ def _shared_actions():
             continue
         if a.dest in DESIGN_SWITCHES or (a.dest in _DESIGN_FIELDS and a.dest != "governor"):
             design.append(a)
-        elif a.dest in SHARED_SCENARIO_OPTIONS:
+        elif a.dest in SHARED_SCENARIO_OPTIONS or a.dest in VISION_DESTS:
             scen.append(a)
     return design, scen
 
@@ -710,6 +716,19 @@ def custom_conditions(ns) -> List[Condition]:
                                                  sensing=sensing,
                                                  estimator_process=getattr(ns, "estimator_process", None) or "nominal"))
     return out
+
+
+def with_vision_overrides(conditions: Sequence[Condition], args) -> List[Condition]:
+    """``--vision-rate/-delay/-sigma/-outage`` on every condition that has a sensing profile (a preset's
+    conditions without random outages, ``vision_steady`` and the scripted one, keep none); an error when
+    none has one, as headless.sh's for ``--sensing ideal``."""
+    vision = tuple(getattr(args, d, None) for d in VISION_DESTS)
+    if all(v is None for v in vision):
+        return list(conditions)
+    if all(c.sensing == "ideal" for c in conditions):
+        raise ValueError("the --vision-* overrides need a condition with a sensing profile other than 'ideal' "
+                         "(--sensing PROFILE, or --preset sensing)")
+    return [dataclasses.replace(c, vision=vision) if c.sensing != "ideal" else c for c in conditions]
 
 
 def preset_conditions(preset: str, args) -> Tuple[List[Condition], float]:
@@ -800,6 +819,7 @@ def main(argv=None) -> int:
         else:
             preset = args.campaign or "targets"
             conditions, duration = preset_conditions(preset, args)
+        conditions = with_vision_overrides(conditions, args)
         if args.duration is not None:
             duration = args.duration
         args.out = args.out or os.path.join("runs", "robustness", preset)
