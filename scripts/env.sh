@@ -22,10 +22,6 @@ export HIPPO_ROOT="$_hippo_root"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( $(printf '%s' "$_hippo_root" | cksum | cut -d' ' -f1) % 90 + 10 ))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export ROS_LOG_DIR="${ROS_LOG_DIR:-$_hippo_root/.cache/ros_log}"
-# Fast DDS: participants announce themselves every 0.25 s, not 3 s; a node made into a running system
-# otherwise waited up to 3 s for its endpoints to match (hippo_ros/data/fastdds.xml; a profile of
-# your own, set before, is kept)
-export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$_hippo_root/ros2_ws/src/hippo_ros/hippo_ros/data/fastdds.xml}"
 export NUMBA_CACHE_DIR="${NUMBA_CACHE_DIR:-$_hippo_root/.cache/numba}"
 export MPLBACKEND="${MPLBACKEND:-Agg}"
 unset _hippo_root _hippo_venv _hippo_u

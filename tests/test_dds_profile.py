@@ -1,7 +1,8 @@
-"""The project's Fast DDS profile (hippo_ros/data/fastdds.xml, docs/reliability.md §5): scripts/env.sh
-gives it to every process unless a profile of the user's own is set, and Fast DDS reads it (a broken
-copy makes it say so). Its effect, a node made into a running system matching within a quarter second
-instead of up to 3 s, is measured by bench/discovery.py, not timed here."""
+"""The Fast DDS profile of the test session (hippo_ros/data/fastdds.xml, docs/reliability.md §5):
+tests/conftest.py gives it to the test processes unless a profile of one's own is set, and Fast DDS
+reads it (a broken copy makes it say so). Its effect, a node made into a participant with no node left
+(the determinism rig's contexts between runs) matching within a quarter second instead of up to 3 s,
+is measured by bench/discovery.py, not timed here."""
 import os
 import subprocess
 import sys
@@ -14,16 +15,19 @@ PROFILE = os.path.join(ROOT, "ros2_ws", "src", "hippo_ros", "hippo_ros", "data",
 NS = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
 
 
-def _env_value(**env):
+def _session_value(**env):
+    """FASTRTPS_DEFAULT_PROFILES_FILE in a process that loaded the tests' conftest, from ``env``."""
     base = {k: v for k, v in os.environ.items() if k != "FASTRTPS_DEFAULT_PROFILES_FILE"}
-    out = subprocess.run(["bash", "-c", f"source {ROOT}/scripts/env.sh && printf %s \"$FASTRTPS_DEFAULT_PROFILES_FILE\""],
-                         capture_output=True, text=True, env={**base, **env}, check=True)
-    return out.stdout
+    code = (f"import os, sys; sys.path.insert(0, {os.path.join(ROOT, 'tests')!r}); import conftest; "
+            "print(os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={**base, **env},
+                         check=True, timeout=120)
+    return out.stdout.strip()
 
 
-def test_env_sh_gives_the_profile_and_keeps_ones_own():
-    assert _env_value() == PROFILE
-    assert _env_value(FASTRTPS_DEFAULT_PROFILES_FILE="/somewhere/mine.xml") == "/somewhere/mine.xml"
+def test_the_test_session_takes_the_profile_and_keeps_ones_own():
+    assert _session_value() == PROFILE
+    assert _session_value(FASTRTPS_DEFAULT_PROFILES_FILE="/somewhere/mine.xml") == "/somewhere/mine.xml"
 
 
 def test_the_profile_is_the_default_participant_with_quarter_second_announcements():

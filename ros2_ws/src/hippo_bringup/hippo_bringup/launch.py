@@ -87,9 +87,7 @@ how nodes start:
 
 isolation and logs:
   The run's ROS_DOMAIN_ID is --domain, else the environment's (scripts/env.sh gives each checkout
-  one of its own); discovery is localhost-only (ROS_AUTOMATIC_DISCOVERY_RANGE from scripts/env.sh),
-  and Fast DDS takes the project's profile (FASTRTPS_DEFAULT_PROFILES_FILE from scripts/env.sh:
-  0.25 s participant announcements, so that the nodes' endpoints match within a quarter second).
+  one of its own); discovery is localhost-only (ROS_AUTOMATIC_DISCOVERY_RANGE from scripts/env.sh).
   Every run gets a directory RUN_DIR = ${TMPDIR:-/tmp}/hippo-run.XXXXXXXX with ROS_LOG_DIR=RUN_DIR/ros_log,
   each node's output in RUN_DIR/NAME.log (also on stderr unless --quiet) and the simulator's
   RUN_DIR/summary.json.
