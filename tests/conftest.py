@@ -18,10 +18,11 @@ settings.register_profile("ci", deadline=None, derandomize=True)
 settings.load_profile("ci" if os.environ.get("CI") else "hippo")
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-# The test rigs that put several participants (contexts) in one process (test_determinism's five) take
-# the project's Fast DDS profile: there a node made into a participant matched the others only at the
-# participant's next announcement, every 3 s by default (0.25 s in it); separate processes match at once
-# either way (bench/discovery.py, docs/reliability.md §5). A profile of one's own, set before, is kept.
+# The test rigs whose contexts (participants) outlive their nodes (test_determinism's five, kept for the
+# module) take the project's Fast DDS profile: a node made into a participant with no node left matched
+# the others only at the participant's next announcement, every 3 s by default (0.25 s in it); one that
+# kept a node matches at once either way (bench/discovery.py, docs/reliability.md §5). A profile of
+# one's own, set before, is kept.
 FASTDDS_PROFILE = os.path.join(ROOT, "ros2_ws", "src", "hippo_ros", "hippo_ros", "data", "fastdds.xml")
 os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", FASTDDS_PROFILE)
 

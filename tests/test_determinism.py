@@ -12,7 +12,9 @@ The rig: the four nodes of a recorded run (simulator with ``wait_for_recorder``,
 controller, the hippo_bag recorder), each in a context of its own (its own DDS participant, so their
 endpoints match through real discovery, as in separate processes), on one thread. The participants
 live for the whole module (a new participant takes seconds to be discovered here); each run makes
-its nodes anew in them, in its own order. The first run is undisturbed (its nodes made one after the
+its nodes anew in them, in its own order (a node made into a participant with no node left matches at
+the participant's next announcement: the test session's Fast DDS profile makes those 0.25 s apart,
+not 3 s; tests/conftest.py). The first run is undisturbed (its nodes made one after the
 other); each of the PAIRS (20) pairs is that run and a run with a slowed start: the controller, the
 reference or the recorder made up to 0.5 s after the others, and for every second pair one CPU-bound
 process per core during the start-up. The two bags of a pair must be equal, topic by topic and stamp

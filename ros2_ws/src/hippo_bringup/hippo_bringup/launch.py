@@ -434,8 +434,8 @@ def settings_from(args: argparse.Namespace) -> Settings:
         except ValueError as exc:
             raise UsageError(f"{option}: {exc}") from None
         profiles[option] = os.path.abspath(value) if os.path.isfile(value) else value
-    overrides = tuple((option, getattr(args, option[2:].replace("-", "_"))) for option, _, _ in THRUSTER_OVERRIDES
-                      if getattr(args, option[2:].replace("-", "_")) != "")
+    given = ((option, getattr(args, option[2:].replace("-", "_"))) for option, _, _ in THRUSTER_OVERRIDES)
+    overrides = tuple((option, value) for option, value in given if value != "")
     for option, value in overrides:
         if option != "--thruster-curve":
             check_number(option, value, positive=False)
