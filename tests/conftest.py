@@ -7,6 +7,7 @@ from hypothesis import settings
 try:
     import hippo_core  # noqa: F401
     import hippo_experiments  # noqa: F401
+    from hippo_ros.common import use_dds_profile
 except ImportError as exc:  # pragma: no cover
     raise pytest.UsageError(f"the hippo workspace is not importable ({exc}); run scripts/test.sh, "
                             "or source scripts/env.sh after scripts/setup.sh") from None
@@ -18,13 +19,13 @@ settings.register_profile("ci", deadline=None, derandomize=True)
 settings.load_profile("ci" if os.environ.get("CI") else "hippo")
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-# The test rigs whose contexts (participants) outlive their nodes (test_determinism's five, kept for the
-# module) take the project's Fast DDS profile: a node made into a participant with no node left matched
-# the others only at the participant's next announcement, every 3 s by default (0.25 s in it); one that
-# kept a node matches at once either way (bench/discovery.py, docs/reliability.md §5). A profile of
-# one's own, set before, is kept.
-FASTDDS_PROFILE = os.path.join(ROOT, "ros2_ws", "src", "hippo_ros", "hippo_ros", "data", "fastdds.xml")
-os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", FASTDDS_PROFILE)
+# The test processes take the suite's Fast DDS profile as its node processes do (hippo_ros.common.
+# use_dds_profile; a profile of one's own, set before, is kept): besides the writers' heartbeats, the
+# rigs whose contexts (participants) outlive their nodes (test_determinism's five, kept for the module)
+# need its announcements: a node made into a participant with no node left matched the others only at
+# the participant's next announcement, every 3 s by default (0.25 s in it); one that kept a node matches
+# at once either way (bench/discovery.py, docs/reliability.md §5).
+use_dds_profile()
 
 
 @pytest.fixture(scope="session")

@@ -15,7 +15,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from hippo_msgs.msg import ControllerState, MotorCommands
 from hippo_core.conventions import YawUnwrapper, odometry_problem, odometry_values, state_from_odometry
-from hippo_ros.common import close_nodes, make_executor, ns_from_stamp
+from hippo_ros.common import close_nodes, make_executor, ns_from_stamp, use_dds_profile
+
+use_dds_profile()        # the suite's Fast DDS profile, as its node processes take it (bench/ too)
 
 # ---- ROS domain ids: each test run owns its own ----------------------------------------------------
 # The rule. Every in-process context of a test run gets its domain id from domain_id(). The first call

@@ -359,7 +359,7 @@ def main(args=None):
     from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
 
-    from hippo_ros.common import close_nodes, make_executor, stacks_on_sigusr1
+    from hippo_ros.common import close_nodes, make_executor, stacks_on_sigusr1, use_dds_profile
 
     stacks_on_sigusr1()
     stop = {"at": None}
@@ -368,6 +368,7 @@ def main(args=None):
         if stop["at"] is None:
             stop["at"] = time.monotonic()
 
+    use_dds_profile()
     rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)

@@ -20,7 +20,7 @@ from rcl_interfaces.msg import ParameterType
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
-from hippo_ros.common import parameter_value
+from hippo_ros.common import parameter_value, use_dds_profile
 
 
 def _parse(text: str):
@@ -44,6 +44,7 @@ def main(argv=None) -> int:
     args, ros_args = ap.parse_known_args(argv)
     if args.verb in ("get", "set") and not args.name or args.verb == "set" and args.value is None:
         ap.error(f"'{args.verb}' needs a parameter name" + (" and a value" if args.verb == "set" else ""))
+    use_dds_profile()
     rclpy.init(args=ros_args)
     node = rclpy.create_node("hippo_param_tool", start_parameter_services=False)
     try:

@@ -239,6 +239,18 @@ def stacks_on_sigusr1() -> None:
         faulthandler.register(signal.SIGUSR1, all_threads=True)
 
 
+# The suite's Fast DDS profile (docs/reliability.md §5): writers without piggyback heartbeats (their
+# heartbeat every 0.1 s instead), participants announcing themselves every 0.25 s.
+DDS_PROFILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "fastdds.xml")
+
+
+def use_dds_profile() -> str:
+    """Give this process's participants the suite's Fast DDS profile (``DDS_PROFILE``) unless a profile
+    of one's own is set (FASTRTPS_DEFAULT_PROFILES_FILE); call it before ``rclpy.init``, as ``run_node``
+    and the recorder do. Returns the profile in effect."""
+    return os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", DDS_PROFILE)
+
+
 def run_node(factory: Callable[..., Any], args=None) -> int:
     """Create the node with ``factory()``, spin until it says ``done`` or the process is stopped.
 
@@ -246,7 +258,8 @@ def run_node(factory: Callable[..., Any], args=None) -> int:
     The signals are handled in Python (rclpy's own handlers are off): the spin loop returns at least
     every 0.1 s, sees the request and leaves, then the node is destroyed and the context shut down.
     (With rclpy's handlers the EventsExecutor's spin_once occasionally missed a SIGINT here.)
-    A node may set ``exit_code`` (e.g. the simulator after a divergence).
+    A node may set ``exit_code`` (e.g. the simulator after a divergence). The process takes the
+    suite's Fast DDS profile (``use_dds_profile``).
     """
     import signal
 
@@ -261,6 +274,7 @@ def run_node(factory: Callable[..., Any], args=None) -> int:
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
+    use_dds_profile()
     rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
     node = executor = None
     code = 0
