@@ -239,8 +239,9 @@ def stacks_on_sigusr1() -> None:
         faulthandler.register(signal.SIGUSR1, all_threads=True)
 
 
-# The suite's Fast DDS profile (docs/reliability.md §5): writers without piggyback heartbeats (their
-# heartbeat every 0.1 s instead), participants announcing themselves every 0.25 s.
+# The suite's Fast DDS profile (docs/reliability.md §5, §6): writers without piggyback heartbeats (their
+# periodic heartbeat every 0.1 s instead) that suppress NACKs for 10 ms, participants announcing
+# themselves every 0.25 s.
 DDS_PROFILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "fastdds.xml")
 
 
