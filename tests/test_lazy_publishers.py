@@ -18,7 +18,7 @@ from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker, MarkerArray
 
 from hippo_msgs.msg import ControllerState, MotorCommands
-from hippo_ros.common import ns_from_stamp
+from hippo_ros.common import make_executor, ns_from_stamp
 from ros_harness import Suite, fresh_domain_id
 
 LATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
@@ -43,10 +43,11 @@ def _late_subscriber_run(lazy):
     # DDS graph still holds would count as somebody
     s = Suite(sim={"duration": 2.0, **eager}, ctl={"control_law": "passive", **eager}, ref=eager, probe=False,
               domain=fresh_domain_id())
+    alone = None
     try:
         s.spin_until(lambda: s.sim.k >= 100)                          # t = 1 s: nobody has subscribed so far
         joined = s.sim.k * P
-        late = s.add(rclpy.create_node("late_viewer", context=s.ctx))
+        late = rclpy.create_node("late_viewer", context=s.ctx)
         got = {t: [] for t in {**PER_TICK, **AT_20_HZ}}
         subs = [late.create_subscription(typ, topic, lambda m, t=topic: got[t].append(_stamp(m)), LATE)
                 for topic, typ in {**PER_TICK, **AT_20_HZ}.items()]
@@ -57,15 +58,34 @@ def _late_subscriber_run(lazy):
         while not all(sub.get_publisher_count() >= 1 for sub in subs):
             assert time.monotonic() < deadline, "the late subscriber did not match every publisher within 30 s"
             time.sleep(0.01)
-        s.run_to_end()
-        s.spin_until(lambda: all(got[t] and got[t][-1] >= 2 * 10**9 - (P if t == "motor_torques" else 0)
-                                 for t in PER_TICK), timeout=30.0, what="the last tick at the late subscriber")
-        if not lazy:    # DDS repairs a late reader's history after the match, beside the live ticks: on busy
-            # cores (CI) the run's last tick came first, so the history is waited for, not assumed delivered
-            s.spin_until(lambda: all(got[t] and min(got[t]) < joined for t in PER_TICK), timeout=30.0,
-                         what="the writers' history at the late subscriber")
+        # the late node spins in an executor of its own: alone while the eager history comes in, beside the
+        # suite's (each turn of the suite's spin loop) from then on
+        alone = make_executor(s.ctx)
+        alone.add_node(late)
+
+        def with_late(pred):
+            def check():
+                alone.spin_once(timeout_sec=0)
+                return pred()
+            return check
+
+        if not lazy:
+            # eager, the history comes once each writer has matched the late reader too (a writer counts a
+            # reader some 50-150 ms after the reader sees it, docs/reliability.md §3), in DDS's own threads:
+            # the late node is spun alone meanwhile, so the run stands still at `joined`. (Spun on with the
+            # suite, the in-process lockstep ran 100 ticks past `joined` before the writers had delivered it in
+            # a fresh-clone run on busy cores, and the history was gone from their 100-deep queues.)
+            deadline = time.monotonic() + 30.0
+            while not all(got[t] and min(got[t]) < joined for t in PER_TICK):
+                assert time.monotonic() < deadline, "the writers' history did not reach the late subscriber within 30 s"
+                alone.spin_once(timeout_sec=0.05)
+        s.spin_until(with_late(lambda: s.sim.done), what="the simulator's end")
+        s.spin_until(with_late(lambda: all(got[t] and got[t][-1] >= 2 * 10**9 - (P if t == "motor_torques" else 0)
+                                           for t in PER_TICK)), timeout=30.0, what="the last tick at the late subscriber")
         return joined, got
     finally:
+        if alone is not None:
+            alone.shutdown()          # (before the suite's nodes and context, as close_nodes orders it)
         s.close()
 
 
