@@ -17,8 +17,7 @@ import os
 import subprocess
 import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-PROFILE = os.path.join(ROOT, "ros2_ws", "src", "hippo_ros", "hippo_ros", "data", "fastdds.xml")
+from hippo_ros.common import DDS_PROFILE as PROFILE      # the suite's profile, the one the nodes take
 
 LISTENER = """
 import time

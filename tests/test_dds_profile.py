@@ -10,9 +10,9 @@ import sys
 import xml.etree.ElementTree as ET
 
 import pytest
+from hippo_ros.common import DDS_PROFILE as PROFILE      # the file every node process takes
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-PROFILE = os.path.join(ROOT, "ros2_ws", "src", "hippo_ros", "hippo_ros", "data", "fastdds.xml")
 NS = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
 
 
@@ -27,7 +27,7 @@ def _session_value(**env):
 
 
 def test_the_test_session_takes_the_profile_and_keeps_ones_own():
-    assert os.path.samefile(_session_value(), PROFILE)
+    assert _session_value() == PROFILE
     assert _session_value(FASTRTPS_DEFAULT_PROFILES_FILE="/somewhere/mine.xml") == "/somewhere/mine.xml"
 
 
@@ -44,7 +44,7 @@ def _node_process_value(**env):
 
 
 def test_a_node_process_takes_the_profile_before_rclpy_init_and_keeps_ones_own():
-    assert os.path.samefile(_node_process_value(), PROFILE)
+    assert _node_process_value() == PROFILE
     assert _node_process_value(FASTRTPS_DEFAULT_PROFILES_FILE="/somewhere/mine.xml") == "/somewhere/mine.xml"
 
 

@@ -1,20 +1,17 @@
 """Lockstep is deterministic under any start-up (issue 20): pairs of recorded runs whose nodes meet in
 every order give bags identical on every topic.
 
-The cause found for "two recorded lockstep runs differed from tick 0": the reference node publishes
-the setpoints of tick 0 (and, ahead, tick 1) on the first /clock; when its writer had not matched the
-controller's reader yet (a controller that started late, or discovery slowed by a busy machine) they
-were lost, and the reference did not publish a tick's setpoints again when the simulator
-retransmitted the tick, so ticks 0 and 1 waited for ``setpoint_timeout`` (5 s, about 19
-retransmissions) and got zero torque. Now a repeated /clock publishes its tick's setpoints again.
+The cause found for "two recorded lockstep runs differed from tick 0" (docs/reliability.md §2): the
+reference's setpoints of ticks 0 and 1 were lost when its writer had not matched the controller's
+reader yet, and it did not publish them again on the simulator's retransmission; now a repeated /clock
+publishes its tick's setpoints again.
 
 The rig: the four nodes of a recorded run (simulator with ``wait_for_recorder``, reference,
 controller, the hippo_bag recorder), each in a context of its own (its own DDS participant, so their
 endpoints match through real discovery, as in separate processes), on one thread. The participants
 live for the whole module (a new participant takes seconds to be discovered here); each run makes
 its nodes anew in them, in its own order (a node made into a participant with no node left matches at
-the participant's next announcement: the test session's Fast DDS profile makes those 0.25 s apart,
-not 3 s; tests/conftest.py). The first run is undisturbed (its nodes made one after the
+the participant's next announcement: the suite's Fast DDS profile makes those 0.25 s apart, not 3 s). The first run is undisturbed (its nodes made one after the
 other); each of the PAIRS (20) pairs is that run and a run with a slowed start: the controller, the
 reference or the recorder made up to 0.5 s after the others, and for every second pair one CPU-bound
 process per core during the start-up. The two bags of a pair must be equal, topic by topic and stamp

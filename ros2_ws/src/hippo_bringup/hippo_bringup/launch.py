@@ -87,7 +87,9 @@ how nodes start:
 
 isolation and logs:
   The run's ROS_DOMAIN_ID is --domain, else the environment's (scripts/env.sh gives each checkout
-  one of its own); discovery is localhost-only (ROS_AUTOMATIC_DISCOVERY_RANGE from scripts/env.sh).
+  one of its own); discovery is localhost-only (ROS_AUTOMATIC_DISCOVERY_RANGE from scripts/env.sh),
+  and each node process takes the suite's Fast DDS profile (hippo_ros/data/fastdds.xml) unless
+  FASTRTPS_DEFAULT_PROFILES_FILE names one of your own.
   Every run gets a directory RUN_DIR = ${TMPDIR:-/tmp}/hippo-run.XXXXXXXX with ROS_LOG_DIR=RUN_DIR/ros_log,
   each node's output in RUN_DIR/NAME.log (also on stderr unless --quiet) and the simulator's
   RUN_DIR/summary.json.
